@@ -1,0 +1,400 @@
+//! `slurry`: runs, checks and sweeps coupled DEM–DNS slurry simulations
+//! (DESIGN.md §4). It spawns the particle solver (`dem`) and the fluid solver
+//! (`fluid`) and drives them through the coupling protocol.
+
+mod check;
+mod launch;
+mod summary;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use clap::{Parser, Subcommand, ValueEnum};
+use coupler::config::{Config, Wait};
+use coupler::driver::{Drive, Observer, drive, stop_quietly};
+use coupler::link::{CouplerLink, Role, node_alive};
+use coupler::plan::Plan;
+use coupler::wait::{WaitMode, WaitPolicy};
+use coupler::{LinkError, RunId};
+use iceoryx2::prelude::{Service, ipc, local};
+
+use launch::{Solver, Solvers};
+
+/// Exit code of a config or usage error.
+const EXIT_CONFIG: u8 = 2;
+/// Exit code of a run that failed.
+const EXIT_FAILED: u8 = 1;
+/// Exit code of a run stopped by Ctrl-C / SIGTERM.
+const EXIT_INTERRUPTED: u8 = 130;
+
+#[derive(Parser)]
+#[command(
+    name = "slurry",
+    version,
+    about = "Coupled DEM-DNS simulation of slurry viscosity"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Transport {
+    /// Separate processes over iceoryx2 shared memory.
+    Shm,
+    /// The three roles as threads of this process (what the process split costs).
+    Local,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SolverRole {
+    /// The particle solver.
+    Dem,
+    /// The fluid solver.
+    Fluid,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run one case; writes DIR/summary.json and DIR/run.h5.
+    Run {
+        /// The config file (TOML).
+        config: PathBuf,
+        /// Output folder (created).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Override a config key: KEY=VALUE (dotted path), repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// How the roles talk.
+        #[arg(long, value_enum, default_value = "shm")]
+        transport: Transport,
+        /// Do not spawn this solver: wait for it to be started by hand with
+        /// `<program> --connect RUN_ID` (e.g. under a debugger). Repeatable.
+        #[arg(long = "by-hand", value_enum)]
+        by_hand: Vec<SolverRole>,
+    },
+    /// Validate a config and print the scene as it will run.
+    Check {
+        /// The config file (TOML).
+        config: PathBuf,
+        /// Override a config key: KEY=VALUE (dotted path), repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Cmd::Check { config, sets } => match load(&config, &sets) {
+            Ok((c, plan)) => {
+                print!("{}", check::describe(&c, &plan));
+                ExitCode::SUCCESS
+            }
+            Err(code) => code,
+        },
+        Cmd::Run {
+            config,
+            out,
+            sets,
+            transport,
+            by_hand,
+        } => run(&config, &out, &sets, transport, &by_hand),
+    }
+}
+
+/// Loads and resolves a config; prints the error and returns exit code 2 on failure.
+fn load(path: &Path, sets: &[String]) -> Result<(Config, Plan), ExitCode> {
+    let fail = |e: coupler::config::ConfigError| {
+        eprintln!("slurry: {e}");
+        ExitCode::from(EXIT_CONFIG)
+    };
+    let config = Config::load(path, sets).map_err(fail)?;
+    let plan = Plan::new(&config).map_err(fail)?;
+    Ok((config, plan))
+}
+
+fn wait_policy(config: &Config) -> WaitPolicy {
+    let c = &config.coupling;
+    WaitPolicy {
+        mode: match c.wait {
+            Wait::Busy => WaitMode::Busy,
+            Wait::Block => WaitMode::Block,
+            Wait::SpinThenBlock => WaitMode::SpinThenBlock(Duration::from_micros(c.spin_us)),
+        },
+        check_every: Duration::from_millis(100),
+        timeout: Some(Duration::from_secs_f64(c.step_timeout_s)),
+    }
+}
+
+fn run(
+    config_path: &Path,
+    out: &Path,
+    sets: &[String],
+    transport: Transport,
+    by_hand: &[SolverRole],
+) -> ExitCode {
+    let (config, plan) = match load(config_path, sets) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let programs = if transport == Transport::Shm {
+        let dem = launch::find_program(&config.coupling.dem_program, "coupling.dem_program");
+        let fluid = launch::find_program(&config.coupling.fluid_program, "coupling.fluid_program");
+        match (dem, fluid) {
+            (Ok(d), Ok(f)) => Some((d, f)),
+            (Err(e), _) | (_, Err(e)) if by_hand.is_empty() => {
+                eprintln!("slurry: config error at {e}");
+                return ExitCode::from(EXIT_CONFIG);
+            }
+            (d, f) => Some((d.unwrap_or_default(), f.unwrap_or_default())),
+        }
+    } else {
+        None
+    };
+    if let Err(e) = prepare_out_dir(out) {
+        eprintln!("slurry: {e}");
+        return ExitCode::from(EXIT_CONFIG);
+    }
+    let config_file = out.join("config.toml");
+    if let Err(e) = std::fs::write(&config_file, config.to_toml()) {
+        eprintln!("slurry: cannot write {}: {e}", config_file.display());
+        return ExitCode::from(EXIT_CONFIG);
+    }
+    launch::install_signal_handlers();
+    for id in coupler::run_id::remove_stale_runs() {
+        eprintln!("slurry: removed the shared memory left by crashed run {id}");
+    }
+    let run = RunId::generate();
+    coupler::run_id::register_pid(&run, std::process::id());
+    eprintln!(
+        "slurry: run {run}: {} particles, {} fluid steps of {:.3e} s, {} particle steps each",
+        plan.particle_count, plan.macro_steps, plan.dt_fluid, plan.subcycles
+    );
+    let started = Instant::now();
+    let outcome = match transport {
+        Transport::Shm => {
+            run_with::<ipc::Service>(&run, &config, &plan, out, &config_file, programs, by_hand)
+        }
+        Transport::Local => {
+            run_with::<local::Service>(&run, &config, &plan, out, &config_file, None, by_hand)
+        }
+    };
+    // Every node of the run is gone now: remove whatever a crashed peer left.
+    run.remove_leftovers();
+    let wall = started.elapsed().as_secs_f64();
+    let (record, error) = outcome;
+    let transport_name = if transport == Transport::Shm {
+        "shm"
+    } else {
+        "local"
+    };
+    let s = summary::Summary::new(
+        &config,
+        &plan,
+        &record,
+        wall,
+        error.as_ref(),
+        &run,
+        transport_name,
+    );
+    if let Err(e) = s.write(out, &config, &record) {
+        eprintln!("slurry: {e}");
+    }
+    match error {
+        None => {
+            eprintln!("{}", s.one_line());
+            ExitCode::SUCCESS
+        }
+        Some(LinkError::Interrupted) => {
+            eprintln!(
+                "slurry: interrupted; the solvers were stopped; partial results in {}",
+                out.display()
+            );
+            ExitCode::from(EXIT_INTERRUPTED)
+        }
+        Some(e) => {
+            eprintln!("slurry: run failed: {e}");
+            ExitCode::from(EXIT_FAILED)
+        }
+    }
+}
+
+/// Creates the output folder and proves it writable before any solver starts.
+fn prepare_out_dir(out: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| format!("cannot create the output folder {}: {e}", out.display()))?;
+    let probe = out.join(".slurry-write-test");
+    std::fs::write(&probe, b"ok")
+        .map_err(|e| format!("the output folder {} is not writable: {e}", out.display()))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+struct Progress {
+    bar: indicatif::ProgressBar,
+    last_line: Instant,
+    interactive: bool,
+}
+
+impl Observer for Progress {
+    fn step_done(&mut self, step: u64, of: u64, time: f64) {
+        self.bar.set_position(step);
+        if !self.interactive && (self.last_line.elapsed() > Duration::from_secs(10) || step == of) {
+            eprintln!("slurry: step {step}/{of}, t = {time:.4e} s");
+            self.last_line = Instant::now();
+        }
+    }
+    fn say(&mut self, line: &str) {
+        self.bar.println(format!("slurry: {line}"));
+        if !self.interactive {
+            eprintln!("slurry: {line}");
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_with<S: Service + 'static>(
+    run: &RunId,
+    config: &Config,
+    plan: &Plan,
+    out: &Path,
+    config_file: &Path,
+    programs: Option<(PathBuf, PathBuf)>,
+    by_hand: &[SolverRole],
+) -> (coupler::driver::Record, Option<LinkError>) {
+    let policy = wait_policy(config);
+    let fail = |e: LinkError| (coupler::driver::Record::default(), Some(e));
+    let link = match CouplerLink::<S>::create(run, policy) {
+        Ok(l) => l,
+        Err(e) => return fail(e),
+    };
+    let mut solvers = match start_solvers::<S>(run, programs, by_hand, policy, out) {
+        Ok(s) => s,
+        Err(e) => return fail(e),
+    };
+    if !by_hand.is_empty() {
+        // The by-hand solvers are watched through the node list of the run.
+        let node_run = run.clone();
+        let checker = coupler::link::create_node::<S>(&node_run, Role::Coupler);
+        if let Ok(node) = checker {
+            solvers.by_hand = Some(Box::new(move |role| node_alive(&node, role)));
+        }
+        for r in by_hand {
+            let name = if *r == SolverRole::Dem {
+                "dem"
+            } else {
+                "fluid"
+            };
+            eprintln!("slurry: start the {name} solver by hand: {name} --connect {run}");
+        }
+    }
+    let out_abs = std::fs::canonicalize(out).unwrap_or_else(|_| out.to_owned());
+    let config_abs = std::fs::canonicalize(config_file).unwrap_or_else(|_| config_file.to_owned());
+    let scene = plan.scene(
+        config,
+        run.value(),
+        &config_abs.display().to_string(),
+        &out_abs.display().to_string(),
+    );
+    let bar = indicatif::ProgressBar::new(plan.macro_steps);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} steps, ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let interactive = !bar.is_hidden();
+    let mut progress = Progress {
+        bar,
+        last_line: Instant::now(),
+        interactive,
+    };
+    let drive_args = Drive {
+        plan,
+        scene,
+        shear_rate: config.shear.rate,
+        viscosity: config.fluid.viscosity,
+        sample_every: config.output.timeseries_every,
+        connect_timeout: Duration::from_secs_f64(config.coupling.connect_timeout_s),
+    };
+    let (record, error) = drive(&link, &drive_args, &mut solvers, &mut progress);
+    progress.bar.finish_and_clear();
+    let grace = if error.is_none() {
+        Duration::from_secs(5)
+    } else {
+        stop_quietly(&link);
+        Duration::from_millis(500)
+    };
+    let problems: Vec<String> = [("dem", &mut solvers.dem), ("fluid", &mut solvers.fluid)]
+        .into_iter()
+        .filter_map(|(name, s)| s.finish(grace).map(|p| format!("{name}: {p}")))
+        .collect();
+    drop(link);
+    match error {
+        None if !problems.is_empty() => (
+            record,
+            Some(LinkError::Protocol(format!(
+                "the run finished but a solver did not exit cleanly: {}",
+                problems.join("; ")
+            ))),
+        ),
+        e => (record, e),
+    }
+}
+
+fn start_solvers<S: Service>(
+    run: &RunId,
+    programs: Option<(PathBuf, PathBuf)>,
+    by_hand: &[SolverRole],
+    policy: WaitPolicy,
+    out: &Path,
+) -> Result<Solvers, LinkError> {
+    let connect_timeout = Duration::from_secs(30);
+    let (dem, fluid) = match programs {
+        Some((dem_prog, fluid_prog)) => {
+            let start = |role: SolverRole, prog: &Path, log: &str| -> Result<Solver, LinkError> {
+                if by_hand.contains(&role) {
+                    return Ok(Solver::ByHand { seen: false });
+                }
+                let log = out.join(log);
+                let s = launch::spawn(prog, run.as_str(), &log).map_err(LinkError::Usage)?;
+                if let Solver::Process { child, .. } = &s {
+                    coupler::run_id::register_pid(run, child.id());
+                }
+                Ok(s)
+            };
+            (
+                start(SolverRole::Dem, &dem_prog, "dem.log")?,
+                start(SolverRole::Fluid, &fluid_prog, "fluid.log")?,
+            )
+        }
+        None => {
+            let r1 = run.clone();
+            let r2 = run.clone();
+            let dem = std::thread::Builder::new()
+                .name("dem".into())
+                .spawn(move || {
+                    dem::process::connect_and_serve::<S>(&r1, policy, connect_timeout)
+                        .map_err(|e| e.to_string())
+                })
+                .map_err(|e| LinkError::Usage(format!("cannot start the dem thread: {e}")))?;
+            let fluid = std::thread::Builder::new()
+                .name("fluid".into())
+                .spawn(move || {
+                    fluid::process::connect_and_serve::<S>(&r2, policy, connect_timeout)
+                        .map_err(|e| e.to_string())
+                })
+                .map_err(|e| LinkError::Usage(format!("cannot start the fluid thread: {e}")))?;
+            (Solver::Thread(Some(dem)), Solver::Thread(Some(fluid)))
+        }
+    };
+    Ok(Solvers {
+        dem,
+        fluid,
+        by_hand: None,
+        stopping: false,
+    })
+}

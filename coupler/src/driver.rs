@@ -1,0 +1,262 @@
+//! The coupler's time loop: handshake, the serial sub-cycled scheme, stop.
+//!
+//! Per macro step k (DESIGN.md §2, serial scheme):
+//! 1. fluid: advance one fluid step dt_f with the particles' kinematics of
+//!    step k-1; publish the hydrodynamic load of step k;
+//! 2. dem: advance n = dt_f / dt_p sub-steps with that load held; publish the
+//!    kinematics of step k.
+//!
+//! The coupler owns the clock; the data go straight between the solvers.
+
+use std::time::Duration;
+
+use iceoryx2::prelude::Service;
+
+use crate::error::LinkError;
+use crate::link::{CouplerLink, Role};
+use crate::plan::Plan;
+use crate::protocol::*;
+
+/// What the coupler records per sampled macro step.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Record {
+    /// Simulated time, s.
+    pub time: Vec<f64>,
+    /// Mean of both walls' shear stress, Pa.
+    pub wall_shear_stress: Vec<f64>,
+    /// Instantaneous relative viscosity τ_w / (γ̇ μ) (NaN without shear).
+    pub relative_viscosity: Vec<f64>,
+    /// Fluid kinetic energy, J.
+    pub kinetic_energy_fluid: Vec<f64>,
+    /// Particle kinetic energy, J.
+    pub kinetic_energy_particles: Vec<f64>,
+    /// Mean coordination number.
+    pub mean_coordination_number: Vec<f64>,
+    /// Largest divergence after projection, 1/s.
+    pub max_divergence: Vec<f64>,
+    /// Wall-clock seconds of the fluid's and the particles' compute per step, summed.
+    pub compute_s: [f64; 2],
+    /// Wall-clock seconds the solvers waited for data, summed.
+    pub wait_data_s: [f64; 2],
+    /// Per-stage seconds summed over the run, fluid then dem.
+    pub stages: [[f64; 6]; 2],
+    /// Macro steps completed.
+    pub steps_done: u64,
+}
+
+/// What the loop reports as it goes (for a progress bar).
+pub trait Observer {
+    /// Called after each macro step.
+    fn step_done(&mut self, step: u64, of: u64, time: f64);
+    /// A line for the user (waiting for a solver, ...).
+    fn say(&mut self, line: &str);
+}
+
+/// Liveness of the solvers and the user's termination request, checked
+/// between blocking waits.
+pub trait Peers {
+    /// Fails if a solver is gone or a termination request arrived.
+    fn check(&mut self) -> Result<(), LinkError>;
+    /// The run reached its Stop: solvers exiting cleanly from now on is expected.
+    fn stopping(&mut self);
+}
+
+/// The run's constants the loop needs.
+pub struct Drive<'a> {
+    /// The resolved plan.
+    pub plan: &'a Plan,
+    /// The handshake scene.
+    pub scene: Scene,
+    /// Shear rate, 1/s (for the instantaneous relative viscosity).
+    pub shear_rate: f64,
+    /// Fluid viscosity, Pa s.
+    pub viscosity: f64,
+    /// Sample the time series every this many steps.
+    pub sample_every: u64,
+    /// How long to wait for each solver to attach.
+    pub connect_timeout: Duration,
+}
+
+fn expect(role: Role, s: &Status, want: StatusKind, step: u64) -> Result<(), LinkError> {
+    match StatusKind::from_u32(s.kind) {
+        Some(StatusKind::Error) => Err(LinkError::Remote {
+            role: role.name().into(),
+            text: s.text.as_str().to_owned(),
+        }),
+        Some(k) if k == want && s.step == step => {
+            if s.protocol_version != PROTOCOL_VERSION {
+                return Err(LinkError::VersionMismatch {
+                    service: format!("status/{role}"),
+                    theirs: s.protocol_version.to_string(),
+                    ours: PROTOCOL_VERSION,
+                });
+            }
+            Ok(())
+        }
+        other => Err(LinkError::Protocol(format!(
+            "expected {want:?} for step {step} from {role}, got {other:?} for step {}",
+            s.step
+        ))),
+    }
+}
+
+/// Runs the whole time loop. Returns what was recorded and, if the run
+/// failed, why (the record so far is kept so the caller can still write it).
+pub fn drive<S: Service>(
+    link: &CouplerLink<S>,
+    run: &Drive<'_>,
+    peers: &mut dyn Peers,
+    observer: &mut dyn Observer,
+) -> (Record, Option<LinkError>) {
+    let mut record = Record::default();
+    let error = drive_inner(link, run, peers, observer, &mut record).err();
+    (record, error)
+}
+
+fn drive_inner<S: Service>(
+    link: &CouplerLink<S>,
+    run: &Drive<'_>,
+    peers: &mut dyn Peers,
+    observer: &mut dyn Observer,
+    record: &mut Record,
+) -> Result<(), LinkError> {
+    let mut check = || peers.check();
+    for role in [Role::Dem, Role::Fluid] {
+        if !link.attached(role) {
+            observer.say(&format!(
+                "waiting up to {:.0} s for the {role} solver to connect (run id {})",
+                run.connect_timeout.as_secs_f64(),
+                link.run()
+            ));
+        }
+        link.wait_attached(role, run.connect_timeout, &mut check)?;
+    }
+    // Handshake: the particles first (they publish the initial kinematics the
+    // fluid needs), then the fluid.
+    for role in [Role::Dem, Role::Fluid] {
+        link.send(
+            role,
+            Command {
+                kind: CommandKind::Hello as u32,
+                scene: run.scene,
+                ..Command::default()
+            },
+        )?;
+        let s = link.recv_status(role, &mut check)?;
+        expect(role, &s, StatusKind::Ready, 0)?;
+    }
+    // Connect: each solver makes first contact with its partner's publisher
+    // while the partner waits (see CommandKind::Connect).
+    for role in [Role::Dem, Role::Fluid] {
+        link.send(
+            role,
+            Command {
+                kind: CommandKind::Connect as u32,
+                ..Command::default()
+            },
+        )?;
+        let s = link.recv_status(role, &mut check)?;
+        expect(role, &s, StatusKind::Ready, 0)?;
+    }
+    let plan = run.plan;
+    for step in 1..=plan.macro_steps {
+        let time = step as f64 * plan.dt_fluid;
+        let snapshot = u32::from(plan.is_snapshot(step));
+        // 1. fluid step with the kinematics of step - 1
+        link.send(
+            Role::Fluid,
+            Command {
+                kind: CommandKind::Advance as u32,
+                snapshot,
+                step,
+                time,
+                dt: plan.dt_fluid,
+                substeps: 1,
+                input_step: step - 1,
+                ..Command::default()
+            },
+        )?;
+        let fluid = link.recv_status(Role::Fluid, &mut check)?;
+        expect(Role::Fluid, &fluid, StatusKind::StepDone, step)?;
+        // 2. n particle sub-steps with the load of this step held
+        link.send(
+            Role::Dem,
+            Command {
+                kind: CommandKind::Advance as u32,
+                snapshot,
+                step,
+                time,
+                dt: plan.dt_particle,
+                substeps: plan.subcycles,
+                input_step: step,
+                ..Command::default()
+            },
+        )?;
+        let dem = link.recv_status(Role::Dem, &mut check)?;
+        expect(Role::Dem, &dem, StatusKind::StepDone, step)?;
+        accumulate(record, 0, &fluid.timings);
+        accumulate(record, 1, &dem.timings);
+        record.steps_done = step;
+        if step % run.sample_every == 0 || step == plan.macro_steps {
+            let tau = 0.5
+                * (fluid.diagnostics.wall_shear_stress[0] + fluid.diagnostics.wall_shear_stress[1]);
+            record.time.push(time);
+            record.wall_shear_stress.push(tau);
+            record.relative_viscosity.push(if run.shear_rate > 0.0 {
+                tau / (run.shear_rate * run.viscosity)
+            } else {
+                f64::NAN
+            });
+            record
+                .kinetic_energy_fluid
+                .push(fluid.diagnostics.kinetic_energy_fluid);
+            record
+                .kinetic_energy_particles
+                .push(dem.diagnostics.kinetic_energy_particles);
+            record
+                .mean_coordination_number
+                .push(dem.diagnostics.mean_coordination_number);
+            record.max_divergence.push(fluid.diagnostics.max_divergence);
+        }
+        observer.step_done(step, plan.macro_steps, time);
+    }
+    peers.stopping();
+    let mut check = || peers.check();
+    let end = plan.macro_steps;
+    let end_time = end as f64 * plan.dt_fluid;
+    for role in [Role::Fluid, Role::Dem] {
+        link.send(
+            role,
+            Command {
+                kind: CommandKind::Stop as u32,
+                step: end,
+                time: end_time,
+                ..Command::default()
+            },
+        )?;
+        let s = link.recv_status(role, &mut check)?;
+        expect(role, &s, StatusKind::Stopped, end)?;
+    }
+    Ok(())
+}
+
+fn accumulate(record: &mut Record, i: usize, t: &Timings) {
+    record.compute_s[i] += t.compute_s;
+    record.wait_data_s[i] += t.wait_data_s;
+    for (acc, v) in record.stages[i].iter_mut().zip(t.stages) {
+        *acc += v;
+    }
+}
+
+/// Sends Stop to both solvers without waiting (best effort, on failure paths).
+pub fn stop_quietly<S: Service>(link: &CouplerLink<S>) {
+    for role in [Role::Fluid, Role::Dem] {
+        let _ = link.send(
+            role,
+            Command {
+                kind: CommandKind::Stop as u32,
+                ..Command::default()
+            },
+        );
+    }
+}

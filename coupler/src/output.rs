@@ -1,0 +1,247 @@
+//! HDF5 output in the layout of DESIGN.md §6 (`run.h5`), written by the
+//! process that owns the data.
+//!
+//! In a coupled run the coupler writes `run.h5` (config, provenance, time
+//! series) and links `/particles` to `particles.h5` (written by `dem`) and
+//! `/fields` to `fields.h5` (written by `fluid`) with HDF5 external links, so
+//! readers see one file. A solver run alone writes everything into `run.h5`.
+
+use std::path::Path;
+use std::str::FromStr;
+
+use hdf5::types::VarLenUnicode;
+
+/// An output file could not be written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputError(pub String);
+
+impl std::fmt::Display for OutputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "output error: {}", self.0)
+    }
+}
+
+impl std::error::Error for OutputError {}
+
+fn err(context: &str) -> impl Fn(hdf5::Error) -> OutputError + '_ {
+    move |e| OutputError(format!("{context}: {e}"))
+}
+
+fn text(s: &str) -> VarLenUnicode {
+    // Interior NULs cannot be stored in an HDF5 C string.
+    VarLenUnicode::from_str(&s.replace('\0', " ")).unwrap_or_default()
+}
+
+/// One snapshot of the particles (N records each; vectors as N×3).
+#[derive(Debug, Clone, Copy)]
+pub struct ParticleSnapshot<'a> {
+    /// Identifiers.
+    pub id: &'a [u64],
+    /// Radii, m.
+    pub radius: &'a [f64],
+    /// Centre positions, m.
+    pub position: &'a [[f64; 3]],
+    /// Velocities, m/s.
+    pub velocity: &'a [[f64; 3]],
+    /// Angular velocities, rad/s.
+    pub angular_velocity: &'a [[f64; 3]],
+    /// Hydrodynamic forces, N.
+    pub force_hydro: &'a [[f64; 3]],
+    /// Hydrodynamic torques, N m.
+    pub torque_hydro: &'a [[f64; 3]],
+}
+
+/// One scalar field on the grid, stored as (nz, ny, nx) in C order, i.e.
+/// flat index `i + nx * (j + ny * k)`.
+#[derive(Debug, Clone, Copy)]
+pub struct Field<'a> {
+    /// Dataset name (`u`, `v`, `w`, `p`).
+    pub name: &'a str,
+    /// Values, flat.
+    pub data: &'a [f64],
+    /// nx, ny, nz of this field's storage.
+    pub shape: [usize; 3],
+    /// Position of element (0, 0, 0), m (staggered locations differ per component).
+    pub origin: [f64; 3],
+    /// Grid spacing, m.
+    pub spacing: [f64; 3],
+}
+
+/// An HDF5 file being written.
+pub struct H5Writer {
+    file: hdf5::File,
+}
+
+impl H5Writer {
+    /// Creates (truncates) `path`.
+    pub fn create(path: &Path) -> Result<Self, OutputError> {
+        let file = hdf5::File::create(path)
+            .map_err(|e| OutputError(format!("cannot create {}: {e}", path.display())))?;
+        Ok(Self { file })
+    }
+
+    /// Writes `/config`: the resolved config as TOML text.
+    pub fn write_config(&self, toml_text: &str) -> Result<(), OutputError> {
+        self.file
+            .new_dataset::<VarLenUnicode>()
+            .shape(())
+            .create("config")
+            .and_then(|d| d.write_scalar(&text(toml_text)))
+            .map_err(err("writing /config"))
+    }
+
+    /// Writes `/provenance` with string attributes: program, version, git
+    /// revision (if known at build time), host, start time, command line.
+    pub fn write_provenance(&self, program: &str) -> Result<(), OutputError> {
+        let g = self
+            .file
+            .create_group("provenance")
+            .map_err(err("creating /provenance"))?;
+        let host = std::fs::read_to_string("/etc/hostname").unwrap_or_default();
+        let start = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0);
+        let args: Vec<String> = std::env::args().collect();
+        let items = [
+            ("program", program.to_owned()),
+            ("version", env!("CARGO_PKG_VERSION").to_owned()),
+            (
+                "git_revision",
+                option_env!("SLURRY_GIT_REV")
+                    .unwrap_or("unknown")
+                    .to_owned(),
+            ),
+            ("host", host.trim().to_owned()),
+            ("start_time_unix_s", start.to_string()),
+            ("command_line", args.join(" ")),
+        ];
+        for (k, v) in items {
+            g.new_attr::<VarLenUnicode>()
+                .shape(())
+                .create(k)
+                .and_then(|a| a.write_scalar(&text(&v)))
+                .map_err(err("writing /provenance"))?;
+        }
+        Ok(())
+    }
+
+    /// Writes `/timeseries/<name>` for each named series (all of one length).
+    pub fn write_timeseries(&self, series: &[(&str, &[f64])]) -> Result<(), OutputError> {
+        if let Some((_, first)) = series.first()
+            && let Some((name, _)) = series.iter().find(|(_, s)| s.len() != first.len())
+        {
+            return Err(OutputError(format!(
+                "time series '{name}' differs in length from the others"
+            )));
+        }
+        let g = self
+            .file
+            .create_group("timeseries")
+            .map_err(err("creating /timeseries"))?;
+        for (name, data) in series {
+            g.new_dataset_builder()
+                .with_data(*data)
+                .create(*name)
+                .map_err(err("writing a time series"))?;
+        }
+        Ok(())
+    }
+
+    fn step_group(&self, kind: &str, step: u64, time: f64) -> Result<hdf5::Group, OutputError> {
+        let parent = match self.file.group(kind) {
+            Ok(g) => g,
+            Err(_) => self
+                .file
+                .create_group(kind)
+                .map_err(err("creating a snapshot group"))?,
+        };
+        let g = parent
+            .create_group(&format!("{step:08}"))
+            .map_err(err("creating a snapshot group"))?;
+        g.new_attr::<f64>()
+            .shape(())
+            .create("time")
+            .and_then(|a| a.write_scalar(&time))
+            .map_err(err("writing the snapshot time"))?;
+        Ok(g)
+    }
+
+    /// Writes `/particles/<step>/...` (step zero-padded to 8 digits).
+    pub fn write_particles(
+        &self,
+        step: u64,
+        time: f64,
+        p: &ParticleSnapshot<'_>,
+    ) -> Result<(), OutputError> {
+        let g = self.step_group("particles", step, time)?;
+        let e = err("writing a particle snapshot");
+        g.new_dataset_builder()
+            .with_data(p.id)
+            .create("id")
+            .map_err(&e)?;
+        g.new_dataset_builder()
+            .with_data(p.radius)
+            .create("radius")
+            .map_err(&e)?;
+        for (name, v) in [
+            ("position", p.position),
+            ("velocity", p.velocity),
+            ("angular_velocity", p.angular_velocity),
+            ("force_hydro", p.force_hydro),
+            ("torque_hydro", p.torque_hydro),
+        ] {
+            let view = ndarray::ArrayView2::from_shape((v.len(), 3), v.as_flattened())
+                .map_err(|x| OutputError(format!("particle array {name}: {x}")))?;
+            g.new_dataset_builder()
+                .with_data(view)
+                .create(name)
+                .map_err(&e)?;
+        }
+        Ok(())
+    }
+
+    /// Writes `/fields/<step>/<name>` for each field, with attributes `origin`
+    /// and `spacing` (m) on each dataset.
+    pub fn write_fields(
+        &self,
+        step: u64,
+        time: f64,
+        fields: &[Field<'_>],
+    ) -> Result<(), OutputError> {
+        let g = self.step_group("fields", step, time)?;
+        let e = err("writing a field snapshot");
+        for f in fields {
+            let [nx, ny, nz] = f.shape;
+            let view = ndarray::ArrayView3::from_shape((nz, ny, nx), f.data)
+                .map_err(|x| OutputError(format!("field {}: {x}", f.name)))?;
+            let d = g
+                .new_dataset_builder()
+                .with_data(view)
+                .create(f.name)
+                .map_err(&e)?;
+            for (k, v) in [("origin", f.origin), ("spacing", f.spacing)] {
+                d.new_attr::<f64>()
+                    .shape(3)
+                    .create(k)
+                    .and_then(|a| a.write_raw(&v[..]))
+                    .map_err(&e)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Makes `/<name>` an external link to `/<name>` of `file` (a path
+    /// relative to this file's folder).
+    pub fn link_external(&self, name: &str, file: &str) -> Result<(), OutputError> {
+        self.file
+            .link_external(file, &format!("/{name}"), name)
+            .map_err(err("creating an external link"))
+    }
+
+    /// Flushes and closes the file.
+    pub fn close(self) -> Result<(), OutputError> {
+        self.file.flush().map_err(err("flushing"))?;
+        self.file.close().map_err(err("closing"))
+    }
+}

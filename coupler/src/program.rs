@@ -1,0 +1,113 @@
+//! The command line shared by the solver programs (`dem`, `fluid`, and any
+//! other solver built on this library): `--connect RUN_ID` joins a coupled
+//! run (started by `slurry run`, or by hand under a debugger); `run CONFIG
+//! --out DIR` runs the solver alone.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Parser, Subcommand};
+
+use crate::RunId;
+use crate::config::Config;
+use crate::error::LinkError;
+use crate::wait::WaitPolicy;
+
+#[derive(Parser)]
+struct Cli {
+    /// Join the coupled run with this id (printed by `slurry run`).
+    #[arg(long, value_name = "RUN_ID", conflicts_with = "command")]
+    connect: Option<String>,
+    /// Seconds to wait for the coupler of that run to exist.
+    #[arg(long, default_value_t = 30.0)]
+    connect_timeout: f64,
+    #[command(subcommand)]
+    command: Option<Cmd>,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run this solver alone; writes DIR/run.h5.
+    Run {
+        /// The config file (TOML).
+        config: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out-solo")]
+        out: PathBuf,
+        /// Override a config key: KEY=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+}
+
+/// What a solver program plugs into [`solver_main`].
+pub struct SolverProgram {
+    /// Program name (for messages and `--help`).
+    pub name: &'static str,
+    /// One line for `--help`.
+    pub about: &'static str,
+    /// Joins a run over shared memory and serves it until Stop.
+    pub connect: fn(&RunId, WaitPolicy, Duration) -> Result<(), LinkError>,
+    /// Runs alone: config, its path, the output folder; returns a summary line.
+    pub alone: fn(&Config, &Path, &Path) -> Result<String, String>,
+}
+
+/// The `main` of a solver program. Exit codes: 0 done, 1 failed, 2 bad
+/// arguments or config.
+pub fn solver_main(program: &SolverProgram) -> ExitCode {
+    use clap::{CommandFactory, FromArgMatches};
+    let matches = Cli::command()
+        .name(program.name)
+        .about(program.about)
+        .get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(c) => c,
+        Err(e) => e.exit(),
+    };
+    let name = program.name;
+    match (cli.connect, cli.command) {
+        (Some(id), _) => {
+            let run = match RunId::parse(&id) {
+                Ok(r) => r,
+                Err(e) => {
+                    eprintln!("{name}: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            let timeout = Duration::from_secs_f64(cli.connect_timeout.max(0.0));
+            match (program.connect)(&run, WaitPolicy::default(), timeout) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("{name}: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        (None, Some(Cmd::Run { config, out, sets })) => {
+            let c = match Config::load(&config, &sets) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("{name}: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            match (program.alone)(&c, &config, &out) {
+                Ok(line) => {
+                    println!("{line}");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("{name}: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        (None, None) => {
+            eprintln!(
+                "{name}: give --connect RUN_ID or `run CONFIG --out DIR` (see {name} --help)"
+            );
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,141 @@
+//! Apparent viscosity from the wall shear stress, with a block-averaged error.
+//!
+//! η_app = <τ_w> / γ̇ (paper section 4.1), τ_w the mean of both walls'
+//! area-averaged shear stress, averaged over the window t >= t_avg;
+//! η_r = η_app / μ_f. The standard error of the mean comes from blocking
+//! (Flyvbjerg & Petersen 1989, J. Chem. Phys. 91, 461): the series is halved
+//! by pairing neighbours until fewer than 8 blocks remain, and the largest
+//! error estimate over the levels is taken (the plateau for a correlated
+//! series, conservative before it).
+
+/// Mean and standard error of the mean of a correlated series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeanError {
+    /// Mean.
+    pub mean: f64,
+    /// Standard error of the mean (NaN if fewer than 2 samples).
+    pub stderr: f64,
+    /// Number of samples used.
+    pub samples: usize,
+}
+
+/// Blocked mean and standard error of `x` (Flyvbjerg & Petersen 1989).
+pub fn blocked_mean(x: &[f64]) -> MeanError {
+    let n = x.len();
+    if n == 0 {
+        return MeanError {
+            mean: f64::NAN,
+            stderr: f64::NAN,
+            samples: 0,
+        };
+    }
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let mut level: Vec<f64> = x.to_vec();
+    let mut stderr = f64::NAN;
+    while level.len() >= 8 || (stderr.is_nan() && level.len() >= 2) {
+        let m = level.len() as f64;
+        let lm = level.iter().sum::<f64>() / m;
+        let var = level.iter().map(|v| (v - lm) * (v - lm)).sum::<f64>() / (m - 1.0);
+        let se = (var / m).sqrt();
+        stderr = if stderr.is_nan() { se } else { stderr.max(se) };
+        level = level.chunks_exact(2).map(|p| 0.5 * (p[0] + p[1])).collect();
+    }
+    MeanError {
+        mean,
+        stderr,
+        samples: n,
+    }
+}
+
+/// The apparent and relative viscosity of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Viscosity {
+    /// Apparent viscosity, Pa s.
+    pub apparent: f64,
+    /// Relative viscosity η_app / μ_f.
+    pub relative: f64,
+    /// Standard error of the relative viscosity.
+    pub relative_stderr: f64,
+    /// Start of the averaging window, s.
+    pub window_start: f64,
+    /// Samples in the window.
+    pub samples: usize,
+}
+
+/// Viscosity from the wall-stress series `tau` (Pa) sampled at `time` (s),
+/// averaged from `window_start`, at shear rate `rate` (1/s), for a fluid of
+/// viscosity `mu` (Pa s). `None` without shear or without samples.
+pub fn viscosity(
+    time: &[f64],
+    tau: &[f64],
+    window_start: f64,
+    rate: f64,
+    mu: f64,
+) -> Option<Viscosity> {
+    if rate <= 0.0 {
+        return None;
+    }
+    let window: Vec<f64> = time
+        .iter()
+        .zip(tau)
+        .filter(|(t, _)| **t >= window_start)
+        .map(|(_, v)| *v)
+        .collect();
+    if window.is_empty() {
+        return None;
+    }
+    let m = blocked_mean(&window);
+    Some(Viscosity {
+        apparent: m.mean / rate,
+        relative: m.mean / rate / mu,
+        relative_stderr: m.stderr / rate / mu,
+        window_start,
+        samples: m.samples,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// For independent samples the blocked error equals σ/√n at the first
+    /// level; here a constant-plus-alternating series has a known mean and a
+    /// zero error once pairs are averaged, and the max over levels keeps the
+    /// first level's value 1/√(n)·σ.
+    #[test]
+    fn blocked_error_of_known_series() {
+        let x: Vec<f64> = (0..64)
+            .map(|i| 1.0 + if i % 2 == 0 { 0.5 } else { -0.5 })
+            .collect();
+        let m = blocked_mean(&x);
+        assert!((m.mean - 1.0).abs() < 1e-15);
+        let sigma = (64.0 * 0.25 / 63.0f64).sqrt();
+        assert!((m.stderr - sigma / 8.0).abs() < 1e-12, "{}", m.stderr);
+    }
+
+    /// A strongly correlated series (long plateaus) must give a larger error
+    /// than the naive σ/√n.
+    #[test]
+    fn correlation_raises_the_error() {
+        let x: Vec<f64> = (0..256)
+            .map(|i| if (i / 32) % 2 == 0 { 1.0 } else { 0.0 })
+            .collect();
+        let m = blocked_mean(&x);
+        let naive = (x.iter().map(|v| (v - 0.5) * (v - 0.5)).sum::<f64>() / 255.0 / 256.0).sqrt();
+        assert!(m.stderr > 3.0 * naive, "{} vs {}", m.stderr, naive);
+    }
+
+    #[test]
+    fn newtonian_fluid_gives_relative_viscosity_one() {
+        let mu = 21e-3;
+        let rate = 1e5;
+        let t: Vec<f64> = (0..100).map(|i| i as f64 * 1e-7).collect();
+        let tau = vec![mu * rate; 100];
+        // window from t = 4.95e-6 s: samples 50..99 (avoids 50 * 1e-7 rounding below 5e-6)
+        let v = viscosity(&t, &tau, 4.95e-6, rate, mu).unwrap();
+        assert!((v.relative - 1.0).abs() < 1e-12);
+        assert_eq!(v.samples, 50);
+        assert!(viscosity(&t, &tau, 1.0, rate, mu).is_none());
+        assert!(viscosity(&t, &tau, 0.0, 0.0, mu).is_none());
+    }
+}

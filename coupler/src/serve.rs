@@ -1,0 +1,140 @@
+//! The solver side of the step sequence, shared by `dem` and `fluid`:
+//! answer the coupler's commands, read the partner's data, publish our own.
+
+use std::fmt::Debug;
+use std::time::Instant;
+
+use iceoryx2::prelude::{Service, ZeroCopySend};
+
+use crate::error::LinkError;
+use crate::link::SolverLink;
+use crate::protocol::*;
+
+/// What a solver program implements to take part in a coupled run.
+pub trait SolverSide {
+    /// Records it reads from its partner.
+    type In: Debug + ZeroCopySend + Copy + 'static;
+    /// Records it publishes.
+    type Out: Debug + ZeroCopySend + Copy + 'static;
+
+    /// Sets up from the handshake scene (and the config file it names).
+    fn hello(&mut self, scene: &Scene) -> Result<(), String>;
+    /// Number of records published per message.
+    fn output_count(&self) -> usize;
+    /// Record `i` of the current output.
+    fn output(&self, i: usize) -> Self::Out;
+    /// Advances as `command` says with the partner's `input`; returns the
+    /// step's diagnostics and per-stage times (s).
+    fn advance(
+        &mut self,
+        command: &Command,
+        input: &[Self::In],
+    ) -> Result<(Diagnostics, [f64; 6]), String>;
+    /// Writes an output snapshot of the current state.
+    fn snapshot(&mut self, step: u64, time: f64) -> Result<(), String>;
+    /// Writes the final output (called on Stop).
+    fn finish(&mut self, step: u64, time: f64) -> Result<(), String>;
+}
+
+fn status(kind: StatusKind, step: u64, time: f64) -> Status {
+    Status {
+        kind: kind as u32,
+        protocol_version: PROTOCOL_VERSION,
+        step,
+        time,
+        ..Status::default()
+    }
+}
+
+/// Serves commands until Stop. A solver failure is reported to the coupler
+/// as an `Error` status and returned.
+pub fn serve<S: Service, X: SolverSide>(
+    link: &mut SolverLink<S, X::In, X::Out>,
+    solver: &mut X,
+) -> Result<(), LinkError> {
+    let mut step = 0;
+    let mut time = 0.0;
+    loop {
+        let command = link.next_command()?;
+        let kind = CommandKind::from_u32(command.kind)
+            .ok_or_else(|| LinkError::Protocol(format!("unknown command kind {}", command.kind)))?;
+        let result: Result<Status, String> = match kind {
+            CommandKind::Hello => (|| {
+                if command.scene.run_id != link.run().value() {
+                    return Err(format!(
+                        "handshake for run {:x}, but this solver joined run {}",
+                        command.scene.run_id,
+                        link.run()
+                    ));
+                }
+                solver.hello(&command.scene)?;
+                link.prepare_output(solver.output_count())
+                    .map_err(|e| e.to_string())?;
+                link.publish(0, 0.0, solver.output_count(), |i| solver.output(i))
+                    .map_err(|e| e.to_string())?;
+                Ok(status(StatusKind::Ready, 0, 0.0))
+            })(),
+            CommandKind::Advance => {
+                let t_wait = Instant::now();
+                let advanced = {
+                    let (header, input) = link.input(command.input_step)?;
+                    let wait = t_wait.elapsed().as_secs_f64();
+                    if header.step != command.input_step {
+                        return Err(LinkError::Protocol(format!(
+                            "step {} needs the partner's data of step {}, the newest is of step {}",
+                            command.step, command.input_step, header.step
+                        )));
+                    }
+                    let t0 = Instant::now();
+                    solver
+                        .advance(&command, input)
+                        .map(|(d, stages)| (d, stages, wait, t0.elapsed().as_secs_f64()))
+                };
+                advanced.and_then(|(diagnostics, stages, wait, compute)| {
+                    step = command.step;
+                    time = command.time;
+                    link.publish(step, time, solver.output_count(), |i| solver.output(i))
+                        .map_err(|e| e.to_string())?;
+                    if command.snapshot != 0 {
+                        solver.snapshot(step, time)?;
+                    }
+                    let mut s = status(StatusKind::StepDone, step, time);
+                    s.diagnostics = diagnostics;
+                    s.timings = Timings {
+                        compute_s: compute,
+                        wait_data_s: wait,
+                        stages,
+                    };
+                    Ok(s)
+                })
+            }
+            CommandKind::Connect => link
+                .connect_input()
+                .map(|_| status(StatusKind::Ready, 0, 0.0))
+                .map_err(|e| e.to_string()),
+            CommandKind::Checkpoint => {
+                Err("checkpoints are not implemented yet (issue 9)".to_owned())
+            }
+            CommandKind::Stop => solver
+                .finish(step, time)
+                .map(|()| status(StatusKind::Stopped, step, time)),
+        };
+        match result {
+            Ok(s) => {
+                link.send_status(s)?;
+                if kind == CommandKind::Stop {
+                    return Ok(());
+                }
+            }
+            Err(text) => {
+                let mut s = status(StatusKind::Error, step, time);
+                s.text = Text::new(&text);
+                link.send_status(s)?;
+                return Err(LinkError::Remote {
+                    role: link.role().name().to_owned(),
+                    text,
+                });
+            }
+        }
+    }
+}

@@ -1,0 +1,329 @@
+//! Initial arrangements: random sequential addition (seeded, non-overlapping) and a simple cubic lattice, inside walls or periodic y.
+//!
+//! Both keep every surface at least `clearance` from every other surface and (with walls)
+//! from the walls, so no contact is active at t = 0. Volume fraction phi = N (4/3) pi r^3 / V
+//! with V = Lx Ly Lz (the whole box).
+
+use crate::error::DemError;
+use crate::geometry::Domain;
+use crate::params::DemParams;
+use crate::particles::Particles;
+use crate::rng::Rng;
+use crate::vec3::dot;
+use std::f64::consts::PI;
+
+/// Largest volume fraction accepted by [`random`]. Random sequential addition of equal
+/// spheres jams at phi ~ 0.38 (Torquato, Uche & Stillinger 2006: 0.3841) and approaches it only
+/// as (attempts)^(-1/3); 0.35 is reached in a bounded number of attempts. Use [`lattice`] for
+/// denser packings (simple cubic: up to pi/6 ~ 0.52).
+pub const RSA_MAX_VOLUME_FRACTION: f64 = 0.35;
+
+/// Largest volume fraction of a simple cubic lattice, pi/6.
+pub const LATTICE_MAX_VOLUME_FRACTION: f64 = PI / 6.0;
+
+/// Attempts per requested particle before [`random`] gives up.
+pub const RSA_ATTEMPTS_PER_PARTICLE: usize = 20_000;
+
+/// Where particles may be placed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Region {
+    /// Box size (Lx, Ly, Lz), m.
+    pub domain: [f64; 3],
+    /// Walls at y = 0 and y = Ly (else periodic y).
+    pub y_walls: bool,
+    /// Smallest surface-surface and surface-wall gap at placement, m. Default 1e-9: a clearly
+    /// positive gap (no contact at t = 0) that is negligible next to the radius, so it barely
+    /// reduces the reachable phi.
+    pub clearance: f64,
+}
+
+impl Region {
+    /// Region with the default clearance (1 nm).
+    pub fn new(domain: [f64; 3], y_walls: bool) -> Self {
+        Self {
+            domain,
+            y_walls,
+            clearance: 1e-9,
+        }
+    }
+
+    /// Region of a solver's parameters (domain and walls).
+    pub fn from_params(p: &DemParams) -> Self {
+        Self::new(p.domain, p.y_walls)
+    }
+}
+
+/// How many particles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Amount {
+    /// Target volume fraction phi (the count is round(phi V / v_particle)).
+    VolumeFraction(f64),
+    /// Exact count.
+    Count(usize),
+}
+
+fn check_inputs(region: &Region, radius: f64, density: f64) -> Result<(), DemError> {
+    let bad = |m: String| Err(DemError::Placement(m));
+    if !(radius.is_finite() && radius > 0.0) {
+        return bad(format!(
+            "radius {radius:e} m: allowed is a finite radius > 0"
+        ));
+    }
+    if !(density.is_finite() && density > 0.0) {
+        return bad(format!("density {density:e} kg/m^3: allowed is > 0"));
+    }
+    if !(region.clearance.is_finite() && region.clearance >= 0.0) {
+        return bad(format!(
+            "clearance {:e} m: allowed is >= 0",
+            region.clearance
+        ));
+    }
+    if region.domain.iter().any(|l| !(l.is_finite() && *l > 0.0)) {
+        return bad(format!(
+            "domain {:?} m: all lengths must be > 0",
+            region.domain
+        ));
+    }
+    if region.y_walls && region.domain[1] < 2.0 * (radius + region.clearance) {
+        return bad(format!(
+            "the gap between the walls Ly = {:e} m is below a diameter plus twice the \
+             clearance ({:e} m)",
+            region.domain[1],
+            2.0 * (radius + region.clearance)
+        ));
+    }
+    Ok(())
+}
+
+fn count_of(
+    region: &Region,
+    radius: f64,
+    amount: Amount,
+    max_phi: f64,
+    what: &str,
+) -> Result<usize, DemError> {
+    let vol = region.domain.iter().product::<f64>();
+    let vp = 4.0 / 3.0 * PI * radius.powi(3);
+    let n = match amount {
+        Amount::Count(n) => n,
+        Amount::VolumeFraction(phi) => {
+            if !(phi.is_finite() && phi >= 0.0) {
+                return Err(DemError::Placement(format!(
+                    "volume fraction {phi}: allowed is 0 <= phi <= {max_phi:.3} for {what}"
+                )));
+            }
+            (phi * vol / vp).round() as usize
+        }
+    };
+    // A requested phi is checked as given (rounding the count may exceed it by < 1 particle).
+    let phi = match amount {
+        Amount::VolumeFraction(phi) => phi,
+        Amount::Count(_) => n as f64 * vp / vol,
+    };
+    if phi > max_phi {
+        return Err(DemError::Placement(format!(
+            "volume fraction {phi:.4} ({n} particles of radius {radius:e} m in {vol:e} m^3) is \
+             above {max_phi:.3}, the most {what} allows; allowed: phi <= {max_phi:.3} (random: \
+             {RSA_MAX_VOLUME_FRACTION}, lattice: pi/6 = 0.524)"
+        )));
+    }
+    Ok(n)
+}
+
+/// Random sequential addition: particles of `radius` (m) and `density` (kg/m^3) placed one at
+/// a time at uniformly random positions (seeded xoshiro256**), rejecting any that would come
+/// closer than `clearance` to an earlier one (minimum image) or to a wall. A cell grid makes
+/// each test O(1).
+///
+/// Errors: phi above [`RSA_MAX_VOLUME_FRACTION`], or the target not reached after
+/// [`RSA_ATTEMPTS_PER_PARTICLE`] attempts per particle (walls and clearance lower the
+/// reachable phi; use [`lattice`] for denser packings).
+pub fn random(
+    region: &Region,
+    radius: f64,
+    density: f64,
+    amount: Amount,
+    seed: u64,
+) -> Result<Particles, DemError> {
+    check_inputs(region, radius, density)?;
+    let n = count_of(
+        region,
+        radius,
+        amount,
+        RSA_MAX_VOLUME_FRACTION,
+        "random sequential addition",
+    )?;
+    let domain = Domain::new(region.domain, region.y_walls);
+    let excl = 2.0 * radius + region.clearance;
+    let mut nc = [1usize; 3];
+    let mut cs = [0.0; 3];
+    for k in 0..3 {
+        nc[k] = ((region.domain[k] / excl).floor() as usize).clamp(1, 1024);
+        cs[k] = region.domain[k] / nc[k] as f64;
+    }
+    let ncells = nc[0] * nc[1] * nc[2];
+    if ncells > 64 * n + 1024 {
+        // Dilute: coarser grid keeps memory O(N).
+        let s = (ncells as f64 / (64 * n + 1024) as f64).cbrt();
+        for k in 0..3 {
+            nc[k] = ((nc[k] as f64 / s).floor() as usize).max(1);
+            cs[k] = region.domain[k] / nc[k] as f64;
+        }
+    }
+    let ncells = nc[0] * nc[1] * nc[2];
+    const NONE: usize = usize::MAX;
+    let mut head = vec![NONE; ncells];
+    let mut next: Vec<usize> = Vec::with_capacity(n);
+    let mut pos: Vec<[f64; 3]> = Vec::with_capacity(n);
+    let (ylo, yhi) = if region.y_walls {
+        (
+            radius + region.clearance,
+            region.domain[1] - radius - region.clearance,
+        )
+    } else {
+        (0.0, region.domain[1])
+    };
+    let cell = |x: &[f64; 3]| -> [usize; 3] {
+        let mut c = [0; 3];
+        for k in 0..3 {
+            c[k] = ((x[k] / cs[k]).floor().max(0.0) as usize).min(nc[k] - 1);
+        }
+        c
+    };
+    let mut rng = Rng::new(seed);
+    let max_attempts = RSA_ATTEMPTS_PER_PARTICLE.saturating_mul(n.max(1));
+    let mut attempts = 0usize;
+    while pos.len() < n {
+        if attempts >= max_attempts {
+            let vol = region.domain.iter().product::<f64>();
+            let vp = 4.0 / 3.0 * PI * radius.powi(3);
+            return Err(DemError::Placement(format!(
+                "random sequential addition placed only {} of {n} particles (phi = {:.4} of \
+                 the requested {:.4}) after {attempts} attempts; RSA jams near phi = 0.38 and in \
+                 practice stalls below ~0.35, lower with walls and clearance. Allowed: a lower \
+                 volume fraction, or arrangement = lattice (up to pi/6 = 0.524)",
+                pos.len(),
+                pos.len() as f64 * vp / vol,
+                n as f64 * vp / vol
+            )));
+        }
+        attempts += 1;
+        let x = [
+            rng.uniform(0.0, region.domain[0]),
+            rng.uniform(ylo, yhi),
+            rng.uniform(0.0, region.domain[2]),
+        ];
+        let c = cell(&x);
+        let mut ok = true;
+        'search: for dx in -1isize..=1 {
+            for dy in -1isize..=1 {
+                for dz in -1isize..=1 {
+                    let mut cc = [0usize; 3];
+                    let mut inside = true;
+                    for (k, o) in [dx, dy, dz].into_iter().enumerate() {
+                        let v = c[k] as isize + o;
+                        let nk = nc[k] as isize;
+                        if domain.periodic[k] {
+                            // Fewer than 3 cells: offsets -1 and +1 repeat a cell; skip them.
+                            if o != 0 && (nk == 1 || (nk == 2 && o == -1)) {
+                                inside = false;
+                            }
+                            cc[k] = v.rem_euclid(nk) as usize;
+                        } else if v < 0 || v >= nk {
+                            inside = false;
+                        } else {
+                            cc[k] = v as usize;
+                        }
+                    }
+                    if !inside {
+                        continue;
+                    }
+                    let mut j = head[(cc[0] * nc[1] + cc[1]) * nc[2] + cc[2]];
+                    while j != NONE {
+                        let d = domain.min_image(x, pos[j]);
+                        if dot(d, d) < excl * excl {
+                            ok = false;
+                            break 'search;
+                        }
+                        j = next[j];
+                    }
+                }
+            }
+        }
+        if ok {
+            let ci = (c[0] * nc[1] + c[1]) * nc[2] + c[2];
+            next.push(head[ci]);
+            head[ci] = pos.len();
+            pos.push(x);
+        }
+    }
+    let mut p = Particles::with_capacity(n);
+    for x in pos {
+        p.push(radius, density, x);
+    }
+    Ok(p)
+}
+
+/// Simple cubic lattice: n_x n_y n_z sites (spacings as equal as the box allows), site centres
+/// at (i + 1/2) L_k / n_k; when N is below the number of sites, sites are taken at a uniform
+/// stride so the vacancies are spread out.
+///
+/// Errors: the spacing in some direction would be below 2 r + clearance (2 (r + clearance)
+/// across the walls); phi above pi/6 never fits.
+pub fn lattice(
+    region: &Region,
+    radius: f64,
+    density: f64,
+    amount: Amount,
+) -> Result<Particles, DemError> {
+    check_inputs(region, radius, density)?;
+    let n = count_of(
+        region,
+        radius,
+        amount,
+        LATTICE_MAX_VOLUME_FRACTION,
+        "a simple cubic lattice",
+    )?;
+    let l = region.domain;
+    let mut p = Particles::with_capacity(n);
+    if n == 0 {
+        return Ok(p);
+    }
+    let a = (l.iter().product::<f64>() / n as f64).cbrt();
+    let mut nk = [0usize; 3];
+    for k in 0..3 {
+        nk[k] = ((l[k] / a).round() as usize).max(1);
+    }
+    while nk.iter().product::<usize>() < n {
+        let k = (0..3)
+            .max_by(|&a, &b| (l[a] / nk[a] as f64).total_cmp(&(l[b] / nk[b] as f64)))
+            .expect("3 directions");
+        nk[k] += 1;
+    }
+    for k in 0..3 {
+        let spacing = l[k] / nk[k] as f64;
+        let need = if k == 1 && region.y_walls {
+            2.0 * (radius + region.clearance)
+        } else {
+            2.0 * radius + region.clearance
+        };
+        if spacing < need {
+            return Err(DemError::Placement(format!(
+                "a simple cubic lattice of {n} particles ({}x{}x{} sites) has spacing {spacing:e} m \
+                 in direction {k}, below the {need:e} m a radius of {radius:e} m and clearance of \
+                 {:e} m need; allowed: fewer particles (phi <= pi/6 = 0.524 at best, less when \
+                 the box is not a multiple of the spacing or with walls)",
+                nk[0], nk[1], nk[2], region.clearance
+            )));
+        }
+    }
+    let sites = nk[0] * nk[1] * nk[2];
+    for s in 0..n {
+        let idx = s * sites / n;
+        let (ix, rest) = (idx / (nk[1] * nk[2]), idx % (nk[1] * nk[2]));
+        let (iy, iz) = (rest / nk[2], rest % nk[2]);
+        let c = |i: usize, k: usize| (i as f64 + 0.5) * l[k] / nk[k] as f64;
+        p.push(radius, density, [c(ix, 0), c(iy, 1), c(iz, 2)]);
+    }
+    Ok(p)
+}

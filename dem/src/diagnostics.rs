@@ -1,0 +1,157 @@
+//! Diagnostics: kinetic and potential energies, contact counts, coordination numbers and their histogram, overlaps, wall forces.
+
+use crate::dlvo::reduced_radius;
+use crate::integrator::DemSolver;
+use crate::vec3::dot;
+use crate::walls::wall_overlap;
+
+/// A snapshot of the solver's diagnostics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemDiagnostics {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Translational kinetic energy sum (1/2) m v^2, J.
+    pub kinetic_energy_translational: f64,
+    /// Rotational kinetic energy sum (1/2) I w^2, J.
+    pub kinetic_energy_rotational: f64,
+    /// Elastic energy in the contact springs, sum (1/2) kn delta^2 + (1/2) kt |xi|^2, J.
+    pub contact_energy: f64,
+    /// DLVO potential energy of all pairs and wall interactions within the cutoff, J.
+    pub dlvo_energy: f64,
+    /// Particle pairs with surface gap below `coordination_gap` ("in contact").
+    pub contact_count: usize,
+    /// Particle pairs that overlap (mechanical contact, gap < 0).
+    pub overlap_count: usize,
+    /// Particle-wall contacts (gap below `coordination_gap`).
+    pub wall_contact_count: usize,
+    /// Mean coordination number 2 contact_count / N (particle-particle contacts only).
+    pub mean_coordination_number: f64,
+    /// `coordination_histogram[z]` = number of particles with z contacts.
+    pub coordination_histogram: Vec<usize>,
+    /// Largest overlap of any pair or particle-wall contact, m (0 if none).
+    pub max_overlap: f64,
+    /// Force exerted by the particles on wall 0 (y = 0) and wall 1 (y = Ly) at the last step, N.
+    pub wall_force: [[f64; 3]; 2],
+    /// Time integral of `wall_force` since the start, N s (difference two snapshots and divide
+    /// by the elapsed time for a window-averaged wall force).
+    pub wall_impulse: [[f64; 3]; 2],
+    /// Total linear momentum, kg m/s.
+    pub momentum: [f64; 3],
+    /// Neighbour-list builds so far.
+    pub neighbour_builds: u64,
+}
+
+impl DemSolver {
+    /// Coordination number of every particle: particle-particle pairs with gap below
+    /// `coordination_gap`.
+    pub fn coordination_numbers(&self) -> Vec<u32> {
+        let p = &self.particles;
+        let mut z = vec![0u32; p.len()];
+        let g = self.params.coordination_gap;
+        for i in 0..p.len() {
+            for q in self.list.start[i]..self.list.start[i + 1] {
+                let j = self.list.partner[q] as usize;
+                let d = self.domain.min_image(p.position[i], p.position[j]);
+                let reach = p.radius[i] + p.radius[j] + g;
+                if dot(d, d) < reach * reach {
+                    z[i] += 1;
+                    z[j] += 1;
+                }
+            }
+        }
+        z
+    }
+
+    /// Computes the diagnostics (allocates the histogram; not for the inner loop).
+    pub fn diagnostics(&self) -> DemDiagnostics {
+        let p = &self.particles;
+        let n = p.len();
+        let (mut ekt, mut ekr) = (0.0, 0.0);
+        let mut mom = [0.0; 3];
+        for i in 0..n {
+            let m = p.mass(i);
+            ekt += 0.5 * m * dot(p.velocity[i], p.velocity[i]);
+            ekr += 0.5 * p.inertia(i) * dot(p.angular_velocity[i], p.angular_velocity[i]);
+            for (k, mk) in mom.iter_mut().enumerate() {
+                *mk += m * p.velocity[i][k];
+            }
+        }
+        let g = self.params.coordination_gap;
+        let (kn, kt) = (self.law.kn, self.law.kt);
+        let mut ec = 0.0;
+        let mut ed = 0.0;
+        let mut contacts = 0;
+        let mut overlaps = 0;
+        let mut max_overlap = 0.0f64;
+        for i in 0..n {
+            for q in self.list.start[i]..self.list.start[i + 1] {
+                let j = self.list.partner[q] as usize;
+                let d = self.domain.min_image(p.position[i], p.position[j]);
+                let dist = dot(d, d).sqrt();
+                let gap = dist - p.radius[i] - p.radius[j];
+                if gap < g {
+                    contacts += 1;
+                }
+                if gap < 0.0 {
+                    overlaps += 1;
+                    max_overlap = max_overlap.max(-gap);
+                    let xi = self.list.history[q];
+                    ec += 0.5 * kn * gap * gap + 0.5 * kt * dot(xi, xi);
+                }
+                if let Some(m) = &self.dlvo {
+                    ed += m.energy(gap, reduced_radius(p.radius[i], p.radius[j]));
+                }
+            }
+        }
+        let mut wall_contacts = 0;
+        if self.params.y_walls {
+            let ly = self.params.domain[1];
+            for i in 0..n {
+                for w in 0..2 {
+                    let (_, ov) = wall_overlap(w, p.position[i][1], p.radius[i], ly);
+                    if -ov < g {
+                        wall_contacts += 1;
+                    }
+                    if ov > 0.0 {
+                        max_overlap = max_overlap.max(ov);
+                        let xi = self.wall_history[i][w];
+                        ec += 0.5 * kn * ov * ov + 0.5 * kt * dot(xi, xi);
+                    }
+                    if let Some(m) = &self.dlvo {
+                        ed += m.energy(-ov, p.radius[i]);
+                    }
+                }
+            }
+        }
+        let z = self.coordination_numbers();
+        let zmax = z.iter().copied().max().unwrap_or(0) as usize;
+        let mut hist = vec![0usize; zmax + 1];
+        for &zi in &z {
+            hist[zi as usize] += 1;
+        }
+        DemDiagnostics {
+            time: self.time,
+            steps: self.steps,
+            kinetic_energy_translational: ekt,
+            kinetic_energy_rotational: ekr,
+            contact_energy: ec,
+            dlvo_energy: ed,
+            contact_count: contacts,
+            overlap_count: overlaps,
+            wall_contact_count: wall_contacts,
+            mean_coordination_number: if n > 0 {
+                2.0 * contacts as f64 / n as f64
+            } else {
+                0.0
+            },
+            coordination_histogram: hist,
+            max_overlap,
+            wall_force: self.wall_force,
+            wall_impulse: self.wall_impulse,
+            momentum: mom,
+            neighbour_builds: self.list.builds(),
+        }
+    }
+}

@@ -1,0 +1,368 @@
+//! DLVO surface forces: van der Waals (paper eq. 1) and electric double layer (eq. 2), sphere-sphere and sphere-plate.
+//!
+//! Paper eqs. (1), (2) for two equal spheres of radius r at surface gap h:
+//!   F_vdW = -A r / (12 h^2),
+//!   F_edl = 64 pi k T r n_inf tanh^2(z e zeta / 4kT) exp(-kappa h) / kappa,
+//! with h clamped to at least `min_gap` (15 nm). For unequal radii these are written with the
+//! Derjaguin reduced radius R = r_i r_j / (r_i + r_j) (= r/2 for equal spheres), as in
+//! `shared/reference/dlvo_silica_reference.txt` items 2 and 3:
+//!   F_vdW = -A R / (6 h^2),   F_edl = 128 pi k T R n_inf gamma^2 exp(-kappa h) / kappa,
+//! and the sphere-plate forms follow with R = r (Derjaguin, plate = sphere of infinite radius).
+//! Energies (F = -dV/dh): V_vdW = -A R / (6 h), V_edl = 128 pi k T R n_inf gamma^2 exp(-kappa h)/kappa^2.
+//! Positive force = repulsive (pushes the surfaces apart).
+
+use crate::params::DlvoParams;
+use std::f64::consts::PI;
+
+/// Boltzmann constant, J/K (CODATA 2018, exact).
+pub const BOLTZMANN: f64 = 1.380649e-23;
+/// Elementary charge, C (CODATA 2018, exact).
+pub const ELEMENTARY_CHARGE: f64 = 1.602176634e-19;
+/// Vacuum permittivity, F/m (CODATA 2018).
+pub const VACUUM_PERMITTIVITY: f64 = 8.8541878128e-12;
+/// Avogadro constant, 1/mol (CODATA 2018, exact).
+pub const AVOGADRO: f64 = 6.02214076e23;
+
+/// Precomputed DLVO model: everything that does not depend on the gap or the radii.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dlvo {
+    /// Hamaker constant, J.
+    pub hamaker: f64,
+    /// Inverse Debye length kappa, 1/m.
+    pub kappa: f64,
+    /// Bulk number density of each ion species n_inf, 1/m^3.
+    pub n_inf: f64,
+    /// gamma = tanh(z e zeta / 4kT), dimensionless.
+    pub gamma: f64,
+    /// Thermal energy k T, J.
+    pub kt: f64,
+    /// Clamp gap, m.
+    pub min_gap: f64,
+    /// EDL force per unit reduced radius at zero gap, 128 pi kT n_inf gamma^2 / kappa, N/m.
+    edl_prefactor: f64,
+    /// Cutoff gap beyond which the DLVO force is neglected, m.
+    pub cutoff_gap: f64,
+}
+
+impl Dlvo {
+    /// Builds the model from parameters (validated by [`crate::DemParams::validate`]).
+    pub fn new(p: &DlvoParams) -> Self {
+        let kt = BOLTZMANN * p.temperature;
+        let z = p.valence as f64;
+        let c = p.ionic_strength / (z * z); // mol/L of the z:z salt
+        let n_inf = 1000.0 * AVOGADRO * c;
+        let e = ELEMENTARY_CHARGE;
+        // kappa^2 = 2 n_inf z^2 e^2 / (eps0 eps_r k T) (reference item 1).
+        let kappa = (2.0 * n_inf * z * z * e * e
+            / (VACUUM_PERMITTIVITY * p.relative_permittivity * kt))
+            .sqrt();
+        let gamma = (z * e * p.zeta_potential / (4.0 * kt)).tanh();
+        let edl_prefactor = 128.0 * PI * kt * n_inf * gamma * gamma / kappa;
+        let mut m = Self {
+            hamaker: p.hamaker,
+            kappa,
+            n_inf,
+            gamma,
+            kt,
+            min_gap: p.min_gap,
+            edl_prefactor,
+            cutoff_gap: f64::INFINITY,
+        };
+        m.cutoff_gap = m.cutoff_for(p.cutoff_tolerance);
+        m
+    }
+
+    /// Debye length 1/kappa, m.
+    pub fn debye_length(&self) -> f64 {
+        1.0 / self.kappa
+    }
+
+    /// Unclamped van der Waals force at gap `h` (m) for reduced radius `r_red` (m), N (< 0).
+    #[inline]
+    pub fn vdw_force_unclamped(&self, h: f64, r_red: f64) -> f64 {
+        -self.hamaker * r_red / (6.0 * h * h)
+    }
+
+    /// Unclamped double-layer force at gap `h` (m) for reduced radius `r_red` (m), N (>= 0).
+    #[inline]
+    pub fn edl_force_unclamped(&self, h: f64, r_red: f64) -> f64 {
+        self.edl_prefactor * r_red * (-self.kappa * h).exp()
+    }
+
+    /// Unclamped van der Waals energy, J.
+    pub fn vdw_energy_unclamped(&self, h: f64, r_red: f64) -> f64 {
+        -self.hamaker * r_red / (6.0 * h)
+    }
+
+    /// Unclamped double-layer energy, J.
+    pub fn edl_energy_unclamped(&self, h: f64, r_red: f64) -> f64 {
+        self.edl_prefactor * r_red * (-self.kappa * h).exp() / self.kappa
+    }
+
+    /// Total DLVO force (N, positive = repulsive) at gap `h` (m, may be negative = overlap) with
+    /// the clamp h -> max(h, min_gap) and zero beyond the cutoff gap.
+    #[inline]
+    pub fn force(&self, h: f64, r_red: f64) -> f64 {
+        if h >= self.cutoff_gap {
+            return 0.0;
+        }
+        let h = h.max(self.min_gap);
+        let h2 = h * h;
+        r_red * (self.edl_prefactor * (-self.kappa * h).exp() - self.hamaker / (6.0 * h2))
+    }
+
+    /// DLVO energy (J) consistent with [`Dlvo::force`] (F = -dV/dh): the unclamped energy for
+    /// min_gap <= h < cutoff, linear continuation V(h_min) + F(h_min)(h_min - h) below the clamp,
+    /// and zero beyond the cutoff (where the truncation leaves a jump of at most the tolerance).
+    pub fn energy(&self, h: f64, r_red: f64) -> f64 {
+        if h >= self.cutoff_gap {
+            return 0.0;
+        }
+        let v = |g: f64| self.vdw_energy_unclamped(g, r_red) + self.edl_energy_unclamped(g, r_red);
+        if h >= self.min_gap {
+            v(h)
+        } else {
+            v(self.min_gap) + self.force(self.min_gap, r_red) * (self.min_gap - h)
+        }
+    }
+
+    /// Largest |dF/dh| per unit reduced radius over h >= min_gap (at the clamp), N/m^2:
+    /// A / (3 h^3) + kappa * 128 pi kT n gamma^2 exp(-kappa h) / kappa.
+    pub fn stiffness_per_radius(&self) -> f64 {
+        let h = self.min_gap;
+        self.hamaker / (3.0 * h * h * h) + self.edl_prefactor * self.kappa * (-self.kappa * h).exp()
+    }
+
+    /// Smallest gap h_c >= min_gap with |F_vdW(h)| + |F_edl(h)| <= tol (|F_vdW| + |F_edl|)(min_gap)
+    /// for all h >= h_c (the sum is decreasing in h, so bisection on it is exact). Independent
+    /// of the radius, since both terms scale with it.
+    pub fn cutoff_for(&self, tol: f64) -> f64 {
+        let mag = |h: f64| {
+            self.vdw_force_unclamped(h, 1.0).abs() + self.edl_force_unclamped(h, 1.0).abs()
+        };
+        let target = tol * mag(self.min_gap);
+        if target == 0.0 || mag(self.min_gap) == 0.0 {
+            return self.min_gap;
+        }
+        let mut lo = self.min_gap;
+        let mut hi = self.min_gap;
+        while mag(hi) > target {
+            hi *= 2.0;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mag(mid) > target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            if hi - lo <= 1e-12 * hi {
+                break;
+            }
+        }
+        hi
+    }
+}
+
+/// Reduced (Derjaguin) radius r_i r_j / (r_i + r_j), m.
+#[inline]
+pub fn reduced_radius(ri: f64, rj: f64) -> f64 {
+    ri * rj / (ri + rj)
+}
+
+/// DLVO forces of all listed pairs within the cutoff, added to `f` (N). Central forces: no
+/// torque.
+pub(crate) fn pair_dlvo(
+    m: &Dlvo,
+    domain: &crate::geometry::Domain,
+    list: &crate::neighbour::NeighbourList,
+    x: &[[f64; 3]],
+    r: &[f64],
+    f: &mut [[f64; 3]],
+) {
+    use crate::vec3::{add_assign, dot, scale, sub_assign};
+    for i in 0..x.len() {
+        let (xi, ri) = (x[i], r[i]);
+        for p in list.start[i]..list.start[i + 1] {
+            let j = list.partner[p] as usize;
+            let d = domain.min_image(xi, x[j]);
+            let rs = ri + r[j];
+            let reach = rs + m.cutoff_gap;
+            let dist2 = dot(d, d);
+            if dist2 >= reach * reach {
+                continue;
+            }
+            let dist = dist2.sqrt();
+            let fm = m.force(dist - rs, reduced_radius(ri, r[j]));
+            let fj = scale(d, fm / dist);
+            add_assign(&mut f[j], fj);
+            sub_assign(&mut f[i], fj);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn water_reference() -> Dlvo {
+        // Reference test vector: T = 298.15 K, 1 mM 1:1, water eps 78.4, zeta -40 mV, A 1.42e-20 J.
+        Dlvo::new(&DlvoParams {
+            hamaker: 1.42e-20,
+            zeta_potential: -0.040,
+            ionic_strength: 1e-3,
+            relative_permittivity: 78.4,
+            temperature: 298.15,
+            valence: 1,
+            min_gap: 15e-9,
+            cutoff_tolerance: 1e-3,
+        })
+    }
+
+    /// Debye lengths against the table of the reference file (4-5 significant digits given:
+    /// tolerance 1e-4 relative covers their rounding).
+    #[test]
+    fn debye_length_table() {
+        let table = [
+            (1e-5, 96.1370, 66.6658),
+            (1e-4, 30.4012, 21.0816),
+            (1e-3, 9.6137, 6.6666),
+            (1e-2, 3.0401, 2.1082),
+            (1e-1, 0.9614, 0.6667),
+            (1.0, 0.3040, 0.2108),
+        ];
+        for (i, w, eg) in table {
+            for (eps, want) in [(78.4, w), (37.7, eg)] {
+                let m = Dlvo::new(&DlvoParams {
+                    ionic_strength: i,
+                    relative_permittivity: eps,
+                    temperature: 298.15,
+                    ..DlvoParams::default()
+                });
+                let got = m.debye_length() * 1e9;
+                assert!(
+                    (got / want - 1.0).abs() < 2e-4,
+                    "I = {i}, eps = {eps}: {got} nm vs {want}"
+                );
+            }
+        }
+    }
+
+    /// Valence enters n_inf = 1000 N_A I / z^2 but not kappa at fixed ionic strength.
+    #[test]
+    fn valence_at_fixed_ionic_strength() {
+        let a = Dlvo::new(&DlvoParams::default());
+        let b = Dlvo::new(&DlvoParams {
+            valence: 2,
+            ..DlvoParams::default()
+        });
+        assert!((a.kappa / b.kappa - 1.0).abs() < 1e-14);
+        assert!((a.n_inf / b.n_inf - 4.0).abs() < 1e-12);
+    }
+
+    /// Force and energy test vector of the reference file (r = 0.5 um equal spheres, so the
+    /// reduced radius is 0.25 um), unclamped formulas, at 7 gaps 0.5-50 nm. The file gives 5
+    /// significant digits: tolerance 1e-4 relative.
+    #[test]
+    fn reference_test_vector() {
+        let m = water_reference();
+        assert!((m.debye_length() * 1e9 / 9.6137 - 1.0).abs() < 1e-4);
+        assert!((m.gamma / -0.370685 - 1.0).abs() < 1e-5);
+        let rows = [
+            (0.5, 3.1252e-10, -2.3667e-09, 729.8870, -287.4677),
+            (1.0, 2.9669e-10, -5.9167e-10, 692.8965, -143.7338),
+            (2.0, 2.6738e-10, -1.4792e-10, 624.4445, -71.8669),
+            (5.0, 1.9570e-10, -2.3667e-11, 457.0569, -28.7468),
+            (10.0, 1.1634e-10, -5.9167e-12, 271.7049, -14.3734),
+            (20.0, 4.1113e-11, -1.4792e-12, 96.0179, -7.1867),
+            (50.0, 1.8144e-12, -2.3667e-13, 4.2376, -2.8747),
+        ];
+        let r_red = reduced_radius(0.5e-6, 0.5e-6);
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        for (h_nm, fe, fv, ve, vv) in rows {
+            let h = h_nm * 1e-9;
+            assert!(
+                rel(m.edl_force_unclamped(h, r_red), fe) < 1e-4,
+                "F_edl at {h_nm} nm"
+            );
+            assert!(
+                rel(m.vdw_force_unclamped(h, r_red), fv) < 1e-4,
+                "F_vdW at {h_nm} nm"
+            );
+            assert!(
+                rel(m.edl_energy_unclamped(h, r_red) / m.kt, ve) < 1e-4,
+                "V_edl at {h_nm}"
+            );
+            assert!(
+                rel(m.vdw_energy_unclamped(h, r_red) / m.kt, vv) < 1e-4,
+                "V_vdW at {h_nm}"
+            );
+        }
+    }
+
+    /// Paper eqs. (1), (2) written literally for equal spheres of radius r (the 64 pi form),
+    /// against the reduced-radius implementation; and the sphere-plate form = twice the
+    /// equal-sphere force (R = r instead of r/2). Pure algebra: tolerance 1e-13.
+    #[test]
+    fn paper_equal_sphere_form_and_plate() {
+        let p = DlvoParams::default();
+        let m = Dlvo::new(&p);
+        let r = 0.27e-6;
+        let k = m.kt;
+        for h in [15e-9, 20e-9, 40e-9, 80e-9] {
+            let f1 = -p.hamaker * r / (12.0 * h * h);
+            let g = (ELEMENTARY_CHARGE * p.zeta_potential / (4.0 * k)).tanh();
+            let f2 = 64.0 * PI * k * r * m.n_inf * g * g * (-m.kappa * h).exp() / m.kappa;
+            let rr = reduced_radius(r, r);
+            assert!((m.vdw_force_unclamped(h, rr) / f1 - 1.0).abs() < 1e-13);
+            assert!((m.edl_force_unclamped(h, rr) / f2 - 1.0).abs() < 1e-13);
+            let plate = m.vdw_force_unclamped(h, r) + m.edl_force_unclamped(h, r);
+            assert!((plate / (2.0 * (f1 + f2)) - 1.0).abs() < 1e-13);
+        }
+    }
+
+    /// The clamp: below min_gap (and in overlap) the force is the value at min_gap; the energy
+    /// is the matching linear continuation, F = -dV/dh checked by central differences (tol
+    /// 1e-6: O(dh^2) truncation with dh = 1e-12 m on a scale of 1e-8 m).
+    #[test]
+    fn clamp_and_energy_derivative() {
+        let m = water_reference();
+        let r = 0.25e-6;
+        let f15 = m.force(15e-9, r);
+        for h in [14.9e-9, 5e-9, 0.0, -2e-9] {
+            assert_eq!(m.force(h, r), f15);
+        }
+        for h in [5e-9, 16e-9, 20e-9, 40e-9] {
+            let dh = 1e-12;
+            let dv = (m.energy(h + dh, r) - m.energy(h - dh, r)) / (2.0 * dh);
+            assert!((-dv / m.force(h, r) - 1.0).abs() < 1e-6, "h = {h}");
+        }
+        // Energy continuous at the clamp (relative to the size of its two terms, since they
+        // nearly cancel there in this case).
+        let scale = m.vdw_energy_unclamped(15e-9, r).abs() + m.edl_energy_unclamped(15e-9, r);
+        // Left and right values differ only by F dh (the linear continuation), to roundoff.
+        let eps = 1e-15;
+        let jump = (m.energy(15e-9 - eps, r) - m.energy(15e-9, r) - f15 * eps).abs();
+        assert!(jump < 8.0 * f64::EPSILON * scale, "{jump:e} vs {scale:e}");
+    }
+
+    /// Cutoff: at h_c the force magnitudes sum to tol times their value at min_gap. EDL
+    /// dominated (default EG): h_c ~ min_gap + ln(1/tol)/kappa; vdW dominated (no charge):
+    /// h_c = min_gap / sqrt(tol) exactly.
+    #[test]
+    fn cutoff_from_tolerance() {
+        let m = Dlvo::new(&DlvoParams::default());
+        let mag =
+            |h: f64| m.vdw_force_unclamped(h, 1.0).abs() + m.edl_force_unclamped(h, 1.0).abs();
+        let hc = m.cutoff_gap;
+        assert!((mag(hc) / (1e-3 * mag(15e-9)) - 1.0).abs() < 1e-9);
+        let approx = 15e-9 + (1e3f64).ln() / m.kappa;
+        assert!((hc / approx - 1.0).abs() < 0.02, "{hc} vs {approx}");
+        assert_eq!(m.force(hc * 1.0001, 1e-7), 0.0);
+        let v = Dlvo::new(&DlvoParams {
+            zeta_potential: 0.0,
+            ..DlvoParams::default()
+        });
+        assert!((v.cutoff_gap / (15e-9 / 1e-3f64.sqrt()) - 1.0).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,385 @@
+//! Time integration: velocity Verlet at dt_p for translation and rotation (paper eqs. 6, 7), with the external load held over the sub-steps.
+//!
+//! Why velocity Verlet: it is symplectic and second order for the conservative forces (spring,
+//! DLVO), so the energy of an elastic (e_n = 1) collision is recovered without drift, and it
+//! needs one force evaluation per step. Velocity-dependent forces (dashpots, tangential spring
+//! and Stokes drag) are evaluated with the predicted full-step velocity
+//! v* = v(t + dt/2) + (dt/2) F(t)/m (and likewise for w); with the plain half-step velocity
+//! (LAMMPS `fix nve/sphere`) they would be first order: a 12 % restitution error at e_n = 0.5
+//! and the paper's dt, and 1.4 % in the drag relaxation at dt = tau/20. The tangential history
+//! is incremented with the half-step velocity (midpoint rule for the displacement). Spheres
+//! have an isotropic inertia tensor I = (2/5) m r^2, so eq. (7) reduces to I dw/dt = T.
+//!
+//! One step: half kick with the old forces; drift (and periodic wrap); neighbour-list update;
+//! new forces (external load + contacts + DLVO + optional drag); half kick.
+
+use crate::contact::{ContactLaw, State, pair_contacts};
+use crate::dlvo::{Dlvo, pair_dlvo};
+use crate::drag::stokes_drag;
+use crate::error::DemError;
+use crate::geometry::Domain;
+use crate::neighbour::NeighbourList;
+use crate::params::DemParams;
+use crate::particles::Particles;
+use crate::stability::StabilityReport;
+use crate::timers::StageTimers;
+use crate::walls::{wall_contacts, wall_dlvo};
+use std::time::{Duration, Instant};
+
+/// The particle solver: parameters, particle state and the scratch of the step.
+#[derive(Debug, Clone)]
+pub struct DemSolver {
+    pub(crate) params: DemParams,
+    pub(crate) domain: Domain,
+    pub(crate) particles: Particles,
+    pub(crate) inv_mass: Vec<f64>,
+    pub(crate) inv_inertia: Vec<f64>,
+    pub(crate) force: Vec<[f64; 3]>,
+    pub(crate) torque: Vec<[f64; 3]>,
+    ext_force: Vec<[f64; 3]>,
+    /// Predicted full-step velocities (scratch), m/s and rad/s.
+    v_pred: Vec<[f64; 3]>,
+    w_pred: Vec<[f64; 3]>,
+    ext_torque: Vec<[f64; 3]>,
+    pub(crate) list: NeighbourList,
+    pub(crate) wall_history: Vec<[[f64; 3]; 2]>,
+    pub(crate) wall_force: [[f64; 3]; 2],
+    pub(crate) wall_impulse: [[f64; 3]; 2],
+    pub(crate) law: ContactLaw,
+    pub(crate) dlvo: Option<Dlvo>,
+    pub(crate) time: f64,
+    pub(crate) steps: u64,
+    timers: StageTimers,
+    timing: bool,
+}
+
+impl DemSolver {
+    /// Checks the parameters, the particles and the time step, and computes the initial forces.
+    ///
+    /// Errors: a parameter out of range, inconsistent particle arrays, a particle centre outside
+    /// 0 < y < Ly with walls, a periodic box shorter than twice the pair reach, or a time step
+    /// above the stability bound (the error names the limiting mechanism).
+    pub fn new(params: DemParams, mut particles: Particles) -> Result<Self, DemError> {
+        params.validate()?;
+        particles.validate()?;
+        let domain = Domain::new(params.domain, params.y_walls);
+        let n = particles.len();
+        for i in 0..n {
+            let y = particles.position[i][1];
+            if params.y_walls && !(y > 0.0 && y < params.domain[1]) {
+                return Err(DemError::InvalidParticles(format!(
+                    "particle {i} has y = {y:e} m; with walls the centre must lie in 0 < y < Ly = {:e} m",
+                    params.domain[1]
+                )));
+            }
+            domain.wrap(&mut particles.position[i]);
+        }
+        let dlvo = params.dlvo.as_ref().map(Dlvo::new);
+        let range = dlvo
+            .map_or(0.0, |d| d.cutoff_gap)
+            .max(params.coordination_gap);
+        let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
+        let list = NeighbourList::new(domain, n, r_max, range, params.neighbour_skin)?;
+        let inv_mass = (0..n).map(|i| 1.0 / particles.mass(i)).collect();
+        let inv_inertia = (0..n).map(|i| 1.0 / particles.inertia(i)).collect();
+        let mut s = Self {
+            law: ContactLaw::new(&params.contact),
+            params,
+            domain,
+            particles,
+            inv_mass,
+            inv_inertia,
+            force: vec![[0.0; 3]; n],
+            torque: vec![[0.0; 3]; n],
+            ext_force: vec![[0.0; 3]; n],
+            v_pred: vec![[0.0; 3]; n],
+            w_pred: vec![[0.0; 3]; n],
+            ext_torque: vec![[0.0; 3]; n],
+            list,
+            wall_history: vec![[[0.0; 3]; 2]; n],
+            wall_force: [[0.0; 3]; 2],
+            wall_impulse: [[0.0; 3]; 2],
+            dlvo,
+            time: 0.0,
+            steps: 0,
+            timers: StageTimers::default(),
+            timing: true,
+        };
+        let rep = s.stability();
+        if s.params.dt > rep.recommended_max_dt {
+            return Err(DemError::UnsafeTimeStep {
+                dt: s.params.dt,
+                max_dt: rep.recommended_max_dt,
+                bound: format!(
+                    "{} (velocity Verlet stability limit {:e} s times safety {})",
+                    rep.limiting, rep.max_stable_dt, s.params.dt_safety
+                ),
+            });
+        }
+        s.list.build(&s.particles.position, &s.particles.radius);
+        // Initial forces with dt = 0 for the history increment (no motion has happened yet).
+        s.v_pred.copy_from_slice(&s.particles.velocity);
+        s.w_pred.copy_from_slice(&s.particles.angular_velocity);
+        s.compute_forces(0.0);
+        s.timers = StageTimers::default();
+        Ok(s)
+    }
+
+    /// Sets the external force (N) and torque (N m) per particle (the coupler's hydrodynamic
+    /// load), held constant over the following sub-steps until set again.
+    ///
+    /// # Panics
+    /// If a slice length differs from the particle count.
+    pub fn set_external_load(&mut self, force: &[[f64; 3]], torque: &[[f64; 3]]) {
+        let n = self.particles.len();
+        assert!(
+            force.len() == n && torque.len() == n,
+            "set_external_load: got {} forces and {} torques for {n} particles",
+            force.len(),
+            torque.len()
+        );
+        // Keep the stored force consistent for the next half kick: swap old load for new.
+        for i in 0..n {
+            for k in 0..3 {
+                self.force[i][k] += force[i][k] - self.ext_force[i][k];
+                self.torque[i][k] += torque[i][k] - self.ext_torque[i][k];
+            }
+        }
+        self.ext_force.copy_from_slice(force);
+        self.ext_torque.copy_from_slice(torque);
+    }
+
+    /// Advances one particle step dt_p.
+    pub fn step(&mut self) {
+        let dt = self.params.dt;
+        let mut clock = Clock::start(self.timing);
+        self.half_kick(dt);
+        {
+            let p = &mut self.particles;
+            for i in 0..p.len() {
+                let v = p.velocity[i];
+                let x = &mut p.position[i];
+                x[0] += v[0] * dt;
+                x[1] += v[1] * dt;
+                x[2] += v[2] * dt;
+                self.domain.wrap(x);
+            }
+        }
+        self.timers.integration += clock.lap();
+        self.list
+            .update(&self.particles.position, &self.particles.radius);
+        self.timers.neighbour += clock.lap();
+        self.predict_velocities(dt);
+        self.timers.integration += clock.lap();
+        self.compute_forces(dt);
+        let mut clock = Clock::start(self.timing);
+        self.half_kick(dt);
+        for w in 0..2 {
+            for k in 0..3 {
+                self.wall_impulse[w][k] += self.wall_force[w][k] * dt;
+            }
+        }
+        self.steps += 1;
+        // steps * dt rather than a running sum: no roundoff drift over 1e7 steps.
+        self.time = self.steps as f64 * dt;
+        self.timers.integration += clock.lap();
+        self.timers.steps += 1;
+    }
+
+    /// Advances `n` particle steps.
+    pub fn advance(&mut self, n: usize) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    /// The particle state.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &DemParams {
+        &self.params
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Number of steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Total force (N) on each particle at the last evaluation (external + contact + DLVO + drag).
+    pub fn forces(&self) -> &[[f64; 3]] {
+        &self.force
+    }
+
+    /// Total torque (N m) on each particle at the last evaluation.
+    pub fn torques(&self) -> &[[f64; 3]] {
+        &self.torque
+    }
+
+    /// The DLVO model in use (kappa, cutoff gap, ...), if on.
+    pub fn dlvo(&self) -> Option<&Dlvo> {
+        self.dlvo.as_ref()
+    }
+
+    /// The neighbour list (pair count, builds).
+    pub fn neighbour_list(&self) -> &NeighbourList {
+        &self.list
+    }
+
+    /// Per-stage wall-clock timers.
+    pub fn timers(&self) -> StageTimers {
+        self.timers
+    }
+
+    /// Resets the stage timers.
+    pub fn reset_timers(&mut self) {
+        self.timers = StageTimers::default();
+    }
+
+    /// Switches the stage timers on or off (on by default; each lap costs one clock read).
+    pub fn set_timing(&mut self, on: bool) {
+        self.timing = on;
+    }
+
+    /// Stability of dt against the contact, tangential, DLVO and drag time scales.
+    pub fn stability(&self) -> StabilityReport {
+        StabilityReport::compute(self)
+    }
+
+    /// v* = v + (dt/2) F/m, w* = w + (dt/2) T/I with the forces of the previous evaluation.
+    fn predict_velocities(&mut self, dt: f64) {
+        let h = 0.5 * dt;
+        let p = &self.particles;
+        for i in 0..p.len() {
+            let a = h * self.inv_mass[i];
+            let b = h * self.inv_inertia[i];
+            let (f, t, v, w) = (
+                self.force[i],
+                self.torque[i],
+                p.velocity[i],
+                p.angular_velocity[i],
+            );
+            self.v_pred[i] = [v[0] + a * f[0], v[1] + a * f[1], v[2] + a * f[2]];
+            self.w_pred[i] = [w[0] + b * t[0], w[1] + b * t[1], w[2] + b * t[2]];
+        }
+    }
+
+    fn half_kick(&mut self, dt: f64) {
+        let h = 0.5 * dt;
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            let a = h * self.inv_mass[i];
+            let b = h * self.inv_inertia[i];
+            let (f, t) = (self.force[i], self.torque[i]);
+            let v = &mut p.velocity[i];
+            v[0] += a * f[0];
+            v[1] += a * f[1];
+            v[2] += a * f[2];
+            let w = &mut p.angular_velocity[i];
+            w[0] += b * t[0];
+            w[1] += b * t[1];
+            w[2] += b * t[2];
+        }
+    }
+
+    /// Evaluates all forces at the current positions (and half-step velocities); `dt` is the
+    /// increment of the tangential histories.
+    fn compute_forces(&mut self, dt: f64) {
+        let mut clock = Clock::start(self.timing);
+        self.force.copy_from_slice(&self.ext_force);
+        self.torque.copy_from_slice(&self.ext_torque);
+        self.wall_force = [[0.0; 3]; 2];
+        let p = &self.particles;
+        let s = State {
+            x: &p.position,
+            v: &p.velocity,
+            w: &p.angular_velocity,
+            vp: &self.v_pred,
+            wp: &self.w_pred,
+            r: &p.radius,
+            inv_m: &self.inv_mass,
+            inv_i: &self.inv_inertia,
+        };
+        self.timers.integration += clock.lap();
+        pair_contacts(
+            &self.law,
+            &self.domain,
+            &mut self.list,
+            s,
+            &mut self.force,
+            &mut self.torque,
+            dt,
+        );
+        if self.params.y_walls {
+            wall_contacts(
+                &self.law,
+                self.params.domain[1],
+                self.params.wall_velocity,
+                s,
+                &mut self.wall_history,
+                &mut self.force,
+                &mut self.torque,
+                &mut self.wall_force,
+                dt,
+            );
+        }
+        self.timers.contacts += clock.lap();
+        if let Some(m) = &self.dlvo {
+            pair_dlvo(m, &self.domain, &self.list, s.x, s.r, &mut self.force);
+            if self.params.y_walls {
+                wall_dlvo(
+                    m,
+                    self.params.domain[1],
+                    s.x,
+                    s.r,
+                    &mut self.force,
+                    &mut self.wall_force,
+                );
+            }
+        }
+        self.timers.dlvo += clock.lap();
+        if let Some(d) = &self.params.stokes_drag {
+            stokes_drag(
+                d,
+                self.params.domain[1],
+                s.x,
+                s.vp,
+                s.wp,
+                s.r,
+                &mut self.force,
+                &mut self.torque,
+            );
+            self.timers.drag += clock.lap();
+        }
+    }
+}
+
+/// Lap clock for the stage timers (no clock reads when timing is off).
+struct Clock(Option<Instant>);
+
+impl Clock {
+    #[inline]
+    fn start(on: bool) -> Self {
+        Self(on.then(Instant::now))
+    }
+
+    /// Time since the previous lap (or the start).
+    #[inline]
+    fn lap(&mut self) -> Duration {
+        match self.0 {
+            Some(t0) => {
+                let t = Instant::now();
+                self.0 = Some(t);
+                t - t0
+            }
+            None => Duration::ZERO,
+        }
+    }
+}

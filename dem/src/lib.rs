@@ -1,0 +1,39 @@
+//! Discrete element particle solver: spheres with Cundall-Strack contacts, friction and DLVO forces (paper section 3, eqs. 1, 2, 6, 7; Table 1).
+//!
+//! Stages, one per file, in the order of a step ([`DemSolver::step`]):
+//! [`integrator`] (velocity Verlet half kick, drift), [`neighbour`] (cell list + Verlet skin),
+//! [`contact`] (linear spring-dashpot, tangential history, Coulomb), [`walls`] (moving plane
+//! walls), [`dlvo`] (van der Waals + double layer), [`drag`] (optional Stokes closure),
+//! [`integrator`] (half kick). [`diagnostics`] and [`stability`] inspect the state;
+//! [`arrangement`] makes initial placements. All quantities are SI.
+
+// Index loops over the 3 components and over particle arrays mirror the formulas; force
+// kernels take the structure-of-arrays slices explicitly rather than bundling them.
+#![allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+
+pub mod arrangement;
+pub mod contact;
+pub mod diagnostics;
+pub mod dlvo;
+pub mod drag;
+pub mod error;
+pub mod geometry;
+pub mod integrator;
+pub mod neighbour;
+pub mod params;
+pub mod particles;
+pub mod process;
+pub mod rng;
+pub mod stability;
+pub mod timers;
+pub mod vec3;
+pub mod walls;
+
+pub use diagnostics::DemDiagnostics;
+pub use dlvo::Dlvo;
+pub use error::DemError;
+pub use integrator::DemSolver;
+pub use params::{ContactParams, DemParams, DlvoParams, StokesDrag};
+pub use particles::Particles;
+pub use stability::StabilityReport;
+pub use timers::StageTimers;

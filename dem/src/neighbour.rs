@@ -1,0 +1,272 @@
+//! Neighbour search: a cell list over the (periodic) box feeding a Verlet pair list with a skin, rebuilt when a particle has moved more than half the skin.
+//!
+//! A pair (i, j), i < j, is listed when its centre distance is below
+//! r_i + r_j + range + skin, where `range` is the largest surface gap at which anything acts
+//! (DLVO cutoff, coordination gap). Until some particle has moved skin/2 since the last build no
+//! pair can come into range unlisted, so the list stays exact. Cells are at least
+//! 2 r_max + range + skin wide, so only the 27 neighbouring cells are searched: O(N) per build.
+//! The list is stored per particle (CSR, sorted by j) together with the tangential contact
+//! history of each pair, which is carried over to the new list at a rebuild by a merge of the
+//! two sorted lists. Buffers keep their capacity: after the first builds nothing is allocated.
+
+use crate::geometry::Domain;
+use crate::vec3::dot;
+
+/// Verlet pair list built from a cell list.
+#[derive(Debug, Clone)]
+pub struct NeighbourList {
+    domain: Domain,
+    /// Extra distance beyond r_i + r_j within which pairs are listed (range + skin), m.
+    extra: f64,
+    skin: f64,
+    ncell: [usize; 3],
+    cell_size: [f64; 3],
+    head: Vec<usize>,
+    next: Vec<usize>,
+    /// CSR offsets: pairs of i are `start[i]..start[i + 1]`.
+    pub(crate) start: Vec<usize>,
+    /// Partner j > i of each pair.
+    pub(crate) partner: Vec<u32>,
+    /// Tangential history of each pair, m.
+    pub(crate) history: Vec<[f64; 3]>,
+    new_start: Vec<usize>,
+    new_partner: Vec<u32>,
+    new_history: Vec<[f64; 3]>,
+    x_build: Vec<[f64; 3]>,
+    builds: u64,
+}
+
+const NONE: usize = usize::MAX;
+
+impl NeighbourList {
+    /// List for `n` particles with largest radius `r_max` (m), interaction `range` (m, surface
+    /// gap) and Verlet `skin` (m) in `domain`. Errors when a periodic length is below twice the
+    /// listing distance (the minimum image would not be unique).
+    pub fn new(
+        domain: Domain,
+        n: usize,
+        r_max: f64,
+        range: f64,
+        skin: f64,
+    ) -> Result<Self, crate::DemError> {
+        let reach = 2.0 * r_max + range + skin;
+        for k in 0..3 {
+            let l = domain.length[k];
+            if domain.periodic[k] && l < 2.0 * reach {
+                return Err(crate::DemError::DomainTooSmall(format!(
+                    "periodic length L[{k}] = {l:e} m is below twice the pair reach \
+                     2 r_max + range + skin = {reach:e} m (r_max {r_max:e}, interaction range \
+                     {range:e}, skin {skin:e}); allowed is L >= {:e} m",
+                    2.0 * reach
+                )));
+            }
+        }
+        // Cells at least `reach` wide; enlarged if that would give far more cells than
+        // particles (a dilute scene in a big box), so memory stays O(N).
+        let max_cells = 8 * n + 64;
+        let mut size = reach;
+        let (ncell, cell_size) = loop {
+            let mut ncell = [1usize; 3];
+            let mut cell_size = [0.0; 3];
+            for k in 0..3 {
+                let l = domain.length[k];
+                ncell[k] = ((l / size).floor() as usize).max(1);
+                cell_size[k] = l / ncell[k] as f64;
+            }
+            if ncell.iter().product::<usize>() <= max_cells {
+                break (ncell, cell_size);
+            }
+            size *= 1.25;
+        };
+        let cells = ncell[0] * ncell[1] * ncell[2];
+        Ok(Self {
+            domain,
+            extra: range + skin,
+            skin,
+            ncell,
+            cell_size,
+            head: vec![NONE; cells],
+            next: vec![NONE; n],
+            start: vec![0; n + 1],
+            partner: Vec::with_capacity(8 * n),
+            history: Vec::with_capacity(8 * n),
+            new_start: vec![0; n + 1],
+            new_partner: Vec::with_capacity(8 * n),
+            new_history: Vec::with_capacity(8 * n),
+            x_build: vec![[f64::INFINITY; 3]; n],
+            builds: 0,
+        })
+    }
+
+    /// Number of builds so far.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// Number of listed pairs.
+    pub fn pair_count(&self) -> usize {
+        self.partner.len()
+    }
+
+    /// Cells per direction.
+    pub fn cells(&self) -> [usize; 3] {
+        self.ncell
+    }
+
+    /// True when some particle has moved more than half the skin since the last build.
+    pub fn needs_rebuild(&self, x: &[[f64; 3]]) -> bool {
+        let lim = 0.25 * self.skin * self.skin;
+        x.iter().zip(&self.x_build).any(|(a, b)| {
+            let d = self.domain.min_image(*b, *a);
+            let d2 = dot(d, d);
+            d2 > lim || d2.is_nan()
+        })
+    }
+
+    /// Rebuilds if needed; returns whether it did.
+    pub fn update(&mut self, x: &[[f64; 3]], r: &[f64]) -> bool {
+        if self.needs_rebuild(x) {
+            self.build(x, r);
+            true
+        } else {
+            false
+        }
+    }
+
+    #[inline]
+    fn cell_coord(&self, x: &[f64; 3]) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for k in 0..3 {
+            let f = (x[k] / self.cell_size[k]).floor();
+            c[k] = if f < 0.0 {
+                0
+            } else {
+                (f as usize).min(self.ncell[k] - 1)
+            };
+        }
+        c
+    }
+
+    /// Builds the list from scratch (keeping the tangential histories of surviving pairs).
+    pub fn build(&mut self, x: &[[f64; 3]], r: &[f64]) {
+        let n = x.len();
+        self.head.iter_mut().for_each(|h| *h = NONE);
+        for (i, xi) in x.iter().enumerate() {
+            let c = self.cell_coord(xi);
+            let ci = (c[0] * self.ncell[1] + c[1]) * self.ncell[2] + c[2];
+            self.next[i] = self.head[ci];
+            self.head[ci] = i;
+        }
+        // Neighbour cell offsets per direction, without duplicates when there are < 3 cells.
+        let mut offs = [[0isize; 3]; 3];
+        let mut noff = [0usize; 3];
+        for k in 0..3 {
+            let o: &[isize] = match (self.ncell[k], self.domain.periodic[k]) {
+                (1, _) => &[0],
+                (2, true) => &[0, 1],
+                _ => &[-1, 0, 1],
+            };
+            offs[k][..o.len()].copy_from_slice(o);
+            noff[k] = o.len();
+        }
+        self.new_partner.clear();
+        self.new_history.clear();
+        for i in 0..n {
+            self.new_start[i] = self.new_partner.len();
+            let c = self.cell_coord(&x[i]);
+            for &ox in &offs[0][..noff[0]] {
+                let Some(cx) = self.shift(0, c[0], ox) else {
+                    continue;
+                };
+                for &oy in &offs[1][..noff[1]] {
+                    let Some(cy) = self.shift(1, c[1], oy) else {
+                        continue;
+                    };
+                    for &oz in &offs[2][..noff[2]] {
+                        let Some(cz) = self.shift(2, c[2], oz) else {
+                            continue;
+                        };
+                        let mut j = self.head[(cx * self.ncell[1] + cy) * self.ncell[2] + cz];
+                        while j != NONE {
+                            if j > i {
+                                let d = self.domain.min_image(x[i], x[j]);
+                                let cut = r[i] + r[j] + self.extra;
+                                if dot(d, d) < cut * cut {
+                                    self.new_partner.push(j as u32);
+                                }
+                            }
+                            j = self.next[j];
+                        }
+                    }
+                }
+            }
+            let s = self.new_start[i];
+            self.new_partner[s..].sort_unstable();
+            // Carry the history over from the old list (both sorted by partner).
+            let (os, oe) = if self.builds > 0 {
+                (self.start[i], self.start[i + 1])
+            } else {
+                (0, 0)
+            };
+            let mut o = os;
+            for p in s..self.new_partner.len() {
+                let j = self.new_partner[p];
+                while o < oe && self.partner[o] < j {
+                    o += 1;
+                }
+                let h = if o < oe && self.partner[o] == j {
+                    self.history[o]
+                } else {
+                    [0.0; 3]
+                };
+                self.new_history.push(h);
+            }
+        }
+        self.new_start[n] = self.new_partner.len();
+        std::mem::swap(&mut self.start, &mut self.new_start);
+        std::mem::swap(&mut self.partner, &mut self.new_partner);
+        std::mem::swap(&mut self.history, &mut self.new_history);
+        self.x_build.copy_from_slice(x);
+        self.builds += 1;
+    }
+
+    #[inline]
+    fn shift(&self, k: usize, c: usize, o: isize) -> Option<usize> {
+        let n = self.ncell[k] as isize;
+        let v = c as isize + o;
+        if self.domain.periodic[k] {
+            Some(v.rem_euclid(n) as usize)
+        } else if v < 0 || v >= n {
+            None
+        } else {
+            Some(v as usize)
+        }
+    }
+
+    /// Listed pairs (i, j), i < j, in list order.
+    pub fn pairs(&self) -> Vec<(usize, usize)> {
+        let mut out = Vec::with_capacity(self.partner.len());
+        for i in 0..self.start.len() - 1 {
+            for p in self.start[i]..self.start[i + 1] {
+                out.push((i, self.partner[p] as usize));
+            }
+        }
+        out
+    }
+}
+
+/// Slow, obviously right reference: all pairs i < j with minimum-image centre distance below
+/// r_i + r_j + extra (m). O(N^2); for tests.
+pub fn all_pairs(domain: &Domain, x: &[[f64; 3]], r: &[f64], extra: f64) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for i in 0..x.len() {
+        for j in i + 1..x.len() {
+            let d = domain.min_image(x[i], x[j]);
+            let cut = r[i] + r[j] + extra;
+            if dot(d, d) < cut * cut {
+                out.push((i, j));
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,333 @@
+//! The particle solver as one role of a coupled run (`dem --connect RUN_ID`)
+//! and alone (`dem run CONFIG --out DIR`), both on the same code path
+//! ([`DemSide`] driven by the coupler or by [`run_alone`]).
+
+use std::path::Path;
+use std::time::Duration;
+
+use coupler::config::{Arrangement as ArrangementKind, Config, Motion, YBoundary};
+use coupler::link::{DemLink, Role};
+use coupler::output::{H5Writer, ParticleSnapshot};
+use coupler::plan::Plan;
+use coupler::protocol::{
+    Command, CommandKind, Diagnostics, ParticleKinematics, ParticleLoad, Scene, Text,
+};
+use coupler::serve::{SolverSide, serve};
+use coupler::wait::WaitPolicy;
+use coupler::{LinkError, RunId};
+use iceoryx2::prelude::Service;
+
+use crate::arrangement::{Amount, Region, lattice, random};
+use crate::params::{ContactParams, DemParams, DlvoParams};
+use crate::{DemSolver, Particles};
+
+/// Builds the particle solver of a config: parameters (Table 1 defaults from
+/// the config) and the initial arrangement.
+pub fn build(config: &Config, wall_velocity: [f64; 2], dt: f64) -> Result<DemSolver, String> {
+    let c = &config.contact;
+    let v = &config.dlvo;
+    let y_walls = config.domain.y_boundary == YBoundary::Walls;
+    let params = DemParams {
+        domain: config.domain.size,
+        y_walls,
+        wall_velocity,
+        dt,
+        contact: ContactParams {
+            normal_stiffness: c.normal_stiffness,
+            tangential_stiffness: c.tangential_stiffness,
+            normal_restitution: c.normal_restitution,
+            tangential_restitution: c.tangential_restitution,
+            friction: c.friction,
+        },
+        dlvo: v.enabled.then(|| DlvoParams {
+            hamaker: v.hamaker,
+            zeta_potential: v.zeta_potential,
+            ionic_strength: v.ionic_strength,
+            relative_permittivity: v.relative_permittivity,
+            temperature: v.temperature,
+            valence: v.valence,
+            min_gap: v.min_gap,
+            ..DlvoParams::default()
+        }),
+        coordination_gap: c.coordination_gap,
+        ..DemParams::default()
+    };
+    let p = &config.particles;
+    let radius = p.diameter / 2.0;
+    let region = Region::new(config.domain.size, y_walls);
+    let amount = Amount::Count(config.particle_count());
+    let particles = match p.arrangement {
+        ArrangementKind::Random => random(&region, radius, p.density, amount, p.seed),
+        ArrangementKind::Lattice => lattice(&region, radius, p.density, amount),
+        ArrangementKind::List => {
+            let mut ps = Particles::with_capacity(p.positions.len());
+            for (i, x) in p.positions.iter().enumerate() {
+                let v = p.velocities.get(i).copied().unwrap_or([0.0; 3]);
+                let w = p.angular_velocities.get(i).copied().unwrap_or([0.0; 3]);
+                ps.push_moving(radius, p.density, *x, v, w);
+            }
+            Ok(ps)
+        }
+        ArrangementKind::Block | ArrangementKind::Chain => {
+            return Err("block and chain aggregates are not available yet (issue 6)".into());
+        }
+    }
+    .map_err(|e| format!("placing the particles: {e}"))?;
+    DemSolver::new(params, particles).map_err(|e| e.to_string())
+}
+
+/// The particle solver's side of the protocol.
+pub struct DemSide {
+    solver: Option<DemSolver>,
+    fixed: bool,
+    force: Vec<[f64; 3]>,
+    torque: Vec<[f64; 3]>,
+    out: Option<H5Writer>,
+    series: Series,
+}
+
+/// The particle time series written by a solo run.
+#[derive(Default)]
+struct Series {
+    time: Vec<f64>,
+    kinetic_energy: Vec<f64>,
+    coordination: Vec<f64>,
+}
+
+impl DemSide {
+    /// A side not set up yet: the handshake (or [`run_alone`]) does that.
+    pub fn new() -> Self {
+        Self {
+            solver: None,
+            fixed: false,
+            force: Vec::new(),
+            torque: Vec::new(),
+            out: None,
+            series: Series::default(),
+        }
+    }
+
+    fn solver(&self) -> &DemSolver {
+        self.solver.as_ref().expect("hello comes first")
+    }
+
+    fn diagnostics(&self) -> Diagnostics {
+        let d = self.solver().diagnostics();
+        Diagnostics {
+            kinetic_energy_particles: d.kinetic_energy_translational + d.kinetic_energy_rotational,
+            contact_count: d.contact_count as u64,
+            mean_coordination_number: d.mean_coordination_number,
+            max_overlap: d.max_overlap,
+            ..Diagnostics::default()
+        }
+    }
+
+    fn setup(
+        &mut self,
+        config: &Config,
+        wall_velocity: [f64; 2],
+        dt: f64,
+        out: H5Writer,
+    ) -> Result<(), String> {
+        let solver = build(config, wall_velocity, dt)?;
+        let n = solver.particles().len();
+        self.fixed = config.particles.motion == Motion::Fixed;
+        self.force = vec![[0.0; 3]; n];
+        self.torque = vec![[0.0; 3]; n];
+        self.solver = Some(solver);
+        self.out = Some(out);
+        Ok(())
+    }
+}
+
+impl Default for DemSide {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl SolverSide for DemSide {
+    type In = ParticleLoad;
+    type Out = ParticleKinematics;
+
+    fn hello(&mut self, scene: &Scene) -> Result<(), String> {
+        let config =
+            Config::load(Path::new(scene.config_path.as_str()), &[]).map_err(|e| e.to_string())?;
+        // In a coupled run the particles go to particles.h5, linked from the
+        // coupler's run.h5 (DESIGN.md §6).
+        let path = Path::new(scene.out_dir.as_str()).join("particles.h5");
+        let out = H5Writer::create(&path).map_err(|e| e.to_string())?;
+        self.setup(&config, scene.wall_velocity, scene.dt_particle, out)?;
+        let n = self.solver().particles().len() as u64;
+        if n != scene.particle_count {
+            return Err(format!(
+                "the scene has {} particles but the arrangement placed {n}",
+                scene.particle_count
+            ));
+        }
+        Ok(())
+    }
+
+    fn output_count(&self) -> usize {
+        self.solver.as_ref().map_or(0, |s| s.particles().len())
+    }
+
+    fn output(&self, i: usize) -> ParticleKinematics {
+        let p = self.solver().particles();
+        ParticleKinematics {
+            id: p.id[i],
+            position: p.position[i],
+            velocity: p.velocity[i],
+            angular_velocity: p.angular_velocity[i],
+            radius: p.radius[i],
+            density: p.density[i],
+        }
+    }
+
+    fn advance(
+        &mut self,
+        command: &Command,
+        input: &[ParticleLoad],
+    ) -> Result<(Diagnostics, [f64; 6]), String> {
+        let solver = self.solver.as_mut().expect("hello comes first");
+        let ids = &solver.particles().id;
+        if input.len() != ids.len() {
+            return Err(format!(
+                "received {} loads for {} particles",
+                input.len(),
+                ids.len()
+            ));
+        }
+        for (i, load) in input.iter().enumerate() {
+            if load.id != ids[i] {
+                return Err(format!(
+                    "load {i} is for particle {}, expected {}",
+                    load.id, ids[i]
+                ));
+            }
+            self.force[i] = load.force;
+            self.torque[i] = load.torque;
+        }
+        solver.set_external_load(&self.force, &self.torque);
+        solver.reset_timers();
+        if !self.fixed {
+            solver.advance(command.substeps as usize);
+        }
+        let t = solver.timers();
+        let stages = [
+            t.neighbour.as_secs_f64(),
+            t.contacts.as_secs_f64(),
+            t.dlvo.as_secs_f64(),
+            t.drag.as_secs_f64(),
+            t.integration.as_secs_f64(),
+            0.0,
+        ];
+        let d = self.diagnostics();
+        self.series.time.push(command.time);
+        self.series.kinetic_energy.push(d.kinetic_energy_particles);
+        self.series.coordination.push(d.mean_coordination_number);
+        Ok((d, stages))
+    }
+
+    fn snapshot(&mut self, step: u64, time: f64) -> Result<(), String> {
+        let p = self.solver().particles();
+        let snap = ParticleSnapshot {
+            id: &p.id,
+            radius: &p.radius,
+            position: &p.position,
+            velocity: &p.velocity,
+            angular_velocity: &p.angular_velocity,
+            force_hydro: &self.force,
+            torque_hydro: &self.torque,
+        };
+        self.out
+            .as_ref()
+            .ok_or("no output file")?
+            .write_particles(step, time, &snap)
+            .map_err(|e| e.to_string())
+    }
+
+    fn finish(&mut self, _step: u64, _time: f64) -> Result<(), String> {
+        match self.out.take() {
+            Some(out) => out.close().map_err(|e| e.to_string()),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Joins run `run` and serves it until Stop (the body of `dem --connect`).
+pub fn connect_and_serve<S: Service>(
+    run: &RunId,
+    policy: WaitPolicy,
+    timeout: Duration,
+) -> Result<(), LinkError> {
+    let mut link = DemLink::<S>::connect(run, Role::Dem, policy, timeout)?;
+    serve(&mut link, &mut DemSide::new())
+}
+
+/// `dem run CONFIG --out DIR`: the particles alone, no hydrodynamic force,
+/// for the duration and snapshot cadence of the config; writes `DIR/run.h5`.
+pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<String, String> {
+    let plan = Plan::new(config).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let h5 = H5Writer::create(&out.join("run.h5")).map_err(|e| e.to_string())?;
+    h5.write_config(&config.to_toml())
+        .map_err(|e| e.to_string())?;
+    h5.write_provenance("dem").map_err(|e| e.to_string())?;
+    let mut side = DemSide::new();
+    side.setup(config, plan.wall_velocity, plan.dt_particle, h5)?;
+    let scene = plan.scene(
+        config,
+        0,
+        &config_path.display().to_string(),
+        &out.display().to_string(),
+    );
+    let zero: Vec<ParticleLoad> = (0..side.output_count())
+        .map(|i| ParticleLoad {
+            id: side.solver().particles().id[i],
+            ..ParticleLoad::default()
+        })
+        .collect();
+    let started = std::time::Instant::now();
+    for step in 1..=plan.macro_steps {
+        let command = Command {
+            kind: CommandKind::Advance as u32,
+            step,
+            time: step as f64 * plan.dt_fluid,
+            dt: plan.dt_particle,
+            substeps: plan.subcycles,
+            input_step: step,
+            scene,
+            path: Text::default(),
+            snapshot: 0,
+        };
+        side.advance(&command, &zero)?;
+        if plan.is_snapshot(step) {
+            side.snapshot(step, command.time)?;
+        }
+    }
+    let s = &side.series;
+    let nan = vec![f64::NAN; s.time.len()];
+    let h5 = side.out.take().ok_or("no output file")?;
+    h5.write_timeseries(&[
+        ("time", &s.time),
+        ("wall_shear_stress", &nan),
+        ("relative_viscosity", &nan),
+        ("kinetic_energy_fluid", &nan),
+        ("kinetic_energy_particles", &s.kinetic_energy),
+        ("mean_coordination_number", &s.coordination),
+    ])
+    .map_err(|e| e.to_string())?;
+    h5.close().map_err(|e| e.to_string())?;
+    let d = side.diagnostics();
+    Ok(format!(
+        "dem: {} particles, {} steps of {:e} s in {:.1} s; final kinetic energy {:.4e} J, mean coordination {:.3}, max overlap {:.3e} m",
+        side.output_count(),
+        plan.macro_steps * plan.subcycles,
+        plan.dt_particle,
+        started.elapsed().as_secs_f64(),
+        d.kinetic_energy_particles,
+        d.mean_coordination_number,
+        d.max_overlap
+    ))
+}

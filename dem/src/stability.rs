@@ -1,0 +1,141 @@
+//! Stability check of dt_p against the contact period 2 pi sqrt(m*/kn), the tangential spring, the DLVO stiffness and the drag relaxation times.
+//!
+//! Velocity Verlet on a linear oscillator of angular frequency w with damping ratio beta is
+//! stable for dt < (2/w)(sqrt(1 + beta^2) - beta) (central-difference bound; 2/w undamped);
+//! a relaxation of time tau (drag) is stable for dt < 2 tau. The solver refuses
+//! dt > dt_safety * (smallest bound).
+
+use crate::integrator::DemSolver;
+use std::f64::consts::PI;
+
+/// Time scales of the scene and the time-step bound they give.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StabilityReport {
+    /// Time step in use, s.
+    pub dt: f64,
+    /// Normal contact period 2 pi sqrt(m*/kn) of the lightest pair (m* = m_min/2), s.
+    pub contact_period: f64,
+    /// Duration of that contact (half the damped period), s.
+    pub contact_duration: f64,
+    /// Steps per contact duration at dt.
+    pub steps_per_contact: f64,
+    /// Tangential period 2 pi sqrt(m_t/kt) of the lightest pair (m_t = m_min/7), s (inf if kt = 0).
+    pub tangential_period: f64,
+    /// Largest DLVO stiffness |dF/dh| (at the clamp gap) of the smallest pair, N/m (0 if off).
+    pub dlvo_stiffness: f64,
+    /// Period 2 pi / w of the DLVO stiffness for the most sensitive particle, s (inf if off).
+    pub dlvo_period: f64,
+    /// Shortest Stokes-drag relaxation time, translation m/(6 pi mu a) or rotation
+    /// I/(8 pi mu a^3), s (None without the drag closure).
+    pub drag_relaxation_time: Option<f64>,
+    /// Velocity Verlet stability limit (smallest bound), s.
+    pub max_stable_dt: f64,
+    /// Largest accepted dt = dt_safety * max_stable_dt, s.
+    pub recommended_max_dt: f64,
+    /// Name of the limiting mechanism with its time scale.
+    pub limiting: String,
+}
+
+fn damped_bound(omega: f64, beta: f64) -> f64 {
+    if omega > 0.0 {
+        2.0 / omega * ((1.0 + beta * beta).sqrt() - beta)
+    } else {
+        f64::INFINITY
+    }
+}
+
+impl StabilityReport {
+    pub(crate) fn compute(s: &DemSolver) -> Self {
+        let p = &s.particles;
+        let n = p.len();
+        let dt = s.params.dt;
+        let mut m_min = f64::INFINITY;
+        let mut r_over_m = 0.0f64;
+        for i in 0..n {
+            m_min = m_min.min(p.mass(i));
+            r_over_m = r_over_m.max(p.radius[i] / p.mass(i));
+        }
+        if n == 0 {
+            m_min = f64::INFINITY;
+        }
+        // Lightest pair (two smallest masses bound it by m_min/2); one particle: wall, m* = m.
+        let m_star = if n >= 2 { 0.5 * m_min } else { m_min };
+        let law = &s.law;
+        let wn = (law.kn / m_star).sqrt();
+        let contact_period = 2.0 * PI / wn;
+        let contact_duration = PI / (wn * (1.0 - law.beta_n * law.beta_n).sqrt());
+        let m_t = if n >= 2 { m_min / 7.0 } else { m_min / 3.5 };
+        let wt = (law.kt / m_t).sqrt();
+        let tangential_period = if wt > 0.0 {
+            2.0 * PI / wt
+        } else {
+            f64::INFINITY
+        };
+        let mut bounds: Vec<(f64, String)> = vec![
+            (
+                damped_bound(wn, law.beta_n),
+                format!(
+                    "the normal contact spring (kn = {:e} N/m, m* = {m_star:e} kg, contact period \
+                     2 pi sqrt(m*/kn) = {contact_period:e} s)",
+                    law.kn
+                ),
+            ),
+            (
+                damped_bound(wt, law.beta_t),
+                format!(
+                    "the tangential contact spring (kt = {:e} N/m, period {tangential_period:e} s)",
+                    law.kt
+                ),
+            ),
+        ];
+        let (dlvo_stiffness, dlvo_period) = match &s.dlvo {
+            Some(d) if n > 0 => {
+                let c = d.stiffness_per_radius();
+                let r_min = p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+                let w = (c * r_over_m).sqrt();
+                let period = if w > 0.0 { 2.0 * PI / w } else { f64::INFINITY };
+                bounds.push((
+                    damped_bound(w, 0.0),
+                    format!(
+                        "the DLVO stiffness at the {:e} m clamp gap ({:e} N/m per m of reduced \
+                         radius, period {period:e} s)",
+                        d.min_gap, c
+                    ),
+                ));
+                (c * 0.5 * r_min, period)
+            }
+            _ => (0.0, f64::INFINITY),
+        };
+        let drag_relaxation_time = s.params.stokes_drag.as_ref().map(|d| {
+            let mut tau = f64::INFINITY;
+            for i in 0..n {
+                let a = p.radius[i];
+                let tt = p.mass(i) / (6.0 * PI * d.viscosity * a);
+                let tr = p.inertia(i) / (8.0 * PI * d.viscosity * a * a * a);
+                tau = tau.min(tt).min(tr);
+            }
+            bounds.push((
+                2.0 * tau,
+                format!("the Stokes-drag relaxation time ({tau:e} s; explicit limit 2 tau)"),
+            ));
+            tau
+        });
+        let (max_stable_dt, limiting) = bounds
+            .into_iter()
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .expect("at least the contact bound");
+        Self {
+            dt,
+            contact_period,
+            contact_duration,
+            steps_per_contact: contact_duration / dt,
+            tangential_period,
+            dlvo_stiffness,
+            dlvo_period,
+            drag_relaxation_time,
+            max_stable_dt,
+            recommended_max_dt: s.params.dt_safety * max_stable_dt,
+            limiting,
+        }
+    }
+}

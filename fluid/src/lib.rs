@@ -1,0 +1,41 @@
+//! Staggered-grid DNS of the incompressible Navier-Stokes equations (paper section 3,
+//! eqs. 3-5) for the fluid half of the slurry co-simulation.
+//!
+//! - Uniform MAC grid ([`Grid`]), second-order central differences, constant density and
+//!   viscosity; periodic in x and z, walls (plane Couette, each with its own x-velocity) or
+//!   periodic in y; optional uniform body force.
+//! - Time: Adams-Bashforth 2 for advection; viscous term Crank-Nicolson (default) or AB2;
+//!   SMAC projection ([`FluidSolver::step`]).
+//! - Direct solvers ([`spectral`]): FFTs in the periodic directions, tridiagonal in y with
+//!   walls, for the pressure Poisson and the Crank-Nicolson Helmholtz problems.
+//!
+//! Stage order of a step (one file each): `predict` (advection, viscous), an optional
+//! [`ForcingStage`], `poisson`, `correct`, `boundary`; then diagnostics.
+// Stencil code indexes several arrays with the same grid indices; iterator rewrites would
+// obscure the formulas.
+#![allow(clippy::needless_range_loop)]
+
+mod boundary;
+mod correct;
+mod diagnostics;
+mod error;
+mod forcing;
+mod grid;
+mod kernel;
+pub mod operators;
+mod params;
+mod poisson;
+mod predict;
+pub mod process;
+mod solver;
+pub mod spectral;
+mod step;
+mod timers;
+
+pub use diagnostics::{MAX_CFL, MAX_DIFFUSION_NUMBER_AB2, StabilityLimits, StepDiagnostics};
+pub use error::FluidError;
+pub use forcing::{ForcingStage, VelocityMut};
+pub use grid::{Component, Grid};
+pub use params::{FluidParams, ViscousScheme, YBoundary};
+pub use solver::FluidSolver;
+pub use timers::StageTimers;

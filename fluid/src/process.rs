@@ -1,0 +1,279 @@
+//! The fluid solver as one role of a coupled run (`fluid --connect RUN_ID`)
+//! and alone (`fluid run CONFIG --out DIR`), both on the same code path
+//! ([`FluidSide`] driven by the coupler or by [`run_alone`]).
+//!
+//! The particle–fluid coupling (Kajishima IBM) is issue 4: until it lands the
+//! fluid does not see the particles and returns zero loads, and says so.
+
+use std::path::Path;
+use std::time::Duration;
+
+use coupler::config::{Config, Viscous, YBoundary as CfgY};
+use coupler::link::{FluidLink, Role};
+use coupler::output::{Field, H5Writer};
+use coupler::plan::Plan;
+use coupler::protocol::{Command, Diagnostics, ParticleKinematics, ParticleLoad, Scene};
+use coupler::serve::{SolverSide, serve};
+use coupler::wait::WaitPolicy;
+use coupler::{LinkError, RunId};
+use iceoryx2::prelude::Service;
+
+use crate::{Component, FluidParams, FluidSolver, ViscousScheme, YBoundary};
+
+/// Builds the fluid solver of a config, started from the steady Couette
+/// profile between the walls (zero velocity when periodic).
+pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, String> {
+    let f = &config.fluid;
+    let params = FluidParams {
+        size: config.domain.size,
+        cells: config.domain.cells,
+        y_boundary: match config.domain.y_boundary {
+            CfgY::Walls => YBoundary::Walls,
+            CfgY::Periodic => YBoundary::Periodic,
+        },
+        wall_velocity,
+        density: f.density,
+        viscosity: f.viscosity,
+        body_force: f.body_force,
+        viscous: match f.viscous {
+            Viscous::CrankNicolson => ViscousScheme::CrankNicolson,
+            Viscous::AdamsBashforth2 => ViscousScheme::AdamsBashforth2,
+        },
+    };
+    let mut solver = FluidSolver::new(&params).map_err(|e| e.to_string())?;
+    if params.y_boundary == YBoundary::Walls {
+        solver.set_linear_shear_profile();
+    }
+    Ok(solver)
+}
+
+/// The fluid solver's side of the protocol.
+pub struct FluidSide {
+    solver: Option<FluidSolver>,
+    ids: Vec<u64>,
+    fields: bool,
+    out: Option<H5Writer>,
+    series: Series,
+}
+
+#[derive(Default)]
+struct Series {
+    time: Vec<f64>,
+    tau: Vec<f64>,
+    eta_r: Vec<f64>,
+    energy: Vec<f64>,
+}
+
+impl Default for FluidSide {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl FluidSide {
+    /// A side not set up yet: the handshake (or [`run_alone`]) does that.
+    pub fn new() -> Self {
+        Self {
+            solver: None,
+            ids: Vec::new(),
+            fields: true,
+            out: None,
+            series: Series::default(),
+        }
+    }
+
+    fn solver(&self) -> &FluidSolver {
+        self.solver.as_ref().expect("hello comes first")
+    }
+
+    fn setup(
+        &mut self,
+        config: &Config,
+        wall_velocity: [f64; 2],
+        particles: usize,
+        out: Option<H5Writer>,
+    ) -> Result<(), String> {
+        self.solver = Some(build(config, wall_velocity)?);
+        self.ids = (0..particles as u64).collect();
+        self.fields = config.output.fields;
+        self.out = out;
+        Ok(())
+    }
+
+    /// One fluid step of `dt`; returns the diagnostics for the protocol.
+    fn step(&mut self, dt: f64, time: f64) -> Result<(Diagnostics, [f64; 6]), String> {
+        let solver = self.solver.as_mut().expect("hello comes first");
+        solver.reset_timers();
+        let d = solver.step(dt).map_err(|e| e.to_string())?;
+        let t = solver.timers();
+        let stages = [
+            t.advection.as_secs_f64(),
+            t.viscous.as_secs_f64(),
+            t.forcing.as_secs_f64(),
+            t.poisson.as_secs_f64(),
+            t.correct.as_secs_f64(),
+            t.diagnostics.as_secs_f64(),
+        ];
+        let tau = 0.5 * (d.wall_shear_stress[0] + d.wall_shear_stress[1]);
+        let rate = solver.params().mean_shear_rate();
+        self.series.time.push(time);
+        self.series.tau.push(tau);
+        self.series.eta_r.push(if rate > 0.0 {
+            tau / (rate * solver.params().viscosity)
+        } else {
+            f64::NAN
+        });
+        self.series.energy.push(d.kinetic_energy);
+        Ok((
+            Diagnostics {
+                wall_shear_stress: d.wall_shear_stress,
+                kinetic_energy_fluid: d.kinetic_energy,
+                max_divergence: d.max_divergence,
+                cfl: d.cfl,
+                ..Diagnostics::default()
+            },
+            stages,
+        ))
+    }
+}
+
+impl SolverSide for FluidSide {
+    type In = ParticleKinematics;
+    type Out = ParticleLoad;
+
+    fn hello(&mut self, scene: &Scene) -> Result<(), String> {
+        let config =
+            Config::load(Path::new(scene.config_path.as_str()), &[]).map_err(|e| e.to_string())?;
+        // In a coupled run the fields go to fields.h5, linked from the
+        // coupler's run.h5 (DESIGN.md §6).
+        let out = if config.output.fields {
+            let path = Path::new(scene.out_dir.as_str()).join("fields.h5");
+            Some(H5Writer::create(&path).map_err(|e| e.to_string())?)
+        } else {
+            None
+        };
+        self.setup(
+            &config,
+            scene.wall_velocity,
+            scene.particle_count as usize,
+            out,
+        )?;
+        let s = self.solver().params();
+        if s.size != scene.domain || s.cells.map(|c| c as u64) != scene.cells {
+            return Err("the scene's domain differs from the config's".into());
+        }
+        Ok(())
+    }
+
+    fn output_count(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Zero load: the immersed boundary coupling is issue 4.
+    fn output(&self, i: usize) -> ParticleLoad {
+        ParticleLoad {
+            id: self.ids[i],
+            ..ParticleLoad::default()
+        }
+    }
+
+    fn advance(
+        &mut self,
+        command: &Command,
+        input: &[ParticleKinematics],
+    ) -> Result<(Diagnostics, [f64; 6]), String> {
+        if input.len() != self.ids.len() {
+            return Err(format!(
+                "received {} particles, the scene has {}",
+                input.len(),
+                self.ids.len()
+            ));
+        }
+        for (id, k) in self.ids.iter_mut().zip(input) {
+            *id = k.id;
+        }
+        self.step(command.dt, command.time)
+    }
+
+    fn snapshot(&mut self, step: u64, time: f64) -> Result<(), String> {
+        let (Some(out), true) = (self.out.as_ref(), self.fields) else {
+            return Ok(());
+        };
+        let s = self.solver.as_ref().expect("hello comes first");
+        let g = s.grid();
+        let fields = [
+            (Component::U, "u", s.u()),
+            (Component::V, "v", s.v()),
+            (Component::W, "w", s.w()),
+            (Component::P, "p", s.p()),
+        ]
+        .map(|(c, name, data)| Field {
+            name,
+            data,
+            shape: g.cells,
+            origin: g.origin(c),
+            spacing: g.spacing,
+        });
+        out.write_fields(step, time, &fields)
+            .map_err(|e| e.to_string())
+    }
+
+    fn finish(&mut self, _step: u64, _time: f64) -> Result<(), String> {
+        match self.out.take() {
+            Some(out) => out.close().map_err(|e| e.to_string()),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Joins run `run` and serves it until Stop (the body of `fluid --connect`).
+pub fn connect_and_serve<S: Service>(
+    run: &RunId,
+    policy: WaitPolicy,
+    timeout: Duration,
+) -> Result<(), LinkError> {
+    let mut link = FluidLink::<S>::connect(run, Role::Fluid, policy, timeout)?;
+    serve(&mut link, &mut FluidSide::new())
+}
+
+/// `fluid run CONFIG --out DIR`: the fluid alone (particles absent) for the
+/// duration and snapshot cadence of the config; writes `DIR/run.h5`.
+pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<String, String> {
+    let plan = Plan::new(config).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let h5 = H5Writer::create(&out.join("run.h5")).map_err(|e| e.to_string())?;
+    h5.write_config(&config.to_toml())
+        .map_err(|e| e.to_string())?;
+    h5.write_provenance("fluid").map_err(|e| e.to_string())?;
+    let mut side = FluidSide::new();
+    side.setup(config, plan.wall_velocity, 0, Some(h5))?;
+    let started = std::time::Instant::now();
+    for step in 1..=plan.macro_steps {
+        let time = step as f64 * plan.dt_fluid;
+        side.step(plan.dt_fluid, time)?;
+        if plan.is_snapshot(step) {
+            side.snapshot(step, time)?;
+        }
+    }
+    let s = &side.series;
+    let nan = vec![f64::NAN; s.time.len()];
+    let h5 = side.out.take().ok_or("no output file")?;
+    h5.write_timeseries(&[
+        ("time", &s.time),
+        ("wall_shear_stress", &s.tau),
+        ("relative_viscosity", &s.eta_r),
+        ("kinetic_energy_fluid", &s.energy),
+        ("kinetic_energy_particles", &nan),
+        ("mean_coordination_number", &nan),
+    ])
+    .map_err(|e| e.to_string())?;
+    h5.close().map_err(|e| e.to_string())?;
+    let last = s.eta_r.last().copied().unwrap_or(f64::NAN);
+    Ok(format!(
+        "fluid: {} steps of {:e} s in {:.1} s; final wall shear stress {:.6e} Pa, relative viscosity {last:.6}",
+        plan.macro_steps,
+        plan.dt_fluid,
+        started.elapsed().as_secs_f64(),
+        s.tau.last().copied().unwrap_or(f64::NAN)
+    ))
+}

@@ -1,0 +1,566 @@
+//! Direct solver of `(sigma + beta * Laplacian) phi = rhs` on the staggered grid: FFTs in the
+//! periodic directions, a tridiagonal (Thomas) solve per Fourier mode in y with walls.
+//!
+//! The discrete operator is the second-order 7-point Laplacian of the staggered grid, so it is
+//! diagonalised exactly by discrete Fourier modes in every periodic direction with the
+//! modified wavenumbers `lambda(k) = (2 - 2 cos(2 pi k / n)) / h^2` (Schumann & Sweet 1988;
+//! CaNS, Costa 2018, sec. 2.2). In y with walls each mode is tridiagonal; the rows next to the
+//! walls depend on where the unknown lives ([`YKind`]).
+//!
+//! Transforms: the real fields are transformed with rustfft's *complex* FFT (real data in the
+//! real part). The u and w Helmholtz problems share one operator, so they are solved together
+//! as `u + i w` ([`SpectralSolver::solve_pair`]): the operator is real and even in the
+//! wavenumber, hence maps the real and imaginary parts independently and no transform work is
+//! wasted there. Pressure and v go alone with a zero imaginary part (twice the flops of a
+//! real-to-complex transform, accepted for simplicity; at 40^3 the transforms are
+//! a small share of a step, see the benchmark). Plans, modified wavenumbers, the per-mode
+//! Thomas factors and all buffers are made once; a solve does not allocate.
+//!
+//! Data path (`i`, `j`, `k` = x, y, z indices):
+//! field `[k][j][i]` -> FFT x (rows contiguous) -> transpose to `[i][j][k]` -> FFT z ->
+//! tridiagonal solve (or FFT) in y -> inverse FFT z -> transpose back -> inverse FFT x.
+//! Every stage is parallel over planes (`k` planes before the transpose, `i` planes after).
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use rustfft::num_complex::Complex64;
+use rustfft::{Fft, FftPlanner};
+
+use crate::grid::Grid;
+
+/// Where the unknown lives in y, which fixes the wall rows of the y-operator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum YKind {
+    /// Periodic in y: diagonal in Fourier space (`lambda_y` as in x and z).
+    Periodic,
+    /// Cell-centred with homogeneous Neumann walls (pressure, `d phi / dy = 0`):
+    /// ghost `phi(-1) = phi(0)`, so the wall rows have `-1/dy^2` on the diagonal.
+    CentreNeumann,
+    /// Cell-centred with homogeneous Dirichlet walls imposed by the image ghost
+    /// `phi(-1) = -phi(0)` (u and w increments): wall rows have `-3/dy^2` on the diagonal.
+    CentreDirichlet,
+    /// On y-faces with the wall on face 0 (v increments): `phi(0) = 0` and `phi(ny) = 0`.
+    FaceDirichlet,
+}
+
+/// Precomputed per-mode data for one operator `sigma + beta * Laplacian` and [`YKind`].
+#[derive(Debug, Clone)]
+pub struct YOperator {
+    kind: YKind,
+    sigma: f64,
+    beta: f64,
+    /// Sub-diagonal of row `j` (walls), or unused.
+    sub: Vec<f64>,
+    /// Thomas `c'_j` per mode, layout `[i][j][k]` (walls), or empty.
+    cprime: Vec<f64>,
+    /// Thomas `1 / den_j` per mode (walls) or `1 / eigenvalue` per mode (periodic),
+    /// layout `[i][j][k]`; 0 where the equation is replaced by `phi = 0`.
+    inv: Vec<f64>,
+}
+
+impl YOperator {
+    /// The `sigma` the factors were made for.
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+    /// The `beta` the factors were made for, m^2.
+    pub fn beta(&self) -> f64 {
+        self.beta
+    }
+    /// The kind of unknown.
+    pub fn kind(&self) -> YKind {
+        self.kind
+    }
+}
+
+/// Shared FFT machinery and work buffers for all the direct solves on one grid.
+pub struct SpectralSolver {
+    n: [usize; 3],
+    inv_h2: [f64; 3],
+    fft_x: [Arc<dyn Fft<f64>>; 2],
+    fft_z: [Arc<dyn Fft<f64>>; 2],
+    fft_y: [Arc<dyn Fft<f64>>; 2],
+    lam_x: Vec<f64>,
+    lam_y: Vec<f64>,
+    lam_z: Vec<f64>,
+    /// Layout `[k][j][i]`.
+    buf_a: Vec<Complex64>,
+    /// Layout `[i][j][k]`.
+    buf_b: Vec<Complex64>,
+    scratch_a: Vec<Complex64>,
+    scratch_a_len: usize,
+    scratch_b: Vec<Complex64>,
+    scratch_b_len: usize,
+}
+
+impl std::fmt::Debug for SpectralSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SpectralSolver")
+            .field("n", &self.n)
+            .finish()
+    }
+}
+
+/// Modified wavenumbers `(2 - 2 cos(2 pi m / n)) / h^2`, 1/m^2, of the 3-point second
+/// difference, for `m = 0..n`.
+pub fn modified_wavenumbers(n: usize, h: f64) -> Vec<f64> {
+    (0..n)
+        .map(|m| (2.0 - 2.0 * (2.0 * PI * m as f64 / n as f64).cos()) / (h * h))
+        .collect()
+}
+
+impl SpectralSolver {
+    /// Plans and buffers for `grid` (allocates; call once).
+    pub fn new(grid: &Grid) -> Self {
+        let n = grid.cells;
+        let [dx, dy, dz] = grid.spacing;
+        let mut planner = FftPlanner::<f64>::new();
+        let fft_x = [
+            planner.plan_fft_forward(n[0]),
+            planner.plan_fft_inverse(n[0]),
+        ];
+        let fft_y = [
+            planner.plan_fft_forward(n[1]),
+            planner.plan_fft_inverse(n[1]),
+        ];
+        let fft_z = [
+            planner.plan_fft_forward(n[2]),
+            planner.plan_fft_inverse(n[2]),
+        ];
+        let scr = |f: &[Arc<dyn Fft<f64>>; 2]| {
+            f[0].get_inplace_scratch_len()
+                .max(f[1].get_inplace_scratch_len())
+        };
+        let scratch_a_len = scr(&fft_x).max(1);
+        // The i-plane stage needs the z scratch, or a y line plus the y scratch.
+        let scratch_b_len = scr(&fft_z).max(n[1] + scr(&fft_y)).max(1);
+        let len = grid.len();
+        Self {
+            n,
+            inv_h2: [1.0 / (dx * dx), 1.0 / (dy * dy), 1.0 / (dz * dz)],
+            lam_x: modified_wavenumbers(n[0], dx),
+            lam_y: modified_wavenumbers(n[1], dy),
+            lam_z: modified_wavenumbers(n[2], dz),
+            fft_x,
+            fft_y,
+            fft_z,
+            buf_a: vec![Complex64::default(); len],
+            buf_b: vec![Complex64::default(); len],
+            scratch_a: vec![Complex64::default(); scratch_a_len * n[2]],
+            scratch_a_len,
+            scratch_b: vec![Complex64::default(); scratch_b_len * n[0]],
+            scratch_b_len,
+        }
+    }
+
+    /// Factors of `sigma + beta * Laplacian` for unknowns of `kind` (allocates; setup only).
+    pub fn operator(&self, kind: YKind, sigma: f64, beta: f64) -> YOperator {
+        let len = self.n[0] * self.n[1] * self.n[2];
+        let mut op = YOperator {
+            kind,
+            sigma: f64::NAN,
+            beta: f64::NAN,
+            sub: vec![0.0; self.n[1]],
+            cprime: if kind == YKind::Periodic {
+                Vec::new()
+            } else {
+                vec![0.0; len]
+            },
+            inv: vec![0.0; len],
+        };
+        self.refactor(&mut op, sigma, beta);
+        op
+    }
+
+    /// Recomputes the factors of `op` for new `sigma`, `beta` (no allocation; e.g. when the
+    /// Crank-Nicolson coefficient `nu dt / 2` changes with dt). No-op if unchanged.
+    pub fn refactor(&self, op: &mut YOperator, sigma: f64, beta: f64) {
+        if op.sigma == sigma && op.beta == beta {
+            return;
+        }
+        op.sigma = sigma;
+        op.beta = beta;
+        let [nx, ny, nz] = self.n;
+        let c = beta * self.inv_h2[1];
+        if op.kind == YKind::Periodic {
+            for i in 0..nx {
+                for j in 0..ny {
+                    for k in 0..nz {
+                        let eig = sigma - beta * (self.lam_x[i] + self.lam_y[j] + self.lam_z[k]);
+                        // The singular mean mode of the Poisson problem is set to 0.
+                        op.inv[(i * ny + j) * nz + k] = if eig == 0.0 { 0.0 } else { 1.0 / eig };
+                    }
+                }
+            }
+            return;
+        }
+        // Tridiagonal in y: sub_j phi_{j-1} + diag_j phi_j + sup_j phi_{j+1}.
+        let wall_diag = match op.kind {
+            YKind::CentreNeumann => -c,
+            YKind::CentreDirichlet => -3.0 * c,
+            YKind::FaceDirichlet | YKind::Periodic => -2.0 * c,
+        };
+        for j in 0..ny {
+            op.sub[j] = if j == 0 { 0.0 } else { c };
+        }
+        for i in 0..nx {
+            for k in 0..nz {
+                let diag0 = sigma - beta * (self.lam_x[i] + self.lam_z[k]);
+                // Mean mode of the Neumann Poisson problem is singular: replace row 0 by
+                // phi_0 = 0 (fixes the gauge; the dropped row holds by compatibility).
+                // FaceDirichlet: row 0 is the wall face, phi_0 = 0 for every mode.
+                let pin_row0 = op.kind == YKind::FaceDirichlet
+                    || (op.kind == YKind::CentreNeumann && diag0 == 0.0);
+                let mut cprev = 0.0;
+                for j in 0..ny {
+                    let id = (i * ny + j) * nz + k;
+                    if j == 0 && pin_row0 {
+                        op.inv[id] = 0.0;
+                        op.cprime[id] = 0.0;
+                        cprev = 0.0;
+                        continue;
+                    }
+                    let ydiag = if (j == 0 || j == ny - 1) && op.kind != YKind::FaceDirichlet {
+                        wall_diag
+                    } else {
+                        -2.0 * c
+                    };
+                    let sup = if j + 1 < ny { c } else { 0.0 };
+                    let den = diag0 + ydiag - op.sub[j] * cprev;
+                    op.inv[id] = 1.0 / den;
+                    cprev = sup / den;
+                    op.cprime[id] = cprev;
+                }
+            }
+        }
+    }
+
+    /// Solves `op` in place for one real field (layout of [`Grid::index`]).
+    pub fn solve(&mut self, op: &YOperator, field: &mut [f64]) {
+        self.load(field, None);
+        self.transform_solve(op);
+        self.store(field, None, op.kind == YKind::Periodic);
+    }
+
+    /// Solves `op` in place for two real fields at once (packed as `a + i b`).
+    pub fn solve_pair(&mut self, op: &YOperator, a: &mut [f64], b: &mut [f64]) {
+        self.load(a, Some(b));
+        self.transform_solve(op);
+        self.store(a, Some(b), op.kind == YKind::Periodic);
+    }
+
+    fn load(&mut self, re: &[f64], im: Option<&[f64]>) {
+        let plane = self.n[0] * self.n[1];
+        self.buf_a
+            .par_chunks_mut(plane)
+            .enumerate()
+            .for_each(|(k, dst)| {
+                let r = &re[k * plane..(k + 1) * plane];
+                match im {
+                    Some(im) => {
+                        let m = &im[k * plane..(k + 1) * plane];
+                        for q in 0..plane {
+                            dst[q] = Complex64::new(r[q], m[q]);
+                        }
+                    }
+                    None => {
+                        for q in 0..plane {
+                            dst[q] = Complex64::new(r[q], 0.0);
+                        }
+                    }
+                }
+            });
+    }
+
+    fn store(&mut self, re: &mut [f64], im: Option<&mut [f64]>, periodic_y: bool) {
+        let [nx, ny, nz] = self.n;
+        let plane = nx * ny;
+        // rustfft's transforms are unnormalised: divide by the number of transformed points.
+        let points = if periodic_y { nx * ny * nz } else { nx * nz };
+        let scale = 1.0 / points as f64;
+        let src = &self.buf_a;
+        match im {
+            Some(im) => re
+                .par_chunks_mut(plane)
+                .zip(im.par_chunks_mut(plane))
+                .enumerate()
+                .for_each(|(k, (r, m))| {
+                    let s = &src[k * plane..(k + 1) * plane];
+                    for q in 0..plane {
+                        r[q] = s[q].re * scale;
+                        m[q] = s[q].im * scale;
+                    }
+                }),
+            None => re.par_chunks_mut(plane).enumerate().for_each(|(k, r)| {
+                let s = &src[k * plane..(k + 1) * plane];
+                for q in 0..plane {
+                    r[q] = s[q].re * scale;
+                }
+            }),
+        }
+    }
+
+    /// FFT x, transpose, FFT z, solve in y, and back; data in and out of `buf_a`.
+    fn transform_solve(&mut self, op: &YOperator) {
+        let [nx, ny, nz] = self.n;
+        let plane_a = nx * ny;
+        let plane_b = ny * nz;
+        // Forward FFT in x: each k-plane holds ny contiguous rows of length nx.
+        {
+            let f = &self.fft_x[0];
+            self.buf_a
+                .par_chunks_mut(plane_a)
+                .zip(self.scratch_a.par_chunks_mut(self.scratch_a_len))
+                .for_each(|(p, s)| f.process_with_scratch(p, s));
+        }
+        transpose_a_to_b(&self.buf_a, &mut self.buf_b, self.n);
+        let sb = self.scratch_b_len;
+        let (fz, iz) = (&self.fft_z[0], &self.fft_z[1]);
+        let (fy, iy) = (&self.fft_y[0], &self.fft_y[1]);
+        self.buf_b
+            .par_chunks_mut(plane_b)
+            .zip(self.scratch_b.par_chunks_mut(sb))
+            .enumerate()
+            .for_each(|(i, (p, s))| {
+                // Forward FFT in z: ny contiguous rows of length nz.
+                fz.process_with_scratch(p, s);
+                let base = i * plane_b;
+                let inv = &op.inv[base..base + plane_b];
+                if op.kind == YKind::Periodic {
+                    let (line, s) = s.split_at_mut(ny);
+                    for k in 0..nz {
+                        for j in 0..ny {
+                            line[j] = p[j * nz + k];
+                        }
+                        fy.process_with_scratch(line, s);
+                        for j in 0..ny {
+                            line[j] *= inv[j * nz + k];
+                        }
+                        iy.process_with_scratch(line, s);
+                        for j in 0..ny {
+                            p[j * nz + k] = line[j];
+                        }
+                    }
+                } else {
+                    thomas_plane(p, &op.sub, &op.cprime[base..base + plane_b], inv, ny, nz);
+                }
+                iz.process_with_scratch(p, s);
+            });
+        transpose_b_to_a(&self.buf_b, &mut self.buf_a, self.n);
+        {
+            let f = &self.fft_x[1];
+            self.buf_a
+                .par_chunks_mut(plane_a)
+                .zip(self.scratch_a.par_chunks_mut(self.scratch_a_len))
+                .for_each(|(p, s)| f.process_with_scratch(p, s));
+        }
+    }
+}
+
+/// Thomas algorithm for one `i`-plane (`[j][k]`, all `nz` modes at once, vectorised over k)
+/// with the precomputed factors: forward `d'_j = (r_j - sub_j d'_{j-1}) / den_j`, backward
+/// `x_j = d'_j - c'_j x_{j+1}`.
+fn thomas_plane(
+    p: &mut [Complex64],
+    sub: &[f64],
+    cprime: &[f64],
+    inv: &[f64],
+    ny: usize,
+    nz: usize,
+) {
+    for k in 0..nz {
+        p[k] *= inv[k];
+    }
+    for j in 1..ny {
+        let (lo, hi) = p.split_at_mut(j * nz);
+        let prev = &lo[(j - 1) * nz..];
+        let cur = &mut hi[..nz];
+        let inv_j = &inv[j * nz..(j + 1) * nz];
+        for k in 0..nz {
+            cur[k] = (cur[k] - prev[k] * sub[j]) * inv_j[k];
+        }
+    }
+    for j in (0..ny - 1).rev() {
+        let (lo, hi) = p.split_at_mut((j + 1) * nz);
+        let cur = &mut lo[j * nz..];
+        let next = &hi[..nz];
+        let c_j = &cprime[j * nz..(j + 1) * nz];
+        for k in 0..nz {
+            cur[k] -= next[k] * c_j[k];
+        }
+    }
+}
+
+/// `b[(i ny + j) nz + k] = a[(k ny + j) nx + i]`, parallel over i-planes of `b`.
+fn transpose_a_to_b(a: &[Complex64], b: &mut [Complex64], n: [usize; 3]) {
+    let [nx, ny, nz] = n;
+    b.par_chunks_mut(ny * nz).enumerate().for_each(|(i, p)| {
+        for j in 0..ny {
+            for k in 0..nz {
+                p[j * nz + k] = a[(k * ny + j) * nx + i];
+            }
+        }
+    });
+}
+
+/// Inverse of [`transpose_a_to_b`], parallel over k-planes of `a`.
+fn transpose_b_to_a(b: &[Complex64], a: &mut [Complex64], n: [usize; 3]) {
+    let [nx, ny, nz] = n;
+    a.par_chunks_mut(nx * ny).enumerate().for_each(|(k, p)| {
+        for j in 0..ny {
+            for i in 0..nx {
+                p[j * nx + i] = b[(i * ny + j) * nz + k];
+            }
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic pseudo-random numbers in [-1, 1) (64-bit LCG, Knuth MMIX constants).
+    pub(crate) fn noise(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+            })
+            .collect()
+    }
+
+    /// Slow, obviously-right `(sigma + beta L) phi` with explicit ghost values per kind.
+    fn reference_apply(g: &Grid, kind: YKind, sigma: f64, beta: f64, phi: &[f64]) -> Vec<f64> {
+        let [nx, ny, nz] = g.cells.map(|c| c as i64);
+        let [dx, dy, dz] = g.spacing;
+        let get = |i: i64, j: i64, k: i64| -> f64 {
+            let i = i.rem_euclid(nx) as usize;
+            let k = k.rem_euclid(nz) as usize;
+            let at = |j: i64| phi[g.index(i, j as usize, k)];
+            match kind {
+                YKind::Periodic => at(j.rem_euclid(ny)),
+                YKind::CentreNeumann if j < 0 => at(0),
+                YKind::CentreNeumann if j >= ny => at(ny - 1),
+                YKind::CentreDirichlet if j < 0 => -at(0),
+                YKind::CentreDirichlet if j >= ny => -at(ny - 1),
+                YKind::FaceDirichlet if j <= 0 || j >= ny => 0.0,
+                _ => at(j),
+            }
+        };
+        let mut out = vec![0.0; g.len()];
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let id = g.index(i as usize, j as usize, k as usize);
+                    if kind == YKind::FaceDirichlet && j == 0 {
+                        out[id] = phi[id];
+                        continue;
+                    }
+                    let c = get(i, j, k);
+                    let lap = (get(i + 1, j, k) - 2.0 * c + get(i - 1, j, k)) / (dx * dx)
+                        + (get(i, j + 1, k) - 2.0 * c + get(i, j - 1, k)) / (dy * dy)
+                        + (get(i, j, k + 1) - 2.0 * c + get(i, j, k - 1)) / (dz * dz);
+                    out[id] = sigma * c + beta * lap;
+                }
+            }
+        }
+        out
+    }
+
+    fn max_abs(a: &[f64]) -> f64 {
+        a.iter().fold(0.0, |m, x| m.max(x.abs()))
+    }
+
+    /// Solves `(sigma + beta L) phi = reference(phi_exact)` and returns the max error of phi
+    /// relative to max|phi| (after removing the mean where the problem fixes phi only up to a
+    /// constant).
+    fn roundtrip(cells: [usize; 3], kind: YKind, sigma: f64, beta: f64, pair: bool) -> f64 {
+        let g = Grid::new([1.3e-6, 0.7e-6, 2.1e-6], cells);
+        let mut sol = SpectralSolver::new(&g);
+        let op = sol.operator(kind, sigma, beta);
+        let mut exact = noise(g.len(), 7);
+        let mut exact2 = noise(g.len(), 11);
+        if kind == YKind::FaceDirichlet {
+            for k in 0..cells[2] {
+                for i in 0..cells[0] {
+                    exact[g.index(i, 0, k)] = 0.0;
+                    exact2[g.index(i, 0, k)] = 0.0;
+                }
+            }
+        }
+        let singular = sigma == 0.0 && matches!(kind, YKind::CentreNeumann | YKind::Periodic);
+        let mut rhs = reference_apply(&g, kind, sigma, beta, &exact);
+        let mut rhs2 = reference_apply(&g, kind, sigma, beta, &exact2);
+        if pair {
+            sol.solve_pair(&op, &mut rhs, &mut rhs2);
+        } else {
+            sol.solve(&op, &mut rhs);
+        }
+        let err = |got: &mut [f64], want: &mut [f64]| {
+            if singular {
+                for f in [&mut *got, &mut *want] {
+                    let m = f.iter().sum::<f64>() / f.len() as f64;
+                    f.iter_mut().for_each(|x| *x -= m);
+                }
+            }
+            let d: Vec<f64> = got.iter().zip(want.iter()).map(|(a, b)| a - b).collect();
+            max_abs(&d) / max_abs(want)
+        };
+        let e1 = err(&mut rhs, &mut exact);
+        if pair {
+            e1.max(err(&mut rhs2, &mut exact2))
+        } else {
+            e1
+        }
+    }
+
+    // Tolerance 1e-12: the solve is exact up to round-off; the condition number of the
+    // discrete Laplacian at these sizes is ~(n/pi)^2 ~ 1e2-1e3, times ~1e-16 per operation and
+    // the FFT's log n growth gives errors ~1e-15 (measured: <= 2e-15); 1e-12 leaves margin but fails any wrong
+    // stencil row, wavenumber or normalisation by many orders of magnitude.
+    const TOL: f64 = 1e-12;
+
+    #[test]
+    fn poisson_and_helmholtz_match_reference_operator_all_kinds() {
+        let alpha = 0.3 * (0.1e-6f64).powi(2); // m^2, a Helmholtz coefficient ~ nu dt / 2
+        for kind in [
+            YKind::Periodic,
+            YKind::CentreNeumann,
+            YKind::CentreDirichlet,
+            YKind::FaceDirichlet,
+        ] {
+            let mut worst = 0.0f64;
+            for cells in [[8, 6, 5], [12, 9, 1], [1, 7, 4]] {
+                for (sigma, beta) in [(0.0, 1.0), (1.0, -alpha)] {
+                    for pair in [false, true] {
+                        let e = roundtrip(cells, kind, sigma, beta, pair);
+                        worst = worst.max(e);
+                        assert!(
+                            e < TOL,
+                            "{kind:?} {cells:?} sigma={sigma} beta={beta} pair={pair}: rel err {e:e}"
+                        );
+                    }
+                }
+            }
+            println!("{kind:?}: worst relative error {worst:.2e}");
+        }
+    }
+
+    #[test]
+    fn refactor_changes_coefficients_without_reallocating() {
+        let g = Grid::new([1.0, 1.0, 1.0], [6, 5, 4]);
+        let sol = SpectralSolver::new(&g);
+        let mut op = sol.operator(YKind::CentreDirichlet, 1.0, -0.01);
+        let ptr = op.inv.as_ptr();
+        sol.refactor(&mut op, 1.0, -0.02);
+        assert_eq!(ptr, op.inv.as_ptr());
+        let fresh = sol.operator(YKind::CentreDirichlet, 1.0, -0.02);
+        assert_eq!(op.inv, fresh.inv);
+        assert_eq!(op.cprime, fresh.cprime);
+    }
+}
