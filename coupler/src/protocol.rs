@@ -317,6 +317,22 @@ mod tests {
         assert_eq!(std::mem::offset_of!(ParticleKinematics, radius), 80);
         assert_eq!(std::mem::offset_of!(ParticleLoad, torque), 32);
         assert_eq!(std::mem::align_of::<Scene>(), 8);
+        // The offsets docs/protocol.md gives to third-party solvers.
+        use std::mem::{offset_of, size_of};
+        assert_eq!(size_of::<Scene>(), 1192);
+        assert_eq!(offset_of!(Scene, particle_count), 152);
+        assert_eq!(offset_of!(Scene, config_path), 160);
+        assert_eq!(offset_of!(Scene, out_dir), 676);
+        assert_eq!(size_of::<Command>(), 1760);
+        assert_eq!(offset_of!(Command, input_step), 40);
+        assert_eq!(offset_of!(Command, scene), 48);
+        assert_eq!(offset_of!(Command, path), 1240);
+        assert_eq!(size_of::<Diagnostics>(), 72);
+        assert_eq!(size_of::<Timings>(), 64);
+        assert_eq!(size_of::<Status>(), 680);
+        assert_eq!(offset_of!(Status, timings), 24);
+        assert_eq!(offset_of!(Status, diagnostics), 88);
+        assert_eq!(offset_of!(Status, text), 160);
     }
 
     #[test]

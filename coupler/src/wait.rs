@@ -90,8 +90,14 @@ pub fn wait_for<S: Service, T>(
         let remaining = policy
             .check_every
             .saturating_sub(now.duration_since(last_check));
-        listener
+        // An interrupted wait (a signal: Ctrl-C) is a wake-up like any
+        // other: the check above sees the termination request next time.
+        if listener
             .timed_wait(|_| {}, remaining.max(Duration::from_micros(100)))
-            .map_err(|e| LinkError::iox("waiting on the wake-up event", e))?;
+            .is_err()
+        {
+            std::thread::sleep(Duration::from_micros(200));
+            check()?;
+        }
     }
 }

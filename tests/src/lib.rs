@@ -1,1 +1,129 @@
-//! End-to-end test helpers.
+//! Helpers of the end-to-end tests: they run the real programs (`slurry`,
+//! `dem`, `fluid`) from the build folder, as a user runs them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The folder holding the built programs (`target/release` beside the test
+/// executable's `deps/`).
+pub fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    exe.parent()
+        .and_then(|deps| deps.parent())
+        .expect("target folder")
+        .to_owned()
+}
+
+/// Path of a built program; fails with the command that builds it.
+pub fn bin(name: &str) -> PathBuf {
+    let p = bin_dir().join(name);
+    assert!(
+        p.is_file(),
+        "{} is not built: run `cargo build --release` (or `make test`, which does) first",
+        p.display()
+    );
+    p
+}
+
+/// A fresh, empty scratch folder under the target folder.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = bin_dir().join("e2e-scratch").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+/// A small real scene: 2 µm box, 16³ cells (dx = 0.125 µm as in Table 1),
+/// 5 silica particles of 0.54 µm in ethylene glycol at 1e5 1/s. `extra` is
+/// appended (TOML) and may override tables' keys through `--set` instead.
+pub fn tiny_config(dir: &Path, duration_strain: f64, extra: &str) -> PathBuf {
+    let text = format!(
+        r#"[domain]
+size = [2e-6, 2e-6, 2e-6]
+cells = [16, 16, 16]
+
+[particles]
+diameter = 0.54e-6
+count = 5
+seed = 3
+
+[time]
+duration_strain = {duration_strain}
+average_from_strain = 0.0
+
+[output]
+snapshot_every_strain = 0.02
+{extra}
+"#
+    );
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text).expect("write config");
+    path
+}
+
+/// Runs `slurry` with `args` and returns its output.
+pub fn slurry(args: &[&str]) -> Output {
+    Command::new(bin("slurry"))
+        .args(args)
+        .output()
+        .expect("start slurry")
+}
+
+/// Reads `DIR/summary.json`.
+pub fn summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json exists");
+    serde_json::from_str(&text).expect("summary.json is JSON")
+}
+
+/// Shared-memory files and iceoryx2 folders that a run left behind.
+pub fn leftovers(run_id: &str) -> Vec<PathBuf> {
+    let prefix = format!("slurry_{run_id}_");
+    let mut found: Vec<PathBuf> = std::fs::read_dir("/dev/shm")
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+        .map(|e| e.path())
+        .collect();
+    let root = Path::new("/tmp/slurry-iox2").join(run_id);
+    if root.exists() {
+        found.push(root);
+    }
+    found
+}
+
+/// The run id `slurry` printed on stderr ("slurry: run <id>: ...").
+pub fn run_id_from(stderr: &str) -> Option<String> {
+    stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("slurry: run "))
+        .and_then(|rest| rest.split(':').next())
+        .map(str::to_owned)
+}
+
+/// Whether a process exists (and is not a zombie).
+pub fn alive(pid: i32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => !stat
+            .rsplit(')')
+            .next()
+            .is_some_and(|rest| rest.trim_start().starts_with('Z')),
+        Err(_) => false,
+    }
+}
+
+/// The contract keys of `summary.json` (DESIGN.md §4).
+pub const SUMMARY_KEYS: [&str; 12] = [
+    "relative_viscosity",
+    "relative_viscosity_stderr",
+    "apparent_viscosity",
+    "mean_shear_rate",
+    "volume_fraction",
+    "particle_count",
+    "wall_time_s",
+    "fluid_steps",
+    "particle_steps",
+    "mean_coordination_number",
+    "status",
+    "config",
+];

@@ -1,0 +1,218 @@
+//! Failure handling: a solver killed mid-run, a termination request, a
+//! solver that is missing. The coupler must say which solver and why within
+//! about a second, stop the other one, exit non-zero and leave no process
+//! and no shared memory of the run.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use slurry_tests::*;
+
+/// Starts a long run and returns the child, its run id and the pids of
+/// (coupler, dem, fluid) once all three are up and stepping.
+fn start_long_run(name: &str) -> (Child, String, Vec<i32>, std::path::PathBuf) {
+    let dir = scratch(name);
+    let config = tiny_config(&dir, 5.0, "");
+    let out = dir.join("out");
+    let mut child = Command::new(bin("slurry"))
+        .args([
+            "run",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let mut lines = BufReader::new(stderr).lines();
+    let first = lines.next().expect("a first line").unwrap();
+    let run_id = run_id_from(&first).unwrap_or_else(|| panic!("no run id in '{first}'"));
+    // Keep draining stderr so slurry never blocks on a full pipe.
+    std::thread::spawn(move || for _ in lines {});
+    let pid_file = std::path::Path::new("/tmp/slurry-iox2")
+        .join(&run_id)
+        .join("pids");
+    let start = Instant::now();
+    let pids = loop {
+        let pids: Vec<i32> = std::fs::read_to_string(&pid_file)
+            .unwrap_or_default()
+            .split_whitespace()
+            .filter_map(|p| p.parse().ok())
+            .collect();
+        if pids.len() == 3 {
+            break pids;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "solvers did not start: {pids:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    // Let the run get into its time loop.
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+    (child, run_id, pids, out)
+}
+
+fn wait_exit(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
+    let start = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("slurry did not exit within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn kill_solver(which: usize, role: &str) {
+    let (mut child, run_id, pids, out) = start_long_run(&format!("kill_{role}"));
+    let killed_at = Instant::now();
+    // SAFETY: sending a signal to a child process of this test.
+    unsafe { libc::kill(pids[which], libc::SIGKILL) };
+    let status = wait_exit(&mut child, Duration::from_secs(10));
+    let took = killed_at.elapsed();
+    assert!(!status.success(), "slurry must fail when {role} dies");
+    assert_eq!(status.code(), Some(1));
+    // The issue asks for about 1 s; the liveness check runs every 100 ms.
+    assert!(took < Duration::from_secs(3), "took {took:?} to notice");
+    let s = summary(&out);
+    let msg = s["status"].as_str().unwrap();
+    assert!(
+        msg.contains(role) && msg.contains("SIGKILL"),
+        "status: {msg}"
+    );
+    for pid in &pids {
+        assert!(
+            !alive(*pid),
+            "process {pid} is still alive after the run ended"
+        );
+    }
+    assert!(
+        leftovers(&run_id).is_empty(),
+        "left behind: {:?}",
+        leftovers(&run_id)
+    );
+}
+
+#[test]
+fn sigkill_of_the_particle_solver_is_reported() {
+    kill_solver(1, "dem");
+}
+
+#[test]
+fn sigkill_of_the_fluid_solver_is_reported() {
+    kill_solver(2, "fluid");
+}
+
+/// Ctrl-C (SIGINT) or SIGTERM to the coupler stops all three cleanly.
+#[test]
+fn termination_request_stops_all_three() {
+    let (mut child, run_id, pids, out) = start_long_run("sigterm");
+    // SAFETY: sending a signal to our own child.
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    let status = wait_exit(&mut child, Duration::from_secs(10));
+    assert_eq!(status.code(), Some(130));
+    let s = summary(&out);
+    assert!(
+        s["status"].as_str().unwrap().contains("interrupted"),
+        "{}",
+        s["status"]
+    );
+    assert!(s["fluid_steps"].as_u64().unwrap() > 0);
+    for pid in &pids {
+        assert!(!alive(*pid), "process {pid} is still alive");
+    }
+    assert!(
+        leftovers(&run_id).is_empty(),
+        "left behind: {:?}",
+        leftovers(&run_id)
+    );
+}
+
+/// A solver started by hand (`--by-hand fluid`, then `fluid --connect ID`),
+/// as a user does under a debugger.
+#[test]
+fn solver_started_by_hand_joins_the_run() {
+    let dir = scratch("by_hand");
+    let config = tiny_config(&dir, 0.02, "");
+    let out = dir.join("out");
+    let mut child = Command::new(bin("slurry"))
+        .args([
+            "run",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--by-hand",
+            "fluid",
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let first = lines.next().unwrap().unwrap();
+    let run_id = run_id_from(&first).unwrap();
+    let hint = lines.next().unwrap().unwrap();
+    assert!(
+        hint.contains(&format!("fluid --connect {run_id}")),
+        "{hint}"
+    );
+    std::thread::spawn(move || for _ in lines {});
+    let fluid = Command::new(bin("fluid"))
+        .args(["--connect", &run_id])
+        .output()
+        .unwrap();
+    assert!(
+        fluid.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fluid.stderr)
+    );
+    let status = wait_exit(&mut child, Duration::from_secs(60));
+    assert!(status.success());
+    assert_eq!(summary(&out)["status"], "ok");
+    assert!(leftovers(&run_id).is_empty());
+}
+
+/// A solver program that does not exist is a config error (exit 2) before
+/// anything starts.
+#[test]
+fn missing_solver_program_is_a_config_error() {
+    let dir = scratch("missing_program");
+    let config = tiny_config(&dir, 0.02, "");
+    let o = slurry(&[
+        "run",
+        config.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+        "--set",
+        "coupling.fluid_program=no-such-fluid-solver",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("coupling.fluid_program") && err.contains("no-such-fluid-solver"),
+        "{err}"
+    );
+}
+
+/// A connecting solver whose run id names no coupler gives up with a clear
+/// message instead of hanging.
+#[test]
+fn connect_without_a_coupler_times_out_clearly() {
+    let o = Command::new(bin("dem"))
+        .args(["--connect", "0123456789ab", "--connect-timeout", "0.3"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("0123456789ab") && err.contains("timed out"),
+        "{err}"
+    );
+}

@@ -1,0 +1,195 @@
+//! `slurry run` end to end: the three processes, `summary.json` with every
+//! contract key, `run.h5` in the layout of DESIGN.md §6, both transports,
+//! and no shared memory left behind.
+
+use slurry_tests::*;
+
+/// Pure fluid between the walls: with no particle-fluid coupling yet (issue
+/// 4) the fluid is exactly plane Couette flow, whose wall shear stress is
+/// μγ̇, so η_r = 1. The fluid crate holds the steady profile to round-off
+/// (fluid/tests/couette.rs); 1e-9 leaves room for the summation of ~500
+/// samples.
+const ETA_R_TOLERANCE: f64 = 1e-9;
+
+fn run_tiny(name: &str, transport: &str) -> (std::path::PathBuf, serde_json::Value) {
+    let dir = scratch(name);
+    let config = tiny_config(&dir, 0.05, "");
+    let out = dir.join("out");
+    let o = slurry(&[
+        "run",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--transport",
+        transport,
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "slurry run failed: {stderr}");
+    let s = summary(&out);
+    let run_id = s["run_id"].as_str().expect("run_id in summary").to_owned();
+    assert!(
+        leftovers(&run_id).is_empty(),
+        "left behind: {:?}",
+        leftovers(&run_id)
+    );
+    (out, s)
+}
+
+#[test]
+fn coupled_run_writes_summary_and_h5() {
+    let (out, s) = run_tiny("coupled_shm", "shm");
+    for key in SUMMARY_KEYS {
+        assert!(s.get(key).is_some(), "summary.json lacks '{key}': {s}");
+    }
+    assert_eq!(s["status"], "ok");
+    assert_eq!(s["particle_count"], 5);
+    assert_eq!(s["mean_shear_rate"], 1e5);
+    let eta = s["relative_viscosity"].as_f64().unwrap();
+    assert!((eta - 1.0).abs() < ETA_R_TOLERANCE, "eta_r = {eta}");
+    // strain 0.05 at 1e5 1/s = 5e-7 s; n = 9 sub-steps of 1e-10 s (τ_p/2 bound)
+    let fluid_steps = s["fluid_steps"].as_u64().unwrap();
+    assert_eq!(fluid_steps, (5e-7f64 / 9e-10).ceil() as u64);
+    assert_eq!(s["particle_steps"].as_u64().unwrap(), 9 * fluid_steps);
+    let phi = s["volume_fraction"].as_f64().unwrap();
+    let expect = 5.0 * std::f64::consts::PI / 6.0 * 0.54e-6f64.powi(3) / 8e-18;
+    assert!((phi - expect).abs() < 1e-12, "{phi} vs {expect}");
+    assert_eq!(s["config"]["domain"]["cells"][0], 16);
+
+    // run.h5: config, provenance, equal-length time series, and the
+    // particles and fields of the solvers through external links.
+    let h5 = hdf5::File::open(out.join("run.h5")).expect("run.h5");
+    let config: hdf5::types::VarLenUnicode = h5.dataset("config").unwrap().read_scalar().unwrap();
+    assert!(config.as_str().contains("[particles]"));
+    let prov = h5.group("provenance").unwrap();
+    assert!(prov.attr("version").is_ok() && prov.attr("command_line").is_ok());
+    let ts = h5.group("timeseries").unwrap();
+    let n = fluid_steps as usize;
+    for name in [
+        "time",
+        "wall_shear_stress",
+        "relative_viscosity",
+        "kinetic_energy_fluid",
+        "kinetic_energy_particles",
+        "mean_coordination_number",
+    ] {
+        let d = ts
+            .dataset(name)
+            .unwrap_or_else(|_| panic!("/timeseries/{name}"));
+        assert_eq!(d.size(), n, "/timeseries/{name}");
+    }
+    let particles = h5
+        .group("particles")
+        .expect("/particles (link to particles.h5)");
+    let steps = particles.member_names().unwrap();
+    assert!(steps.len() >= 2, "snapshots: {steps:?}");
+    let last = particles.group(steps.last().unwrap()).unwrap();
+    let t: f64 = last.attr("time").unwrap().read_scalar().unwrap();
+    assert!(
+        (t - fluid_steps as f64 * 9e-10).abs() < 1e-15,
+        "final snapshot time {t}"
+    );
+    for name in [
+        "position",
+        "velocity",
+        "angular_velocity",
+        "force_hydro",
+        "torque_hydro",
+    ] {
+        assert_eq!(last.dataset(name).unwrap().shape(), vec![5, 3], "{name}");
+    }
+    assert_eq!(last.dataset("id").unwrap().shape(), vec![5]);
+    let x: Vec<f64> = last.dataset("position").unwrap().read_raw().unwrap();
+    assert!(x.iter().all(|v| v.is_finite() && *v >= 0.0 && *v <= 2e-6));
+    let fields = h5.group("fields").expect("/fields (link to fields.h5)");
+    let f = fields
+        .group(fields.member_names().unwrap().last().unwrap())
+        .unwrap();
+    assert_eq!(f.dataset("u").unwrap().shape(), vec![16, 16, 16]);
+    // u at the cell centres next to the top wall (j = 15, y = 15.5 dy):
+    // the Couette profile u = U (y/Ly - 1/2) with U = γ̇ Ly = 0.2 m/s.
+    let u: Vec<f64> = f.dataset("u").unwrap().read_raw().unwrap();
+    let top = u[16 * 15];
+    assert!(
+        (top - 0.2 * (15.5 / 16.0 - 0.5)).abs() < 1e-12,
+        "u near the top wall {top}"
+    );
+}
+
+/// The in-process transport runs the same code on the same data: the
+/// physics values are bit-identical to the shared-memory run.
+#[test]
+fn local_transport_matches_shared_memory() {
+    let (_, a) = run_tiny("transport_shm", "shm");
+    let (_, b) = run_tiny("transport_local", "local");
+    assert_eq!(b["transport"], "local");
+    for key in [
+        "relative_viscosity",
+        "relative_viscosity_stderr",
+        "apparent_viscosity",
+        "fluid_steps",
+        "particle_steps",
+        "mean_coordination_number",
+    ] {
+        assert_eq!(a[key], b[key], "{key}");
+    }
+}
+
+/// Each solver alone writes its run.h5 (DESIGN.md §4).
+#[test]
+fn solvers_run_alone() {
+    let dir = scratch("alone");
+    let config = tiny_config(&dir, 0.02, "");
+    for program in ["dem", "fluid"] {
+        let out = dir.join(program);
+        let o = std::process::Command::new(bin(program))
+            .args([
+                "run",
+                config.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{program} run: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let h5 = hdf5::File::open(out.join("run.h5")).unwrap();
+        assert!(h5.dataset("config").is_ok());
+        let t = h5.group("timeseries").unwrap().dataset("time").unwrap();
+        assert_eq!(t.size(), (2e-7f64 / 9e-10).ceil() as usize, "{program}");
+    }
+    let fluid = hdf5::File::open(dir.join("fluid").join("run.h5")).unwrap();
+    let tau: Vec<f64> = fluid
+        .group("timeseries")
+        .unwrap()
+        .dataset("wall_shear_stress")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    // plane Couette: τ = μ γ̇ = 21e-3 · 1e5 = 2100 Pa at every step
+    assert!(
+        tau.iter().all(|t| (t - 2100.0).abs() < 1e-8),
+        "{:?}",
+        &tau[..3]
+    );
+    let dem = hdf5::File::open(dir.join("dem").join("run.h5")).unwrap();
+    let snaps = dem.group("particles").unwrap().member_names().unwrap();
+    assert!(!snaps.is_empty());
+}
+
+/// `slurry check` prints the scene and its bounds and starts nothing.
+#[test]
+fn check_prints_the_scene() {
+    let dir = scratch("check");
+    let config = tiny_config(&dir, 0.05, "");
+    let o = slurry(&["check", config.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        text.contains("particle response time") && text.contains("<- decides"),
+        "{text}"
+    );
+    assert!(text.contains("subcycles n = 9"), "{text}");
+}
