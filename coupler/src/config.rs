@@ -194,6 +194,21 @@ pub struct Particles {
     pub seed: u64,
     /// Free or fixed. Default free.
     pub motion: Motion,
+    /// Hydrodynamics of `dem run` (particles alone): none, or the Stokes
+    /// drag of the imposed linear shear flow, an approximation. Default none.
+    /// A coupled run computes the real load and refuses this.
+    pub drag_closure: DragClosure,
+}
+
+/// Hydrodynamic closure of a particles-only run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DragClosure {
+    /// No hydrodynamic force at all.
+    None,
+    /// Stokes drag 6πμa(u_shear − v) and torque 8πμa³(Ω_shear − ω) in the
+    /// undisturbed linear shear flow: an approximation (no interactions).
+    Stokes,
 }
 
 impl Default for Particles {
@@ -209,6 +224,7 @@ impl Default for Particles {
             angular_velocities: Vec::new(),
             seed: 1,
             motion: Motion::Free,
+            drag_closure: DragClosure::None,
         }
     }
 }

@@ -121,15 +121,18 @@ fn drive_inner<S: Service>(
     record: &mut Record,
 ) -> Result<(), LinkError> {
     let mut check = || peers.check();
+    // A spawned solver attaches within a fraction of a second; say what we
+    // wait for only when it takes longer (e.g. a solver started by hand).
+    let quiet = Duration::from_secs(2).min(run.connect_timeout);
     for role in [Role::Dem, Role::Fluid] {
-        if !link.attached(role) {
+        if link.wait_attached(role, quiet, &mut check).is_err() {
             observer.say(&format!(
                 "waiting up to {:.0} s for the {role} solver to connect (run id {})",
                 run.connect_timeout.as_secs_f64(),
                 link.run()
             ));
+            link.wait_attached(role, run.connect_timeout, &mut check)?;
         }
-        link.wait_attached(role, run.connect_timeout, &mut check)?;
     }
     // Handshake: the particles first (they publish the initial kinematics the
     // fluid needs), then the fluid.

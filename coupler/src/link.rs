@@ -493,6 +493,15 @@ impl<S: Service> CouplerLink<S> {
             },
             check,
         )
+        .map_err(|e| match e {
+            LinkError::Timeout { seconds, .. } => LinkError::Timeout {
+                what: format!(
+                    "the {role} solver to answer (it is alive but silent: hung, or a step slower than coupling.step_timeout_s)"
+                ),
+                seconds,
+            },
+            other => other,
+        })
     }
 }
 

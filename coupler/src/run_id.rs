@@ -204,6 +204,25 @@ mod tests {
         assert_eq!(a.value(), u64::from_str_radix(a.as_str(), 16).unwrap());
     }
 
+    /// A run folder whose recorded processes are all gone is removed with
+    /// its shared memory; one with a live process is kept.
+    #[test]
+    fn stale_runs_are_removed_live_ones_kept() {
+        let dead = RunId::generate();
+        let live = RunId::generate();
+        // pid 0x7fff_fff0 does not exist on Linux (pid_max <= 2^22).
+        register_pid(&dead, 0x7fff_fff0);
+        register_pid(&live, std::process::id());
+        let shm = std::path::Path::new(SHM_DIR).join(format!("{}test", dead.shm_prefix()));
+        std::fs::write(&shm, b"x").unwrap();
+        let cleaned = remove_stale_runs();
+        assert!(cleaned.contains(&dead.as_str().to_owned()), "{cleaned:?}");
+        assert!(!cleaned.contains(&live.as_str().to_owned()));
+        assert!(dead.leftovers().is_empty(), "{:?}", dead.leftovers());
+        assert!(live.iox_root().exists());
+        live.remove_leftovers();
+    }
+
     #[test]
     fn bad_ids_are_refused() {
         for bad in ["", "xyz", "ABCDEF012345", "0123456789abc", "../../etc/pa"] {

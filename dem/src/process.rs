@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use coupler::config::{Arrangement as ArrangementKind, Config, Motion, YBoundary};
+use coupler::config::{Arrangement as ArrangementKind, Config, DragClosure, Motion, YBoundary};
 use coupler::link::{DemLink, Role};
 use coupler::output::{H5Writer, ParticleSnapshot};
 use coupler::plan::Plan;
@@ -18,12 +18,18 @@ use coupler::{LinkError, RunId};
 use iceoryx2::prelude::Service;
 
 use crate::arrangement::{Amount, Region, lattice, random};
-use crate::params::{ContactParams, DemParams, DlvoParams};
+use crate::params::{ContactParams, DemParams, DlvoParams, StokesDrag};
 use crate::{DemSolver, Particles};
 
 /// Builds the particle solver of a config: parameters (Table 1 defaults from
-/// the config) and the initial arrangement.
-pub fn build(config: &Config, wall_velocity: [f64; 2], dt: f64) -> Result<DemSolver, String> {
+/// the config) and the initial arrangement. `alone` is true for `dem run`,
+/// the only case where `particles.drag_closure` applies.
+pub fn build(
+    config: &Config,
+    wall_velocity: [f64; 2],
+    dt: f64,
+    alone: bool,
+) -> Result<DemSolver, String> {
     let c = &config.contact;
     let v = &config.dlvo;
     let y_walls = config.domain.y_boundary == YBoundary::Walls;
@@ -50,6 +56,12 @@ pub fn build(config: &Config, wall_velocity: [f64; 2], dt: f64) -> Result<DemSol
             ..DlvoParams::default()
         }),
         coordination_gap: c.coordination_gap,
+        stokes_drag: (alone && config.particles.drag_closure == DragClosure::Stokes).then_some(
+            StokesDrag {
+                viscosity: config.fluid.viscosity,
+                shear_rate: config.shear.rate,
+            },
+        ),
         ..DemParams::default()
     };
     let p = &config.particles;
@@ -127,9 +139,10 @@ impl DemSide {
         config: &Config,
         wall_velocity: [f64; 2],
         dt: f64,
+        alone: bool,
         out: H5Writer,
     ) -> Result<(), String> {
-        let solver = build(config, wall_velocity, dt)?;
+        let solver = build(config, wall_velocity, dt, alone)?;
         let n = solver.particles().len();
         self.fixed = config.particles.motion == Motion::Fixed;
         self.force = vec![[0.0; 3]; n];
@@ -157,7 +170,7 @@ impl SolverSide for DemSide {
         // coupler's run.h5 (DESIGN.md §6).
         let path = Path::new(scene.out_dir.as_str()).join("particles.h5");
         let out = H5Writer::create(&path).map_err(|e| e.to_string())?;
-        self.setup(&config, scene.wall_velocity, scene.dt_particle, out)?;
+        self.setup(&config, scene.wall_velocity, scene.dt_particle, false, out)?;
         let n = self.solver().particles().len() as u64;
         if n != scene.particle_count {
             return Err(format!(
@@ -265,8 +278,9 @@ pub fn connect_and_serve<S: Service>(
     serve(&mut link, &mut DemSide::new())
 }
 
-/// `dem run CONFIG --out DIR`: the particles alone, no hydrodynamic force,
-/// for the duration and snapshot cadence of the config; writes `DIR/run.h5`.
+/// `dem run CONFIG --out DIR`: the particles alone, with no hydrodynamic
+/// force or the Stokes-drag approximation (`particles.drag_closure`), for the
+/// duration and snapshot cadence of the config; writes `DIR/run.h5`.
 pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<String, String> {
     let plan = Plan::new(config).map_err(|e| e.to_string())?;
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
@@ -275,7 +289,7 @@ pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<Stri
         .map_err(|e| e.to_string())?;
     h5.write_provenance("dem").map_err(|e| e.to_string())?;
     let mut side = DemSide::new();
-    side.setup(config, plan.wall_velocity, plan.dt_particle, h5)?;
+    side.setup(config, plan.wall_velocity, plan.dt_particle, true, h5)?;
     let scene = plan.scene(
         config,
         0,

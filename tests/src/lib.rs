@@ -92,7 +92,7 @@ pub fn leftovers(run_id: &str) -> Vec<PathBuf> {
     found
 }
 
-/// The run id `slurry` printed on stderr ("slurry: run <id>: ...").
+/// The run id `slurry` printed on stderr (`slurry: run <id>: ...`).
 pub fn run_id_from(stderr: &str) -> Option<String> {
     stderr
         .lines()

@@ -193,3 +193,58 @@ fn check_prints_the_scene() {
     );
     assert!(text.contains("subcycles n = 9"), "{text}");
 }
+
+/// `dem run` with the Stokes-drag approximation: a lone particle in the
+/// imposed shear relaxes to the local flow velocity u = γ̇ (y − Ly/2) within
+/// a few response times τ_p = ρ_p d²/(18μ) = 1.9e-9 s; after 2e-7 s (≈ 100
+/// τ_p) the residual is e^-100 of the start, so only the velocity-Verlet
+/// splitting error of the drag term is left (relative 1e-6 is generous).
+/// A coupled run refuses the closure (it computes the real load).
+#[test]
+fn dem_alone_with_stokes_drag_follows_the_shear() {
+    let dir = scratch("stokes_drag");
+    let config = tiny_config(&dir, 0.02, "");
+    let out = dir.join("dem");
+    let o = std::process::Command::new(bin("dem"))
+        .args([
+            "run",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "particles.count=1",
+            "--set",
+            "particles.drag_closure=stokes",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let h5 = hdf5::File::open(out.join("run.h5")).unwrap();
+    let particles = h5.group("particles").unwrap();
+    let last = particles
+        .group(particles.member_names().unwrap().last().unwrap())
+        .unwrap();
+    let x: Vec<f64> = last.dataset("position").unwrap().read_raw().unwrap();
+    let v: Vec<f64> = last.dataset("velocity").unwrap().read_raw().unwrap();
+    let u = 1e5 * (x[1] - 1e-6);
+    assert!((v[0] - u).abs() <= 1e-6 * 0.1, "v_x {} vs u(y) {u}", v[0]);
+    assert!(v[1].abs() < 1e-9 && v[2].abs() < 1e-9, "{v:?}");
+
+    let refused = slurry(&[
+        "check",
+        config.to_str().unwrap(),
+        "--set",
+        "particles.drag_closure=stokes",
+    ]);
+    assert!(refused.status.success(), "check accepts the key");
+    let refused = slurry(&[
+        "run",
+        config.to_str().unwrap(),
+        "--out",
+        dir.join("coupled").to_str().unwrap(),
+        "--set",
+        "particles.drag_closure=stokes",
+    ]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("particles.drag_closure"));
+}

@@ -140,6 +140,13 @@ fn run(
         Ok(x) => x,
         Err(code) => return code,
     };
+    if config.particles.drag_closure != coupler::config::DragClosure::None {
+        eprintln!(
+            "slurry: config error at 'particles.drag_closure': a coupled run computes the hydrodynamic load itself; \
+             the drag closure is for `dem run` only: remove it or set \"none\""
+        );
+        return ExitCode::from(EXIT_CONFIG);
+    }
     let programs = if transport == Transport::Shm {
         let dem = launch::find_program(&config.coupling.dem_program, "coupling.dem_program");
         let fluid = launch::find_program(&config.coupling.fluid_program, "coupling.fluid_program");
