@@ -42,6 +42,9 @@ pub struct Record {
     pub stages: [[f64; 6]; 2],
     /// Macro steps completed.
     pub steps_done: u64,
+    /// The last status received from the fluid and from the particles:
+    /// kind and step (reported when a solver dies).
+    pub last_status: [Option<(StatusKind, u64)>; 2],
 }
 
 /// What the loop reports as it goes (for a progress bar).
@@ -109,8 +112,37 @@ pub fn drive<S: Service>(
     observer: &mut dyn Observer,
 ) -> (Record, Option<LinkError>) {
     let mut record = Record::default();
-    let error = drive_inner(link, run, peers, observer, &mut record).err();
+    let error = drive_inner(link, run, peers, observer, &mut record)
+        .err()
+        .map(|e| match e {
+            LinkError::PeerDied { role, detail } => {
+                let i = usize::from(role == Role::Dem.name());
+                let last = match record.last_status[i] {
+                    Some((kind, step)) => format!("{kind:?} for step {step}"),
+                    None => "none (it never answered)".into(),
+                };
+                LinkError::PeerDied {
+                    role,
+                    detail: format!("{detail}; its last status: {last}"),
+                }
+            }
+            other => other,
+        });
     (record, error)
+}
+
+/// Receives a status of `role` and remembers its kind and step.
+fn recv<S: Service>(
+    link: &CouplerLink<S>,
+    role: Role,
+    check: &mut dyn FnMut() -> Result<(), LinkError>,
+    record: &mut Record,
+) -> Result<Status, LinkError> {
+    let s = link.recv_status(role, check)?;
+    if let Some(kind) = StatusKind::from_u32(s.kind) {
+        record.last_status[usize::from(role == Role::Dem)] = Some((kind, s.step));
+    }
+    Ok(s)
 }
 
 fn drive_inner<S: Service>(
@@ -145,7 +177,7 @@ fn drive_inner<S: Service>(
                 ..Command::default()
             },
         )?;
-        let s = link.recv_status(role, &mut check)?;
+        let s = recv(link, role, &mut check, record)?;
         expect(role, &s, StatusKind::Ready, 0)?;
     }
     // Connect: each solver makes first contact with its partner's publisher
@@ -158,7 +190,7 @@ fn drive_inner<S: Service>(
                 ..Command::default()
             },
         )?;
-        let s = link.recv_status(role, &mut check)?;
+        let s = recv(link, role, &mut check, record)?;
         expect(role, &s, StatusKind::Ready, 0)?;
     }
     let plan = run.plan;
@@ -179,7 +211,7 @@ fn drive_inner<S: Service>(
                 ..Command::default()
             },
         )?;
-        let fluid = link.recv_status(Role::Fluid, &mut check)?;
+        let fluid = recv(link, Role::Fluid, &mut check, record)?;
         expect(Role::Fluid, &fluid, StatusKind::StepDone, step)?;
         // 2. n particle sub-steps with the load of this step held
         link.send(
@@ -195,7 +227,7 @@ fn drive_inner<S: Service>(
                 ..Command::default()
             },
         )?;
-        let dem = link.recv_status(Role::Dem, &mut check)?;
+        let dem = recv(link, Role::Dem, &mut check, record)?;
         expect(Role::Dem, &dem, StatusKind::StepDone, step)?;
         accumulate(record, 0, &fluid.timings);
         accumulate(record, 1, &dem.timings);
@@ -237,7 +269,7 @@ fn drive_inner<S: Service>(
                 ..Command::default()
             },
         )?;
-        let s = link.recv_status(role, &mut check)?;
+        let s = recv(link, role, &mut check, record)?;
         expect(role, &s, StatusKind::Stopped, end)?;
     }
     Ok(())
