@@ -8,7 +8,7 @@
 //! - [`serve`]: the solver side of the step sequence;
 //! - [`driver`]: the coupler's time loop;
 //! - [`config`], [`plan`]: the TOML config, its checks, and what it resolves to;
-//! - [`output`]: HDF5 output in the layout of DESIGN.md §6;
+//! - [`output`], [`xdmf`]: HDF5 output in the layout of DESIGN.md §6, and its ParaView index;
 //! - [`rheology`]: apparent viscosity with a block-averaged error.
 
 pub mod config;
@@ -23,6 +23,7 @@ pub mod rheology;
 pub mod run_id;
 pub mod serve;
 pub mod wait;
+pub mod xdmf;
 
 pub use error::LinkError;
 pub use run_id::RunId;

@@ -333,6 +333,7 @@ pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<Stri
     ])
     .map_err(|e| e.to_string())?;
     h5.close().map_err(|e| e.to_string())?;
+    coupler::xdmf::write_xdmf(out, "run.h5", "run.h5").map_err(|e| e.to_string())?;
     let d = side.diagnostics();
     Ok(format!(
         "dem: {} particles, {} steps of {:e} s in {:.1} s; final kinetic energy {:.4e} J, mean coordination {:.3}, max overlap {:.3e} m",

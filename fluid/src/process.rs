@@ -268,6 +268,7 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
     ])
     .map_err(|e| e.to_string())?;
     h5.close().map_err(|e| e.to_string())?;
+    coupler::xdmf::write_xdmf(out, "run.h5", "run.h5").map_err(|e| e.to_string())?;
     let last = s.eta_r.last().copied().unwrap_or(f64::NAN);
     Ok(format!(
         "fluid: {} steps of {:e} s in {:.1} s; final wall shear stress {:.6e} Pa, relative viscosity {last:.6}",

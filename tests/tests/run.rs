@@ -248,3 +248,54 @@ fn dem_alone_with_stokes_drag_follows_the_shear() {
     assert_eq!(refused.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("particles.drag_closure"));
 }
+
+/// `run.xdmf` is well-formed XML (balanced tags) and every HDF5 path it
+/// names exists with the dimensions it states, so ParaView can open it.
+#[test]
+fn xdmf_index_points_at_real_datasets() {
+    let (out, _) = run_tiny("xdmf", "shm");
+    let text = std::fs::read_to_string(out.join("run.xdmf")).expect("run.xdmf");
+    assert!(text.starts_with("<?xml") && text.contains("<Xdmf Version=\"3.0\">"));
+    // balanced tags
+    let mut stack: Vec<String> = Vec::new();
+    for tag in text
+        .split('<')
+        .skip(1)
+        .map(|t| t.split('>').next().unwrap())
+    {
+        if tag.starts_with('?') || tag.ends_with('/') {
+            continue;
+        }
+        if let Some(name) = tag.strip_prefix('/') {
+            assert_eq!(stack.pop().as_deref(), Some(name), "unbalanced </{name}>");
+        } else {
+            stack.push(tag.split_whitespace().next().unwrap().to_owned());
+        }
+    }
+    assert!(stack.is_empty(), "unclosed: {stack:?}");
+    // every HDF data item resolves
+    let mut checked = 0;
+    for item in text.split("<DataItem ").skip(1) {
+        if !item.contains("Format=\"HDF\"") {
+            continue;
+        }
+        let dims: Vec<usize> = item
+            .split("Dimensions=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .split_whitespace()
+            .map(|d| d.parse().unwrap())
+            .collect();
+        let body = item.split('>').nth(1).unwrap().split('<').next().unwrap();
+        let (file, path) = body.split_once(':').unwrap();
+        let h5 = hdf5::File::open(out.join(file)).unwrap();
+        let d = h5.dataset(path).unwrap_or_else(|_| panic!("{file}:{path}"));
+        assert_eq!(d.shape(), dims, "{file}:{path}");
+        checked += 1;
+    }
+    // 4 fields + 6 particle items per snapshot, at least 2 snapshots each
+    assert!(checked >= 2 * 4 + 2 * 6, "only {checked} data items");
+}

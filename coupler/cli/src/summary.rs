@@ -120,7 +120,13 @@ impl Summary {
             .and_then(|()| std::fs::rename(&tmp, &path))
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         self.write_h5(out, config, record)
-            .map_err(|e| e.to_string())
+            .map_err(|e| e.to_string())?;
+        // After a failed run a killed solver's file may be unreadable: the
+        // index is then skipped (the error is in summary.json already).
+        match coupler::xdmf::write_xdmf(out, "particles.h5", "fields.h5") {
+            Err(e) if self.json["status"] == "ok" => Err(e.to_string()),
+            _ => Ok(()),
+        }
     }
 
     fn write_h5(
