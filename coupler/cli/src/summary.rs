@@ -100,14 +100,15 @@ impl Summary {
     /// One line for the terminal.
     pub fn one_line(&self) -> String {
         let j = &self.json;
+        let f = |k: &str| j[k].as_f64().unwrap_or(f64::NAN);
         format!(
-            "slurry: done: relative viscosity {} ± {} (φ = {}, {} particles, {} fluid steps, {:.1} s wall)",
-            j["relative_viscosity"],
-            j["relative_viscosity_stderr"],
-            j["volume_fraction"],
+            "slurry: done: relative viscosity {:.6} ± {:.1e} (φ = {:.4}, {} particles, {} fluid steps, {:.1} s wall)",
+            f("relative_viscosity"),
+            f("relative_viscosity_stderr"),
+            f("volume_fraction"),
             j["particle_count"],
             j["fluid_steps"],
-            j["wall_time_s"].as_f64().unwrap_or(0.0)
+            f("wall_time_s")
         )
     }
 
