@@ -5,11 +5,12 @@ use std::fmt::Write;
 use coupler::config::{Config, Viscous, YBoundary};
 use coupler::plan::Plan;
 
-/// Rough fluid cost per cell and step, s (40³ Couette step measured in
-/// `docs/performance.md`; used only for the estimate printed here).
-const FLUID_S_PER_CELL_STEP: f64 = 60e-9;
-/// Rough particle cost per particle and sub-step, s (same source).
-const DEM_S_PER_PARTICLE_STEP: f64 = 0.3e-6;
+/// Fluid cost per cell and step, s: 2.4 ms per 24³ step and 11.3 ms per
+/// 40³ step measured here (`docs/performance.md`); only for the estimate.
+const FLUID_S_PER_CELL_STEP: f64 = 175e-9;
+/// Particle cost per particle and sub-step, s (0.03–0.1 µs measured, with
+/// DLVO and the per-step exchange; same source).
+const DEM_S_PER_PARTICLE_STEP: f64 = 0.1e-6;
 
 /// The text `slurry check` prints.
 pub fn describe(c: &Config, plan: &Plan) -> String {
