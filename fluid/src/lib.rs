@@ -11,6 +11,10 @@
 //!
 //! Stage order of a step (one file each): `predict` (advection, viscous), an optional
 //! [`ForcingStage`], `poisson`, `correct`, `boundary`; then diagnostics.
+//!
+//! Resolved particles: [`Kajishima2001Ibm`] (body-force IBM, paper section 3) with the solid
+//! fraction of [`solid_fraction`], the stresslet of [`stresslet`] and the optional
+//! [`lubrication`] correction.
 // Stencil code indexes several arrays with the same grid indices; iterator rewrites would
 // obscure the formulas.
 #![allow(clippy::needless_range_loop)]
@@ -21,21 +25,28 @@ mod diagnostics;
 mod error;
 mod forcing;
 mod grid;
+pub mod kajishima2001_ibm;
 mod kernel;
+pub mod lubrication;
 pub mod operators;
 mod params;
 mod poisson;
 mod predict;
 pub mod process;
+pub mod solid_fraction;
 mod solver;
 pub mod spectral;
 mod step;
+pub mod stresslet;
 mod timers;
 
 pub use diagnostics::{MAX_CFL, MAX_DIFFUSION_NUMBER_AB2, StabilityLimits, StepDiagnostics};
 pub use error::FluidError;
 pub use forcing::{ForcingStage, VelocityMut};
 pub use grid::{Component, Grid};
+pub use kajishima2001_ibm::{HydroLoad, IbmParams, Kajishima2001Ibm, Sphere};
+pub use lubrication::Lubrication;
 pub use params::{FluidParams, ViscousScheme, YBoundary};
+pub use solid_fraction::{BandPoint, SolidFraction};
 pub use solver::FluidSolver;
 pub use timers::StageTimers;

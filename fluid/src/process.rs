@@ -2,8 +2,10 @@
 //! and alone (`fluid run CONFIG --out DIR`), both on the same code path
 //! ([`FluidSide`] driven by the coupler or by [`run_alone`]).
 //!
-//! The particle–fluid coupling (Kajishima IBM) is issue 4: until it lands the
-//! fluid does not see the particles and returns zero loads, and says so.
+//! In a coupled run each step takes the particles' kinematics, steps the flow with the
+//! Kajishima (2001) body-force IBM ([`crate::Kajishima2001Ibm`], through
+//! [`FluidSolver::step_with_forcing`]) and returns each particle's hydrodynamic force (N)
+//! and torque (N m).
 
 use std::path::Path;
 use std::time::Duration;
@@ -18,7 +20,9 @@ use coupler::wait::WaitPolicy;
 use coupler::{LinkError, RunId};
 use iceoryx2::prelude::Service;
 
-use crate::{Component, FluidParams, FluidSolver, ViscousScheme, YBoundary};
+use crate::{
+    Component, FluidParams, FluidSolver, IbmParams, Kajishima2001Ibm, ViscousScheme, YBoundary,
+};
 
 /// Builds the fluid solver of a config, started from the steady Couette
 /// profile between the walls (zero velocity when periodic).
@@ -50,6 +54,8 @@ pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, St
 /// The fluid solver's side of the protocol.
 pub struct FluidSide {
     solver: Option<FluidSolver>,
+    /// The immersed boundary (None without particles).
+    ibm: Option<Kajishima2001Ibm>,
     ids: Vec<u64>,
     fields: bool,
     out: Option<H5Writer>,
@@ -75,6 +81,7 @@ impl FluidSide {
     pub fn new() -> Self {
         Self {
             solver: None,
+            ibm: None,
             ids: Vec::new(),
             fields: true,
             out: None,
@@ -93,7 +100,17 @@ impl FluidSide {
         particles: usize,
         out: Option<H5Writer>,
     ) -> Result<(), String> {
-        self.solver = Some(build(config, wall_velocity)?);
+        let solver = build(config, wall_velocity)?;
+        self.ibm = if particles > 0 {
+            let radius = 0.5 * config.particles.diameter;
+            Some(
+                Kajishima2001Ibm::new(solver.params(), particles, radius, IbmParams::default())
+                    .map_err(|e| e.to_string())?,
+            )
+        } else {
+            None
+        };
+        self.solver = Some(solver);
         self.ids = (0..particles as u64).collect();
         self.fields = config.output.fields;
         self.out = out;
@@ -104,12 +121,20 @@ impl FluidSide {
     fn step(&mut self, dt: f64, time: f64) -> Result<(Diagnostics, [f64; 6]), String> {
         let solver = self.solver.as_mut().expect("hello comes first");
         solver.reset_timers();
-        let d = solver.step(dt).map_err(|e| e.to_string())?;
+        let started = std::time::Instant::now();
+        let d = match self.ibm.as_mut() {
+            Some(ibm) => ibm.step(solver, dt),
+            None => solver.step(dt),
+        }
+        .map_err(|e| e.to_string())?;
         let t = solver.timers();
+        // The IBM's own work outside the solver's stages (alpha, momentum sums) counts as
+        // forcing.
+        let ibm_extra = (started.elapsed().as_secs_f64() - t.total().as_secs_f64()).max(0.0);
         let stages = [
             t.advection.as_secs_f64(),
             t.viscous.as_secs_f64(),
-            t.forcing.as_secs_f64(),
+            t.forcing.as_secs_f64() + ibm_extra,
             t.poisson.as_secs_f64(),
             t.correct.as_secs_f64(),
             t.diagnostics.as_secs_f64(),
@@ -169,11 +194,18 @@ impl SolverSide for FluidSide {
         self.ids.len()
     }
 
-    /// Zero load: the immersed boundary coupling is issue 4.
+    /// The hydrodynamic force (N) and torque (N m) on particle `i` over the last step
+    /// (zero before the first).
     fn output(&self, i: usize) -> ParticleLoad {
+        let l = self
+            .ibm
+            .as_ref()
+            .map(|ibm| ibm.loads()[i])
+            .unwrap_or_default();
         ParticleLoad {
             id: self.ids[i],
-            ..ParticleLoad::default()
+            force: l.force,
+            torque: l.torque,
         }
     }
 
@@ -191,6 +223,14 @@ impl SolverSide for FluidSide {
         }
         for (id, k) in self.ids.iter_mut().zip(input) {
             *id = k.id;
+        }
+        if let Some(ibm) = self.ibm.as_mut() {
+            for (s, k) in ibm.spheres_mut().iter_mut().zip(input) {
+                s.position = k.position;
+                s.velocity = k.velocity;
+                s.angular_velocity = k.angular_velocity;
+                s.radius = k.radius;
+            }
         }
         self.step(command.dt, command.time)
     }

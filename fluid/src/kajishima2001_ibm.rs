@@ -1,0 +1,349 @@
+//! Body-force immersed boundary after Kajishima et al. (2001) (paper section 3): drives `u*` toward the rigid-body velocity in proportion to `alpha`, and returns each sphere's force, torque and stresslet.
+//!
+//! # Forcing (the stage between predictor and projection)
+//! At every staggered velocity point `x` covered by sphere `p` with solid fraction `alpha`
+//! ([`crate::solid_fraction`]), with `u_p(x) = v_p + omega_p x r` and `r = x - x_p`:
+//!
+//! `f = alpha (u_p(x) - u*) / dt`,  `u* <- u* + dt f = (1 - alpha) u* + alpha u_p(x)`
+//!
+//! (Kajishima et al. 2001, eq. for the body force `f`; the paper's section 3 cites it). The
+//! projection that follows makes the field divergence-free. Where two spheres overlap a point
+//! they act one after the other, each a convex combination, so the update stays bounded.
+//!
+//! # Force and torque on a sphere (the form used, and why)
+//! Momentum balance of the fluid occupying the sphere's cells over the step, with the
+//! cells (and `alpha`) held at the positions of the step (Eulerian form):
+//!
+//! `F_p = - rho sum_x f dV + rho sum_x alpha (u^(n+1) - u^n) dV / dt`,
+//! `T_p = - rho sum_x r x f dV + rho sum_x alpha r x (u^(n+1) - u^n) dV / dt`,
+//!
+//! sums over the sphere's points of all three components, `dV = dx dy dz`. The first term is
+//! minus the forcing the fluid received (Kajishima 2001; Uhlmann 2005, eq. 19); the second
+//! is the rate of change of the momentum of the fluid inside the particle. It is measured on
+//! the grid rather than approximated by the rigid-body value `rho V_p dv_p/dt` (Uhlmann
+//! 2005) because (i) the fluid process knows no particle acceleration (DEM sub-cycles and
+//! sends velocities only), (ii) the measured term is exact for the discrete momentum budget,
+//! including the lag of the internal fluid behind the rigid motion, and (iii) keeping the
+//! cells fixed over the step adds no noise when a sphere crosses cells (the moving-region
+//! form differs from it by the flux `rho ∮ u (v_p . n) dS`, which vanishes for a rigid
+//! surface velocity on a sphere). In a steady state the second term is zero.
+//!
+//! With a uniform fluid acceleration `g` ([`crate::FluidParams::body_force`], a mean
+//! pressure gradient `G = rho g`) the forcing also cancels `g` inside the sphere, so `F_p`
+//! contains `rho V_p g` (the force of the mean pressure gradient on the particle's volume):
+//! in a periodic array in steady state `F_p = G L^3`, the convention of Zick & Homsy (1982).
+//!
+//! # Stresslet (Batchelor 1970)
+//! `S_ij = sum_x 1/2 (r_i F_j + r_j F_i)` with `F = -rho f dV + rho alpha (u^(n+1) - u^n)
+//! dV / dt` the per-point load on the particle (`../shared/reference/
+//! viscosity_extraction_methods.txt`, C: IBM form plus the internal-inertia correction).
+//! The full symmetric first moment is returned (N m); its traceless part is the stresslet
+//! that enters the suspension stress `(1/V) sum_p S^p`; off-diagonal components are unaffected.
+
+use crate::error::FluidError;
+use crate::forcing::{ForcingStage, VelocityMut};
+use crate::grid::Grid;
+use crate::lubrication::{Lubrication, add_lubrication};
+use crate::params::YBoundary;
+use crate::solid_fraction::SolidFraction;
+use crate::solver::FluidSolver;
+use crate::{FluidParams, StepDiagnostics};
+
+/// Kinematics of one rigid sphere, SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sphere {
+    /// Centre, m (any periodic image: wrapped internally).
+    pub position: [f64; 3],
+    /// Translational velocity, m/s.
+    pub velocity: [f64; 3],
+    /// Angular velocity, rad/s.
+    pub angular_velocity: [f64; 3],
+    /// Radius, m (> 0).
+    pub radius: f64,
+}
+
+/// Hydrodynamic load on one sphere over the last step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HydroLoad {
+    /// Total hydrodynamic force on the sphere, N (forcing + internal inertia + lubrication).
+    pub force: [f64; 3],
+    /// Total hydrodynamic torque about the centre, N m.
+    pub torque: [f64; 3],
+    /// Symmetric first moment of the load (stresslet incl. its trace), N m; `[i][j]`.
+    pub stresslet: [[f64; 3]; 3],
+    /// The forcing part alone, `-rho sum f dV`, N (minus what the fluid received).
+    pub forcing_force: [f64; 3],
+    /// The forcing part of the torque, `-rho sum r x f dV`, N m.
+    pub forcing_torque: [f64; 3],
+    /// Lubrication correction included in `force`, N (0 unless enabled).
+    pub lubrication_force: [f64; 3],
+}
+
+/// Parameters of the IBM, with their defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IbmParams {
+    /// Sub-samples per direction of a control volume for `alpha` (default 8: `sum alpha dV`
+    /// within ~1e-4 of the sphere volume at d/dx = 6, see `tests/ibm_solid_fraction.rs`).
+    pub samples: usize,
+    /// Lubrication correction for gaps below the resolved range (default: off).
+    pub lubrication: Lubrication,
+    /// `Some(c)`: time-step-independent forcing, `alpha` of partly covered points replaced
+    /// by `alpha' = alpha s / ((1 - alpha) + alpha s)`, `s = dt / dt_ref`,
+    /// `dt_ref = c h^2 / nu` (module docs, "Time-step dependence"). `None`: Kajishima's
+    /// `alpha` as it is. Default `Some(0.04)`.
+    pub reference_diffusion_number: Option<f64>,
+}
+
+impl Default for IbmParams {
+    fn default() -> Self {
+        Self {
+            samples: 8,
+            lubrication: Lubrication::default(),
+            reference_diffusion_number: Some(0.04),
+        }
+    }
+}
+
+/// First moments of `alpha u dV` of one sphere's cells: momentum per unit density (m^4/s),
+/// angular momentum (m^5/s), symmetric moment (m^5/s).
+#[derive(Debug, Clone, Copy, Default)]
+struct Moments {
+    m: [f64; 3],
+    l: [f64; 3],
+    s: [[f64; 3]; 3],
+}
+
+/// The Kajishima (2001) body-force IBM for a fixed number of spheres (module docs).
+///
+/// Use: set the kinematics with [`Self::spheres_mut`], then [`Self::step`] instead of
+/// [`FluidSolver::step`]; read [`Self::loads`]. No allocation after construction.
+#[derive(Debug, Clone)]
+pub struct Kajishima2001Ibm {
+    params: IbmParams,
+    /// Fluid density, kg/m^3.
+    density: f64,
+    /// Dynamic viscosity, Pa s (lubrication).
+    viscosity: f64,
+    grid: Grid,
+    periodic_y: bool,
+    fraction: SolidFraction,
+    spheres: Vec<Sphere>,
+    loads: Vec<HydroLoad>,
+    start: Vec<Moments>,
+}
+
+impl Kajishima2001Ibm {
+    /// IBM for `count` spheres of radius at most `max_radius` (m) in the flow of `fluid`.
+    pub fn new(
+        fluid: &FluidParams,
+        count: usize,
+        max_radius: f64,
+        params: IbmParams,
+    ) -> Result<Self, FluidError> {
+        fluid.validate()?;
+        params.lubrication.validate()?;
+        if let Some(c) = params.reference_diffusion_number
+            && !(c.is_finite() && c > 0.0)
+        {
+            return Err(FluidError::InvalidParams(format!(
+                "IBM: reference diffusion number must be finite and > 0, got {c}"
+            )));
+        }
+        let grid = Grid::new(fluid.size, fluid.cells);
+        let periodic_y = fluid.y_boundary == YBoundary::Periodic;
+        let fraction = SolidFraction::new(&grid, periodic_y, count, max_radius, params.samples)?;
+        Ok(Self {
+            params,
+            density: fluid.density,
+            viscosity: fluid.viscosity,
+            grid,
+            periodic_y,
+            fraction,
+            spheres: vec![Sphere::default(); count],
+            loads: vec![HydroLoad::default(); count],
+            start: vec![Moments::default(); count],
+        })
+    }
+
+    /// The spheres' kinematics, to be set before each step (held fixed, prescribed, or from
+    /// the particle solver).
+    pub fn spheres_mut(&mut self) -> &mut [Sphere] {
+        &mut self.spheres
+    }
+
+    /// The spheres' kinematics.
+    pub fn spheres(&self) -> &[Sphere] {
+        &self.spheres
+    }
+
+    /// The loads of the last [`Self::step`], one per sphere.
+    pub fn loads(&self) -> &[HydroLoad] {
+        &self.loads
+    }
+
+    /// The solid fraction of the current positions (updated by [`Self::step`] or
+    /// [`Self::update_fraction`]).
+    pub fn fraction(&self) -> &SolidFraction {
+        &self.fraction
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &IbmParams {
+        &self.params
+    }
+
+    /// Recomputes `alpha` for the current positions (done by [`Self::step`]).
+    pub fn update_fraction(&mut self) -> Result<(), FluidError> {
+        self.fraction.update(
+            self.spheres
+                .iter()
+                .map(|s| (wrap(s.position, &self.grid, self.periodic_y), s.radius)),
+        )
+    }
+
+    /// One fluid step of `dt` (s) with the spheres at their current kinematics: `alpha`,
+    /// predictor, forcing, projection, then the loads. `solver` must have the grid this IBM
+    /// was made for.
+    pub fn step(
+        &mut self,
+        solver: &mut FluidSolver,
+        dt: f64,
+    ) -> Result<StepDiagnostics, FluidError> {
+        if solver.grid() != &self.grid {
+            return Err(FluidError::InvalidParams(
+                "IBM: the solver's grid differs from the IBM's".into(),
+            ));
+        }
+        self.update_fraction()?;
+        for p in 0..self.spheres.len() {
+            self.start[p] = moments(&self.fraction, p, [solver.u(), solver.v(), solver.w()]);
+            self.loads[p] = HydroLoad::default();
+        }
+        let d = solver.step_with_forcing(dt, self)?;
+        let c = self.density * self.grid.cell_volume() / dt;
+        for p in 0..self.spheres.len() {
+            let end = moments(&self.fraction, p, [solver.u(), solver.v(), solver.w()]);
+            let s0 = &self.start[p];
+            let l = &mut self.loads[p];
+            for i in 0..3 {
+                l.force[i] = l.forcing_force[i] + c * (end.m[i] - s0.m[i]);
+                l.torque[i] = l.forcing_torque[i] + c * (end.l[i] - s0.l[i]);
+                for j in 0..3 {
+                    l.stresslet[i][j] += c * (end.s[i][j] - s0.s[i][j]);
+                }
+            }
+        }
+        if self.params.lubrication.enabled {
+            add_lubrication(
+                &self.params.lubrication,
+                self.viscosity,
+                &self.grid,
+                self.periodic_y,
+                &self.spheres,
+                &mut self.loads,
+            );
+        }
+        Ok(d)
+    }
+}
+
+impl ForcingStage for Kajishima2001Ibm {
+    fn apply(&mut self, _grid: &Grid, _time: f64, dt: f64, velocity: VelocityMut<'_>) {
+        let fields = [velocity.u, velocity.v, velocity.w];
+        // Load on the particle per unit (u_new - u_old): -rho dV / dt.
+        let c = -self.density * self.grid.cell_volume() / dt;
+        // dt / dt_ref of the time-step-independent form (1: Kajishima's alpha as it is).
+        let ratio = match self.params.reference_diffusion_number {
+            Some(cref) => {
+                let h = self
+                    .grid
+                    .spacing
+                    .iter()
+                    .fold(f64::INFINITY, |m, &x| m.min(x));
+                dt * self.viscosity / (self.density * cref * h * h)
+            }
+            None => 1.0,
+        };
+        for (p, s) in self.spheres.iter().enumerate() {
+            let l = &mut self.loads[p];
+            let w = s.angular_velocity;
+            for q in self.fraction.points(p) {
+                let r = q.r;
+                let comp = q.component as usize;
+                // Rigid-body velocity v + omega x r, component `comp`.
+                let target = s.velocity[comp]
+                    + match comp {
+                        0 => w[1] * r[2] - w[2] * r[1],
+                        1 => w[2] * r[0] - w[0] * r[2],
+                        _ => w[0] * r[1] - w[1] * r[0],
+                    };
+                let x = &mut fields[comp][q.index];
+                let alpha = if q.alpha < 1.0 {
+                    q.alpha * ratio / ((1.0 - q.alpha) + q.alpha * ratio)
+                } else {
+                    1.0
+                };
+                let du = alpha * (target - *x);
+                *x += du;
+                // Load on the particle at this point, along e_comp.
+                let fp = c * du;
+                l.forcing_force[comp] += fp;
+                add_cross(&mut l.forcing_torque, r, comp, fp);
+                add_sym(&mut l.stresslet, r, comp, fp);
+            }
+        }
+    }
+}
+
+/// `t += r x (q e_c)`.
+#[inline]
+fn add_cross(t: &mut [f64; 3], r: [f64; 3], c: usize, q: f64) {
+    match c {
+        0 => {
+            t[1] += r[2] * q;
+            t[2] -= r[1] * q;
+        }
+        1 => {
+            t[2] += r[0] * q;
+            t[0] -= r[2] * q;
+        }
+        _ => {
+            t[0] += r[1] * q;
+            t[1] -= r[0] * q;
+        }
+    }
+}
+
+/// `s += 1/2 (r (q e_c)^T + (q e_c) r^T)`.
+#[inline]
+fn add_sym(s: &mut [[f64; 3]; 3], r: [f64; 3], c: usize, q: f64) {
+    for d in 0..3 {
+        let h = 0.5 * r[d] * q;
+        s[d][c] += h;
+        s[c][d] += h;
+    }
+}
+
+/// Moments of `alpha u` (without `dV`) over sphere `p`'s points.
+fn moments(fr: &SolidFraction, p: usize, fields: [&[f64]; 3]) -> Moments {
+    let mut m = Moments::default();
+    for q in fr.points(p) {
+        let c = q.component as usize;
+        let val = q.alpha * fields[c][q.index];
+        m.m[c] += val;
+        add_cross(&mut m.l, q.r, c, val);
+        add_sym(&mut m.s, q.r, c, val);
+    }
+    m
+}
+
+/// The position wrapped into the box in the periodic directions, m.
+fn wrap(x: [f64; 3], g: &Grid, periodic_y: bool) -> [f64; 3] {
+    let mut y = x;
+    for d in 0..3 {
+        if d != 1 || periodic_y {
+            y[d] = x[d].rem_euclid(g.size[d]);
+        }
+    }
+    y
+}

@@ -1,0 +1,238 @@
+//! Solid volume fraction `alpha` of each sphere at each staggered velocity point (narrow band, periodic images), for the Kajishima (2001) body-force IBM.
+//!
+//! `alpha` of a point is the fraction of its control volume (a box of one cell, `dx dy dz`,
+//! centred on the staggered point) that lies inside the sphere. It is computed by sub-cell
+//! sampling in y and z (`n x n` lines per control volume) with the **exact** chord of the
+//! sphere along x on each line: `alpha = (1 / (n^2 dx)) sum_lines |[x0, x1] ∩ [-c, c]|`,
+//! `c = sqrt(a^2 - y^2 - z^2)`. Summed over a band this is a composite midpoint rule of
+//! the area integral of the chord, so `sum alpha dV` approaches the sphere volume quickly
+//! (measured: `tests/ibm_solid_fraction.rs`). Points whose control volume is certainly
+//! inside (`|r| + h_diag/2 <= a`) get 1, certainly outside are skipped, without sampling.
+//!
+//! Only the points within `a + h/2` of the centre in each direction are visited (the
+//! band), with indices wrapped in the periodic directions; `r` is the vector from the centre
+//! to the point's image nearest to it. With walls in y, points beyond the walls and the
+//! wall face of `v` (`j = 0`, always 0) are left out.
+
+use crate::error::FluidError;
+use crate::grid::{Component, Grid};
+
+/// One staggered velocity point covered (partly) by one sphere.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BandPoint {
+    /// Velocity component: 0 (`u`), 1 (`v`) or 2 (`w`).
+    pub component: u8,
+    /// Flat index of the point in the component's field ([`Grid::index`]).
+    pub index: usize,
+    /// Solid volume fraction of the point's control volume, in (0, 1].
+    pub alpha: f64,
+    /// Vector from the sphere's centre to the point (nearest periodic image), m.
+    pub r: [f64; 3],
+}
+
+/// The band points of every sphere, recomputed as the spheres move without allocating
+/// (storage sized once for a number of spheres and a largest radius).
+#[derive(Debug, Clone)]
+pub struct SolidFraction {
+    grid: Grid,
+    periodic: [bool; 3],
+    /// Sub-samples per direction (y and z) of a control volume.
+    samples: usize,
+    max_radius: f64,
+    points: Vec<BandPoint>,
+    /// `points[ranges[p].0 .. ranges[p].1]` belong to sphere `p`.
+    ranges: Vec<(usize, usize)>,
+}
+
+impl SolidFraction {
+    /// Storage for `count` spheres of radius at most `max_radius` (m) on `grid`, periodic in
+    /// x and z and, if `periodic_y`, in y; `samples` sub-samples per direction (>= 1).
+    /// Refuses spheres whose band would wrap onto itself (diameter + 2 cells > box).
+    pub fn new(
+        grid: &Grid,
+        periodic_y: bool,
+        count: usize,
+        max_radius: f64,
+        samples: usize,
+    ) -> Result<Self, FluidError> {
+        if !(max_radius.is_finite() && max_radius > 0.0) || samples == 0 {
+            return Err(FluidError::InvalidParams(format!(
+                "IBM: radius must be finite and > 0 m (got {max_radius}) and sub-samples >= 1 (got {samples})"
+            )));
+        }
+        let periodic = [true, periodic_y, true];
+        // Points of one component one sphere can cover, times three components.
+        let mut per_component = 1;
+        for d in 0..3 {
+            let span = Self::span(grid, max_radius, d);
+            if periodic[d] && span > grid.cells[d] {
+                return Err(FluidError::InvalidParams(format!(
+                    "IBM: a sphere of radius {max_radius:e} m spans {span} cells in direction {d}, \
+                     more than the {} of the periodic box",
+                    grid.cells[d]
+                )));
+            }
+            per_component *= span.min(grid.cells[d]);
+        }
+        let per_sphere = 3 * per_component;
+        Ok(Self {
+            grid: grid.clone(),
+            periodic,
+            samples,
+            max_radius,
+            points: Vec::with_capacity(per_sphere * count),
+            ranges: vec![(0, 0); count],
+        })
+    }
+
+    /// Largest number of points of one component a sphere of radius `a` covers in
+    /// direction `d`: those within `a + h/2` of the centre.
+    fn span(grid: &Grid, a: f64, d: usize) -> usize {
+        ((2.0 * a + grid.spacing[d]) / grid.spacing[d]).floor() as usize + 1
+    }
+
+    /// Number of spheres the storage holds.
+    pub fn count(&self) -> usize {
+        self.ranges.len()
+    }
+
+    /// Largest radius the storage was sized for, m.
+    pub fn max_radius(&self) -> f64 {
+        self.max_radius
+    }
+
+    /// Recomputes the band of every sphere from `(centre (m), radius (m))`, one per sphere
+    /// (`spheres.len() == count`). Refuses a radius above the one the storage was sized for.
+    pub fn update(
+        &mut self,
+        spheres: impl ExactSizeIterator<Item = ([f64; 3], f64)>,
+    ) -> Result<(), FluidError> {
+        if spheres.len() != self.ranges.len() {
+            return Err(FluidError::InvalidParams(format!(
+                "IBM: {} spheres given, storage sized for {}",
+                spheres.len(),
+                self.ranges.len()
+            )));
+        }
+        self.points.clear();
+        for (p, (centre, radius)) in spheres.enumerate() {
+            if !(radius > 0.0 && radius <= self.max_radius * (1.0 + 1e-12)) {
+                return Err(FluidError::InvalidParams(format!(
+                    "IBM: sphere {p} has radius {radius:e} m; allowed (0, {:e}] m (the size the IBM storage was made for)",
+                    self.max_radius
+                )));
+            }
+            if !centre.iter().all(|x| x.is_finite()) {
+                return Err(FluidError::InvalidParams(format!(
+                    "IBM: sphere {p} has a non-finite centre {centre:?} m"
+                )));
+            }
+            let start = self.points.len();
+            for comp in [Component::U, Component::V, Component::W] {
+                self.band(comp, centre, radius);
+            }
+            self.ranges[p] = (start, self.points.len());
+        }
+        Ok(())
+    }
+
+    /// The band points of sphere `p`.
+    pub fn points(&self, p: usize) -> &[BandPoint] {
+        let (a, b) = self.ranges[p];
+        &self.points[a..b]
+    }
+
+    /// `sum alpha dV` of sphere `p` over the points of `component` (0, 1, 2), m^3: the
+    /// sphere's volume as the grid of that component sees it.
+    pub fn volume(&self, p: usize, component: u8) -> f64 {
+        self.points(p)
+            .iter()
+            .filter(|q| q.component == component)
+            .map(|q| q.alpha)
+            .sum::<f64>()
+            * self.grid.cell_volume()
+    }
+
+    fn band(&mut self, comp: Component, c: [f64; 3], a: f64) {
+        let g = &self.grid;
+        let h = g.spacing;
+        let o = g.origin(comp);
+        let ci = match comp {
+            Component::U => 0u8,
+            Component::V => 1,
+            _ => 2,
+        };
+        let walls = !self.periodic[1];
+        let half_diag = 0.5 * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+        // Unwrapped index range of the points within a + h/2 of the centre.
+        let lo = |d: usize| ((c[d] - a - 0.5 * h[d] - o[d]) / h[d]).ceil() as i64;
+        let hi = |d: usize| ((c[d] + a + 0.5 * h[d] - o[d]) / h[d]).floor() as i64;
+        let n = g.cells.map(|x| x as i64);
+        for kk in lo(2)..=hi(2) {
+            let k = kk.rem_euclid(n[2]) as usize;
+            let rz = o[2] + kk as f64 * h[2] - c[2];
+            for jj in lo(1)..=hi(1) {
+                let j = if walls {
+                    // Beyond the walls, or the wall face of v (always 0): not forced.
+                    if jj < 0 || jj >= n[1] || (ci == 1 && jj == 0) {
+                        continue;
+                    }
+                    jj as usize
+                } else {
+                    jj.rem_euclid(n[1]) as usize
+                };
+                let ry = o[1] + jj as f64 * h[1] - c[1];
+                for ii in lo(0)..=hi(0) {
+                    let i = ii.rem_euclid(n[0]) as usize;
+                    let r = [o[0] + ii as f64 * h[0] - c[0], ry, rz];
+                    let alpha = cell_fraction(r, a, h, half_diag, self.samples);
+                    if alpha > 0.0 {
+                        // Capacity was reserved for the largest sphere: no reallocation.
+                        self.points.push(BandPoint {
+                            component: ci,
+                            index: i + g.cells[0] * (j + g.cells[1] * k),
+                            alpha,
+                            r,
+                        });
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Fraction of the box `r + [-h/2, h/2]^3` (m) inside the sphere of radius `a` (m) centred
+/// at the origin: `n x n` lines in y, z, exact chord in x (module docs).
+pub fn cell_fraction(r: [f64; 3], a: f64, h: [f64; 3], half_diag: f64, n: usize) -> f64 {
+    let d = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+    if d + half_diag <= a {
+        return 1.0;
+    }
+    if d - half_diag >= a {
+        return 0.0;
+    }
+    let (x0, x1) = (r[0] - 0.5 * h[0], r[0] + 0.5 * h[0]);
+    let (sy, sz) = (h[1] / n as f64, h[2] / n as f64);
+    let a2 = a * a;
+    let mut sum = 0.0;
+    for l in 0..n {
+        let y = r[1] - 0.5 * h[1] + (l as f64 + 0.5) * sy;
+        let c2y = a2 - y * y;
+        if c2y <= 0.0 {
+            continue;
+        }
+        for m in 0..n {
+            let z = r[2] - 0.5 * h[2] + (m as f64 + 0.5) * sz;
+            let c2 = c2y - z * z;
+            if c2 <= 0.0 {
+                continue;
+            }
+            let c = c2.sqrt();
+            let len = x1.min(c) - x0.max(-c);
+            if len > 0.0 {
+                sum += len;
+            }
+        }
+    }
+    (sum / (n * n) as f64 / h[0]).min(1.0)
+}

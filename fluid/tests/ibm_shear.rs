@@ -1,0 +1,60 @@
+//! A sphere held fixed at the centre of a plane Couette cell (low Re): no spurious net force,
+//! torque against `-4 pi mu a^3 gamma_dot` (about z; the fluid turns at `-gamma_dot / 2`),
+//! stresslet `S_xy` against `(10/3) pi mu a^3 gamma_dot` (Batchelor 1970).
+
+use fluid::{FluidParams, FluidSolver, IbmParams, Kajishima2001Ibm, ViscousScheme, YBoundary};
+use std::f64::consts::PI;
+
+#[test]
+fn fixed_sphere_in_simple_shear() {
+    let n = 24;
+    let h = 1.0 / n as f64;
+    let gamma = 1e-2; // 1/s: Re = gamma a^2 / nu ~ 3e-4
+    let p = FluidParams {
+        size: [1.0; 3],
+        cells: [n; 3],
+        y_boundary: YBoundary::Walls,
+        wall_velocity: [-0.5 * gamma, 0.5 * gamma],
+        density: 1.0,
+        viscosity: 1.0,
+        body_force: [0.0; 3],
+        viscous: ViscousScheme::AdamsBashforth2,
+    };
+    let a = 4.0 * h; // d/h = 8
+    let mut s = FluidSolver::new(&p).unwrap();
+    s.set_linear_shear_profile();
+    let mut ibm = Kajishima2001Ibm::new(&p, 1, a, IbmParams::default()).unwrap();
+    // Off the grid's symmetry points in x and z, on the centre plane in y.
+    ibm.spheres_mut()[0].position = [0.5 + 0.31 * h, 0.5, 0.5 - 0.17 * h];
+    ibm.spheres_mut()[0].radius = a;
+    let dt = 0.08 * h * h;
+    let t_ref = -4.0 * PI * a.powi(3) * gamma;
+    let mut t_old = 0.0;
+    let mut steps = 0;
+    for it in 1..=20_000 {
+        ibm.step(&mut s, dt).unwrap();
+        let t = ibm.loads()[0].torque[2];
+        steps = it;
+        // Remaining error ~ tau |dT/dt| with tau = Ly^2 / (pi^2 nu), the slowest decay time.
+        if it > 2 && ((t - t_old) / dt).abs() / (PI * PI) < 1e-5 * t_ref.abs() {
+            break;
+        }
+        t_old = t;
+    }
+    let l = ibm.loads()[0];
+    let f_scale = 6.0 * PI * a * gamma * a;
+    let f_rel = l.force.iter().map(|x| x * x).sum::<f64>().sqrt() / f_scale;
+    let t_err = l.torque[2] / t_ref - 1.0;
+    let s_ref = 10.0 / 3.0 * PI * a.powi(3) * gamma;
+    let s_err = l.stresslet[0][1] / s_ref - 1.0;
+    println!(
+        "steps {steps}: |F| / (6 pi mu a (gamma a)) = {f_rel:.2e}; T_z / (-4 pi mu a^3 gamma) - 1 = {t_err:+.4}; \
+         S_xy / ((10/3) pi mu a^3 gamma) - 1 = {s_err:+.4}; T_x, T_y = {:.1e}, {:.1e} of T_z",
+        l.torque[0] / t_ref,
+        l.torque[1] / t_ref
+    );
+    assert!(steps < 20_000);
+    assert!(f_rel < 1e-2, "spurious force {f_rel:e}");
+    assert!(t_err.abs() < 0.06, "torque error {t_err:+}");
+    assert!(s_err.abs() < 0.10, "stresslet error {s_err:+}");
+}
