@@ -170,17 +170,17 @@ pub(crate) fn pair_contacts(
     t: &mut [[f64; 3]],
     dt: f64,
 ) {
-    use crate::vec3::{add_assign, cross, sub_assign};
+    use crate::vec3::{add_assign, clear, cross, sub_assign};
     let n = s.x.len();
     for i in 0..n {
         let (xi, ri) = (s.x[i], s.r[i]);
         for p in list.start[i]..list.start[i + 1] {
             let j = list.partner[p] as usize;
-            let d = domain.min_image(xi, s.x[j]);
+            let d = domain.min_image_wrapped(xi, s.x[j]);
             let dist2 = dot(d, d);
             let rs = ri + s.r[j];
             if dist2 >= rs * rs {
-                list.history[p] = [0.0; 3];
+                clear(&mut list.history[p]);
                 continue;
             }
             let dist = dist2.sqrt();

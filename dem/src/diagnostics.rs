@@ -2,8 +2,10 @@
 
 use crate::dlvo::reduced_radius;
 use crate::integrator::DemSolver;
+use crate::neighbour::NeighbourList;
 use crate::vec3::dot;
 use crate::walls::wall_overlap;
+use std::borrow::Cow;
 
 /// A snapshot of the solver's diagnostics.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,12 +49,34 @@ impl DemSolver {
     /// Coordination number of every particle: particle-particle pairs with gap below
     /// `coordination_gap`.
     pub fn coordination_numbers(&self) -> Vec<u32> {
+        self.coordination_numbers_in(&self.coordination_list())
+    }
+
+    /// A pair list holding every pair with gap below `coordination_gap`: the solver's own
+    /// when its range covers the gap, else a fresh one (allocated here; the solver's list
+    /// reaches only as far as forces act, so it may miss near-contacts).
+    fn coordination_list(&self) -> Cow<'_, NeighbourList> {
+        let g = self.params.coordination_gap;
+        if self.list.range() >= g {
+            return Cow::Borrowed(&self.list);
+        }
+        let p = &self.particles;
+        let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+        // The solver checked this reach at construction, so it cannot fail; the list skin
+        // only widens the search (pairs are counted by their gap below).
+        let mut l = NeighbourList::new(self.domain, p.len(), r_max, g, self.params.neighbour_skin)
+            .expect("the solver checked the coordination reach at construction");
+        l.build(&p.position, &p.radius);
+        Cow::Owned(l)
+    }
+
+    fn coordination_numbers_in(&self, list: &NeighbourList) -> Vec<u32> {
         let p = &self.particles;
         let mut z = vec![0u32; p.len()];
         let g = self.params.coordination_gap;
         for i in 0..p.len() {
-            for q in self.list.start[i]..self.list.start[i + 1] {
-                let j = self.list.partner[q] as usize;
+            for q in list.start[i]..list.start[i + 1] {
+                let j = list.partner[q] as usize;
                 let d = self.domain.min_image(p.position[i], p.position[j]);
                 let reach = p.radius[i] + p.radius[j] + g;
                 if dot(d, d) < reach * reach {
@@ -91,9 +115,6 @@ impl DemSolver {
                 let d = self.domain.min_image(p.position[i], p.position[j]);
                 let dist = dot(d, d).sqrt();
                 let gap = dist - p.radius[i] - p.radius[j];
-                if gap < g {
-                    contacts += 1;
-                }
                 if gap < 0.0 {
                     overlaps += 1;
                     max_overlap = max_overlap.max(-gap);
@@ -125,7 +146,18 @@ impl DemSolver {
                 }
             }
         }
-        let z = self.coordination_numbers();
+        let clist = self.coordination_list();
+        for i in 0..n {
+            for q in clist.start[i]..clist.start[i + 1] {
+                let j = clist.partner[q] as usize;
+                let d = self.domain.min_image(p.position[i], p.position[j]);
+                let gap = dot(d, d).sqrt() - p.radius[i] - p.radius[j];
+                if gap < g {
+                    contacts += 1;
+                }
+            }
+        }
+        let z = self.coordination_numbers_in(&clist);
         let zmax = z.iter().copied().max().unwrap_or(0) as usize;
         let mut hist = vec![0usize; zmax + 1];
         for &zi in &z {

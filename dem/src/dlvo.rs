@@ -185,7 +185,7 @@ pub(crate) fn pair_dlvo(
         let (xi, ri) = (x[i], r[i]);
         for p in list.start[i]..list.start[i + 1] {
             let j = list.partner[p] as usize;
-            let d = domain.min_image(xi, x[j]);
+            let d = domain.min_image_wrapped(xi, x[j]);
             let rs = ri + r[j];
             let reach = rs + m.cutoff_gap;
             let dist2 = dot(d, d);

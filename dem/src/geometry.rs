@@ -40,6 +40,27 @@ impl Domain {
         d
     }
 
+    /// Minimum-image separation `b - a` (m) for wrapped positions (periodic coordinates in
+    /// [0, L), as the solver keeps them): one compare-and-shift suffices (it does for any
+    /// |b - a| < 1.5 L). Equal to [`Domain::min_image`] for such input, without its
+    /// general-path test.
+    #[inline]
+    pub fn min_image_wrapped(&self, a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        let mut d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        for k in 0..3 {
+            if self.periodic[k] {
+                let l = self.length[k];
+                let h = 0.5 * l;
+                if d[k] > h {
+                    d[k] -= l;
+                } else if d[k] < -h {
+                    d[k] += l;
+                }
+            }
+        }
+        d
+    }
+
     /// Wraps periodic coordinates of `x` into [0, L).
     #[inline]
     pub fn wrap(&self, x: &mut [f64; 3]) {

@@ -18,7 +18,7 @@ use crate::dlvo::{Dlvo, pair_dlvo};
 use crate::drag::stokes_drag;
 use crate::error::DemError;
 use crate::geometry::Domain;
-use crate::neighbour::NeighbourList;
+use crate::neighbour::{NeighbourList, check_reach};
 use crate::params::DemParams;
 use crate::particles::Particles;
 use crate::stability::StabilityReport;
@@ -41,6 +41,9 @@ pub struct DemSolver {
     v_pred: Vec<[f64; 3]>,
     w_pred: Vec<[f64; 3]>,
     ext_torque: Vec<[f64; 3]>,
+    /// True while the external load is all +0 (then the force reset writes zeros instead of
+    /// streaming the two load arrays through the cache every step).
+    ext_zero: bool,
     pub(crate) list: NeighbourList,
     pub(crate) wall_history: Vec<[[f64; 3]; 2]>,
     pub(crate) wall_force: [[f64; 3]; 2],
@@ -75,10 +78,17 @@ impl DemSolver {
             domain.wrap(&mut particles.position[i]);
         }
         let dlvo = params.dlvo.as_ref().map(Dlvo::new);
-        let range = dlvo
-            .map_or(0.0, |d| d.cutoff_gap)
-            .max(params.coordination_gap);
+        // The list reaches only as far as a force acts (the DLVO cutoff; overlap alone without
+        // DLVO). The coordination gap is a diagnostic: `diagnostics` searches it separately
+        // when it exceeds this range. The domain must still admit that search.
+        let range = dlvo.map_or(0.0, |d| d.cutoff_gap);
         let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
+        check_reach(
+            &domain,
+            r_max,
+            range.max(params.coordination_gap),
+            params.neighbour_skin,
+        )?;
         let list = NeighbourList::new(domain, n, r_max, range, params.neighbour_skin)?;
         let inv_mass = (0..n).map(|i| 1.0 / particles.mass(i)).collect();
         let inv_inertia = (0..n).map(|i| 1.0 / particles.inertia(i)).collect();
@@ -95,6 +105,7 @@ impl DemSolver {
             v_pred: vec![[0.0; 3]; n],
             w_pred: vec![[0.0; 3]; n],
             ext_torque: vec![[0.0; 3]; n],
+            ext_zero: true,
             list,
             wall_history: vec![[[0.0; 3]; 2]; n],
             wall_force: [[0.0; 3]; 2],
@@ -120,6 +131,8 @@ impl DemSolver {
         // Initial forces with dt = 0 for the history increment (no motion has happened yet).
         s.v_pred.copy_from_slice(&s.particles.velocity);
         s.w_pred.copy_from_slice(&s.particles.angular_velocity);
+        s.force.copy_from_slice(&s.ext_force);
+        s.torque.copy_from_slice(&s.ext_torque);
         s.compute_forces(0.0);
         s.timers = StageTimers::default();
         Ok(s)
@@ -147,30 +160,21 @@ impl DemSolver {
         }
         self.ext_force.copy_from_slice(force);
         self.ext_torque.copy_from_slice(torque);
+        let zero = |a: &[[f64; 3]]| a.iter().flatten().all(|c| c.to_bits() == 0);
+        self.ext_zero = zero(force) && zero(torque);
     }
 
     /// Advances one particle step dt_p.
     pub fn step(&mut self) {
         let dt = self.params.dt;
         let mut clock = Clock::start(self.timing);
-        self.half_kick(dt);
-        {
-            let p = &mut self.particles;
-            for i in 0..p.len() {
-                let v = p.velocity[i];
-                let x = &mut p.position[i];
-                x[0] += v[0] * dt;
-                x[1] += v[1] * dt;
-                x[2] += v[2] * dt;
-                self.domain.wrap(x);
-            }
+        let moved = self.kick_drift_predict(dt);
+        self.timers.integration += clock.lap();
+        if moved {
+            self.list
+                .build(&self.particles.position, &self.particles.radius);
         }
-        self.timers.integration += clock.lap();
-        self.list
-            .update(&self.particles.position, &self.particles.radius);
         self.timers.neighbour += clock.lap();
-        self.predict_velocities(dt);
-        self.timers.integration += clock.lap();
         self.compute_forces(dt);
         let mut clock = Clock::start(self.timing);
         self.half_kick(dt);
@@ -253,22 +257,46 @@ impl DemSolver {
         StabilityReport::compute(self)
     }
 
-    /// v* = v + (dt/2) F/m, w* = w + (dt/2) T/I with the forces of the previous evaluation.
-    fn predict_velocities(&mut self, dt: f64) {
+    /// The first half of a step, fused into one pass over the particles (each value is the
+    /// same as from separate passes): half kick v += (dt/2) F/m, w += (dt/2) T/I with the old
+    /// forces; drift x += v dt and periodic wrap; the predicted full-step velocities
+    /// v* = v + (dt/2) F/m, w* = w + (dt/2) T/I (old forces again); the force and torque reset
+    /// to the external load for the new evaluation. Returns whether some particle has moved
+    /// more than half the Verlet skin since the last list build (the list needs a rebuild).
+    fn kick_drift_predict(&mut self, dt: f64) -> bool {
         let h = 0.5 * dt;
-        let p = &self.particles;
+        let p = &mut self.particles;
+        let mut moved = false;
         for i in 0..p.len() {
             let a = h * self.inv_mass[i];
             let b = h * self.inv_inertia[i];
-            let (f, t, v, w) = (
-                self.force[i],
-                self.torque[i],
-                p.velocity[i],
-                p.angular_velocity[i],
-            );
+            let (f, t) = (self.force[i], self.torque[i]);
+            let v = &mut p.velocity[i];
+            v[0] += a * f[0];
+            v[1] += a * f[1];
+            v[2] += a * f[2];
+            let w = &mut p.angular_velocity[i];
+            w[0] += b * t[0];
+            w[1] += b * t[1];
+            w[2] += b * t[2];
+            let (v, w) = (*v, *w);
+            let x = &mut p.position[i];
+            x[0] += v[0] * dt;
+            x[1] += v[1] * dt;
+            x[2] += v[2] * dt;
+            self.domain.wrap(x);
+            moved |= self.list.moved_too_far(i, *x);
             self.v_pred[i] = [v[0] + a * f[0], v[1] + a * f[1], v[2] + a * f[2]];
             self.w_pred[i] = [w[0] + b * t[0], w[1] + b * t[1], w[2] + b * t[2]];
+            if self.ext_zero {
+                self.force[i] = [0.0; 3];
+                self.torque[i] = [0.0; 3];
+            } else {
+                self.force[i] = self.ext_force[i];
+                self.torque[i] = self.ext_torque[i];
+            }
         }
+        moved
     }
 
     fn half_kick(&mut self, dt: f64) {
@@ -289,12 +317,11 @@ impl DemSolver {
         }
     }
 
-    /// Evaluates all forces at the current positions (and half-step velocities); `dt` is the
-    /// increment of the tangential histories.
+    /// Adds all forces at the current positions (and half-step velocities) to `force` and
+    /// `torque`, which hold the external load on entry; `dt` is the increment of the
+    /// tangential histories.
     fn compute_forces(&mut self, dt: f64) {
         let mut clock = Clock::start(self.timing);
-        self.force.copy_from_slice(&self.ext_force);
-        self.torque.copy_from_slice(&self.ext_torque);
         self.wall_force = [[0.0; 3]; 2];
         let p = &self.particles;
         let s = State {

@@ -2,12 +2,14 @@
 //!
 //! A pair (i, j), i < j, is listed when its centre distance is below
 //! r_i + r_j + range + skin, where `range` is the largest surface gap at which anything acts
-//! (DLVO cutoff, coordination gap). Until some particle has moved skin/2 since the last build no
-//! pair can come into range unlisted, so the list stays exact. Cells are at least
+//! (the DLVO cutoff; 0 for contacts alone). Until some particle has moved skin/2 since the last
+//! build no pair can come into range unlisted, so the list stays exact. Cells are at least
 //! 2 r_max + range + skin wide, so only the 27 neighbouring cells are searched: O(N) per build.
-//! The list is stored per particle (CSR, sorted by j) together with the tangential contact
-//! history of each pair, which is carried over to the new list at a rebuild by a merge of the
-//! two sorted lists. Buffers keep their capacity: after the first builds nothing is allocated.
+//! The particles are counting-sorted by cell at each build, with a copy of their positions in
+//! that order, so that scanning a cell reads contiguous memory. The list is stored per particle
+//! (CSR, sorted by j) together with the tangential contact history of each pair, which is
+//! carried over to the new list at a rebuild by a merge of the two sorted lists. Buffers keep
+//! their capacity: after the first builds nothing is allocated.
 
 use crate::geometry::Domain;
 use crate::vec3::dot;
@@ -19,10 +21,16 @@ pub struct NeighbourList {
     /// Extra distance beyond r_i + r_j within which pairs are listed (range + skin), m.
     extra: f64,
     skin: f64,
+    range: f64,
     ncell: [usize; 3],
     cell_size: [f64; 3],
-    head: Vec<usize>,
-    next: Vec<usize>,
+    /// Cell of each particle (flat index), at the last build.
+    cell_of: Vec<u32>,
+    /// Counting sort by cell: the particles of cell c are `cell_idx[cell_start[c]..cell_start[c + 1]]`,
+    /// with their positions in `cell_x` in the same order.
+    cell_start: Vec<usize>,
+    cell_idx: Vec<u32>,
+    cell_x: Vec<[f64; 3]>,
     /// CSR offsets: pairs of i are `start[i]..start[i + 1]`.
     pub(crate) start: Vec<usize>,
     /// Partner j > i of each pair.
@@ -36,8 +44,6 @@ pub struct NeighbourList {
     builds: u64,
 }
 
-const NONE: usize = usize::MAX;
-
 impl NeighbourList {
     /// List for `n` particles with largest radius `r_max` (m), interaction `range` (m, surface
     /// gap) and Verlet `skin` (m) in `domain`. Errors when a periodic length is below twice the
@@ -49,18 +55,8 @@ impl NeighbourList {
         range: f64,
         skin: f64,
     ) -> Result<Self, crate::DemError> {
+        check_reach(&domain, r_max, range, skin)?;
         let reach = 2.0 * r_max + range + skin;
-        for k in 0..3 {
-            let l = domain.length[k];
-            if domain.periodic[k] && l < 2.0 * reach {
-                return Err(crate::DemError::DomainTooSmall(format!(
-                    "periodic length L[{k}] = {l:e} m is below twice the pair reach \
-                     2 r_max + range + skin = {reach:e} m (r_max {r_max:e}, interaction range \
-                     {range:e}, skin {skin:e}); allowed is L >= {:e} m",
-                    2.0 * reach
-                )));
-            }
-        }
         // Cells at least `reach` wide; enlarged if that would give far more cells than
         // particles (a dilute scene in a big box), so memory stays O(N).
         let max_cells = 8 * n + 64;
@@ -83,10 +79,13 @@ impl NeighbourList {
             domain,
             extra: range + skin,
             skin,
+            range,
             ncell,
             cell_size,
-            head: vec![NONE; cells],
-            next: vec![NONE; n],
+            cell_of: vec![0; n],
+            cell_start: vec![0; cells + 1],
+            cell_idx: vec![0; n],
+            cell_x: vec![[0.0; 3]; n],
             start: vec![0; n + 1],
             partner: Vec::with_capacity(8 * n),
             history: Vec::with_capacity(8 * n),
@@ -108,6 +107,11 @@ impl NeighbourList {
         self.partner.len()
     }
 
+    /// Interaction range (surface gap, m) within which every pair is listed at all times.
+    pub fn range(&self) -> f64 {
+        self.range
+    }
+
     /// Cells per direction.
     pub fn cells(&self) -> [usize; 3] {
         self.ncell
@@ -121,6 +125,17 @@ impl NeighbourList {
             let d2 = dot(d, d);
             d2 > lim || d2.is_nan()
         })
+    }
+
+    /// [`Self::needs_rebuild`] for one particle `i` now at `x`, which must be wrapped (as the
+    /// build positions are, so that the cheap minimum image applies). The integrator calls
+    /// it inside its drift loop.
+    #[inline]
+    pub(crate) fn moved_too_far(&self, i: usize, x: [f64; 3]) -> bool {
+        let lim = 0.25 * self.skin * self.skin;
+        let d = self.domain.min_image_wrapped(self.x_build[i], x);
+        let d2 = dot(d, d);
+        d2 > lim || d2.is_nan()
     }
 
     /// Rebuilds if needed; returns whether it did.
@@ -150,13 +165,29 @@ impl NeighbourList {
     /// Builds the list from scratch (keeping the tangential histories of surviving pairs).
     pub fn build(&mut self, x: &[[f64; 3]], r: &[f64]) {
         let n = x.len();
-        self.head.iter_mut().for_each(|h| *h = NONE);
+        // Counting sort of the particles by cell.
+        self.cell_start.iter_mut().for_each(|c| *c = 0);
         for (i, xi) in x.iter().enumerate() {
             let c = self.cell_coord(xi);
             let ci = (c[0] * self.ncell[1] + c[1]) * self.ncell[2] + c[2];
-            self.next[i] = self.head[ci];
-            self.head[ci] = i;
+            self.cell_of[i] = ci as u32;
+            self.cell_start[ci + 1] += 1;
         }
+        for c in 0..self.cell_start.len() - 1 {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        for i in 0..n {
+            // cell_start[c] is used as the fill cursor of cell c, then restored below.
+            let c = self.cell_of[i] as usize;
+            let k = self.cell_start[c];
+            self.cell_idx[k] = i as u32;
+            self.cell_x[k] = x[i];
+            self.cell_start[c] = k + 1;
+        }
+        for c in (1..self.cell_start.len()).rev() {
+            self.cell_start[c] = self.cell_start[c - 1];
+        }
+        self.cell_start[0] = 0;
         // Neighbour cell offsets per direction, without duplicates when there are < 3 cells.
         let mut offs = [[0isize; 3]; 3];
         let mut noff = [0usize; 3];
@@ -174,6 +205,7 @@ impl NeighbourList {
         for i in 0..n {
             self.new_start[i] = self.new_partner.len();
             let c = self.cell_coord(&x[i]);
+            let (xi, ri) = (x[i], r[i]);
             for &ox in &offs[0][..noff[0]] {
                 let Some(cx) = self.shift(0, c[0], ox) else {
                     continue;
@@ -186,16 +218,16 @@ impl NeighbourList {
                         let Some(cz) = self.shift(2, c[2], oz) else {
                             continue;
                         };
-                        let mut j = self.head[(cx * self.ncell[1] + cy) * self.ncell[2] + cz];
-                        while j != NONE {
+                        let cell = (cx * self.ncell[1] + cy) * self.ncell[2] + cz;
+                        for k in self.cell_start[cell]..self.cell_start[cell + 1] {
+                            let j = self.cell_idx[k] as usize;
                             if j > i {
-                                let d = self.domain.min_image(x[i], x[j]);
-                                let cut = r[i] + r[j] + self.extra;
+                                let d = self.domain.min_image_wrapped(xi, self.cell_x[k]);
+                                let cut = ri + r[j] + self.extra;
                                 if dot(d, d) < cut * cut {
                                     self.new_partner.push(j as u32);
                                 }
                             }
-                            j = self.next[j];
                         }
                     }
                 }
@@ -253,6 +285,29 @@ impl NeighbourList {
         }
         out
     }
+}
+
+/// Errors when a periodic length of `domain` is below twice the pair reach
+/// 2 `r_max` + `range` + `skin` (m): the minimum image would not be unique.
+pub fn check_reach(
+    domain: &Domain,
+    r_max: f64,
+    range: f64,
+    skin: f64,
+) -> Result<(), crate::DemError> {
+    let reach = 2.0 * r_max + range + skin;
+    for k in 0..3 {
+        let l = domain.length[k];
+        if domain.periodic[k] && l < 2.0 * reach {
+            return Err(crate::DemError::DomainTooSmall(format!(
+                "periodic length L[{k}] = {l:e} m is below twice the pair reach \
+                 2 r_max + range + skin = {reach:e} m (r_max {r_max:e}, interaction range \
+                 {range:e}, skin {skin:e}); allowed is L >= {:e} m",
+                2.0 * reach
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Slow, obviously right reference: all pairs i < j with minimum-image centre distance below

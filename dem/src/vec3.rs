@@ -55,3 +55,12 @@ pub fn sub_assign(a: &mut [f64; 3], b: [f64; 3]) {
     a[1] -= b[1];
     a[2] -= b[2];
 }
+
+/// Sets `a` to +0 unless it already is (bitwise): a read is cheaper than a store when, as
+/// for the tangential histories of pairs out of contact, `a` is almost always zero already.
+#[inline]
+pub fn clear(a: &mut [f64; 3]) {
+    if a.iter().any(|c| c.to_bits() != 0) {
+        *a = [0.0; 3];
+    }
+}

@@ -6,7 +6,7 @@
 
 use crate::contact::{ContactLaw, State, tangential_mass};
 use crate::dlvo::Dlvo;
-use crate::vec3::{add, add_assign, cross, scale, sub, sub_assign};
+use crate::vec3::{add, add_assign, clear, cross, scale, sub, sub_assign};
 
 /// Normal (particle -> wall) and signed overlap of particle at height `y` (m) with radius `r`
 /// (m) and wall `w` (0: y = 0, 1: y = ly); the overlap is minus the surface gap.
@@ -36,7 +36,7 @@ pub(crate) fn wall_contacts(
         for w in 0..2 {
             let (nrm, overlap) = wall_overlap(w, s.x[i][1], s.r[i], ly);
             if overlap <= 0.0 {
-                history[i][w] = [0.0; 3];
+                clear(&mut history[i][w]);
                 continue;
             }
             let l = s.r[i] - 0.5 * overlap;
