@@ -4,25 +4,37 @@
 
 use slurry_tests::*;
 
-/// Pure fluid between the walls: with no particle-fluid coupling yet (issue
-/// 4) the fluid is exactly plane Couette flow, whose wall shear stress is
-/// μγ̇, so η_r = 1. The fluid crate holds the steady profile to round-off
-/// (fluid/tests/couette.rs); 1e-9 leaves room for the summation of ~500
-/// samples.
+/// Pure fluid between the walls (no particles) is exactly plane Couette
+/// flow, whose wall shear stress is μγ̇, so η_r = 1. The fluid crate holds
+/// the steady profile to round-off (fluid/tests/couette.rs); 1e-9 leaves
+/// room for the summation of ~500 samples.
 const ETA_R_TOLERANCE: f64 = 1e-9;
 
 fn run_tiny(name: &str, transport: &str) -> (std::path::PathBuf, serde_json::Value) {
+    run_tiny_with(name, transport, &[])
+}
+
+fn run_tiny_with(
+    name: &str,
+    transport: &str,
+    sets: &[&str],
+) -> (std::path::PathBuf, serde_json::Value) {
     let dir = scratch(name);
     let config = tiny_config(&dir, 0.05, "");
     let out = dir.join("out");
-    let o = slurry(&[
-        "run",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--transport",
-        transport,
-    ]);
+    let o = slurry(
+        &[
+            "run",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--transport",
+            transport,
+        ]
+        .into_iter()
+        .chain(sets.iter().flat_map(|s| ["--set", s]))
+        .collect::<Vec<_>>(),
+    );
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "slurry run failed: {stderr}");
     let s = summary(&out);
@@ -44,8 +56,13 @@ fn coupled_run_writes_summary_and_h5() {
     assert_eq!(s["status"], "ok");
     assert_eq!(s["particle_count"], 5);
     assert_eq!(s["mean_shear_rate"], 1e5);
+    // Five resolved spheres (φ ≈ 1 %, d/L = 0.27) make the suspension more
+    // viscous than the fluid. Not an accuracy check (that is the dilute
+    // Einstein study of issue 6): Einstein gives 1.025 unbounded, the
+    // walls raise it (paper Fig. 4); 1.5 bounds any sane answer at 1 %.
     let eta = s["relative_viscosity"].as_f64().unwrap();
-    assert!((eta - 1.0).abs() < ETA_R_TOLERANCE, "eta_r = {eta}");
+    assert!(eta > 1.0 && eta < 1.5, "eta_r = {eta}");
+    assert!(s["relative_viscosity_stderr"].as_f64().unwrap() < 0.05);
     // strain 0.05 at 1e5 1/s = 5e-7 s; n = 9 sub-steps of 1e-10 s (τ_p/2 bound)
     let fluid_steps = s["fluid_steps"].as_u64().unwrap();
     assert_eq!(fluid_steps, (5e-7f64 / 9e-10).ceil() as u64);
@@ -105,8 +122,30 @@ fn coupled_run_writes_summary_and_h5() {
         .group(fields.member_names().unwrap().last().unwrap())
         .unwrap();
     assert_eq!(f.dataset("u").unwrap().shape(), vec![16, 16, 16]);
+    // The velocity stays within the wall speeds ±U/2 = ±0.1 m/s (the
+    // spheres only slow the flow down locally).
+    let u: Vec<f64> = f.dataset("u").unwrap().read_raw().unwrap();
+    assert!(
+        u.iter().all(|v| v.is_finite() && v.abs() <= 0.1 + 1e-9),
+        "u out of bounds"
+    );
+}
+
+/// Without particles the coupled run is exact plane Couette flow: η_r = 1.
+#[test]
+fn coupled_run_without_particles_is_plane_couette() {
+    let (out, s) = run_tiny_with("couette", "shm", &["particles.count=0"]);
+    assert_eq!(s["status"], "ok");
+    assert_eq!(s["particle_count"], 0);
+    let eta = s["relative_viscosity"].as_f64().unwrap();
+    assert!((eta - 1.0).abs() < ETA_R_TOLERANCE, "eta_r = {eta}");
     // u at the cell centres next to the top wall (j = 15, y = 15.5 dy):
     // the Couette profile u = U (y/Ly - 1/2) with U = γ̇ Ly = 0.2 m/s.
+    let h5 = hdf5::File::open(out.join("run.h5")).unwrap();
+    let fields = h5.group("fields").unwrap();
+    let f = fields
+        .group(fields.member_names().unwrap().last().unwrap())
+        .unwrap();
     let u: Vec<f64> = f.dataset("u").unwrap().read_raw().unwrap();
     let top = u[16 * 15];
     assert!(

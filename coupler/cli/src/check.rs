@@ -62,8 +62,13 @@ pub fn describe(c: &Config, plan: &Plan) -> String {
     );
     let _ = writeln!(
         s,
-        "physics     contacts on; DLVO {}; particle-fluid coupling (IBM): not implemented yet (issue 4)",
-        if c.dlvo.enabled { "on" } else { "off" }
+        "physics     contacts on; DLVO {}; particle-fluid coupling: {}",
+        if c.dlvo.enabled { "on" } else { "off" },
+        if plan.particle_count > 0 {
+            "Kajishima (2001) body-force IBM"
+        } else {
+            "none (no particles)"
+        }
     );
     let _ = writeln!(
         s,

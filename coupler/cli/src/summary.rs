@@ -19,6 +19,25 @@ fn num(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
 }
 
+/// Known limits of the physics that apply to this run (docs/validation.md).
+fn caveats(config: &Config, plan: &Plan) -> Vec<String> {
+    let mut c = Vec::new();
+    let nu = config.fluid.viscosity / config.fluid.density;
+    let diffusion = nu * plan.dt_fluid / (plan.dx * plan.dx);
+    if plan.particle_count > 0 && config.fluid.viscous == coupler::config::Viscous::CrankNicolson {
+        c.push(format!(
+            "IBM forcing after the Crank-Nicolson solve: the drag on the Zick-Homsy array is 11-42 % low at nu dt/h^2 = 0.5-2 (this run: {diffusion:.2}); the viscosity is underestimated (docs/validation.md)"
+        ));
+    }
+    let d_over_dx = config.particles.diameter / plan.dx;
+    if plan.particle_count > 0 && d_over_dx < 6.0 {
+        c.push(format!(
+            "particles are {d_over_dx:.1} cells across: below d/h = 6 the IBM drag error exceeds a few percent (docs/validation.md)"
+        ));
+    }
+    c
+}
+
 impl Summary {
     /// Builds the summary of a finished (or failed) run.
     pub fn new(
@@ -90,7 +109,13 @@ impl Summary {
             "physics": {
                 "fluid": "staggered-grid DNS (crate fluid)",
                 "particles": "DEM with contacts and DLVO (crate dem)",
-                "particle_fluid_coupling": "none yet: the immersed boundary method is issue 4; the fluid returns zero loads and does not see the particles, so the relative viscosity is that of the pure fluid",
+                "particle_fluid_coupling": if plan.particle_count > 0 {
+                    "Kajishima (2001) body-force immersed boundary method (fluid/src/kajishima2001_ibm.rs)"
+                } else {
+                    "none (no particles)"
+                },
+                "viscous_diffusion_number": num(config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)),
+                "caveats": caveats(config, plan),
             },
             "config": config_json,
         });
