@@ -67,6 +67,60 @@ pub struct Field<'a> {
     pub spacing: [f64; 3],
 }
 
+/// The time series every `run.h5` holds (DESIGN.md §6, a contract).
+pub const TIMESERIES: [&str; 6] = [
+    "time",
+    "wall_shear_stress",
+    "relative_viscosity",
+    "kinetic_energy_fluid",
+    "kinetic_energy_particles",
+    "mean_coordination_number",
+];
+
+/// Creates `out/run.h5` of a solver run alone (`dem run`, `fluid run`),
+/// with `/config` and `/provenance`.
+pub fn create_solo_run(
+    out: &Path,
+    config_toml: &str,
+    program: &str,
+) -> Result<H5Writer, OutputError> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| OutputError(format!("cannot create {}: {e}", out.display())))?;
+    let h5 = H5Writer::create(&out.join("run.h5"))?;
+    h5.write_config(config_toml)?;
+    h5.write_provenance(program)?;
+    Ok(h5)
+}
+
+/// Finishes a solver run alone: writes `time` and the named `series` (the
+/// contract series a solver does not compute are written as NaN, so every
+/// `run.h5` has the same layout), closes the file and writes `run.xdmf`.
+pub fn finish_solo_run(
+    h5: H5Writer,
+    out: &Path,
+    time: &[f64],
+    series: &[(&str, &[f64])],
+) -> Result<(), OutputError> {
+    let nan = vec![f64::NAN; time.len()];
+    let mut all: Vec<(&str, &[f64])> = vec![("time", time)];
+    for name in &TIMESERIES[1..] {
+        let data = series
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or(&nan[..], |(_, d)| *d);
+        all.push((name, data));
+    }
+    all.extend(
+        series
+            .iter()
+            .filter(|(n, _)| !TIMESERIES.contains(n))
+            .copied(),
+    );
+    h5.write_timeseries(&all)?;
+    h5.close()?;
+    crate::xdmf::write_xdmf(out, "run.h5", "run.h5").map(|_| ())
+}
+
 /// An HDF5 file being written.
 pub struct H5Writer {
     file: hdf5::File,

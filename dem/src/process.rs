@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use coupler::config::{Arrangement as ArrangementKind, Config, DragClosure, Motion, YBoundary};
 use coupler::link::{DemLink, Role};
-use coupler::output::{H5Writer, ParticleSnapshot};
+use coupler::output::{H5Writer, ParticleSnapshot, create_solo_run, finish_solo_run};
 use coupler::plan::Plan;
 use coupler::protocol::{
     Command, CommandKind, Diagnostics, ParticleKinematics, ParticleLoad, Scene, Text,
@@ -283,11 +283,7 @@ pub fn connect_and_serve<S: Service>(
 /// duration and snapshot cadence of the config; writes `DIR/run.h5`.
 pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<String, String> {
     let plan = Plan::new(config).map_err(|e| e.to_string())?;
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let h5 = H5Writer::create(&out.join("run.h5")).map_err(|e| e.to_string())?;
-    h5.write_config(&config.to_toml())
-        .map_err(|e| e.to_string())?;
-    h5.write_provenance("dem").map_err(|e| e.to_string())?;
+    let h5 = create_solo_run(out, &config.to_toml(), "dem").map_err(|e| e.to_string())?;
     let mut side = DemSide::new();
     side.setup(config, plan.wall_velocity, plan.dt_particle, true, h5)?;
     let scene = plan.scene(
@@ -321,19 +317,17 @@ pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<Stri
         }
     }
     let s = &side.series;
-    let nan = vec![f64::NAN; s.time.len()];
     let h5 = side.out.take().ok_or("no output file")?;
-    h5.write_timeseries(&[
-        ("time", &s.time),
-        ("wall_shear_stress", &nan),
-        ("relative_viscosity", &nan),
-        ("kinetic_energy_fluid", &nan),
-        ("kinetic_energy_particles", &s.kinetic_energy),
-        ("mean_coordination_number", &s.coordination),
-    ])
+    finish_solo_run(
+        h5,
+        out,
+        &s.time,
+        &[
+            ("kinetic_energy_particles", &s.kinetic_energy),
+            ("mean_coordination_number", &s.coordination),
+        ],
+    )
     .map_err(|e| e.to_string())?;
-    h5.close().map_err(|e| e.to_string())?;
-    coupler::xdmf::write_xdmf(out, "run.h5", "run.h5").map_err(|e| e.to_string())?;
     let d = side.diagnostics();
     Ok(format!(
         "dem: {} particles, {} steps of {:e} s in {:.1} s; final kinetic energy {:.4e} J, mean coordination {:.3}, max overlap {:.3e} m",

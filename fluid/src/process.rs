@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use coupler::config::{Config, Viscous, YBoundary as CfgY};
 use coupler::link::{FluidLink, Role};
-use coupler::output::{Field, H5Writer};
+use coupler::output::{Field, H5Writer, create_solo_run, finish_solo_run};
 use coupler::plan::Plan;
 use coupler::protocol::{Command, Diagnostics, ParticleKinematics, ParticleLoad, Scene};
 use coupler::serve::{SolverSide, serve};
@@ -280,11 +280,7 @@ pub fn connect_and_serve<S: Service>(
 /// duration and snapshot cadence of the config; writes `DIR/run.h5`.
 pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<String, String> {
     let plan = Plan::new(config).map_err(|e| e.to_string())?;
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let h5 = H5Writer::create(&out.join("run.h5")).map_err(|e| e.to_string())?;
-    h5.write_config(&config.to_toml())
-        .map_err(|e| e.to_string())?;
-    h5.write_provenance("fluid").map_err(|e| e.to_string())?;
+    let h5 = create_solo_run(out, &config.to_toml(), "fluid").map_err(|e| e.to_string())?;
     let mut side = FluidSide::new();
     side.setup(config, plan.wall_velocity, 0, Some(h5))?;
     let started = std::time::Instant::now();
@@ -296,19 +292,18 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
         }
     }
     let s = &side.series;
-    let nan = vec![f64::NAN; s.time.len()];
     let h5 = side.out.take().ok_or("no output file")?;
-    h5.write_timeseries(&[
-        ("time", &s.time),
-        ("wall_shear_stress", &s.tau),
-        ("relative_viscosity", &s.eta_r),
-        ("kinetic_energy_fluid", &s.energy),
-        ("kinetic_energy_particles", &nan),
-        ("mean_coordination_number", &nan),
-    ])
+    finish_solo_run(
+        h5,
+        out,
+        &s.time,
+        &[
+            ("wall_shear_stress", &s.tau),
+            ("relative_viscosity", &s.eta_r),
+            ("kinetic_energy_fluid", &s.energy),
+        ],
+    )
     .map_err(|e| e.to_string())?;
-    h5.close().map_err(|e| e.to_string())?;
-    coupler::xdmf::write_xdmf(out, "run.h5", "run.h5").map_err(|e| e.to_string())?;
     let last = s.eta_r.last().copied().unwrap_or(f64::NAN);
     Ok(format!(
         "fluid: {} steps of {:e} s in {:.1} s; final wall shear stress {:.6e} Pa, relative viscosity {last:.6}",

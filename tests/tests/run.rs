@@ -338,3 +338,71 @@ fn xdmf_index_points_at_real_datasets() {
     // 4 fields + 6 particle items per snapshot, at least 2 snapshots each
     assert!(checked >= 2 * 4 + 2 * 6, "only {checked} data items");
 }
+
+/// Collision scenes: no shear and a fully periodic box work for the
+/// particles alone (issue 5); the time is then given in seconds.
+#[test]
+fn dem_alone_without_shear_in_a_periodic_box() {
+    let dir = scratch("periodic_no_shear");
+    let config = tiny_config(&dir, 0.02, "");
+    let out = dir.join("dem");
+    let o = std::process::Command::new(bin("dem"))
+        .args([
+            "run",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "domain.y_boundary=periodic",
+            "--set",
+            "shear.rate=0",
+        ])
+        .output()
+        .unwrap();
+    // a duration in strain without shear is refused, naming the key to use
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("time.duration_strain") && err.contains("time.duration in seconds"),
+        "{err}"
+    );
+    let config = tiny_config(&dir, 0.02, "");
+    let text = std::fs::read_to_string(&config)
+        .unwrap()
+        .replace("duration_strain = 0.02", "duration = 2e-8")
+        .replace("snapshot_every_strain = 0.02", "snapshot_every = 1e-8");
+    std::fs::write(&config, text).unwrap();
+    let o = std::process::Command::new(bin("dem"))
+        .args([
+            "run",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "domain.y_boundary=periodic",
+            "--set",
+            "shear.rate=0",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let h5 = hdf5::File::open(out.join("run.h5")).unwrap();
+    let ke: Vec<f64> = h5
+        .group("timeseries")
+        .unwrap()
+        .dataset("kinetic_energy_particles")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    // particles start at rest, no shear, no fluid: only DLVO moves them,
+    // and the (repulsive, tiny) double layer leaves them almost at rest
+    assert!(ke.iter().all(|e| e.is_finite() && *e >= 0.0), "{ke:?}");
+    let tau: Vec<f64> = h5
+        .group("timeseries")
+        .unwrap()
+        .dataset("wall_shear_stress")
+        .unwrap()
+        .read_raw()
+        .unwrap();
+    assert!(tau.iter().all(|t| t.is_nan()), "no fluid: written as NaN");
+}
