@@ -1,5 +1,12 @@
-//! Hook for an extra stage between the predictor and the projection (e.g. the Kajishima 2001
-//! body-force immersed boundary, which drives `u*` toward the rigid-body velocity).
+//! Hook for an immersed-boundary stage inside the predictor (e.g. the Kajishima 2001
+//! body-force immersed boundary, which drives the predicted velocity toward the rigid-body
+//! velocity).
+//!
+//! The stage sees the explicit predictor `u~ = u^n + du`, where `du = dt [AB2(advection) +
+//! nu L u^n - grad p^n / rho + g]` (the viscous term fully explicit in `u~`), and adds
+//! `dt f` to `du`. The solver then goes on with the forced increment: with Crank-Nicolson
+//! it solves `(1 - nu dt/2 L) (u* - u^n) = du + dt f` (the forcing inside the implicit
+//! step, Uhlmann 2005 section 2.3; Kempe & Froehlich 2012), with AB2 `u* = u~ + dt f`.
 
 use crate::grid::Grid;
 
@@ -14,12 +21,22 @@ pub struct VelocityMut<'a> {
     pub w: &'a mut [f64],
 }
 
-/// A stage applied to the predicted velocity `u*` before the pressure projection.
+/// A forcing stage applied inside the predictor, before the implicit viscous solve (if any)
+/// and the pressure projection (module docs).
 ///
 /// The projection that follows removes the divergence the stage creates, so the stage may
-/// modify `u*` freely (velocity-forcing form: `u* <- u* + dt f`).
+/// modify the increment freely (velocity-forcing form: `du <- du + dt f`).
 pub trait ForcingStage {
-    /// Modifies the predicted velocity in place. `time` is the start of the step (s),
-    /// `dt` the step (s).
-    fn apply(&mut self, grid: &Grid, time: f64, dt: f64, velocity: VelocityMut<'_>);
+    /// Adds `dt f` (m/s) to `increment`. `velocity` is `u^n` (`[u, v, w]`, m/s), and
+    /// `velocity + increment` the explicit predictor `u~` at which `f` is evaluated; `time`
+    /// is the start of the step (s), `dt` the step (s). With walls the increment of `v` on
+    /// the wall face `j = 0` is reset to 0 after the hook.
+    fn apply(
+        &mut self,
+        grid: &Grid,
+        time: f64,
+        dt: f64,
+        velocity: [&[f64]; 3],
+        increment: VelocityMut<'_>,
+    );
 }

@@ -1,14 +1,42 @@
 //! Body-force immersed boundary after Kajishima et al. (2001) (paper section 3): drives `u*` toward the rigid-body velocity in proportion to `alpha`, and returns each sphere's force, torque and stresslet.
 //!
-//! # Forcing (the stage between predictor and projection)
+//! # Forcing (a stage inside the predictor, before the implicit viscous solve)
 //! At every staggered velocity point `x` covered by sphere `p` with solid fraction `alpha`
-//! ([`crate::solid_fraction`]), with `u_p(x) = v_p + omega_p x r` and `r = x - x_p`:
+//! ([`crate::solid_fraction`]), with `u_p(x) = v_p + omega_p x r` and `r = x - x_p`, the
+//! force is evaluated at the explicit predictor
+//! `u~ = u^n + dt [AB2(advection) + nu L u^n - grad p^n / rho + g]` (viscous term explicit):
 //!
-//! `f = alpha (u_p(x) - u*) / dt`,  `u* <- u* + dt f = (1 - alpha) u* + alpha u_p(x)`
+//! `f = alpha (u_p(x) - u~) / dt`
 //!
-//! (Kajishima et al. 2001, eq. for the body force `f`; the paper's section 3 cites it). The
-//! projection that follows makes the field divergence-free. Where two spheres overlap a point
-//! they act one after the other, each a convex combination, so the update stays bounded.
+//! (Kajishima et al. 2001, eq. for the body force `f`; the paper's section 3 cites it), and
+//! `dt f` is added to the predictor increment ([`crate::ForcingStage`]). With AB2 this is
+//! `u* = (1 - alpha) u~ + alpha u_p`. With Crank-Nicolson `dt f` enters the right-hand side
+//! of the implicit solve (Uhlmann 2005, section 2.3; Kempe & Froehlich 2012):
+//!
+//! `(1 - nu dt/2 L) (u* - u^n) = dt [AB2(advection) + nu L u^n - grad p^n / rho + g + f]`.
+//!
+//! The projection that follows makes the field divergence-free. Where two spheres overlap a
+//! point they act one after the other on the same `u~` (including the earlier sphere's
+//! `dt f`), each a convex combination, so the update stays bounded.
+//!
+//! # Time-step dependence
+//! In a steady state both schemes reduce, point by point, to
+//! `(1 - alpha) R + alpha (u_p - u) / dt = 0` with `R` the explicit tendency: the fluid
+//! points (`alpha = 0`) satisfy the discrete momentum equation exactly and the covered ones
+//! hold `u = u_p`, for any dt and either viscous scheme (forcing after the implicit solve, the
+//! earlier form, left a source `(1 - nu dt/2 L) du` in the fluid next to the body and lost
+//! 18-71 % of the drag at `nu dt/h^2 = 0.5-8`). The partly covered points remain: their
+//! penalty rate `alpha / ((1 - alpha) dt)` depends on dt, hence the rescaling
+//! `alpha' = alpha s / ((1 - alpha) + alpha s)`, `s = dt / dt_ref`, which makes it
+//! `alpha / ((1 - alpha) dt_ref)` ([`IbmParams::reference_diffusion_number`], on by default:
+//! without it the Zick-Homsy drag at d/h 6.2 is +8 % at `nu dt/h^2 = 0.02` and -10 / -36 /
+//! -48 / -55 % at 0.08 / 0.5 / 2 / 8). With it the drag is the same for AB2 and CN at
+//! `nu dt/h^2 = 0.02-8` to 0.03 % (`tests/ibm_zick_homsy.rs`).
+//!
+//! Known limit: with Crank-Nicolson the error `u - u_p` inside a sphere is not removed in
+//! one step; its stiffest modes decay by `c lambda / (1 + c lambda)` per step
+//! (`c lambda <= 6 nu dt / h^2`), i.e. over about `1 + 6 nu dt / h^2` steps. The loads stay
+//! exact for the discrete momentum budget (the internal-inertia term below measures the lag).
 //!
 //! # Force and torque on a sphere (the form used, and why)
 //! Momentum balance of the fluid occupying the sphere's cells over the step, with the
@@ -89,8 +117,9 @@ pub struct IbmParams {
     pub lubrication: Lubrication,
     /// `Some(c)`: time-step-independent forcing, `alpha` of partly covered points replaced
     /// by `alpha' = alpha s / ((1 - alpha) + alpha s)`, `s = dt / dt_ref`,
-    /// `dt_ref = c h^2 / nu` (module docs, "Time-step dependence"). `None`: Kajishima's
-    /// `alpha` as it is. Default `Some(0.04)`.
+    /// `dt_ref = c h^2 / nu` (module docs, "Time-step dependence"; still needed with the
+    /// forcing inside the Crank-Nicolson step). `None`: Kajishima's `alpha` as it is.
+    /// Default `Some(0.04)`.
     pub reference_diffusion_number: Option<f64>,
 }
 
@@ -202,7 +231,8 @@ impl Kajishima2001Ibm {
     }
 
     /// One fluid step of `dt` (s) with the spheres at their current kinematics: `alpha`,
-    /// predictor, forcing, projection, then the loads. `solver` must have the grid this IBM
+    /// explicit predictor, forcing, implicit viscous solve (Crank-Nicolson), projection, then
+    /// the loads. `solver` must have the grid this IBM
     /// was made for.
     pub fn step(
         &mut self,
@@ -248,22 +278,18 @@ impl Kajishima2001Ibm {
 }
 
 impl ForcingStage for Kajishima2001Ibm {
-    fn apply(&mut self, _grid: &Grid, _time: f64, dt: f64, velocity: VelocityMut<'_>) {
-        let fields = [velocity.u, velocity.v, velocity.w];
-        // Load on the particle per unit (u_new - u_old): -rho dV / dt.
+    fn apply(
+        &mut self,
+        _grid: &Grid,
+        _time: f64,
+        dt: f64,
+        velocity: [&[f64]; 3],
+        increment: VelocityMut<'_>,
+    ) {
+        let incs = [increment.u, increment.v, increment.w];
+        // Load on the particle per unit dt f: -rho dV / dt.
         let c = -self.density * self.grid.cell_volume() / dt;
-        // dt / dt_ref of the time-step-independent form (1: Kajishima's alpha as it is).
-        let ratio = match self.params.reference_diffusion_number {
-            Some(cref) => {
-                let h = self
-                    .grid
-                    .spacing
-                    .iter()
-                    .fold(f64::INFINITY, |m, &x| m.min(x));
-                dt * self.viscosity / (self.density * cref * h * h)
-            }
-            None => 1.0,
-        };
+        let ratio = self.time_step_ratio(dt);
         for (p, s) in self.spheres.iter().enumerate() {
             let l = &mut self.loads[p];
             let w = s.angular_velocity;
@@ -277,20 +303,40 @@ impl ForcingStage for Kajishima2001Ibm {
                         1 => w[2] * r[0] - w[0] * r[2],
                         _ => w[0] * r[1] - w[1] * r[0],
                     };
-                let x = &mut fields[comp][q.index];
+                let d = &mut incs[comp][q.index];
+                // The explicit predictor u~ (with the earlier spheres' forcing, if any).
+                let u_tilde = velocity[comp][q.index] + *d;
                 let alpha = if q.alpha < 1.0 {
                     q.alpha * ratio / ((1.0 - q.alpha) + q.alpha * ratio)
                 } else {
                     1.0
                 };
-                let du = alpha * (target - *x);
-                *x += du;
+                // dt f = alpha (u_p - u~).
+                let du = alpha * (target - u_tilde);
+                *d += du;
                 // Load on the particle at this point, along e_comp.
                 let fp = c * du;
                 l.forcing_force[comp] += fp;
                 add_cross(&mut l.forcing_torque, r, comp, fp);
                 add_sym(&mut l.stresslet, r, comp, fp);
             }
+        }
+    }
+}
+
+impl Kajishima2001Ibm {
+    /// `s = dt / dt_ref` of the time-step-independent form (1: Kajishima's alpha as it is).
+    fn time_step_ratio(&self, dt: f64) -> f64 {
+        match self.params.reference_diffusion_number {
+            Some(cref) => {
+                let h = self
+                    .grid
+                    .spacing
+                    .iter()
+                    .fold(f64::INFINITY, |m, &x| m.min(x));
+                dt * self.viscosity / (self.density * cref * h * h)
+            }
+            None => 1.0,
         }
     }
 }

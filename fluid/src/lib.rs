@@ -9,8 +9,10 @@
 //! - Direct solvers ([`spectral`]): FFTs in the periodic directions, tridiagonal in y with
 //!   walls, for the pressure Poisson and the Crank-Nicolson Helmholtz problems.
 //!
-//! Stage order of a step (one file each): `predict` (advection, viscous), an optional
-//! [`ForcingStage`], `poisson`, `correct`, `boundary`; then diagnostics.
+//! Stage order of a step (one file each): `predict` (advection, explicit viscous increment),
+//! an optional [`ForcingStage`] on the explicit predictor, `predict` again (the
+//! Crank-Nicolson solve with the forcing in its right-hand side), `poisson`, `correct`,
+//! `boundary`; then diagnostics.
 //!
 //! Resolved particles: [`Kajishima2001Ibm`] (body-force IBM, paper section 3) with the solid
 //! fraction of [`solid_fraction`], the stresslet of [`stresslet`] and the optional

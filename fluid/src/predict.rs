@@ -23,9 +23,11 @@ impl FluidSolver {
         kernel::fill(st.n, hw, |i, j, k| st.adv_w(u, v, w, i, j, k));
     }
 
-    /// Viscous term and predictor: assembles the increments, solves the Crank-Nicolson
-    /// Helmholtz problems if implicit, and sets `u <- u*`.
-    pub(crate) fn viscous_predict(&mut self, dt: f64) {
+    /// Viscous term and predictor, first half: assembles the explicit increments
+    /// `du = dt [b1 H^n + b0 H^(n-1) - grad p^n / rho + f + nu L u^n]` (the right-hand side
+    /// of the Crank-Nicolson solve; with AB2 the whole predictor increment). `u^n + du` is
+    /// the explicit predictor a forcing stage acts on.
+    pub(crate) fn viscous_rhs(&mut self, dt: f64) {
         let (b1, b0) = match self.dt_old {
             Some(dt_old) => (1.0 + 0.5 * dt / dt_old, -0.5 * dt / dt_old),
             None => (1.0, 0.0),
@@ -76,6 +78,13 @@ impl FluidSolver {
             let lap = st.lap_centre_y(w, [0.0; 2], i, j, k);
             assemble(h, d, ow[id], lap, st.grad_z(p, i, j, k), f[2]);
         });
+    }
+
+    /// Viscous term and predictor, second half: solves the Crank-Nicolson Helmholtz
+    /// problems `(1 - nu dt/2 L) du' = du` if implicit, and sets `u <- u* = u^n + du'`.
+    pub(crate) fn viscous_solve(&mut self, dt: f64) {
+        let implicit = self.params.viscous == ViscousScheme::CrankNicolson;
+        let nu = self.nu;
         if implicit {
             let alpha = 0.5 * nu * dt;
             self.spectral.refactor(&mut self.op_uw, 1.0, -alpha);

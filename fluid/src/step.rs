@@ -1,5 +1,6 @@
 //! The time step, read as the algorithm: check dt, predict (AB2 advection + CN/AB2 viscous),
-//! optional forcing stage, Poisson, correct, boundary, diagnostics.
+//! optional forcing stage (inside the predictor, before the implicit viscous solve), Poisson,
+//! correct, boundary, diagnostics.
 
 use std::time::Instant;
 
@@ -18,8 +19,9 @@ impl FluidSolver {
         self.advance(dt, None)
     }
 
-    /// [`Self::step`] with `forcing` applied to the predicted velocity before the projection
-    /// (the slot of the immersed-boundary stage).
+    /// [`Self::step`] with `forcing` applied to the explicit predictor, its `dt f` added to
+    /// the right-hand side of the Crank-Nicolson solve (or to the AB2 predictor) before the
+    /// projection (the slot of the immersed-boundary stage; [`crate::ForcingStage`]).
     pub fn step_with_forcing(
         &mut self,
         dt: f64,
@@ -69,29 +71,43 @@ impl FluidSolver {
     ) -> Result<StepDiagnostics, FluidError> {
         let t0 = Instant::now();
         // 1. Predictor, eq. (4): u* = u^n + dt [AB2(-div(uu)) + viscous - grad p^n / rho + f].
+        //    Explicit increment du = dt [AB2(-div(uu)) + nu L u^n - grad p^n / rho + f].
         self.advection();
         let t = lap(&mut self.timers.advection, t0);
-        self.viscous_predict(dt);
+        self.viscous_rhs(dt);
         let mut t = lap(&mut self.timers.viscous, t);
-        // 2. Optional forcing stage on u* (immersed boundary).
+        // 2. Optional forcing stage on the explicit predictor u~ = u^n + du (immersed
+        //    boundary): du += dt f, so that the implicit viscous solve sees the forcing.
         if let Some(f) = forcing {
-            let vel = VelocityMut {
-                u: &mut self.u,
-                v: &mut self.v,
-                w: &mut self.w,
+            let [du, dv, dw] = &mut self.du;
+            let inc = VelocityMut {
+                u: du,
+                v: dv,
+                w: dw,
             };
-            f.apply(&self.grid, self.time, dt, vel);
+            f.apply(&self.grid, self.time, dt, [&self.u, &self.v, &self.w], inc);
+            if self.stencil.walls {
+                // Wall face j = 0: v = 0 for all time.
+                let [nx, ny, nz] = self.stencil.n;
+                for k in 0..nz {
+                    self.du[1][nx * ny * k..nx * ny * k + nx].fill(0.0);
+                }
+            }
             t = lap(&mut self.timers.forcing, t);
         }
+        // 3. Crank-Nicolson Helmholtz solve (1 - nu dt/2 L)(u* - u^n) = du (implicit
+        //    scheme), u* = u^n + (u* - u^n).
+        self.viscous_solve(dt);
+        let t = lap(&mut self.timers.viscous, t);
         self.boundary();
-        // 3. Pressure Poisson equation, eq. (5): L phi = div(u*) / dt.
+        // 4. Pressure Poisson equation, eq. (5): L phi = div(u*) / dt.
         self.poisson(dt);
         let t = lap(&mut self.timers.poisson, t);
-        // 4. Correction: u = u* - dt grad phi, p += rho (phi - nu dt/2 L phi).
+        // 5. Correction: u = u* - dt grad phi, p += rho (phi - nu dt/2 L phi).
         self.correct(dt);
         self.boundary();
         let t = lap(&mut self.timers.correct, t);
-        // 5. Bookkeeping: AB2 history, time, diagnostics.
+        // 6. Bookkeeping: AB2 history, time, diagnostics.
         std::mem::swap(&mut self.h_new, &mut self.h_old);
         self.dt_old = Some(dt);
         self.time += dt;

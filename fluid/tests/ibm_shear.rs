@@ -5,8 +5,24 @@
 use fluid::{FluidParams, FluidSolver, IbmParams, Kajishima2001Ibm, ViscousScheme, YBoundary};
 use std::f64::consts::PI;
 
+/// Explicit viscous term (AB2) at nu dt / h^2 = 0.08.
 #[test]
 fn fixed_sphere_in_simple_shear() {
+    shear_case(ViscousScheme::AdamsBashforth2, 0.08);
+}
+
+/// Crank-Nicolson at nu dt / h^2 = 1 and 2 (the coupled runs' range), same tolerances: the
+/// forcing inside the implicit step gives the steady state of the explicit scheme (measured:
+/// torque -2.49 % / -2.50 %, AB2 -2.49 %). The previous scheme (forcing after the implicit
+/// solve) was not measured here; its Zick-Homsy drag was 11-42 % low at these dt.
+#[test]
+fn fixed_sphere_in_simple_shear_crank_nicolson() {
+    for dn in [1.0, 2.0] {
+        shear_case(ViscousScheme::CrankNicolson, dn);
+    }
+}
+
+fn shear_case(scheme: ViscousScheme, diffusion: f64) {
     let n = 24;
     let h = 1.0 / n as f64;
     let gamma = 1e-2; // 1/s: Re = gamma a^2 / nu ~ 3e-4
@@ -18,7 +34,7 @@ fn fixed_sphere_in_simple_shear() {
         density: 1.0,
         viscosity: 1.0,
         body_force: [0.0; 3],
-        viscous: ViscousScheme::AdamsBashforth2,
+        viscous: scheme,
     };
     let a = 4.0 * h; // d/h = 8
     let mut s = FluidSolver::new(&p).unwrap();
@@ -27,7 +43,10 @@ fn fixed_sphere_in_simple_shear() {
     // Off the grid's symmetry points in x and z, on the centre plane in y.
     ibm.spheres_mut()[0].position = [0.5 + 0.31 * h, 0.5, 0.5 - 0.17 * h];
     ibm.spheres_mut()[0].radius = a;
-    let dt = 0.08 * h * h;
+    let dt = diffusion * h * h;
+    // Slowest decay, in steps: the channel's viscous mode, or with Crank-Nicolson the
+    // stiffest mode inside the sphere (`1 + 6 nu dt / h^2`, see tests/ibm_zick_homsy.rs).
+    let n_slow = (1.0 / (PI * PI * dt)).max(1.0 + 6.0 * diffusion);
     let t_ref = -4.0 * PI * a.powi(3) * gamma;
     let mut t_old = 0.0;
     let mut steps = 0;
@@ -35,8 +54,8 @@ fn fixed_sphere_in_simple_shear() {
         ibm.step(&mut s, dt).unwrap();
         let t = ibm.loads()[0].torque[2];
         steps = it;
-        // Remaining error ~ tau |dT/dt| with tau = Ly^2 / (pi^2 nu), the slowest decay time.
-        if it > 2 && ((t - t_old) / dt).abs() / (PI * PI) < 1e-5 * t_ref.abs() {
+        // Remaining error ~ n_slow |dT| (n_slow: above; tau = Ly^2 / (pi^2 nu) for the channel).
+        if it > 2 && n_slow * (t - t_old).abs() < 1e-5 * t_ref.abs() {
             break;
         }
         t_old = t;
@@ -48,7 +67,7 @@ fn fixed_sphere_in_simple_shear() {
     let s_ref = 10.0 / 3.0 * PI * a.powi(3) * gamma;
     let s_err = l.stresslet[0][1] / s_ref - 1.0;
     println!(
-        "steps {steps}: |F| / (6 pi mu a (gamma a)) = {f_rel:.2e}; T_z / (-4 pi mu a^3 gamma) - 1 = {t_err:+.4}; \
+        "{scheme:?} nu dt/h^2 {diffusion}: steps {steps}: |F| / (6 pi mu a (gamma a)) = {f_rel:.2e}; T_z / (-4 pi mu a^3 gamma) - 1 = {t_err:+.4}; \
          S_xy / ((10/3) pi mu a^3 gamma) - 1 = {s_err:+.4}; T_x, T_y = {:.1e}, {:.1e} of T_z",
         l.torque[0] / t_ref,
         l.torque[1] / t_ref
