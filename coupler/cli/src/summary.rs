@@ -22,13 +22,6 @@ fn num(v: f64) -> Value {
 /// Known limits of the physics that apply to this run (docs/validation.md).
 fn caveats(config: &Config, plan: &Plan) -> Vec<String> {
     let mut c = Vec::new();
-    let nu = config.fluid.viscosity / config.fluid.density;
-    let diffusion = nu * plan.dt_fluid / (plan.dx * plan.dx);
-    if plan.particle_count > 0 && config.fluid.viscous == coupler::config::Viscous::CrankNicolson {
-        c.push(format!(
-            "IBM forcing after the Crank-Nicolson solve: the drag on the Zick-Homsy array is 11-42 % low at nu dt/h^2 = 0.5-2 (this run: {diffusion:.2}); the viscosity is underestimated (docs/validation.md)"
-        ));
-    }
     let d_over_dx = config.particles.diameter / plan.dx;
     if plan.particle_count > 0 && d_over_dx < 6.0 {
         c.push(format!(
