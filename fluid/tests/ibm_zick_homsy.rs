@@ -96,8 +96,8 @@ fn drag_with(
     (k, 2.0 * a / h, steps, t0.elapsed().as_secs_f64(), f)
 }
 
-/// The error table at three volume fractions and d/h ~ 6, 10, 16 (the densest array only
-/// at 16, the cheapest box). Tolerances, for a first-order diffuse-interface IBM (error
+/// The error table at three volume fractions and d/h ~ 6, 10, 16 (phi = 0.064 at d/h 16 is
+/// `dilute_array_drag_at_d_over_h_16`, run in parallel). Tolerances, for a first-order diffuse-interface IBM (error
 /// ~ C h / d with C of order 0.3, e.g. Breugem 2012's uncorrected forcing): |error| below 5 %
 /// at d/h ~ 6, below 2.5 % at d/h ~ 10 and 16. The force must equal G L^3 to 1e-4: the
 /// box's momentum balance gives `1 - F/(G L^3) = (U/g) dU/dt`, which the stopping rule bounds
@@ -138,6 +138,21 @@ fn simple_cubic_array_drag_against_zick_homsy() {
             );
         }
     }
+}
+
+/// The third resolution of the dilute array (phi = 0.064, d/h = 15.9 on 32^3), apart so it
+/// runs beside the table above (the most expensive case, ~1-2 min here); same tolerances.
+#[test]
+fn dilute_array_drag_at_d_over_h_16() {
+    let (phi, kzh) = (0.064, 2.810);
+    let (k, d, steps, secs, f) = drag(phi, 32, kzh);
+    let e = k / kzh - 1.0;
+    println!(
+        "| {phi} | {d:.2} | 32^3 | {k:.4} | {kzh} | {:+.2} % | {steps} | {secs:.2} |",
+        100.0 * e
+    );
+    assert!((f - 1.0).abs() < 1e-4, "F / (G L^3) = {f}");
+    assert!(e.abs() < 0.025, "phi {phi}, d/h {d:.2}: error {e:+.4}");
 }
 
 /// Crank-Nicolson (the coupled runs' scheme) at nu dt / h^2 = 0.5, 2 and 8, phi = 0.125,
