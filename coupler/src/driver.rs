@@ -34,6 +34,8 @@ pub struct Record {
     pub mean_coordination_number: Vec<f64>,
     /// Largest divergence after projection, 1/s.
     pub max_divergence: Vec<f64>,
+    /// Particle contribution to the shear stress from the stresslets, Pa.
+    pub particle_stress_xy: Vec<f64>,
     /// Wall-clock seconds of the fluid's and the particles' compute per step, summed.
     pub compute_s: [f64; 2],
     /// Wall-clock seconds the solvers waited for data, summed.
@@ -252,6 +254,9 @@ fn drive_inner<S: Service>(
                 .mean_coordination_number
                 .push(dem.diagnostics.mean_coordination_number);
             record.max_divergence.push(fluid.diagnostics.max_divergence);
+            record
+                .particle_stress_xy
+                .push(fluid.diagnostics.particle_stress_xy);
         }
         observer.step_done(step, plan.macro_steps, time);
     }

@@ -13,7 +13,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this protocol. Bump it on any change of a type below or of the
 /// step sequence; programs of different versions refuse to talk.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Name of the service attribute that carries [`PROTOCOL_VERSION`].
 pub const VERSION_ATTRIBUTE: &str = "slurry.protocol_version";
@@ -267,6 +267,9 @@ pub struct Diagnostics {
     pub mean_coordination_number: f64,
     /// Largest overlap of two surfaces, m (particles).
     pub max_overlap: f64,
+    /// Particle contribution to the shear stress, (1/V) Σ S_xy of the
+    /// particles' stresslets (Batchelor 1970), Pa (fluid).
+    pub particle_stress_xy: f64,
 }
 
 /// Wall-clock timings of one step, s.
@@ -327,12 +330,12 @@ mod tests {
         assert_eq!(offset_of!(Command, input_step), 40);
         assert_eq!(offset_of!(Command, scene), 48);
         assert_eq!(offset_of!(Command, path), 1240);
-        assert_eq!(size_of::<Diagnostics>(), 72);
+        assert_eq!(size_of::<Diagnostics>(), 80);
         assert_eq!(size_of::<Timings>(), 64);
-        assert_eq!(size_of::<Status>(), 680);
+        assert_eq!(size_of::<Status>(), 688);
         assert_eq!(offset_of!(Status, timings), 24);
         assert_eq!(offset_of!(Status, diagnostics), 88);
-        assert_eq!(offset_of!(Status, text), 160);
+        assert_eq!(offset_of!(Status, text), 168);
     }
 
     #[test]

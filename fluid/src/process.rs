@@ -149,12 +149,18 @@ impl FluidSide {
             f64::NAN
         });
         self.series.energy.push(d.kinetic_energy);
+        // The second route to the suspension stress: the particles' stresslets.
+        let volume: f64 = solver.params().size.iter().product();
+        let particle_stress_xy = self.ibm.as_ref().map_or(0.0, |ibm| {
+            crate::stresslet::particle_stress(ibm.loads(), volume)[0][1]
+        });
         Ok((
             Diagnostics {
                 wall_shear_stress: d.wall_shear_stress,
                 kinetic_energy_fluid: d.kinetic_energy,
                 max_divergence: d.max_divergence,
                 cfl: d.cfl,
+                particle_stress_xy,
                 ..Diagnostics::default()
             },
             stages,

@@ -62,6 +62,12 @@ fn coupled_run_writes_summary_and_h5() {
     // walls raise it (paper Fig. 4); 1.5 bounds any sane answer at 1 %.
     let eta = s["relative_viscosity"].as_f64().unwrap();
     assert!(eta > 1.0 && eta < 1.5, "eta_r = {eta}");
+    // the second estimate, from the particles' stresslets (Batchelor 1970)
+    let eta_s = s["relative_viscosity_stresslet"].as_f64().unwrap();
+    assert!(
+        eta_s > 1.0 && eta_s < 1.5,
+        "eta_r from stresslets = {eta_s}"
+    );
     assert!(s["relative_viscosity_stderr"].as_f64().unwrap() < 0.05);
     // strain 0.05 at 1e5 1/s = 5e-7 s; n = 9 sub-steps of 1e-10 s (τ_p/2 bound)
     let fluid_steps = s["fluid_steps"].as_u64().unwrap();
@@ -139,6 +145,10 @@ fn coupled_run_without_particles_is_plane_couette() {
     assert_eq!(s["particle_count"], 0);
     let eta = s["relative_viscosity"].as_f64().unwrap();
     assert!((eta - 1.0).abs() < ETA_R_TOLERANCE, "eta_r = {eta}");
+    assert_eq!(
+        s["relative_viscosity_stresslet"], 1.0,
+        "no particles, no stresslet"
+    );
     // u at the cell centres next to the top wall (j = 15, y = 15.5 dy):
     // the Couette profile u = U (y/Ly - 1/2) with U = γ̇ Ly = 0.2 m/s.
     let h5 = hdf5::File::open(out.join("run.h5")).unwrap();

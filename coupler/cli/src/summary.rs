@@ -59,6 +59,14 @@ impl Summary {
             .map(|(_, c)| *c)
             .collect();
         let coordination = blocked_mean(&window).mean;
+        // The cross-check: η_r = 1 + <Σ^p_xy> / (μ γ̇) from the stresslets.
+        let stresslet = viscosity(
+            &record.time,
+            &record.particle_stress_xy,
+            plan.average_from,
+            rate,
+            mu,
+        );
         let volume: f64 = config.domain.size.iter().product();
         let phi = plan.particle_count as f64 * std::f64::consts::PI / 6.0
             * config.particles.diameter.powi(3)
@@ -80,6 +88,8 @@ impl Summary {
             "fluid_steps": record.steps_done,
             "particle_steps": record.steps_done * plan.subcycles,
             "mean_coordination_number": num(coordination),
+            "relative_viscosity_stresslet": num(stresslet.map_or(f64::NAN, |v| 1.0 + v.relative)),
+            "relative_viscosity_stresslet_stderr": num(stresslet.map_or(f64::NAN, |v| v.relative_stderr)),
             "averaging": {
                 "window_start_s": num(plan.average_from),
                 "window_start_strain": num(config.time.average_from_strain),
@@ -165,6 +175,7 @@ impl Summary {
             ("kinetic_energy_particles", &record.kinetic_energy_particles),
             ("mean_coordination_number", &record.mean_coordination_number),
             ("max_divergence", &record.max_divergence),
+            ("particle_stress_xy", &record.particle_stress_xy),
         ])?;
         for (group, file) in [("particles", "particles.h5"), ("fields", "fields.h5")] {
             if out.join(file).exists() {
