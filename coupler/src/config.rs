@@ -115,6 +115,35 @@ pub struct Fluid {
     pub body_force: [f64; 3],
     /// Viscous scheme. Default Crank–Nicolson (the explicit limit is ~1.4e-10 s here).
     pub viscous: Viscous,
+    /// The immersed boundary (particle–fluid coupling).
+    pub ibm: Ibm,
+}
+
+/// `[fluid.ibm]`: the Kajishima (2001) body-force immersed boundary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ibm {
+    /// Sub-samples per cell direction for the solid fraction. Default 8
+    /// (Σα dV within 1e-3 of the sphere volume at d/dx = 6).
+    pub alpha_samples: u32,
+    /// Time-step-independent forcing weight: dt_ref = c h²/ν with this c;
+    /// 0 switches it off (plain Kajishima α). Default 0.04 (docs/validation.md).
+    pub reference_diffusion_number: f64,
+    /// Normal lubrication correction for gaps below the resolved range. Default false.
+    pub lubrication: bool,
+    /// Gap below which the lubrication correction acts, in cells. Default 1.
+    pub lubrication_cutoff_cells: f64,
+}
+
+impl Default for Ibm {
+    fn default() -> Self {
+        Self {
+            alpha_samples: 8,
+            reference_diffusion_number: 0.04,
+            lubrication: false,
+            lubrication_cutoff_cells: 1.0,
+        }
+    }
 }
 
 impl Default for Fluid {
@@ -124,6 +153,7 @@ impl Default for Fluid {
             viscosity: 21e-3,
             body_force: [0.0; 3],
             viscous: Viscous::CrankNicolson,
+            ibm: Ibm::default(),
         }
     }
 }
@@ -537,6 +567,29 @@ impl Config {
         for (i, b) in f.body_force.iter().enumerate() {
             finite(&format!("fluid.body_force[{i}]"), *b, "m/s^2")?;
         }
+        if !(1..=64).contains(&f.ibm.alpha_samples) {
+            return Err(ConfigError::new(
+                "fluid.ibm.alpha_samples",
+                format!(
+                    "{}: allowed 1 ..= 64 sub-samples per cell direction",
+                    f.ibm.alpha_samples
+                ),
+            ));
+        }
+        in_range(
+            "fluid.ibm.reference_diffusion_number",
+            f.ibm.reference_diffusion_number,
+            0.0,
+            10.0,
+            "(0 = off)",
+        )?;
+        in_range(
+            "fluid.ibm.lubrication_cutoff_cells",
+            f.ibm.lubrication_cutoff_cells,
+            0.01,
+            10.0,
+            "cells",
+        )?;
         let s = &self.shear;
         finite("shear.rate", s.rate, "1/s")?;
         if s.rate < 0.0 || s.rate > 1e9 {
@@ -1005,6 +1058,16 @@ mod tests {
         )
         .unwrap_err();
         assert_eq!(e.key, "particles.positions[1]", "{e}");
+    }
+
+    #[test]
+    fn ibm_keys_parse_and_unknown_ones_are_named() {
+        let c =
+            Config::parse("[fluid.ibm]\nlubrication = true\nalpha_samples = 16\n", &[]).unwrap();
+        assert!(c.fluid.ibm.lubrication);
+        assert_eq!(c.fluid.ibm.alpha_samples, 16);
+        let e = Config::parse("[fluid.ibm]\nlubricate = true\n", &[]).unwrap_err();
+        assert!(e.to_string().contains("lubricate"), "{e}");
     }
 
     #[test]

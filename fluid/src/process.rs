@@ -51,6 +51,20 @@ pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, St
     Ok(solver)
 }
 
+/// The IBM parameters of `[fluid.ibm]`.
+fn ibm_params(c: &coupler::config::Ibm) -> IbmParams {
+    IbmParams {
+        samples: c.alpha_samples as usize,
+        lubrication: crate::Lubrication {
+            enabled: c.lubrication,
+            cutoff_cells: c.lubrication_cutoff_cells,
+            ..crate::Lubrication::default()
+        },
+        reference_diffusion_number: (c.reference_diffusion_number > 0.0)
+            .then_some(c.reference_diffusion_number),
+    }
+}
+
 /// The fluid solver's side of the protocol.
 pub struct FluidSide {
     solver: Option<FluidSolver>,
@@ -104,8 +118,13 @@ impl FluidSide {
         self.ibm = if particles > 0 {
             let radius = 0.5 * config.particles.diameter;
             Some(
-                Kajishima2001Ibm::new(solver.params(), particles, radius, IbmParams::default())
-                    .map_err(|e| e.to_string())?,
+                Kajishima2001Ibm::new(
+                    solver.params(),
+                    particles,
+                    radius,
+                    ibm_params(&config.fluid.ibm),
+                )
+                .map_err(|e| e.to_string())?,
             )
         } else {
             None

@@ -164,6 +164,16 @@ fn coupled_run_without_particles_is_plane_couette() {
     );
 }
 
+/// The optional lubrication correction (`fluid.ibm.lubrication`) runs.
+#[test]
+fn coupled_run_with_lubrication() {
+    let (_, s) = run_tiny_with("lubrication", "shm", &["fluid.ibm.lubrication=true"]);
+    assert_eq!(s["status"], "ok");
+    assert_eq!(s["config"]["fluid"]["ibm"]["lubrication"], true);
+    let eta = s["relative_viscosity"].as_f64().unwrap();
+    assert!(eta > 1.0 && eta < 1.5, "eta_r = {eta}");
+}
+
 /// The in-process transport runs the same code on the same data: the
 /// physics values are bit-identical to the shared-memory run.
 #[test]
