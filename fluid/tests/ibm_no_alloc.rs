@@ -1,32 +1,10 @@
 //! The IBM time loop does not allocate: a counting global allocator sees no allocation in
 //! IBM steps (alpha update, forcing, loads) after the first two, with moving spheres.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator, only counting calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod common;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::Counting = common::Counting;
 
 #[test]
 fn ibm_steps_do_not_allocate() {
@@ -56,15 +34,16 @@ fn ibm_steps_do_not_allocate() {
         for _ in 0..2 {
             ibm.step(&mut s, dt).unwrap();
         }
-        let before = ALLOCS.load(Ordering::SeqCst);
-        for q in 0..20 {
-            for sp in ibm.spheres_mut() {
-                sp.position[0] += 0.03e-6 * (q as f64).sin();
-                sp.position[2] -= 0.05e-6;
+        common::counted(|| {
+            for q in 0..20 {
+                for sp in ibm.spheres_mut() {
+                    sp.position[0] += 0.03e-6 * (q as f64).sin();
+                    sp.position[2] -= 0.05e-6;
+                }
+                ibm.step(&mut s, dt).unwrap();
             }
-            ibm.step(&mut s, dt).unwrap();
-        }
-        ALLOCS.load(Ordering::SeqCst) - before
+        })
+        .1
     });
     println!("{count} allocations in 20 IBM steps");
     assert_eq!(count, 0);

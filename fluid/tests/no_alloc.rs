@@ -1,32 +1,18 @@
 //! The time loop does not allocate: a counting global allocator sees no allocation during
 //! steps after the first two (which may size rayon's per-thread state).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator, only counting calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod common;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::Counting = common::Counting;
+
+/// The counter itself sees an allocation on the measured thread.
+#[test]
+fn the_counter_counts() {
+    let (v, n) = common::counted(|| vec![1u8; 100]);
+    assert_eq!(v.len(), 100);
+    assert!(n >= 1, "{n}");
+}
 
 #[test]
 fn steps_do_not_allocate() {
@@ -60,12 +46,13 @@ fn steps_do_not_allocate() {
             for _ in 0..2 {
                 s.step(dt).unwrap();
             }
-            let before = ALLOCS.load(Ordering::SeqCst);
-            for q in 0..20 {
-                // A changing dt exercises the Helmholtz refactorisation too.
-                s.step(dt * (1.0 - 0.01 * (q % 2) as f64)).unwrap();
-            }
-            ALLOCS.load(Ordering::SeqCst) - before
+            common::counted(|| {
+                for q in 0..20 {
+                    // A changing dt exercises the Helmholtz refactorisation too.
+                    s.step(dt * (1.0 - 0.01 * (q % 2) as f64)).unwrap();
+                }
+            })
+            .1
         });
         println!("{y:?} {visc:?}: {count} allocations in 20 steps");
         assert_eq!(count, 0, "{y:?} {visc:?}");

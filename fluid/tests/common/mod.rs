@@ -1,7 +1,60 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use fluid::{FluidParams, ViscousScheme, YBoundary};
+
+/// A global allocator that forwards to the system one and counts the calls
+/// (allocations and reallocations) made by threads inside [`counted`], for
+/// the no-allocation tests: install it with
+/// `#[global_allocator] static GLOBAL: common::Counting = common::Counting;`.
+/// Counting only the measured thread keeps the test harness's own threads
+/// (which allocate now and then) out of the count: with a process-wide count
+/// the test failed in about one run in six on a loaded machine.
+pub struct Counting;
+
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static TRACKED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+fn count_if_tracked() {
+    if TRACKED.try_with(|t| t.get()).unwrap_or(false) {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+/// Runs `f` on this thread and returns its result with the number of
+/// allocations this thread made meanwhile (run solvers in a one-thread
+/// rayon pool, so all their work is on this thread).
+pub fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    let before = ALLOCS.load(Ordering::SeqCst);
+    TRACKED.with(|t| t.set(true));
+    let r = f();
+    TRACKED.with(|t| t.set(false));
+    (r, ALLOCS.load(Ordering::SeqCst) - before)
+}
+
+// SAFETY: forwards to the system allocator, only counting calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count_if_tracked();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count_if_tracked();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
 
 /// Max |a - b|.
 pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
