@@ -88,6 +88,22 @@ pub fn create_node<S: Service>(run: &RunId, role: Role) -> Result<Node<S>, LinkE
     Ok(node)
 }
 
+/// Removes the run's shared memory and iceoryx2 folder if no node of the
+/// run is alive any more.
+fn remove_if_abandoned<S: Service>(run: &RunId) {
+    let Ok(config) = run.iceoryx_config() else {
+        return;
+    };
+    let mut alive = false;
+    let listed = Node::<S>::list(&config, |state| {
+        alive |= matches!(state, NodeState::Alive(_));
+        CallbackProgression::Continue
+    });
+    if listed.is_ok() && !alive && !in_process::<S>() {
+        run.remove_leftovers();
+    }
+}
+
 /// Whether `S` is one of iceoryx2's in-process service kinds (`local`,
 /// `local_threadsafe`), whose nodes all live and die with this process.
 pub fn in_process<S: Service>() -> bool {
@@ -568,6 +584,10 @@ where
         };
         while !ready(&node)? {
             if start.elapsed() > timeout {
+                // Nobody else may ever come for this run id (a typo, a
+                // coupler that already ended): leave nothing behind.
+                drop(node);
+                remove_if_abandoned::<S>(run);
                 return Err(LinkError::Timeout {
                     what: format!(
                         "a coupler with run id {run} (start `slurry run` first; it prints the run id)"
