@@ -61,12 +61,33 @@ snapshot_every_strain = 0.02
     path
 }
 
-/// Runs `slurry` with `args` and returns its output.
-pub fn slurry(args: &[&str]) -> Output {
-    Command::new(bin("slurry"))
+/// Runs a built program (`slurry`, `dem`, `fluid`) with `args`.
+pub fn program(name: &str, args: &[&str]) -> Output {
+    Command::new(bin(name))
         .args(args)
         .output()
-        .expect("start slurry")
+        .unwrap_or_else(|e| panic!("start {name}: {e}"))
+}
+
+/// Runs `slurry` with `args` and returns its output.
+pub fn slurry(args: &[&str]) -> Output {
+    program("slurry", args)
+}
+
+/// Asserts that none of `pids` is alive and that the run left nothing in
+/// /dev/shm or its iceoryx2 folder.
+pub fn assert_run_gone(run_id: &str, pids: &[i32]) {
+    for pid in pids {
+        assert!(
+            !alive(*pid),
+            "process {pid} is still alive after the run ended"
+        );
+    }
+    assert!(
+        leftovers(run_id).is_empty(),
+        "left behind: {:?}",
+        leftovers(run_id)
+    );
 }
 
 /// Reads `DIR/summary.json`.

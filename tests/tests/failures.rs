@@ -88,17 +88,7 @@ fn kill_solver(which: usize, role: &str) {
         msg.contains(role) && msg.contains("SIGKILL"),
         "status: {msg}"
     );
-    for pid in &pids {
-        assert!(
-            !alive(*pid),
-            "process {pid} is still alive after the run ended"
-        );
-    }
-    assert!(
-        leftovers(&run_id).is_empty(),
-        "left behind: {:?}",
-        leftovers(&run_id)
-    );
+    assert_run_gone(&run_id, &pids);
 }
 
 #[test]
@@ -126,14 +116,7 @@ fn termination_request_stops_all_three() {
         s["status"]
     );
     assert!(s["fluid_steps"].as_u64().unwrap() > 0);
-    for pid in &pids {
-        assert!(!alive(*pid), "process {pid} is still alive");
-    }
-    assert!(
-        leftovers(&run_id).is_empty(),
-        "left behind: {:?}",
-        leftovers(&run_id)
-    );
+    assert_run_gone(&run_id, &pids);
 }
 
 /// A solver started by hand (`--by-hand fluid`, then `fluid --connect ID`),
@@ -164,10 +147,7 @@ fn solver_started_by_hand_joins_the_run() {
         "{hint}"
     );
     std::thread::spawn(move || for _ in lines {});
-    let fluid = Command::new(bin("fluid"))
-        .args(["--connect", &run_id])
-        .output()
-        .unwrap();
+    let fluid = program("fluid", &["--connect", &run_id]);
     assert!(
         fluid.status.success(),
         "{}",
@@ -205,10 +185,10 @@ fn missing_solver_program_is_a_config_error() {
 /// message instead of hanging.
 #[test]
 fn connect_without_a_coupler_times_out_clearly() {
-    let o = Command::new(bin("dem"))
-        .args(["--connect", "0123456789ab", "--connect-timeout", "0.3"])
-        .output()
-        .unwrap();
+    let o = program(
+        "dem",
+        &["--connect", "0123456789ab", "--connect-timeout", "0.3"],
+    );
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

@@ -19,8 +19,20 @@ fn run_tiny_with(
     transport: &str,
     sets: &[&str],
 ) -> (std::path::PathBuf, serde_json::Value) {
+    run_edited(name, transport, sets, |t| t)
+}
+
+/// As [`run_tiny_with`] with the tiny config's text passed through `edit`
+/// first (for keys `--set` cannot remove).
+fn run_edited(
+    name: &str,
+    transport: &str,
+    sets: &[&str],
+    edit: impl Fn(String) -> String,
+) -> (std::path::PathBuf, serde_json::Value) {
     let dir = scratch(name);
     let config = tiny_config(&dir, 0.05, "");
+    std::fs::write(&config, edit(std::fs::read_to_string(&config).unwrap())).unwrap();
     let out = dir.join("out");
     let o = slurry(
         &[
@@ -198,26 +210,26 @@ fn local_transport_matches_shared_memory() {
 fn solvers_run_alone() {
     let dir = scratch("alone");
     let config = tiny_config(&dir, 0.02, "");
-    for program in ["dem", "fluid"] {
-        let out = dir.join(program);
-        let o = std::process::Command::new(bin(program))
-            .args([
+    for name in ["dem", "fluid"] {
+        let out = dir.join(name);
+        let o = program(
+            name,
+            &[
                 "run",
                 config.to_str().unwrap(),
                 "--out",
                 out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
+            ],
+        );
         assert!(
             o.status.success(),
-            "{program} run: {}",
+            "{name} run: {}",
             String::from_utf8_lossy(&o.stderr)
         );
         let h5 = hdf5::File::open(out.join("run.h5")).unwrap();
         assert!(h5.dataset("config").is_ok());
         let t = h5.group("timeseries").unwrap().dataset("time").unwrap();
-        assert_eq!(t.size(), (2e-7f64 / 9e-10).ceil() as usize, "{program}");
+        assert_eq!(t.size(), (2e-7f64 / 9e-10).ceil() as usize, "{name}");
     }
     let fluid = hdf5::File::open(dir.join("fluid").join("run.h5")).unwrap();
     let tau: Vec<f64> = fluid
@@ -264,8 +276,9 @@ fn dem_alone_with_stokes_drag_follows_the_shear() {
     let dir = scratch("stokes_drag");
     let config = tiny_config(&dir, 0.02, "");
     let out = dir.join("dem");
-    let o = std::process::Command::new(bin("dem"))
-        .args([
+    let o = program(
+        "dem",
+        &[
             "run",
             config.to_str().unwrap(),
             "--out",
@@ -274,9 +287,8 @@ fn dem_alone_with_stokes_drag_follows_the_shear() {
             "particles.count=1",
             "--set",
             "particles.drag_closure=stokes",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let h5 = hdf5::File::open(out.join("run.h5")).unwrap();
     let particles = h5.group("particles").unwrap();
@@ -366,8 +378,9 @@ fn dem_alone_without_shear_in_a_periodic_box() {
     let dir = scratch("periodic_no_shear");
     let config = tiny_config(&dir, 0.02, "");
     let out = dir.join("dem");
-    let o = std::process::Command::new(bin("dem"))
-        .args([
+    let o = program(
+        "dem",
+        &[
             "run",
             config.to_str().unwrap(),
             "--out",
@@ -376,9 +389,8 @@ fn dem_alone_without_shear_in_a_periodic_box() {
             "domain.y_boundary=periodic",
             "--set",
             "shear.rate=0",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     // a duration in strain without shear is refused, naming the key to use
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
@@ -392,8 +404,9 @@ fn dem_alone_without_shear_in_a_periodic_box() {
         .replace("duration_strain = 0.02", "duration = 2e-8")
         .replace("snapshot_every_strain = 0.02", "snapshot_every = 1e-8");
     std::fs::write(&config, text).unwrap();
-    let o = std::process::Command::new(bin("dem"))
-        .args([
+    let o = program(
+        "dem",
+        &[
             "run",
             config.to_str().unwrap(),
             "--out",
@@ -402,9 +415,8 @@ fn dem_alone_without_shear_in_a_periodic_box() {
             "domain.y_boundary=periodic",
             "--set",
             "shear.rate=0",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let h5 = hdf5::File::open(out.join("run.h5")).unwrap();
     let ke: Vec<f64> = h5
@@ -425,4 +437,61 @@ fn dem_alone_without_shear_in_a_periodic_box() {
         .read_raw()
         .unwrap();
     assert!(tau.iter().all(|t| t.is_nan()), "no fluid: written as NaN");
+}
+
+/// Config keys the other tests do not reach, each with an observable effect:
+/// an explicit `list` of particles held `fixed` (they do not move), no field
+/// output (`output.fields = false`: no fields.h5), a time series sampled
+/// every 2 fluid steps, and the `block` wait mode; then a `lattice` with
+/// `busy` waiting.
+#[test]
+fn list_fixed_no_fields_sparse_series_and_wait_modes() {
+    let (out, s) = run_edited(
+        "list_fixed",
+        "shm",
+        &[
+            "particles.arrangement=list",
+            "particles.positions=[[0.5e-6, 0.6e-6, 0.5e-6], [1.4e-6, 1.3e-6, 1.5e-6]]",
+            "particles.motion=fixed",
+            "output.fields=false",
+            "output.timeseries_every=2",
+            "coupling.wait=block",
+        ],
+        |t| t.replace("count = 5\n", ""),
+    );
+    assert_eq!(s["status"], "ok");
+    assert_eq!(s["particle_count"], 2);
+    assert!(!out.join("fields.h5").exists(), "fields were written");
+    let steps = s["fluid_steps"].as_u64().unwrap() as usize;
+    let h5 = hdf5::File::open(out.join("run.h5")).unwrap();
+    let n = h5
+        .group("timeseries")
+        .unwrap()
+        .dataset("time")
+        .unwrap()
+        .size();
+    assert_eq!(n, steps.div_ceil(2), "every 2nd step and the last");
+    let particles = h5.group("particles").unwrap();
+    let last = particles
+        .group(particles.member_names().unwrap().last().unwrap())
+        .unwrap();
+    let x: Vec<f64> = last.dataset("position").unwrap().read_raw().unwrap();
+    assert_eq!(
+        x,
+        vec![0.5e-6, 0.6e-6, 0.5e-6, 1.4e-6, 1.3e-6, 1.5e-6],
+        "fixed particles moved"
+    );
+    let f: Vec<f64> = last.dataset("force_hydro").unwrap().read_raw().unwrap();
+    assert!(
+        f.iter().any(|v| *v != 0.0),
+        "held particles feel the shear flow"
+    );
+
+    let (_, s) = run_tiny_with(
+        "lattice_busy",
+        "shm",
+        &["particles.arrangement=lattice", "coupling.wait=busy"],
+    );
+    assert_eq!(s["status"], "ok");
+    assert_eq!(s["particle_count"], 5);
 }
