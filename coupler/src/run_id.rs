@@ -184,11 +184,26 @@ pub fn register_pid(run: &RunId, pid: u32) {
     }
 }
 
-/// Whether a process with this pid exists.
+/// Whether a process with this pid exists and is not a zombie. A solver orphaned by a
+/// killed coupler stays a zombie where nobody reaps it (PID 1 of many containers does
+/// not): it holds nothing, so its run's memory counts as stale.
 pub fn process_alive(pid: i32) -> bool {
     // SAFETY: kill with signal 0 only checks for existence and permission.
     let r = unsafe { libc::kill(pid, 0) };
-    r == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
+    let exists = r == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM);
+    exists && !is_zombie(pid)
+}
+
+/// Whether `/proc` shows the process as a zombie (state Z) or dead (X).
+fn is_zombie(pid: i32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|stat| {
+            // The state follows the command name in parentheses, which may hold spaces.
+            stat.rsplit_once(')')
+                .and_then(|(_, rest)| rest.split_whitespace().next().map(|s| s == "Z" || s == "X"))
+        })
+        .unwrap_or(false)
 }
 
 #[cfg(test)]
