@@ -473,6 +473,8 @@ pub struct Output {
     pub fields: bool,
     /// Time-series sample interval in fluid steps. Default 1 (every step).
     pub timeseries_every: u64,
+    /// Checkpoint interval in fluid steps (0: only on a termination request). Default 1000.
+    pub checkpoint_every: u64,
 }
 
 impl Default for Output {
@@ -482,6 +484,7 @@ impl Default for Output {
             snapshot_every: None,
             fields: true,
             timeseries_every: 1,
+            checkpoint_every: 1000,
         }
     }
 }

@@ -7,7 +7,12 @@
 //!    kinematics of step k.
 //!
 //! The coupler owns the clock; the data go straight between the solvers.
+//!
+//! Every `checkpoint_every` steps, and when a termination request arrives, both solvers
+//! write their state and the coupler its record ([`Checkpoints`]); a resumed run starts
+//! the loop after the checkpoint's step with the record restored.
 
+use std::path::PathBuf;
 use std::time::Duration;
 
 use iceoryx2::prelude::Service;
@@ -66,10 +71,22 @@ pub trait Observer {
 /// Liveness of the solvers and the user's termination request, checked
 /// between blocking waits.
 pub trait Peers {
-    /// Fails if a solver is gone or a termination request arrived.
+    /// Fails if a solver is gone, or on a termination request that cannot wait for the
+    /// end of the step (a second request, or one that has waited too long).
     fn check(&mut self) -> Result<(), LinkError>;
+    /// A termination request arrived: checkpoint after this step and stop.
+    fn interrupted(&mut self) -> bool;
     /// The run reached its Stop: solvers exiting cleanly from now on is expected.
     fn stopping(&mut self);
+}
+
+/// Where the loop's checkpoints go (DESIGN: the coupler writes its own state last).
+pub trait Checkpoints {
+    /// An empty folder for the checkpoint at the end of `step`.
+    fn prepare(&mut self, step: u64) -> Result<PathBuf, String>;
+    /// Both solvers wrote their state for `step` into its folder: write the coupler's
+    /// (the record so far) and make this checkpoint the latest.
+    fn commit(&mut self, step: u64, record: &Record) -> Result<(), String>;
 }
 
 /// The run's constants the loop needs.
@@ -86,6 +103,11 @@ pub struct Drive<'a> {
     pub sample_every: u64,
     /// How long to wait for each solver to attach.
     pub connect_timeout: Duration,
+    /// Checkpoint every this many steps (0: only on a termination request).
+    pub checkpoint_every: u64,
+    /// Resume: the checkpoint's step and folder (the record passed to [`drive`] must be
+    /// the one saved with it). None: start at step 0.
+    pub resume: Option<(u64, PathBuf)>,
 }
 
 fn expect(role: Role, s: &Status, want: StatusKind, step: u64) -> Result<(), LinkError> {
@@ -111,16 +133,18 @@ fn expect(role: Role, s: &Status, want: StatusKind, step: u64) -> Result<(), Lin
     }
 }
 
-/// Runs the whole time loop. Returns what was recorded and, if the run
-/// failed, why (the record so far is kept so the caller can still write it).
+/// Runs the time loop from the start, or from the checkpoint of [`Drive::resume`] with
+/// its `record`. Returns what was recorded and, if the run failed or was interrupted,
+/// why (the record so far is kept so the caller can still write it).
 pub fn drive<S: Service>(
     link: &CouplerLink<S>,
     run: &Drive<'_>,
     peers: &mut dyn Peers,
     observer: &mut dyn Observer,
+    checkpoints: &mut dyn Checkpoints,
+    mut record: Record,
 ) -> (Record, Option<LinkError>) {
-    let mut record = Record::default();
-    let error = drive_inner(link, run, peers, observer, &mut record)
+    let error = drive_inner(link, run, peers, observer, checkpoints, &mut record)
         .err()
         .map(|e| match e {
             LinkError::PeerDied { role, detail } => {
@@ -153,13 +177,69 @@ fn recv<S: Service>(
     Ok(s)
 }
 
+/// Asks both solvers for their state at the end of `step`, then commits the checkpoint.
+fn checkpoint<S: Service>(
+    link: &CouplerLink<S>,
+    step: u64,
+    time: f64,
+    checkpoints: &mut dyn Checkpoints,
+    check: &mut dyn FnMut() -> Result<(), LinkError>,
+    record: &mut Record,
+) -> Result<(), LinkError> {
+    let dir = checkpoints.prepare(step).map_err(LinkError::Checkpoint)?;
+    let path = Text::new(&dir.display().to_string());
+    if path.as_str() != dir.display().to_string() {
+        return Err(LinkError::Checkpoint(format!(
+            "the checkpoint path {} is longer than the protocol's {TEXT_CAPACITY} bytes",
+            dir.display()
+        )));
+    }
+    // Both write at once, then both answers are collected.
+    for role in [Role::Dem, Role::Fluid] {
+        link.send(
+            role,
+            Command {
+                kind: CommandKind::Checkpoint as u32,
+                step,
+                time,
+                path,
+                ..Command::default()
+            },
+        )?;
+    }
+    for role in [Role::Dem, Role::Fluid] {
+        let s = recv(link, role, check, record)?;
+        expect(role, &s, StatusKind::CheckpointDone, step)?;
+    }
+    checkpoints
+        .commit(step, record)
+        .map_err(LinkError::Checkpoint)
+}
+
 fn drive_inner<S: Service>(
     link: &CouplerLink<S>,
     run: &Drive<'_>,
     peers: &mut dyn Peers,
     observer: &mut dyn Observer,
+    checkpoints: &mut dyn Checkpoints,
     record: &mut Record,
 ) -> Result<(), LinkError> {
+    let plan = run.plan;
+    let start = run.resume.as_ref().map_or(0, |(step, _)| *step);
+    let start_time = start as f64 * plan.dt_fluid;
+    let resume_path = match &run.resume {
+        Some((_, dir)) => {
+            let t = Text::new(&dir.display().to_string());
+            if t.as_str() != dir.display().to_string() {
+                return Err(LinkError::Checkpoint(format!(
+                    "the checkpoint path {} is longer than the protocol's {TEXT_CAPACITY} bytes",
+                    dir.display()
+                )));
+            }
+            t
+        }
+        None => Text::default(),
+    };
     let mut check = || peers.check();
     // A spawned solver attaches within a fraction of a second; say what we
     // wait for only when it takes longer (e.g. a solver started by hand).
@@ -175,18 +255,21 @@ fn drive_inner<S: Service>(
         }
     }
     // Handshake: the particles first (they publish the initial kinematics the
-    // fluid needs), then the fluid.
+    // fluid needs), then the fluid. Resuming, both restore the checkpoint first.
     for role in [Role::Dem, Role::Fluid] {
         link.send(
             role,
             Command {
                 kind: CommandKind::Hello as u32,
+                step: start,
+                time: start_time,
                 scene: run.scene,
+                path: resume_path,
                 ..Command::default()
             },
         )?;
         let s = recv(link, role, &mut check, record)?;
-        expect(role, &s, StatusKind::Ready, 0)?;
+        expect(role, &s, StatusKind::Ready, start)?;
     }
     // Connect: each solver makes first contact with its partner's publisher
     // while the partner waits (see CommandKind::Connect).
@@ -199,15 +282,20 @@ fn drive_inner<S: Service>(
             },
         )?;
         let s = recv(link, role, &mut check, record)?;
-        expect(role, &s, StatusKind::Ready, 0)?;
+        expect(role, &s, StatusKind::Ready, start)?;
     }
-    let plan = run.plan;
     // The waits check the peers only when one of them lasts a check interval; with steps
     // of a few ms that never happens, so the loop checks (a termination request, a dead
     // solver) at least this often itself.
     let check_every = Duration::from_millis(100);
     let mut last_check = std::time::Instant::now();
-    for step in 1..=plan.macro_steps {
+    let mut interrupted = false;
+    for step in start + 1..=plan.macro_steps {
+        if peers.interrupted() {
+            interrupted = true;
+            break;
+        }
+        let mut check = || peers.check();
         if last_check.elapsed() >= check_every {
             check()?;
             last_check = std::time::Instant::now();
@@ -269,11 +357,19 @@ fn drive_inner<S: Service>(
                 .push(dem.diagnostics.coordination_histogram);
         }
         observer.step_done(step, plan.macro_steps, time);
+        if run.checkpoint_every > 0 && step % run.checkpoint_every == 0 && step < plan.macro_steps {
+            checkpoint(link, step, time, checkpoints, &mut check, record)?;
+        }
+    }
+    let end = record.steps_done.max(start);
+    let end_time = end as f64 * plan.dt_fluid;
+    let mut check = || peers.check();
+    if interrupted && end > start {
+        observer.say(&format!("termination requested: checkpointing step {end}"));
+        checkpoint(link, end, end_time, checkpoints, &mut check, record)?;
     }
     peers.stopping();
     let mut check = || peers.check();
-    let end = plan.macro_steps;
-    let end_time = end as f64 * plan.dt_fluid;
     for role in [Role::Fluid, Role::Dem] {
         link.send(
             role,
@@ -286,6 +382,9 @@ fn drive_inner<S: Service>(
         )?;
         let s = recv(link, role, &mut check, record)?;
         expect(role, &s, StatusKind::Stopped, end)?;
+    }
+    if interrupted {
+        return Err(LinkError::Interrupted);
     }
     Ok(())
 }

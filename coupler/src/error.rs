@@ -48,6 +48,8 @@ pub enum LinkError {
     Usage(String),
     /// A termination request (Ctrl-C, SIGTERM) arrived.
     Interrupted,
+    /// A checkpoint could not be written.
+    Checkpoint(String),
 }
 
 impl LinkError {
@@ -83,6 +85,7 @@ impl fmt::Display for LinkError {
             Self::Remote { role, text } => write!(f, "the {role} solver reported an error: {text}"),
             Self::Usage(s) => f.write_str(s),
             Self::Interrupted => f.write_str("interrupted by a termination request"),
+            Self::Checkpoint(s) => write!(f, "checkpoint failed: {s}"),
         }
     }
 }

@@ -9,8 +9,10 @@
 //! - [`driver`]: the coupler's time loop;
 //! - [`config`], [`plan`]: the TOML config, its checks, and what it resolves to;
 //! - [`output`], [`xdmf`]: HDF5 output in the layout of DESIGN.md §6, and its ParaView index;
-//! - [`rheology`]: apparent viscosity with a block-averaged error.
+//! - [`rheology`]: apparent viscosity with a block-averaged error;
+//! - [`checkpoint`]: the atomic checkpoint layout and the state files of the three roles.
 
+pub mod checkpoint;
 pub mod config;
 pub mod driver;
 pub mod empirical;

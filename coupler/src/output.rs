@@ -134,6 +134,48 @@ impl H5Writer {
         Ok(Self { file })
     }
 
+    /// Opens `path` of an interrupted run to go on writing it: the snapshots after step
+    /// `after` (written past the checkpoint that the run resumes from) are removed, so the
+    /// resumed run writes them again. A file that cannot be opened (a crash during a write
+    /// can leave it damaged) is moved aside to `NAME.damaged` and started anew; the returned
+    /// text says so.
+    pub fn resume(path: &Path, after: u64) -> Result<(Self, Option<String>), OutputError> {
+        let opened = if path.exists() {
+            hdf5::File::append(path).map_err(|e| e.to_string())
+        } else {
+            Err("it is missing".to_owned())
+        };
+        let file = match opened {
+            Ok(f) => f,
+            Err(why) => {
+                let mut aside = path.as_os_str().to_owned();
+                aside.push(".damaged");
+                let note = if path.exists() {
+                    let _ = std::fs::rename(path, &aside);
+                    format!(
+                        "{} could not be reopened ({why}); moved to {} and started anew: \
+                         its snapshots before the resume are in the moved file",
+                        path.display(),
+                        std::path::Path::new(&aside).display()
+                    )
+                } else {
+                    format!("{} was missing ({why}); started anew", path.display())
+                };
+                return Ok((Self::create(path)?, Some(note)));
+            }
+        };
+        for kind in ["particles", "fields"] {
+            let Ok(g) = file.group(kind) else { continue };
+            let names = g.member_names().map_err(err("listing snapshots"))?;
+            for name in names {
+                if name.parse::<u64>().is_ok_and(|s| s > after) {
+                    g.unlink(&name).map_err(err("removing a later snapshot"))?;
+                }
+            }
+        }
+        Ok((Self { file }, None))
+    }
+
     /// Writes `/config`: the resolved config as TOML text.
     pub fn write_config(&self, toml_text: &str) -> Result<(), OutputError> {
         self.file
@@ -289,7 +331,10 @@ impl H5Writer {
                 .create(name)
                 .map_err(&e)?;
         }
-        Ok(())
+        // On disk before the run goes on: a crash later leaves the file readable.
+        self.file
+            .flush()
+            .map_err(err("flushing a particle snapshot"))
     }
 
     /// Writes `/fields/<step>/<name>` for each field, with attributes `origin`
@@ -319,7 +364,7 @@ impl H5Writer {
                     .map_err(&e)?;
             }
         }
-        Ok(())
+        self.file.flush().map_err(err("flushing a field snapshot"))
     }
 
     /// Makes `/<name>` an external link to `/<name>` of `file` (a path

@@ -13,7 +13,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this protocol. Bump it on any change of a type below or of the
 /// step sequence; programs of different versions refuse to talk.
-pub const PROTOCOL_VERSION: u32 = 4;
+pub const PROTOCOL_VERSION: u32 = 5;
 
 /// Name of the service attribute that carries [`PROTOCOL_VERSION`].
 pub const VERSION_ATTRIBUTE: &str = "slurry.protocol_version";
@@ -160,10 +160,15 @@ pub struct Scene {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CommandKind {
     /// Handshake: set up from [`Command::scene`], publish the initial data, answer `Ready`.
+    /// With a non-empty [`Command::path`] it resumes instead: restore the state of the
+    /// checkpoint in that folder, taken at the end of [`Command::step`] (simulated time
+    /// [`Command::time`]), and publish the data of that step.
     Hello = 1,
     /// Advance one macro step: to `time`, with `substeps` steps of `dt`.
     Advance = 2,
-    /// Write a checkpoint into [`Command::path`] (reserved: issue 9).
+    /// Write this solver's state at the end of [`Command::step`] into the folder
+    /// [`Command::path`] (as `ROLE.h5`, atomically: see [`crate::checkpoint`]), answer
+    /// `CheckpointDone`.
     Checkpoint = 3,
     /// Write the final output, answer `Stopped` and exit.
     Stop = 4,
@@ -211,7 +216,7 @@ pub struct Command {
     pub input_step: u64,
     /// The scene (meaningful with Hello).
     pub scene: Scene,
-    /// A path (checkpoint folder), if the command needs one.
+    /// A checkpoint folder (Checkpoint; Hello when resuming), else empty.
     pub path: Text,
 }
 

@@ -2,6 +2,7 @@
 //! answer the coupler's commands, read the partner's data, publish our own.
 
 use std::fmt::Debug;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use iceoryx2::prelude::{Service, ZeroCopySend};
@@ -17,8 +18,10 @@ pub trait SolverSide {
     /// Records it publishes.
     type Out: Debug + ZeroCopySend + Copy + 'static;
 
-    /// Sets up from the handshake scene (and the config file it names).
-    fn hello(&mut self, scene: &Scene) -> Result<(), String>;
+    /// Sets up from the handshake scene (and the config file it names); with `resume`,
+    /// restores the state of that checkpoint instead of the initial state, and keeps the
+    /// output files, without their snapshots after the checkpoint's step.
+    fn hello(&mut self, scene: &Scene, resume: Option<&Resume>) -> Result<(), String>;
     /// Number of records published per message.
     fn output_count(&self) -> usize;
     /// Record `i` of the current output.
@@ -30,10 +33,25 @@ pub trait SolverSide {
         command: &Command,
         input: &[Self::In],
     ) -> Result<(Diagnostics, [f64; 6]), String>;
+    /// Writes the state at the end of macro step `step` into the checkpoint folder `dir`
+    /// (with [`crate::checkpoint::StateWriter`]): everything needed to continue bitwise
+    /// as if never stopped.
+    fn checkpoint(&mut self, dir: &Path, step: u64, time: f64) -> Result<(), String>;
     /// Writes an output snapshot of the current state.
     fn snapshot(&mut self, step: u64, time: f64) -> Result<(), String>;
     /// Writes the final output (called on Stop).
     fn finish(&mut self, step: u64, time: f64) -> Result<(), String>;
+}
+
+/// Where a resumed solver continues from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resume {
+    /// The checkpoint folder.
+    pub dir: PathBuf,
+    /// The macro step at whose end the checkpoint was taken.
+    pub step: u64,
+    /// Simulated time at that step, s.
+    pub time: f64,
 }
 
 fn status(kind: StatusKind, step: u64, time: f64) -> Status {
@@ -67,12 +85,21 @@ pub fn serve<S: Service, X: SolverSide>(
                         link.run()
                     ));
                 }
-                solver.hello(&command.scene)?;
+                let path = command.path.as_str();
+                let resume = (!path.is_empty()).then(|| Resume {
+                    dir: PathBuf::from(path),
+                    step: command.step,
+                    time: command.time,
+                });
+                solver.hello(&command.scene, resume.as_ref())?;
+                if let Some(r) = &resume {
+                    (step, time) = (r.step, r.time);
+                }
                 link.prepare_output(solver.output_count())
                     .map_err(|e| e.to_string())?;
-                link.publish(0, 0.0, solver.output_count(), |i| solver.output(i))
+                link.publish(step, time, solver.output_count(), |i| solver.output(i))
                     .map_err(|e| e.to_string())?;
-                Ok(status(StatusKind::Ready, 0, 0.0))
+                Ok(status(StatusKind::Ready, step, time))
             })(),
             CommandKind::Advance => {
                 let t_wait = Instant::now();
@@ -110,10 +137,19 @@ pub fn serve<S: Service, X: SolverSide>(
             }
             CommandKind::Connect => link
                 .connect_input()
-                .map(|_| status(StatusKind::Ready, 0, 0.0))
+                .map(|_| status(StatusKind::Ready, step, time))
                 .map_err(|e| e.to_string()),
             CommandKind::Checkpoint => {
-                Err("checkpoints are not implemented yet (issue 9)".to_owned())
+                if command.step == step {
+                    solver
+                        .checkpoint(Path::new(command.path.as_str()), step, time)
+                        .map(|()| status(StatusKind::CheckpointDone, step, time))
+                } else {
+                    Err(format!(
+                        "a checkpoint of step {} was asked for, but this solver is at step {step}",
+                        command.step
+                    ))
+                }
             }
             CommandKind::Stop => solver
                 .finish(step, time)

@@ -187,3 +187,31 @@ impl DemSolver {
         }
     }
 }
+
+impl DemSolver {
+    /// The first particle whose state or force is not finite, in words (None if all are):
+    /// which quantity, so the stage that produced it can be told (the total force holds the
+    /// external load, contacts, DLVO and drag; the integration then moves the particle).
+    pub fn first_non_finite(&self) -> Option<String> {
+        let p = &self.particles;
+        let finite = |v: &[f64; 3]| v.iter().all(|x| x.is_finite());
+        (0..p.len()).find_map(|i| {
+            let what = if !(finite(&self.ext_force[i]) && finite(&self.ext_torque[i])) {
+                "its external (hydrodynamic) load is non-finite"
+            } else if !(finite(&self.force[i]) && finite(&self.torque[i])) {
+                "its contact + DLVO force or torque is non-finite (force stage)"
+            } else if !(finite(&p.position[i])
+                && finite(&p.velocity[i])
+                && finite(&p.angular_velocity[i]))
+            {
+                "its position or velocity is non-finite (integration stage)"
+            } else {
+                return None;
+            };
+            Some(format!(
+                "particle {} (index {i}): {what}; position {:?} m, velocity {:?} m/s, force {:?} N",
+                p.id[i], p.position[i], p.velocity[i], self.force[i]
+            ))
+        })
+    }
+}

@@ -36,23 +36,23 @@ pub struct DemSolver {
     pub(crate) inv_inertia: Vec<f64>,
     pub(crate) force: Vec<[f64; 3]>,
     pub(crate) torque: Vec<[f64; 3]>,
-    ext_force: Vec<[f64; 3]>,
+    pub(crate) ext_force: Vec<[f64; 3]>,
     /// Predicted full-step velocities (scratch), m/s and rad/s.
     v_pred: Vec<[f64; 3]>,
     w_pred: Vec<[f64; 3]>,
-    ext_torque: Vec<[f64; 3]>,
+    pub(crate) ext_torque: Vec<[f64; 3]>,
     /// True while the external load is all +0 (then the force reset writes zeros instead of
     /// streaming the two load arrays through the cache every step).
-    ext_zero: bool,
+    pub(crate) ext_zero: bool,
     pub(crate) list: NeighbourList,
     pub(crate) wall_history: Vec<[[f64; 3]; 2]>,
     pub(crate) wall_force: [[f64; 3]; 2],
     pub(crate) wall_impulse: [[f64; 3]; 2],
     /// Σ d_x F_y of the pair forces (contacts + DLVO), summed over the force evaluations
     /// since the last [`DemSolver::take_mean_pair_virial_xy`], N m.
-    pair_virial_xy: f64,
+    pub(crate) pair_virial_xy: f64,
     /// Force evaluations summed in `pair_virial_xy`.
-    virial_samples: u64,
+    pub(crate) virial_samples: u64,
     pub(crate) law: ContactLaw,
     pub(crate) dlvo: Option<Dlvo>,
     pub(crate) time: f64,
@@ -242,6 +242,16 @@ impl DemSolver {
     /// Total force (N) on each particle at the last evaluation (external + contact + DLVO + drag).
     pub fn forces(&self) -> &[[f64; 3]] {
         &self.force
+    }
+
+    /// The external force (N) per particle, as last set by [`Self::set_external_load`].
+    pub fn external_force(&self) -> &[[f64; 3]] {
+        &self.ext_force
+    }
+
+    /// The external torque (N m) per particle, as last set.
+    pub fn external_torque(&self) -> &[[f64; 3]] {
+        &self.ext_torque
     }
 
     /// Total torque (N m) on each particle at the last evaluation.

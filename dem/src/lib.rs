@@ -12,6 +12,7 @@
 #![allow(clippy::needless_range_loop, clippy::too_many_arguments)]
 
 pub mod arrangement;
+mod checkpoint;
 pub mod contact;
 pub mod diagnostics;
 pub mod dlvo;

@@ -40,8 +40,8 @@ pub struct NeighbourList {
     new_start: Vec<usize>,
     new_partner: Vec<u32>,
     new_history: Vec<[f64; 3]>,
-    x_build: Vec<[f64; 3]>,
-    builds: u64,
+    pub(crate) x_build: Vec<[f64; 3]>,
+    pub(crate) builds: u64,
 }
 
 impl NeighbourList {

@@ -5,6 +5,7 @@
 use std::path::Path;
 use std::time::Duration;
 
+use coupler::checkpoint::{StateReader, StateWriter};
 use coupler::config::{Arrangement as ArrangementKind, Config, DragClosure, Motion, YBoundary};
 use coupler::link::{DemLink, Role};
 use coupler::output::{H5Writer, ParticleSnapshot, create_solo_run, finish_solo_run};
@@ -13,7 +14,7 @@ use coupler::protocol::{
     COORDINATION_BINS, Command, CommandKind, Diagnostics, ParticleKinematics, ParticleLoad, Scene,
     Text,
 };
-use coupler::serve::{SolverSide, serve};
+use coupler::serve::{Resume, SolverSide, serve};
 use coupler::wait::WaitPolicy;
 use coupler::{LinkError, RunId};
 use iceoryx2::prelude::Service;
@@ -188,14 +189,30 @@ impl SolverSide for DemSide {
     type In = ParticleLoad;
     type Out = ParticleKinematics;
 
-    fn hello(&mut self, scene: &Scene) -> Result<(), String> {
+    fn hello(&mut self, scene: &Scene, resume: Option<&Resume>) -> Result<(), String> {
         let config =
             Config::load(Path::new(scene.config_path.as_str()), &[]).map_err(|e| e.to_string())?;
         // In a coupled run the particles go to particles.h5, linked from the
         // coupler's run.h5 (DESIGN.md §6).
         let path = Path::new(scene.out_dir.as_str()).join("particles.h5");
-        let out = H5Writer::create(&path).map_err(|e| e.to_string())?;
+        let out = match resume {
+            Some(r) => {
+                let (h5, note) = H5Writer::resume(&path, r.step).map_err(|e| e.to_string())?;
+                if let Some(note) = note {
+                    eprintln!("dem: {note}");
+                }
+                h5
+            }
+            None => H5Writer::create(&path).map_err(|e| e.to_string())?,
+        };
         self.setup(&config, scene.wall_velocity, scene.dt_particle, false, out)?;
+        if let Some(r) = resume {
+            let state = StateReader::open(&r.dir, "dem", r.step)?;
+            let solver = self.solver.as_mut().expect("set up above");
+            solver.restore_state(&state)?;
+            self.force.copy_from_slice(solver.external_force());
+            self.torque.copy_from_slice(solver.external_torque());
+        }
         let n = self.solver().particles().len() as u64;
         if n != scene.particle_count {
             return Err(format!(
@@ -203,6 +220,13 @@ impl SolverSide for DemSide {
                 scene.particle_count
             ));
         }
+        Ok(())
+    }
+
+    fn checkpoint(&mut self, dir: &Path, step: u64, _time: f64) -> Result<(), String> {
+        let w = StateWriter::create(dir, "dem", step)?;
+        self.solver().save_state(&w)?;
+        w.commit()?;
         Ok(())
     }
 
@@ -243,6 +267,13 @@ impl SolverSide for DemSide {
                     load.id, ids[i]
                 ));
             }
+            if !load.force.iter().chain(&load.torque).all(|x| x.is_finite()) {
+                return Err(format!(
+                    "step {}: the fluid solver sent a non-finite hydrodynamic load for particle {}: \
+                     force {:?} N, torque {:?} N m",
+                    command.step, load.id, load.force, load.torque
+                ));
+            }
             self.force[i] = load.force;
             self.torque[i] = load.torque;
         }
@@ -250,6 +281,12 @@ impl SolverSide for DemSide {
         solver.reset_timers();
         if !self.fixed {
             solver.advance(command.substeps as usize);
+            if let Some(bad) = solver.first_non_finite() {
+                return Err(format!(
+                    "step {} (t = {:e} s): particle state became non-finite (diverged): {bad}",
+                    command.step, command.time
+                ));
+            }
         }
         let t = solver.timers();
         let stages = [
@@ -264,6 +301,22 @@ impl SolverSide for DemSide {
         let volume: f64 = solver.params().domain.iter().product();
         let mut d = self.diagnostics();
         d.interparticle_stress_xy = -virial / volume;
+        // A blow-up that stays finite: spheres passing through each other.
+        let r_min = self
+            .solver()
+            .particles()
+            .radius
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        if d.max_overlap > 0.5 * r_min {
+            return Err(format!(
+                "step {} (t = {:e} s): an overlap of {:e} m, more than half the smallest radius \
+                 ({r_min:e} m): the contact spring no longer holds the particles apart \
+                 (lower time.dt_particle or raise contact.normal_stiffness)",
+                command.step, command.time, d.max_overlap
+            ));
+        }
         self.series.time.push(command.time);
         self.series.kinetic_energy.push(d.kinetic_energy_particles);
         self.series.coordination.push(d.mean_coordination_number);

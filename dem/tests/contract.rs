@@ -1,5 +1,5 @@
-//! Contract tests: determinism, advance(n) = n steps, timers, periodic wrap, wall shear, and
-//! the external-load length check.
+//! Contract tests: determinism, advance(n) = n steps, a checkpoint restored bitwise, timers,
+//! periodic wrap, wall shear, the external-load length check, non-finite state located.
 
 use dem::arrangement::{Amount, Region, random};
 use dem::{DemParams, DemSolver};
@@ -94,4 +94,72 @@ fn moving_wall_drags_particle() {
 fn external_load_length_checked() {
     let mut s = sheared(5);
     s.set_external_load(&[[0.0; 3]], &[[0.0; 3]]);
+}
+
+/// A non-finite hydrodynamic load is found and named as such (the coupled run stops on
+/// it within the step); a healthy state has none.
+#[test]
+fn non_finite_state_is_located() {
+    let mut s = sheared(5);
+    s.advance(10);
+    assert_eq!(s.first_non_finite(), None);
+    let n = s.particles().len();
+    let mut f = vec![[0.0; 3]; n];
+    f[3][1] = f64::NAN;
+    s.set_external_load(&f, &vec![[0.0; 3]; n]);
+    s.advance(1);
+    let msg = s.first_non_finite().expect("the NaN is found");
+    assert!(
+        msg.starts_with("particle 3 (index 3)") && msg.contains("external (hydrodynamic) load"),
+        "{msg}"
+    );
+}
+
+/// Macro steps of 10 sub-steps with a new external load each (as in a coupled run).
+fn macro_steps(s: &mut DemSolver, from: usize, count: usize) {
+    let n = s.particles().len();
+    for m in from..from + count {
+        let f: Vec<[f64; 3]> = (0..n)
+            .map(|i| [1e-12 * ((i + m) % 7) as f64, -1e-12, 0.0])
+            .collect();
+        let t = vec![[0.0, 0.0, 1e-19 * m as f64]; n];
+        s.set_external_load(&f, &t);
+        s.advance(10);
+    }
+}
+
+/// Stopping after 30 macro steps, saving, restoring into a fresh solver and going on gives
+/// bitwise the state of the uninterrupted solver: a dense sheared slurry with DLVO, so
+/// contacts with tangential history, list rebuilds and wall contacts are all carried.
+#[test]
+fn restored_solver_continues_bitwise() {
+    use coupler::checkpoint::{StateReader, StateWriter};
+    let mut a = sheared(5);
+    macro_steps(&mut a, 0, 60);
+    let mut b = sheared(5);
+    macro_steps(&mut b, 0, 30);
+    let dir = std::env::temp_dir().join(format!("dem-ckpt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let w = StateWriter::create(&dir, "dem", 30).unwrap();
+    b.save_state(&w).unwrap();
+    w.commit().unwrap();
+    let mut c = sheared(5);
+    c.restore_state(&StateReader::open(&dir, "dem", 30).unwrap())
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    macro_steps(&mut c, 30, 30);
+    assert!(a.neighbour_list().builds() > 2, "the list was rebuilt");
+    assert!(a.diagnostics().contact_count > 0, "there are contacts");
+    // Bitwise: PartialEq on f64 would also accept -0.0 == 0.0.
+    let bits = |v: &[[f64; 3]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let (pa, pc) = (a.particles(), c.particles());
+    assert_eq!(bits(&pa.position), bits(&pc.position));
+    assert_eq!(bits(&pa.velocity), bits(&pc.velocity));
+    assert_eq!(bits(&pa.angular_velocity), bits(&pc.angular_velocity));
+    assert_eq!(bits(a.forces()), bits(c.forces()));
+    assert_eq!(a.diagnostics(), c.diagnostics());
+    assert_eq!(
+        a.take_mean_pair_virial_xy().to_bits(),
+        c.take_mean_pair_virial_xy().to_bits()
+    );
 }

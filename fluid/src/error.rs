@@ -22,6 +22,8 @@ pub enum FluidError {
     Diverged {
         /// Simulated time at the end of the failed step, s.
         time: f64,
+        /// The stage and cell where it first shows (None if no array holds it).
+        at: Option<crate::non_finite::NonFinite>,
     },
 }
 
@@ -40,9 +42,15 @@ impl fmt::Display for FluidError {
                 f,
                 "fluid time step {dt:e} s breaks the {bound} bound; the largest stable time step is {max_stable_dt:e} s"
             ),
-            Self::Diverged { time } => write!(
+            Self::Diverged { time, at: None } => write!(
                 f,
                 "fluid solution became non-finite at t = {time:e} s (diverged)"
+            ),
+            Self::Diverged { time, at: Some(a) } => write!(
+                f,
+                "fluid solution became non-finite at t = {time:e} s (diverged): first in the {} stage, \
+                 {} = {} at cell (i, j, k) = ({}, {}, {})",
+                a.stage, a.field, a.value, a.cell[0], a.cell[1], a.cell[2]
             ),
         }
     }

@@ -22,6 +22,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod boundary;
+mod checkpoint;
 mod correct;
 mod diagnostics;
 mod error;
@@ -30,6 +31,7 @@ mod grid;
 pub mod kajishima2001_ibm;
 mod kernel;
 pub mod lubrication;
+mod non_finite;
 pub mod operators;
 mod params;
 mod poisson;
@@ -50,6 +52,7 @@ pub use forcing::{ForcingStage, VelocityMut};
 pub use grid::{Component, Grid};
 pub use kajishima2001_ibm::{HydroLoad, IbmParams, Kajishima2001Ibm, Sphere};
 pub use lubrication::Lubrication;
+pub use non_finite::NonFinite;
 pub use params::{FluidParams, ViscousScheme, YBoundary};
 pub use solid_fraction::{BandPoint, SolidFraction};
 pub use solver::FluidSolver;

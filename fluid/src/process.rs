@@ -10,12 +10,13 @@
 use std::path::Path;
 use std::time::Duration;
 
+use coupler::checkpoint::{StateReader, StateWriter};
 use coupler::config::{Config, Viscous, YBoundary as CfgY};
 use coupler::link::{FluidLink, Role};
 use coupler::output::{Field, H5Writer, create_solo_run, finish_solo_run};
 use coupler::plan::Plan;
 use coupler::protocol::{Command, Diagnostics, ParticleKinematics, ParticleLoad, Scene};
-use coupler::serve::{SolverSide, serve};
+use coupler::serve::{Resume, SolverSide, serve};
 use coupler::wait::WaitPolicy;
 use coupler::{LinkError, RunId};
 use iceoryx2::prelude::Service;
@@ -81,6 +82,38 @@ pub struct FluidSide {
     sample_every: u64,
     /// Scratch of the apparent solid fraction: one flag per cell.
     mask: Vec<bool>,
+    /// A fault to inject (tests of the failure handling).
+    fault: Fault,
+}
+
+/// Fault injection for the tests of the failure handling: `SLURRY_FAULT=fluid-nan@STEP`
+/// plants a NaN in the flow just before fluid step STEP, as a blow-up would. Read at the
+/// handshake of a coupled run; unset, nothing happens.
+#[derive(Debug, Default, Clone, Copy)]
+struct Fault {
+    nan_at_step: Option<u64>,
+}
+
+impl Fault {
+    fn from_env() -> Self {
+        let nan_at_step = std::env::var("SLURRY_FAULT")
+            .ok()
+            .and_then(|v| v.strip_prefix("fluid-nan@").and_then(|s| s.parse().ok()));
+        Self { nan_at_step }
+    }
+
+    /// A NaN in the v-velocity of the cell at the middle of the grid.
+    fn plant_nan(&self, solver: &mut FluidSolver) {
+        let [nx, ny, nz] = solver.grid().cells;
+        let at = solver.grid().index(nx / 2, ny / 2, nz / 2);
+        solver.velocity_mut().v[at] = f64::NAN;
+        eprintln!(
+            "fluid: SLURRY_FAULT: planted a NaN at cell ({}, {}, {})",
+            nx / 2,
+            ny / 2,
+            nz / 2
+        );
+    }
 }
 
 #[derive(Default)]
@@ -110,6 +143,7 @@ impl FluidSide {
             immobile_rate: 0.0,
             sample_every: 1,
             mask: Vec::new(),
+            fault: Fault::default(),
         }
     }
 
@@ -210,14 +244,23 @@ impl SolverSide for FluidSide {
     type In = ParticleKinematics;
     type Out = ParticleLoad;
 
-    fn hello(&mut self, scene: &Scene) -> Result<(), String> {
+    fn hello(&mut self, scene: &Scene, resume: Option<&Resume>) -> Result<(), String> {
         let config =
             Config::load(Path::new(scene.config_path.as_str()), &[]).map_err(|e| e.to_string())?;
         // In a coupled run the fields go to fields.h5, linked from the
         // coupler's run.h5 (DESIGN.md §6).
         let out = if config.output.fields {
             let path = Path::new(scene.out_dir.as_str()).join("fields.h5");
-            Some(H5Writer::create(&path).map_err(|e| e.to_string())?)
+            Some(match resume {
+                Some(r) => {
+                    let (h5, note) = H5Writer::resume(&path, r.step).map_err(|e| e.to_string())?;
+                    if let Some(note) = note {
+                        eprintln!("fluid: {note}");
+                    }
+                    h5
+                }
+                None => H5Writer::create(&path).map_err(|e| e.to_string())?,
+            })
         } else {
             None
         };
@@ -231,6 +274,21 @@ impl SolverSide for FluidSide {
         if s.size != scene.domain || s.cells.map(|c| c as u64) != scene.cells {
             return Err("the scene's domain differs from the config's".into());
         }
+        if let Some(r) = resume {
+            let state = StateReader::open(&r.dir, "fluid", r.step)?;
+            self.solver
+                .as_mut()
+                .expect("set up above")
+                .restore_state(&state)?;
+        }
+        self.fault = Fault::from_env();
+        Ok(())
+    }
+
+    fn checkpoint(&mut self, dir: &Path, step: u64, _time: f64) -> Result<(), String> {
+        let w = StateWriter::create(dir, "fluid", step)?;
+        self.solver().save_state(&w)?;
+        w.commit()?;
         Ok(())
     }
 
@@ -265,8 +323,26 @@ impl SolverSide for FluidSide {
                 self.ids.len()
             ));
         }
+        // Non-finite kinematics would poison the flow: name the particle instead.
+        if let Some((i, k)) = input.iter().enumerate().find(|(_, k)| {
+            let finite = |v: [f64; 3]| v.iter().all(|x| x.is_finite());
+            !(finite(k.position)
+                && finite(k.velocity)
+                && finite(k.angular_velocity)
+                && k.radius.is_finite())
+        }) {
+            return Err(format!(
+                "step {}: the particle solver sent non-finite kinematics for particle {} (index {i}): \
+                 position {:?} m, velocity {:?} m/s, angular velocity {:?} rad/s",
+                command.step, k.id, k.position, k.velocity, k.angular_velocity
+            ));
+        }
         for (id, k) in self.ids.iter_mut().zip(input) {
             *id = k.id;
+        }
+        if self.fault.nan_at_step == Some(command.step) {
+            self.fault
+                .plant_nan(self.solver.as_mut().expect("hello comes first"));
         }
         if let Some(ibm) = self.ibm.as_mut() {
             for (s, k) in ibm.spheres_mut().iter_mut().zip(input) {

@@ -114,8 +114,13 @@ impl FluidSolver {
         let d = self.diagnostics(dt);
         lap(&mut self.timers.diagnostics, t);
         self.timers.steps += 1;
+        // The energy is a sum over every velocity cell, so a NaN or inf anywhere shows in it
+        // (a max would skip a NaN); the search for where runs only then.
         if !(d.kinetic_energy.is_finite() && d.max_divergence.is_finite()) {
-            return Err(FluidError::Diverged { time: self.time });
+            return Err(FluidError::Diverged {
+                time: self.time,
+                at: self.locate_non_finite(),
+            });
         }
         Ok(d)
     }

@@ -12,3 +12,21 @@ pub(crate) fn noise(n: usize, seed: u64) -> Vec<f64> {
         })
         .collect()
 }
+
+/// A plane-Couette solver on a 1 µm box of `cells` (water-like fluid, walls at ∓0.05 m/s),
+/// started from the linear profile.
+pub(crate) fn couette(cells: [usize; 3], viscous: crate::ViscousScheme) -> crate::FluidSolver {
+    let p = crate::FluidParams {
+        size: [1e-6; 3],
+        cells,
+        y_boundary: crate::YBoundary::Walls,
+        wall_velocity: [-0.05, 0.05],
+        density: 1000.0,
+        viscosity: 1e-3,
+        body_force: [0.0; 3],
+        viscous,
+    };
+    let mut s = crate::FluidSolver::new(&p).unwrap();
+    s.set_linear_shear_profile();
+    s
+}

@@ -1,8 +1,10 @@
 //! Helpers of the end-to-end tests: they run the real programs (`slurry`,
 //! `dem`, `fluid`) from the build folder, as a user runs them.
 
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 /// The folder holding the built programs (`target/release` beside the test
 /// executable's `deps/`).
@@ -175,3 +177,60 @@ pub const SUMMARY_KEYS: [&str; 12] = [
     "status",
     "config",
 ];
+
+/// Starts `slurry ARGS` with stderr drained in the background; returns the child, its run
+/// id, and the pids of (coupler, dem, fluid) once all three exist.
+pub fn spawn_slurry(args: &[&str]) -> (Child, String, Vec<i32>) {
+    let mut child = Command::new(bin("slurry"))
+        .args(args)
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("start slurry");
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    // The run line may follow a note about a crashed run's shared memory removed first.
+    let mut seen = Vec::new();
+    let run_id = loop {
+        let line = lines.next().expect("a run line").unwrap();
+        if let Some(id) = run_id_from(&line) {
+            break id;
+        }
+        seen.push(line);
+        assert!(seen.len() < 10, "no run id in {seen:?}");
+    };
+    // Keep draining stderr so slurry never blocks on a full pipe.
+    std::thread::spawn(move || for _ in lines {});
+    let pid_file = Path::new("/tmp/slurry-iox2").join(&run_id).join("pids");
+    let start = Instant::now();
+    let pids = loop {
+        let pids: Vec<i32> = std::fs::read_to_string(&pid_file)
+            .unwrap_or_default()
+            .split_whitespace()
+            .filter_map(|p| p.parse().ok())
+            .collect();
+        if pids.len() == 3 {
+            break pids;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "solvers did not start: {pids:?}"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    (child, run_id, pids)
+}
+
+/// Waits for `child` to exit (killing it and failing after `limit`).
+pub fn wait_exit(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
+    let start = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("slurry did not exit within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}

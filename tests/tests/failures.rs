@@ -20,68 +20,16 @@ fn start_long_run_with(name: &str, extra: &str) -> (Child, String, Vec<i32>, std
     let dir = scratch(name);
     let config = tiny_config(&dir, 5.0, extra);
     let out = dir.join("out");
-    let mut child = Command::new(bin("slurry"))
-        .args([
-            "run",
-            config.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .stderr(Stdio::piped())
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let stderr = child.stderr.take().unwrap();
-    let mut lines = BufReader::new(stderr).lines();
-    // The run line may follow a note about a crashed run's shared memory removed first.
-    let mut seen = Vec::new();
-    let run_id = loop {
-        let line = lines.next().expect("a run line").unwrap();
-        if let Some(id) = run_id_from(&line) {
-            break id;
-        }
-        seen.push(line);
-        assert!(seen.len() < 10, "no run id in {seen:?}");
-    };
-    // Keep draining stderr so slurry never blocks on a full pipe.
-    std::thread::spawn(move || for _ in lines {});
-    let pid_file = std::path::Path::new("/tmp/slurry-iox2")
-        .join(&run_id)
-        .join("pids");
-    let start = Instant::now();
-    let pids = loop {
-        let pids: Vec<i32> = std::fs::read_to_string(&pid_file)
-            .unwrap_or_default()
-            .split_whitespace()
-            .filter_map(|p| p.parse().ok())
-            .collect();
-        if pids.len() == 3 {
-            break pids;
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "solvers did not start: {pids:?}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let (mut child, run_id, pids) = spawn_slurry(&[
+        "run",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     // Let the run get into its time loop.
     std::thread::sleep(Duration::from_millis(1500));
     assert!(child.try_wait().unwrap().is_none(), "the run ended early");
     (child, run_id, pids, out)
-}
-
-fn wait_exit(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
-    let start = Instant::now();
-    loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            return s;
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            panic!("slurry did not exit within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
 }
 
 fn kill_solver(which: usize, role: &str) {

@@ -3,7 +3,7 @@
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -11,15 +11,19 @@ use coupler::LinkError;
 use coupler::driver::Peers;
 use coupler::link::Role;
 
-/// Set by SIGINT / SIGTERM.
-pub static TERMINATE: AtomicBool = AtomicBool::new(false);
+/// SIGINT / SIGTERM received so far.
+pub static SIGNALS: AtomicU32 = AtomicU32::new(0);
+
+/// How long a first termination request waits for the step in flight to end (and the
+/// checkpoint after it) before the run is stopped without one.
+const GRACE: Duration = Duration::from_secs(30);
 
 extern "C" fn on_signal(_: libc::c_int) {
-    TERMINATE.store(true, Ordering::SeqCst);
+    SIGNALS.fetch_add(1, Ordering::SeqCst);
 }
 
-/// Routes SIGINT and SIGTERM to [`TERMINATE`], so the loop stops all three
-/// roles cleanly.
+/// Routes SIGINT and SIGTERM to [`SIGNALS`]: the first makes the loop checkpoint after the
+/// step in flight and stop all three roles cleanly; a second stops at once.
 pub fn install_signal_handlers() {
     // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
     unsafe {
@@ -94,6 +98,8 @@ pub struct Solvers {
     pub by_hand: Option<NodeCheck>,
     /// Whether the run has reached its Stop (a clean exit is then expected).
     pub stopping: bool,
+    /// When the first termination request was seen.
+    pub interrupted_at: Option<Instant>,
 }
 
 /// Spawns `program --connect RUN_ID` with its output in `log`, in its own
@@ -244,13 +250,26 @@ impl Solver {
 
 impl Peers for Solvers {
     fn check(&mut self) -> Result<(), LinkError> {
-        if TERMINATE.load(Ordering::SeqCst) {
+        let signals = SIGNALS.load(Ordering::SeqCst);
+        if signals >= 2
+            || (signals == 1
+                && self.interrupted()
+                && self.interrupted_at.is_some_and(|t| t.elapsed() > GRACE))
+        {
             return Err(LinkError::Interrupted);
         }
         self.dem
             .check(Role::Dem, self.stopping, &mut self.by_hand)?;
         self.fluid
             .check(Role::Fluid, self.stopping, &mut self.by_hand)
+    }
+
+    fn interrupted(&mut self) -> bool {
+        if SIGNALS.load(Ordering::SeqCst) == 0 {
+            return false;
+        }
+        self.interrupted_at.get_or_insert_with(Instant::now);
+        true
     }
 
     fn stopping(&mut self) {

@@ -5,6 +5,7 @@
 mod check;
 mod launch;
 mod plot;
+mod restart;
 mod summary;
 mod sweep;
 
@@ -62,10 +63,15 @@ enum Cmd {
     /// Run one case; writes DIR/summary.json and DIR/run.h5.
     Run {
         /// The config file (TOML).
-        config: PathBuf,
-        /// Output folder (created).
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
+        #[arg(required_unless_present = "resume")]
+        config: Option<PathBuf>,
+        /// Output folder (created; default "out").
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Continue the interrupted or crashed run in DIR from its latest checkpoint, with
+        /// the config it was started with (DIR/config.toml).
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "out", "sets"])]
+        resume: Option<PathBuf>,
         /// Override a config key: KEY=VALUE (dotted path), repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
@@ -120,10 +126,25 @@ fn main() -> ExitCode {
         Cmd::Run {
             config,
             out,
+            resume,
             sets,
             transport,
             by_hand,
-        } => ExitCode::from(run(&config, &out, &sets, transport, &by_hand)),
+        } => ExitCode::from(match (resume, config) {
+            (Some(dir), _) => run(
+                &dir.join("config.toml"),
+                &dir,
+                &[],
+                transport,
+                &by_hand,
+                true,
+            ),
+            (None, Some(config)) => {
+                let out = out.unwrap_or_else(|| PathBuf::from("out"));
+                run(&config, &out, &sets, transport, &by_hand, false)
+            }
+            (None, None) => EXIT_CONFIG,
+        }),
         Cmd::Sweep {
             config,
             vary,
@@ -131,7 +152,7 @@ fn main() -> ExitCode {
             sets,
             transport,
         } => ExitCode::from(sweep::sweep(&config, &vary, &out, &sets, |out, sets| {
-            run(&config, out, sets, transport, &[])
+            run(&config, out, sets, transport, &[], false)
         })),
     }
 }
@@ -160,13 +181,24 @@ fn wait_policy(config: &Config) -> WaitPolicy {
     }
 }
 
+/// Runs one case into `out`, or with `resume` continues the run in `out` (`config_path`
+/// is then its `config.toml`) from its latest checkpoint.
 fn run(
     config_path: &Path,
     out: &Path,
     sets: &[String],
     transport: Transport,
     by_hand: &[SolverRole],
+    resume: bool,
 ) -> u8 {
+    if resume && !config_path.is_file() {
+        eprintln!(
+            "slurry: cannot resume: {} is missing: is {} the folder of a run?",
+            config_path.display(),
+            out.display()
+        );
+        return EXIT_CONFIG;
+    }
     let (config, plan) = match load(config_path, sets) {
         Ok(x) => x,
         Err(_) => return EXIT_CONFIG,
@@ -192,15 +224,37 @@ fn run(
     } else {
         None
     };
-    if let Err(e) = prepare_out_dir(out) {
+    if let Err(e) = prepare_out_dir(out).and_then(|()| check_free_space(out, &config, &plan)) {
         eprintln!("slurry: {e}");
         return EXIT_CONFIG;
     }
     let config_file = out.join("config.toml");
-    if let Err(e) = std::fs::write(&config_file, config.to_toml()) {
-        eprintln!("slurry: cannot write {}: {e}", config_file.display());
-        return EXIT_CONFIG;
-    }
+    let resumed = if resume {
+        let text = std::fs::read_to_string(&config_file).unwrap_or_default();
+        match resume_point(out, &text) {
+            Ok(r) => Some(r),
+            Err(e) => {
+                eprintln!("slurry: cannot resume: {e}");
+                return EXIT_CONFIG;
+            }
+        }
+    } else {
+        // A new run in an old folder: the old run's checkpoints must not be resumed into it.
+        let _ = std::fs::remove_dir_all(coupler::checkpoint::root(out));
+        if let Err(e) = std::fs::write(&config_file, config.to_toml()) {
+            eprintln!("slurry: cannot write {}: {e}", config_file.display());
+            return EXIT_CONFIG;
+        }
+        None
+    };
+    let toml_text = std::fs::read_to_string(&config_file).unwrap_or_default();
+    let mut checkpoints = restart::RunCheckpoints::new(
+        out,
+        &toml_text,
+        resumed.as_ref().map(|r| r.step),
+        resumed.as_ref().map_or(0.0, |r| r.wall_before),
+    );
+    let resumed_from = resumed.as_ref().map(|r| r.step);
     launch::install_signal_handlers();
     for id in coupler::run_id::remove_stale_runs() {
         eprintln!("slurry: removed the shared memory left by crashed run {id}");
@@ -208,21 +262,44 @@ fn run(
     let run = RunId::generate();
     coupler::run_id::register_pid(&run, std::process::id());
     eprintln!(
-        "slurry: run {run}: {} particles, {} fluid steps of {:.3e} s, {} particle steps each",
-        plan.particle_count, plan.macro_steps, plan.dt_fluid, plan.subcycles
+        "slurry: run {run}: {} particles, {} fluid steps of {:.3e} s, {} particle steps each{}",
+        plan.particle_count,
+        plan.macro_steps,
+        plan.dt_fluid,
+        plan.subcycles,
+        match &resumed {
+            Some(r) => format!("; resuming after step {} ({})", r.step, r.dir.display()),
+            None => String::new(),
+        }
     );
-    let started = Instant::now();
+    let start = resumed.map(|r| ((r.step, r.dir), r.record));
     let outcome = match transport {
-        Transport::Shm => {
-            run_with::<ipc::Service>(&run, &config, &plan, out, &config_file, programs, by_hand)
-        }
-        Transport::Local => {
-            run_with::<local::Service>(&run, &config, &plan, out, &config_file, None, by_hand)
-        }
+        Transport::Shm => run_with::<ipc::Service>(
+            &run,
+            &config,
+            &plan,
+            out,
+            &config_file,
+            programs,
+            by_hand,
+            start,
+            &mut checkpoints,
+        ),
+        Transport::Local => run_with::<local::Service>(
+            &run,
+            &config,
+            &plan,
+            out,
+            &config_file,
+            None,
+            by_hand,
+            start,
+            &mut checkpoints,
+        ),
     };
     // Every node of the run is gone now: remove whatever a crashed peer left.
     run.remove_leftovers();
-    let wall = started.elapsed().as_secs_f64();
+    let wall = checkpoints.wall_s();
     let (record, error) = outcome;
     let transport_name = if transport == Transport::Shm {
         "shm"
@@ -237,7 +314,13 @@ fn run(
         error.as_ref(),
         &run,
         transport_name,
-    );
+    )
+    .with_restarts(&summary::Restarts {
+        every_steps: config.output.checkpoint_every,
+        last_step: checkpoints.last,
+        resumed_from_step: resumed_from,
+        resume_command: format!("slurry run --resume {}", out.display()),
+    });
     if let Err(e) = s.write(out, &config, &record) {
         eprintln!("slurry: {e}");
     }
@@ -249,16 +332,94 @@ fn run(
         }
         Some(LinkError::Interrupted) => {
             eprintln!(
-                "slurry: interrupted; the solvers were stopped; partial results in {}",
+                "slurry: interrupted after step {} of {}; the solvers were stopped; partial results in {}",
+                record.steps_done,
+                plan.macro_steps,
                 out.display()
             );
+            eprintln!("{}", resume_hint(out, checkpoints.last));
             EXIT_INTERRUPTED
         }
         Some(e) => {
             eprintln!("slurry: run failed: {e}");
+            eprintln!("{}", resume_hint(out, checkpoints.last));
             EXIT_FAILED
         }
     }
+}
+
+/// Where a stopped run can go on from.
+fn resume_hint(out: &Path, last: Option<u64>) -> String {
+    match last {
+        Some(step) => format!(
+            "slurry: the latest checkpoint is of step {step}: continue with `slurry run --resume {}`",
+            out.display()
+        ),
+        None => "slurry: no checkpoint was written (output.checkpoint_every sets how often)".into(),
+    }
+}
+
+/// The checkpoint a resume starts from; refuses a run that already finished.
+fn resume_point(out: &Path, config_toml: &str) -> Result<restart::Resumed, String> {
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap_or_default();
+    if summary.contains("\"status\": \"ok\"") {
+        return Err(format!(
+            "the run in {} has finished (summary.json: status ok); nothing to resume",
+            out.display()
+        ));
+    }
+    restart::load(out, config_toml)
+}
+
+/// Refuses a run whose output would not fit on the output folder's file system: the field
+/// and particle snapshots and one checkpoint (two while the next is written), estimated
+/// from the grid and the particle count.
+fn check_free_space(out: &Path, config: &Config, plan: &Plan) -> Result<(), String> {
+    let cells: f64 = config.domain.cells.iter().map(|&c| c as f64).product();
+    let particles = plan.particle_count as f64;
+    let snapshots = plan
+        .macro_steps
+        .checked_div(plan.snapshot_every_steps)
+        .map_or(1.0, |n| (n + 1) as f64);
+    let fields = if config.output.fields {
+        4.0 * 8.0 * cells
+    } else {
+        0.0
+    };
+    let per_snapshot = fields + 8.0 * 17.0 * particles;
+    // Fluid state: u, v, w, p and the AB2 history (8 arrays); the DEM's is ~60 values per
+    // particle plus its pair list.
+    let checkpoint = 8.0 * 8.0 * cells + 8.0 * 100.0 * particles;
+    // The time series: ~30 values per sample.
+    let series = 8.0 * 30.0 * (plan.macro_steps / config.output.timeseries_every.max(1)) as f64;
+    let need = snapshots * per_snapshot + 2.0 * checkpoint + series;
+    let free = free_bytes(out)?;
+    if need > free {
+        return Err(format!(
+            "the output folder {} has {:.1} MB free; this run writes about {:.1} MB ({snapshots} snapshots, checkpoints, time series): free space, write elsewhere (--out), or write fewer snapshots (output.snapshot_every_strain, output.fields = false)",
+            out.display(),
+            free / 1e6,
+            need / 1e6
+        ));
+    }
+    Ok(())
+}
+
+/// Bytes available to this user on the file system of `path`.
+fn free_bytes(path: &Path) -> Result<f64, String> {
+    use std::os::unix::ffi::OsStrExt;
+    let c = std::ffi::CString::new(path.as_os_str().as_bytes())
+        .map_err(|_| format!("{}: a path with a NUL byte", path.display()))?;
+    // SAFETY: statvfs writes into the zeroed struct we pass; the path is NUL-terminated.
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statvfs(c.as_ptr(), &mut st) } != 0 {
+        return Err(format!(
+            "cannot read the free space of {}: {}",
+            path.display(),
+            std::io::Error::last_os_error()
+        ));
+    }
+    Ok(st.f_bavail as f64 * st.f_frsize as f64)
 }
 
 /// Creates the output folder and proves it writable before any solver starts.
@@ -303,6 +464,8 @@ fn run_with<S: Service + 'static>(
     config_file: &Path,
     programs: Option<(PathBuf, PathBuf)>,
     by_hand: &[SolverRole],
+    start: Option<((u64, PathBuf), coupler::driver::Record)>,
+    checkpoints: &mut restart::RunCheckpoints,
 ) -> (coupler::driver::Record, Option<LinkError>) {
     let policy = wait_policy(config);
     let fail = |e: LinkError| (coupler::driver::Record::default(), Some(e));
@@ -358,8 +521,22 @@ fn run_with<S: Service + 'static>(
         viscosity: config.fluid.viscosity,
         sample_every: config.output.timeseries_every,
         connect_timeout: Duration::from_secs_f64(config.coupling.connect_timeout_s),
+        checkpoint_every: config.output.checkpoint_every,
+        resume: start.as_ref().map(|(at, _)| at.clone()),
     };
-    let (record, error) = drive(&link, &drive_args, &mut solvers, &mut progress);
+    if let Some(((step, _), _)) = &start {
+        progress.bar.set_position(*step);
+        progress.bar.reset_eta();
+    }
+    let record = start.map(|(_, r)| r).unwrap_or_default();
+    let (record, error) = drive(
+        &link,
+        &drive_args,
+        &mut solvers,
+        &mut progress,
+        checkpoints,
+        record,
+    );
     progress.bar.finish_and_clear();
     let grace = if error.is_none() {
         Duration::from_secs(5)
@@ -435,5 +612,6 @@ fn start_solvers<S: Service>(
         fluid,
         by_hand: None,
         stopping: false,
+        interrupted_at: None,
     })
 }

@@ -13,6 +13,18 @@ use coupler::rheology::{MSER_BATCH, mser_truncation, viscosity};
 use coupler::{LinkError, RunId};
 use serde_json::{Value, json};
 
+/// Checkpoints and resumes of a run, for `summary.json`.
+pub struct Restarts {
+    /// `output.checkpoint_every`.
+    pub every_steps: u64,
+    /// Step of the latest checkpoint (None: none written).
+    pub last_step: Option<u64>,
+    /// The step this session resumed from (None: it started the run).
+    pub resumed_from_step: Option<u64>,
+    /// The command that continues the run.
+    pub resume_command: String,
+}
+
 /// The result of a run, as written to `summary.json`.
 pub struct Summary {
     json: Value,
@@ -234,6 +246,23 @@ impl Summary {
             "config": config_json,
         });
         Self { json }
+    }
+
+    /// Adds the `checkpoint` object: the interval, the latest checkpoint, where this
+    /// session resumed from, and (for a run that did not finish) the command that goes on.
+    pub fn with_restarts(mut self, r: &Restarts) -> Self {
+        let finished = self.json["status"] == "ok";
+        self.json["checkpoint"] = json!({
+            "every_steps": r.every_steps,
+            "last_step": r.last_step,
+            "resumed_from_step": r.resumed_from_step,
+            "resume_command": if !finished && r.last_step.is_some() {
+                Value::from(r.resume_command.as_str())
+            } else {
+                Value::Null
+            },
+        });
+        self
     }
 
     /// One line for the terminal.

@@ -1,0 +1,100 @@
+//! The solver's state in a checkpoint (issue 9): everything a step reads from the previous
+//! ones, so that a restored solver continues bitwise as if never stopped.
+//!
+//! Carried from step to step are the particles, the total force and torque of the last
+//! evaluation (the next half kick uses them), the external load they include (a new load
+//! replaces it by difference, [`DemSolver::set_external_load`]), the neighbour list with
+//! its tangential contact history and the positions of its last build (which decide the
+//! next rebuild), the wall contact history, force and impulse, the pair-virial sums, and
+//! the step count (time = steps × dt). The rest (inverse masses, the contact law, the DLVO
+//! tables, scratch) follows from the parameters.
+
+use coupler::checkpoint::{CheckpointError, StateReader, StateWriter};
+
+use crate::integrator::DemSolver;
+
+impl DemSolver {
+    /// Writes the state into `w` (SI units; one dataset per array, vectors flattened).
+    pub fn save_state(&self, w: &StateWriter) -> Result<(), CheckpointError> {
+        let p = &self.particles;
+        w.u64s("id", &p.id)?;
+        w.f64s("radius", &p.radius)?;
+        w.f64s("density", &p.density)?;
+        w.rows("position", &p.position)?;
+        w.rows("velocity", &p.velocity)?;
+        w.rows("angular_velocity", &p.angular_velocity)?;
+        w.rows("force", &self.force)?;
+        w.rows("torque", &self.torque)?;
+        w.rows("external_force", &self.ext_force)?;
+        w.rows("external_torque", &self.ext_torque)?;
+        let l = &self.list;
+        w.usizes("list_start", &l.start)?;
+        w.u32s("list_partner", &l.partner)?;
+        w.rows("list_history", &l.history)?;
+        w.rows("list_build_position", &l.x_build)?;
+        w.u64("list_builds", l.builds)?;
+        let wall: Vec<[f64; 6]> = self
+            .wall_history
+            .iter()
+            .map(|[a, b]| [a[0], a[1], a[2], b[0], b[1], b[2]])
+            .collect();
+        w.rows("wall_history", &wall)?;
+        w.rows("wall_force", &self.wall_force)?;
+        w.rows("wall_impulse", &self.wall_impulse)?;
+        w.f64("pair_virial_xy", self.pair_virial_xy)?;
+        w.u64("virial_samples", self.virial_samples)?;
+        w.u64("steps", self.steps)?;
+        w.f64("time", self.time)
+    }
+
+    /// Restores the state written by [`Self::save_state`] into a solver built from the same
+    /// config (same particle count; the error names the dataset that does not fit).
+    pub fn restore_state(&mut self, r: &StateReader) -> Result<(), CheckpointError> {
+        let n = self.particles.len();
+        let id = r.u64s("id", Some(n))?;
+        let radius = r.f64s("radius", n)?;
+        let density = r.f64s("density", n)?;
+        if radius != self.particles.radius || density != self.particles.density {
+            return Err(CheckpointError(
+                "the checkpoint's particle radii or densities differ from the config's".into(),
+            ));
+        }
+        self.particles.id = id;
+        self.particles.position = r.rows("position", Some(n))?;
+        self.particles.velocity = r.rows("velocity", Some(n))?;
+        self.particles.angular_velocity = r.rows("angular_velocity", Some(n))?;
+        self.force = r.rows("force", Some(n))?;
+        self.torque = r.rows("torque", Some(n))?;
+        self.ext_force = r.rows("external_force", Some(n))?;
+        self.ext_torque = r.rows("external_torque", Some(n))?;
+        let zero = |a: &[[f64; 3]]| a.iter().flatten().all(|c| c.to_bits() == 0);
+        self.ext_zero = zero(&self.ext_force) && zero(&self.ext_torque);
+        let start = r.usizes("list_start")?;
+        let partner = r.u32s("list_partner", start.last().copied().unwrap_or(0))?;
+        if start.len() != n + 1 || partner.iter().any(|&j| j as usize >= n) {
+            return Err(CheckpointError(
+                "the checkpoint's neighbour list does not fit its particles".into(),
+            ));
+        }
+        let history = r.rows("list_history", Some(partner.len()))?;
+        let l = &mut self.list;
+        l.start = start;
+        l.partner = partner;
+        l.history = history;
+        l.x_build = r.rows("list_build_position", Some(n))?;
+        l.builds = r.u64("list_builds")?;
+        self.wall_history = r
+            .rows::<6>("wall_history", Some(n))?
+            .into_iter()
+            .map(|h| [[h[0], h[1], h[2]], [h[3], h[4], h[5]]])
+            .collect();
+        let two = |v: Vec<[f64; 3]>| [v[0], v[1]];
+        self.wall_force = two(r.rows("wall_force", Some(2))?);
+        self.wall_impulse = two(r.rows("wall_impulse", Some(2))?);
+        self.pair_virial_xy = r.f64("pair_virial_xy")?;
+        self.virial_samples = r.u64("virial_samples")?;
+        self.steps = r.u64("steps")?;
+        self.time = r.f64("time")?;
+        Ok(())
+    }
+}
