@@ -240,7 +240,14 @@ fn drive_inner<S: Service>(
         }
         None => Text::default(),
     };
-    let mut check = || peers.check();
+    // Before the first step there is nothing to checkpoint: a termination request stops
+    // the start at once.
+    let mut check = || {
+        if peers.interrupted() {
+            return Err(LinkError::Interrupted);
+        }
+        peers.check()
+    };
     // A spawned solver attaches within a fraction of a second; say what we
     // wait for only when it takes longer (e.g. a solver started by hand).
     let quiet = Duration::from_secs(2).min(run.connect_timeout);

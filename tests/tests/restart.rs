@@ -451,3 +451,27 @@ fn uncreatable_output_folder_is_refused_up_front() {
     );
     assert!(!stderr.contains("slurry: run "), "a run started: {stderr}");
 }
+
+/// SIGTERM to all three processes at once (a batch system stopping a job): the solvers
+/// leave it to the coupler, which checkpoints the step in flight and stops them in order.
+#[test]
+fn sigterm_to_every_process_still_checkpoints() {
+    let dir = scratch("sigterm_all");
+    let config = tiny_config(&dir, 5.0, "checkpoint_every = 0\n");
+    let out = dir.join("out");
+    let (mut child, run_id, pids) = start_run(&config, &out);
+    std::thread::sleep(Duration::from_millis(1500));
+    for pid in &pids {
+        // SAFETY: signals to the processes of this test's run.
+        unsafe { libc::kill(*pid, libc::SIGTERM) };
+    }
+    assert_eq!(
+        wait_exit(&mut child, Duration::from_secs(20)).code(),
+        Some(130)
+    );
+    assert_run_gone(&run_id, &pids);
+    let s = summary(&out);
+    let steps = s["fluid_steps"].as_u64().unwrap();
+    assert!(steps > 0);
+    assert_eq!(latest_checkpoint(&out), Some(steps), "{}", s["status"]);
+}

@@ -111,6 +111,20 @@ pub fn describe(c: &Config, plan: &Plan) -> String {
             plan.contact_period / plan.dt_particle
         );
     }
+    let size = output_size(c, plan);
+    let every = c.output.checkpoint_every;
+    let _ = writeln!(
+        s,
+        "output      about {:.1} MB ({} snapshots); {}, about {:.2} MB each",
+        size.total / 1e6,
+        size.snapshots,
+        if every > 0 {
+            format!("checkpoints every {every} fluid steps and on Ctrl-C")
+        } else {
+            "checkpoints on Ctrl-C / SIGTERM only".to_owned()
+        },
+        size.checkpoint / 1e6
+    );
     let fluid = plan.macro_steps as f64 * cells as f64 * FLUID_S_PER_CELL_STEP;
     let dem = (plan.macro_steps * plan.subcycles) as f64
         * plan.particle_count as f64
@@ -123,4 +137,41 @@ pub fn describe(c: &Config, plan: &Plan) -> String {
         dem
     );
     s
+}
+
+/// What a run writes, estimated from the grid and the particle count (bytes).
+pub(crate) struct OutputSize {
+    /// Particle (and field) snapshots, the final state included.
+    pub snapshots: u64,
+    /// One checkpoint (all three state files).
+    pub checkpoint: f64,
+    /// Everything: the snapshots, two checkpoints (the next is written before the last is
+    /// removed) and the time series.
+    pub total: f64,
+}
+
+/// [`OutputSize`] of a run.
+pub(crate) fn output_size(config: &Config, plan: &Plan) -> OutputSize {
+    let cells: f64 = config.domain.cells.iter().map(|&c| c as f64).product();
+    let particles = plan.particle_count as f64;
+    let snapshots = plan
+        .macro_steps
+        .checked_div(plan.snapshot_every_steps)
+        .map_or(1, |n| n + 1);
+    let fields = if config.output.fields {
+        4.0 * 8.0 * cells
+    } else {
+        0.0
+    };
+    let per_snapshot = fields + 8.0 * 17.0 * particles;
+    // The time series: 10 f64 and 16 u32 per sample (in run.h5 and in each checkpoint).
+    let series = 150.0 * (plan.macro_steps / config.output.timeseries_every.max(1)) as f64;
+    // Fluid state: u, v, w, p and the AB2 history (7 arrays); the DEM's is ~60 values per
+    // particle plus its pair list.
+    let checkpoint = 7.0 * 8.0 * cells + 8.0 * 100.0 * particles + series;
+    OutputSize {
+        snapshots,
+        checkpoint,
+        total: snapshots as f64 * per_snapshot + 2.0 * checkpoint + series,
+    }
 }

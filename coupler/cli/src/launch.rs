@@ -104,7 +104,8 @@ pub struct Solvers {
 
 /// Spawns `program --connect RUN_ID` with its output in `log`, in its own
 /// process group (a terminal Ctrl-C reaches only the coupler, which stops the
-/// solvers cleanly) and killed if the coupler dies.
+/// solvers cleanly), ignoring SIGTERM and SIGINT (the coupler's to act on), and
+/// killed if the coupler dies.
 pub fn spawn(program: &Path, run: &str, log: &Path) -> Result<Solver, String> {
     use std::os::unix::process::CommandExt;
     let out = File::create(log).map_err(|e| format!("cannot create {}: {e}", log.display()))?;
@@ -116,10 +117,15 @@ pub fn spawn(program: &Path, run: &str, log: &Path) -> Result<Solver, String> {
         .stdout(out)
         .stderr(err)
         .process_group(0);
-    // SAFETY: prctl is async-signal-safe; it runs in the child before exec.
+    // SAFETY: prctl and signal are async-signal-safe; they run in the child before exec.
     unsafe {
         cmd.pre_exec(|| {
             libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+            // A termination request for the whole job (a batch system's SIGTERM to every
+            // process, a Ctrl-C to the group) is the coupler's to handle: it checkpoints
+            // and stops the solvers in order. Ignored dispositions survive exec.
+            libc::signal(libc::SIGTERM, libc::SIG_IGN);
+            libc::signal(libc::SIGINT, libc::SIG_IGN);
             Ok(())
         });
     }

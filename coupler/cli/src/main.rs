@@ -371,35 +371,18 @@ fn resume_point(out: &Path, config_toml: &str) -> Result<restart::Resumed, Strin
     restart::load(out, config_toml)
 }
 
-/// Refuses a run whose output would not fit on the output folder's file system: the field
-/// and particle snapshots and one checkpoint (two while the next is written), estimated
-/// from the grid and the particle count.
+/// Refuses a run whose output would not fit on the output folder's file system
+/// ([`check::output_size`]).
 fn check_free_space(out: &Path, config: &Config, plan: &Plan) -> Result<(), String> {
-    let cells: f64 = config.domain.cells.iter().map(|&c| c as f64).product();
-    let particles = plan.particle_count as f64;
-    let snapshots = plan
-        .macro_steps
-        .checked_div(plan.snapshot_every_steps)
-        .map_or(1.0, |n| (n + 1) as f64);
-    let fields = if config.output.fields {
-        4.0 * 8.0 * cells
-    } else {
-        0.0
-    };
-    let per_snapshot = fields + 8.0 * 17.0 * particles;
-    // Fluid state: u, v, w, p and the AB2 history (8 arrays); the DEM's is ~60 values per
-    // particle plus its pair list.
-    let checkpoint = 8.0 * 8.0 * cells + 8.0 * 100.0 * particles;
-    // The time series: ~30 values per sample.
-    let series = 8.0 * 30.0 * (plan.macro_steps / config.output.timeseries_every.max(1)) as f64;
-    let need = snapshots * per_snapshot + 2.0 * checkpoint + series;
+    let size = check::output_size(config, plan);
     let free = free_bytes(out)?;
-    if need > free {
+    if size.total > free {
         return Err(format!(
-            "the output folder {} has {:.1} MB free; this run writes about {:.1} MB ({snapshots} snapshots, checkpoints, time series): free space, write elsewhere (--out), or write fewer snapshots (output.snapshot_every_strain, output.fields = false)",
+            "the output folder {} has {:.1} MB free; this run writes about {:.1} MB ({} snapshots, checkpoints, time series): free space, write elsewhere (--out), or write fewer snapshots (output.snapshot_every_strain, output.fields = false)",
             out.display(),
             free / 1e6,
-            need / 1e6
+            size.total / 1e6,
+            size.snapshots
         ));
     }
     Ok(())
