@@ -18,7 +18,7 @@ use std::time::Duration;
 use iceoryx2::prelude::Service;
 
 use crate::error::LinkError;
-use crate::link::{CouplerLink, Role};
+use crate::link::{CouplerLink, Role, Tapped};
 use crate::plan::Plan;
 use crate::protocol::*;
 
@@ -60,12 +60,51 @@ pub struct Record {
     pub last_status: [Option<(StatusKind, u64)>; 2],
 }
 
-/// What the loop reports as it goes (for a progress bar).
+/// What the loop reports as it goes (for a progress bar, and for a recorder of the trace).
 pub trait Observer {
     /// Called after each macro step.
     fn step_done(&mut self, step: u64, of: u64, time: f64);
     /// A line for the user (waiting for a solver, ...).
     fn say(&mut self, line: &str);
+    /// A command was sent to `role`.
+    fn sent(&mut self, _role: Role, _command: &Command) {}
+    /// A status arrived from `role`.
+    fn received(&mut self, _role: Role, _status: &Status) {}
+    /// A data sample read by the coupler's taps (only with [`CouplerLink::tap_data`]),
+    /// handed over after the status of the step that published it.
+    fn tapped(&mut self, _data: Tapped<'_>) {}
+}
+
+/// The link and the observer together: every message sent or received is shown to the
+/// observer (and the data taps drained after each status).
+struct Wire<'a, S: Service> {
+    link: &'a CouplerLink<S>,
+    observer: &'a mut dyn Observer,
+}
+
+impl<S: Service> Wire<'_, S> {
+    fn send(&mut self, role: Role, command: Command) -> Result<(), LinkError> {
+        self.link.send(role, command)?;
+        self.observer.sent(role, &command);
+        Ok(())
+    }
+
+    /// Receives a status of `role` and remembers its kind and step.
+    fn recv(
+        &mut self,
+        role: Role,
+        check: &mut dyn FnMut() -> Result<(), LinkError>,
+        record: &mut Record,
+    ) -> Result<Status, LinkError> {
+        let s = self.link.recv_status(role, check)?;
+        if let Some(kind) = StatusKind::from_u32(s.kind) {
+            record.last_status[usize::from(role == Role::Dem)] = Some((kind, s.step));
+        }
+        self.observer.received(role, &s);
+        let observer = &mut *self.observer;
+        self.link.drain_taps(&mut |t| observer.tapped(t))?;
+        Ok(s)
+    }
 }
 
 /// Liveness of the solvers and the user's termination request, checked
@@ -163,23 +202,9 @@ pub fn drive<S: Service>(
     (record, error)
 }
 
-/// Receives a status of `role` and remembers its kind and step.
-fn recv<S: Service>(
-    link: &CouplerLink<S>,
-    role: Role,
-    check: &mut dyn FnMut() -> Result<(), LinkError>,
-    record: &mut Record,
-) -> Result<Status, LinkError> {
-    let s = link.recv_status(role, check)?;
-    if let Some(kind) = StatusKind::from_u32(s.kind) {
-        record.last_status[usize::from(role == Role::Dem)] = Some((kind, s.step));
-    }
-    Ok(s)
-}
-
 /// Asks both solvers for their state at the end of `step`, then commits the checkpoint.
 fn checkpoint<S: Service>(
-    link: &CouplerLink<S>,
+    wire: &mut Wire<'_, S>,
     step: u64,
     time: f64,
     checkpoints: &mut dyn Checkpoints,
@@ -196,7 +221,7 @@ fn checkpoint<S: Service>(
     }
     // Both write at once, then both answers are collected.
     for role in [Role::Dem, Role::Fluid] {
-        link.send(
+        wire.send(
             role,
             Command {
                 kind: CommandKind::Checkpoint as u32,
@@ -208,7 +233,7 @@ fn checkpoint<S: Service>(
         )?;
     }
     for role in [Role::Dem, Role::Fluid] {
-        let s = recv(link, role, check, record)?;
+        let s = wire.recv(role, check, record)?;
         expect(role, &s, StatusKind::CheckpointDone, step)?;
     }
     checkpoints
@@ -242,6 +267,7 @@ fn drive_inner<S: Service>(
     };
     // Before the first step there is nothing to checkpoint: a termination request stops
     // the start at once.
+    let mut wire = Wire { link, observer };
     let mut check = || {
         if peers.interrupted() {
             return Err(LinkError::Interrupted);
@@ -253,7 +279,7 @@ fn drive_inner<S: Service>(
     let quiet = Duration::from_secs(2).min(run.connect_timeout);
     for role in [Role::Dem, Role::Fluid] {
         if link.wait_attached(role, quiet, &mut check).is_err() {
-            observer.say(&format!(
+            wire.observer.say(&format!(
                 "waiting up to {:.0} s for the {role} solver to connect (run id {})",
                 run.connect_timeout.as_secs_f64(),
                 link.run()
@@ -264,7 +290,7 @@ fn drive_inner<S: Service>(
     // Handshake: the particles first (they publish the initial kinematics the
     // fluid needs), then the fluid. Resuming, both restore the checkpoint first.
     for role in [Role::Dem, Role::Fluid] {
-        link.send(
+        wire.send(
             role,
             Command {
                 kind: CommandKind::Hello as u32,
@@ -275,20 +301,20 @@ fn drive_inner<S: Service>(
                 ..Command::default()
             },
         )?;
-        let s = recv(link, role, &mut check, record)?;
+        let s = wire.recv(role, &mut check, record)?;
         expect(role, &s, StatusKind::Ready, start)?;
     }
     // Connect: each solver makes first contact with its partner's publisher
     // while the partner waits (see CommandKind::Connect).
     for role in [Role::Dem, Role::Fluid] {
-        link.send(
+        wire.send(
             role,
             Command {
                 kind: CommandKind::Connect as u32,
                 ..Command::default()
             },
         )?;
-        let s = recv(link, role, &mut check, record)?;
+        let s = wire.recv(role, &mut check, record)?;
         expect(role, &s, StatusKind::Ready, start)?;
     }
     // The waits check the peers only when one of them lasts a check interval; with steps
@@ -320,12 +346,12 @@ fn drive_inner<S: Service>(
             ..Command::default()
         };
         // 1. fluid step with the kinematics of step - 1
-        link.send(Role::Fluid, advance(plan.dt_fluid, 1, step - 1))?;
-        let fluid = recv(link, Role::Fluid, &mut check, record)?;
+        wire.send(Role::Fluid, advance(plan.dt_fluid, 1, step - 1))?;
+        let fluid = wire.recv(Role::Fluid, &mut check, record)?;
         expect(Role::Fluid, &fluid, StatusKind::StepDone, step)?;
         // 2. n particle sub-steps with the load of this step held
-        link.send(Role::Dem, advance(plan.dt_particle, plan.subcycles, step))?;
-        let dem = recv(link, Role::Dem, &mut check, record)?;
+        wire.send(Role::Dem, advance(plan.dt_particle, plan.subcycles, step))?;
+        let dem = wire.recv(Role::Dem, &mut check, record)?;
         expect(Role::Dem, &dem, StatusKind::StepDone, step)?;
         accumulate(record, 0, &fluid.timings);
         accumulate(record, 1, &dem.timings);
@@ -363,22 +389,23 @@ fn drive_inner<S: Service>(
                 .coordination_histogram
                 .push(dem.diagnostics.coordination_histogram);
         }
-        observer.step_done(step, plan.macro_steps, time);
+        wire.observer.step_done(step, plan.macro_steps, time);
         if run.checkpoint_every > 0 && step % run.checkpoint_every == 0 && step < plan.macro_steps {
-            checkpoint(link, step, time, checkpoints, &mut check, record)?;
+            checkpoint(&mut wire, step, time, checkpoints, &mut check, record)?;
         }
     }
     let end = record.steps_done.max(start);
     let end_time = end as f64 * plan.dt_fluid;
     let mut check = || peers.check();
     if interrupted && end > start {
-        observer.say(&format!("termination requested: checkpointing step {end}"));
-        checkpoint(link, end, end_time, checkpoints, &mut check, record)?;
+        wire.observer
+            .say(&format!("termination requested: checkpointing step {end}"));
+        checkpoint(&mut wire, end, end_time, checkpoints, &mut check, record)?;
     }
     peers.stopping();
     let mut check = || peers.check();
     for role in [Role::Fluid, Role::Dem] {
-        link.send(
+        wire.send(
             role,
             Command {
                 kind: CommandKind::Stop as u32,
@@ -387,7 +414,7 @@ fn drive_inner<S: Service>(
                 ..Command::default()
             },
         )?;
-        let s = recv(link, role, &mut check, record)?;
+        let s = wire.recv(role, &mut check, record)?;
         expect(role, &s, StatusKind::Stopped, end)?;
     }
     if interrupted {

@@ -11,6 +11,7 @@
 //! - [`output`], [`xdmf`]: HDF5 output in the layout of DESIGN.md §6, and its ParaView index;
 //! - [`rheology`]: apparent viscosity with a block-averaged error;
 //! - [`checkpoint`]: the atomic checkpoint layout and the state files of the three roles.
+//! - [`trace`], [`replay`]: the recorded messages of a run, and one solver replayed alone against them.
 
 pub mod checkpoint;
 pub mod config;
@@ -22,9 +23,11 @@ pub mod output;
 pub mod plan;
 pub mod program;
 pub mod protocol;
+pub mod replay;
 pub mod rheology;
 pub mod run_id;
 pub mod serve;
+pub mod trace;
 pub mod wait;
 pub mod xdmf;
 

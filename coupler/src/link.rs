@@ -361,7 +361,23 @@ pub struct CouplerLink<S: Service> {
     wake_solver: Vec<Notifier<S>>,
     wake: Listener<S>,
     _data: DataServices<S>,
+    /// Extra readers of the data services, to record a trace ([`Self::tap_data`]).
+    taps: Option<Taps<S>>,
     policy: WaitPolicy,
+}
+
+struct Taps<S: Service> {
+    kinematics: Subscriber<S, [ParticleKinematics], MessageHeader>,
+    loads: Subscriber<S, [ParticleLoad], MessageHeader>,
+}
+
+/// A data sample read by the coupler's taps.
+#[derive(Debug)]
+pub enum Tapped<'a> {
+    /// The particle solver's kinematics.
+    Kinematics(MessageHeader, &'a [ParticleKinematics]),
+    /// The fluid solver's loads.
+    Loads(MessageHeader, &'a [ParticleLoad]),
 }
 
 impl<S: Service> CouplerLink<S> {
@@ -429,8 +445,37 @@ impl<S: Service> CouplerLink<S> {
             wake_solver,
             wake,
             _data: data,
+            taps: None,
             policy,
         })
+    }
+
+    /// Subscribes the coupler to both data services as an extra reader (to record a
+    /// trace). Call before the solvers attach, and drain with [`Self::drain_taps`] after
+    /// every step: the readers keep the 2 newest samples.
+    pub fn tap_data(&mut self) -> Result<(), LinkError> {
+        let e = |x| LinkError::iox("creating a data tap", x);
+        self.taps = Some(Taps {
+            kinematics: self._data.0.subscriber_builder().create().map_err(e)?,
+            loads: self._data.1.subscriber_builder().create().map_err(e)?,
+        });
+        Ok(())
+    }
+
+    /// Hands every data sample the taps hold, oldest first, to `f` (nothing without
+    /// [`Self::tap_data`]).
+    pub fn drain_taps(&self, f: &mut dyn FnMut(Tapped<'_>)) -> Result<(), LinkError> {
+        let Some(t) = &self.taps else {
+            return Ok(());
+        };
+        let e = |x| LinkError::iox("reading a data tap", x);
+        while let Some(s) = t.kinematics.receive().map_err(e)? {
+            f(Tapped::Kinematics(*s.user_header(), s.payload()));
+        }
+        while let Some(s) = t.loads.receive().map_err(e)? {
+            f(Tapped::Loads(*s.user_header(), s.payload()));
+        }
+        Ok(())
     }
 
     /// The run this link belongs to.

@@ -1,7 +1,8 @@
 //! The command line shared by the solver programs (`dem`, `fluid`, and any
 //! other solver built on this library): `--connect RUN_ID` joins a coupled
 //! run (started by `slurry run`, or by hand under a debugger); `run CONFIG
-//! --out DIR` runs the solver alone.
+//! --out DIR` runs the solver alone; `--replay TRACE` replays it alone against a
+//! run recorded with `slurry run --record` ([`crate::replay`]).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -22,6 +23,14 @@ struct Cli {
     /// Seconds to wait for the coupler of that run to exist.
     #[arg(long, default_value_t = 30.0)]
     connect_timeout: f64,
+    /// Replay this solver alone against a trace (`slurry run --record` writes
+    /// DIR/trace.bin): exit 0 if it reproduces the recording bitwise, 1 at the first
+    /// difference (reported), 2 if the trace cannot be replayed.
+    #[arg(long, value_name = "TRACE", conflicts_with_all = ["command", "connect"])]
+    replay: Option<PathBuf>,
+    /// Where a replay writes its output (default: beside the trace, replay-<program>).
+    #[arg(long, value_name = "DIR", requires = "replay")]
+    replay_out: Option<PathBuf>,
     #[command(subcommand)]
     command: Option<Cmd>,
 }
@@ -51,6 +60,8 @@ pub struct SolverProgram {
     pub connect: fn(&RunId, WaitPolicy, Duration) -> Result<(), LinkError>,
     /// Runs alone: config, its path, the output folder; returns a summary line.
     pub alone: fn(&Config, &Path, &Path) -> Result<String, String>,
+    /// Replays the solver against a trace, writing into the folder given.
+    pub replay: fn(&crate::trace::Trace, &Path) -> Result<crate::replay::Outcome, String>,
 }
 
 /// The `main` of a solver program. Exit codes: 0 done, 1 failed, 2 bad
@@ -66,6 +77,35 @@ pub fn solver_main(program: &SolverProgram) -> ExitCode {
         Err(e) => e.exit(),
     };
     let name = program.name;
+    if let Some(trace_path) = cli.replay {
+        let out = cli.replay_out.unwrap_or_else(|| {
+            trace_path
+                .parent()
+                .unwrap_or(Path::new("."))
+                .join(format!("replay-{name}"))
+        });
+        let trace = match crate::trace::read(&trace_path) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("{name}: {e}");
+                return ExitCode::from(2);
+            }
+        };
+        return match (program.replay)(&trace, &out) {
+            Ok(crate::replay::Outcome::Match(line)) => {
+                println!("{line}");
+                ExitCode::SUCCESS
+            }
+            Ok(crate::replay::Outcome::Diverged(what)) => {
+                eprintln!("{name}: the replay differs from the recording at {what}");
+                ExitCode::FAILURE
+            }
+            Err(e) => {
+                eprintln!("{name}: cannot replay {}: {e}", trace_path.display());
+                ExitCode::from(2)
+            }
+        };
+    }
     match (cli.connect, cli.command) {
         (Some(id), _) => {
             let run = match RunId::parse(&id) {
@@ -105,7 +145,7 @@ pub fn solver_main(program: &SolverProgram) -> ExitCode {
         }
         (None, None) => {
             eprintln!(
-                "{name}: give --connect RUN_ID or `run CONFIG --out DIR` (see {name} --help)"
+                "{name}: give --connect RUN_ID, `run CONFIG --out DIR` or --replay TRACE (see {name} --help)"
             );
             ExitCode::from(2)
         }

@@ -10,6 +10,7 @@
 //! Units are SI throughout: m, s, kg, N, N m, Pa, J.
 
 use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// Version of this protocol. Bump it on any change of a type below or of the
 /// step sequence; programs of different versions refuse to talk.
@@ -24,7 +25,7 @@ pub const TEXT_CAPACITY: usize = 512;
 /// Kinematics of one particle, sent from the particle solver to the fluid
 /// solver after every macro step (96 bytes).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("slurry.ParticleKinematics.v1")]
 pub struct ParticleKinematics {
     /// Particle identifier, stable over the run.
@@ -44,7 +45,7 @@ pub struct ParticleKinematics {
 /// Hydrodynamic load on one particle, sent from the fluid solver to the
 /// particle solver after every fluid step (56 bytes).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("slurry.ParticleLoad.v1")]
 pub struct ParticleLoad {
     /// Particle identifier, as in [`ParticleKinematics::id`].
@@ -57,7 +58,7 @@ pub struct ParticleLoad {
 
 /// Header of every data message (the iceoryx2 user header of the slices).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("slurry.MessageHeader.v1")]
 pub struct MessageHeader {
     /// Numeric run id (see [`crate::RunId::value`]).
@@ -108,6 +109,19 @@ impl Text {
     }
 }
 
+/// Serialized as its string (the recorded trace, [`crate::trace`]).
+impl Serialize for Text {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for Text {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        String::deserialize(d).map(|s| Self::new(&s))
+    }
+}
+
 impl std::fmt::Debug for Text {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{:?}", self.as_str())
@@ -118,7 +132,7 @@ impl std::fmt::Debug for Text {
 /// fluid solver can run from these numbers alone; our own solvers also read
 /// the full resolved config at `config_path`.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("slurry.Scene.v1")]
 pub struct Scene {
     /// Numeric run id.
@@ -196,7 +210,7 @@ impl CommandKind {
 
 /// A command from the coupler to one solver (the control plane).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("slurry.Command.v1")]
 pub struct Command {
     /// A [`CommandKind`] as `u32`.
@@ -253,7 +267,7 @@ impl StatusKind {
 /// Diagnostics a solver reports with every step. Fields that a solver does
 /// not compute are left at 0.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("slurry.Diagnostics.v3")]
 pub struct Diagnostics {
     /// Area-averaged shear stress mu du/dy at the wall y = 0 and y = Ly, Pa (fluid).
@@ -292,7 +306,7 @@ pub const COORDINATION_BINS: usize = 16;
 
 /// Wall-clock timings of one step, s.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("slurry.Timings.v1")]
 pub struct Timings {
     /// Time computing the step.
@@ -305,7 +319,7 @@ pub struct Timings {
 
 /// A status message from a solver to the coupler.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("slurry.Status.v1")]
 pub struct Status {
     /// A [`StatusKind`] as `u32`.

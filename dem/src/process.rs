@@ -349,6 +349,14 @@ impl SolverSide for DemSide {
     }
 }
 
+/// `dem --replay TRACE`: this solver alone against a recorded run ([`coupler::replay`]).
+pub fn replay(
+    trace: &coupler::trace::Trace,
+    out: &Path,
+) -> Result<coupler::replay::Outcome, String> {
+    coupler::replay::replay(trace, coupler::trace::Side::Dem, &mut DemSide::new(), out)
+}
+
 /// Joins run `run` and serves it until Stop (the body of `dem --connect`).
 pub fn connect_and_serve<S: Service>(
     run: &RunId,

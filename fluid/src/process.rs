@@ -386,6 +386,19 @@ impl SolverSide for FluidSide {
     }
 }
 
+/// `fluid --replay TRACE`: this solver alone against a recorded run ([`coupler::replay`]).
+pub fn replay(
+    trace: &coupler::trace::Trace,
+    out: &Path,
+) -> Result<coupler::replay::Outcome, String> {
+    coupler::replay::replay(
+        trace,
+        coupler::trace::Side::Fluid,
+        &mut FluidSide::new(),
+        out,
+    )
+}
+
 /// Joins run `run` and serves it until Stop (the body of `fluid --connect`).
 pub fn connect_and_serve<S: Service>(
     run: &RunId,

@@ -78,6 +78,10 @@ enum Cmd {
         /// How the roles talk.
         #[arg(long, value_enum, default_value = "shm")]
         transport: Transport,
+        /// Record every message of the control and data planes in DIR/trace.bin, for
+        /// `fluid --replay` / `dem --replay`.
+        #[arg(long, conflicts_with = "resume")]
+        record: bool,
         /// Do not spawn this solver: wait for it to be started by hand with
         /// `<program> --connect RUN_ID` (e.g. under a debugger). Repeatable.
         #[arg(long = "by-hand", value_enum)]
@@ -127,24 +131,25 @@ fn main() -> ExitCode {
             config,
             out,
             resume,
+            record,
             sets,
             transport,
             by_hand,
-        } => ExitCode::from(match (resume, config) {
-            (Some(dir), _) => run(
-                &dir.join("config.toml"),
-                &dir,
-                &[],
+        } => {
+            let how = How {
                 transport,
-                &by_hand,
-                true,
-            ),
-            (None, Some(config)) => {
-                let out = out.unwrap_or_else(|| PathBuf::from("out"));
-                run(&config, &out, &sets, transport, &by_hand, false)
-            }
-            (None, None) => EXIT_CONFIG,
-        }),
+                by_hand,
+                record,
+            };
+            ExitCode::from(match (resume, config) {
+                (Some(dir), _) => run(&dir.join("config.toml"), &dir, &[], &how, true),
+                (None, Some(config)) => {
+                    let out = out.unwrap_or_else(|| PathBuf::from("out"));
+                    run(&config, &out, &sets, &how, false)
+                }
+                (None, None) => EXIT_CONFIG,
+            })
+        }
         Cmd::Sweep {
             config,
             vary,
@@ -152,7 +157,12 @@ fn main() -> ExitCode {
             sets,
             transport,
         } => ExitCode::from(sweep::sweep(&config, &vary, &out, &sets, |out, sets| {
-            run(&config, out, sets, transport, &[], false)
+            let how = How {
+                transport,
+                by_hand: Vec::new(),
+                record: false,
+            };
+            run(&config, out, sets, &how, false)
         })),
     }
 }
@@ -181,16 +191,20 @@ fn wait_policy(config: &Config) -> WaitPolicy {
     }
 }
 
+/// How a run is carried out (not physics: the same run either way).
+struct How {
+    /// How the roles talk.
+    transport: Transport,
+    /// The solvers the user starts by hand.
+    by_hand: Vec<SolverRole>,
+    /// Record the trace.
+    record: bool,
+}
+
 /// Runs one case into `out`, or with `resume` continues the run in `out` (`config_path`
 /// is then its `config.toml`) from its latest checkpoint.
-fn run(
-    config_path: &Path,
-    out: &Path,
-    sets: &[String],
-    transport: Transport,
-    by_hand: &[SolverRole],
-    resume: bool,
-) -> u8 {
+fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, resume: bool) -> u8 {
+    let (transport, by_hand) = (how.transport, &how.by_hand[..]);
     if resume && !config_path.is_file() {
         eprintln!(
             "slurry: cannot resume: {} is missing: is {} the folder of a run?",
@@ -281,7 +295,7 @@ fn run(
             out,
             &config_file,
             programs,
-            by_hand,
+            how,
             start,
             &mut checkpoints,
         ),
@@ -292,7 +306,7 @@ fn run(
             out,
             &config_file,
             None,
-            by_hand,
+            how,
             start,
             &mut checkpoints,
         ),
@@ -420,11 +434,66 @@ struct Progress {
     bar: indicatif::ProgressBar,
     last_line: Instant,
     interactive: bool,
+    /// The trace being recorded (`--record`), and its first write error.
+    trace: Option<(coupler::trace::TraceWriter, Option<String>)>,
+}
+
+impl Progress {
+    fn record(&mut self, entry: coupler::trace::Entry) {
+        if let Some((w, error)) = self.trace.as_mut()
+            && error.is_none()
+        {
+            *error = w.write(&entry).err();
+        }
+    }
+}
+
+fn side(role: Role) -> coupler::trace::Side {
+    if role == Role::Dem {
+        coupler::trace::Side::Dem
+    } else {
+        coupler::trace::Side::Fluid
+    }
 }
 
 impl Observer for Progress {
+    fn sent(&mut self, role: Role, command: &coupler::protocol::Command) {
+        self.record(coupler::trace::Entry::Command {
+            to: side(role),
+            command: Box::new(*command),
+        });
+    }
+
+    fn received(&mut self, role: Role, status: &coupler::protocol::Status) {
+        self.record(coupler::trace::Entry::Status {
+            from: side(role),
+            status: Box::new(*status),
+        });
+    }
+
+    fn tapped(&mut self, data: coupler::link::Tapped<'_>) {
+        use coupler::link::Tapped;
+        use coupler::trace::Entry;
+        self.record(match data {
+            Tapped::Kinematics(header, r) => Entry::Kinematics {
+                header,
+                records: r.to_vec(),
+            },
+            Tapped::Loads(header, r) => Entry::Loads {
+                header,
+                records: r.to_vec(),
+            },
+        });
+    }
+
     fn step_done(&mut self, step: u64, of: u64, time: f64) {
         self.bar.set_position(step);
+        // Each step on disk: a crash keeps the trace up to it.
+        if let Some((w, error)) = self.trace.as_mut()
+            && error.is_none()
+        {
+            *error = w.flush().err();
+        }
         if !self.interactive && (self.last_line.elapsed() > Duration::from_secs(10) || step == of) {
             eprintln!("slurry: step {step}/{of}, t = {time:.4e} s");
             self.last_line = Instant::now();
@@ -446,15 +515,34 @@ fn run_with<S: Service + 'static>(
     out: &Path,
     config_file: &Path,
     programs: Option<(PathBuf, PathBuf)>,
-    by_hand: &[SolverRole],
+    how: &How,
     start: Option<((u64, PathBuf), coupler::driver::Record)>,
     checkpoints: &mut restart::RunCheckpoints,
 ) -> (coupler::driver::Record, Option<LinkError>) {
+    let by_hand = &how.by_hand[..];
     let policy = wait_policy(config);
     let fail = |e: LinkError| (coupler::driver::Record::default(), Some(e));
-    let link = match CouplerLink::<S>::create(run, policy) {
+    let mut link = match CouplerLink::<S>::create(run, policy) {
         Ok(l) => l,
         Err(e) => return fail(e),
+    };
+    let trace = if how.record {
+        let header = coupler::trace::TraceHeader {
+            trace_version: coupler::trace::TRACE_VERSION,
+            protocol_version: coupler::protocol::PROTOCOL_VERSION,
+            run_id: run.as_str().to_owned(),
+            config_toml: std::fs::read_to_string(config_file).unwrap_or_default(),
+        };
+        let writer = link
+            .tap_data()
+            .map_err(|e| e.to_string())
+            .and_then(|()| coupler::trace::TraceWriter::create(&out.join("trace.bin"), &header));
+        match writer {
+            Ok(w) => Some((w, None)),
+            Err(e) => return fail(LinkError::Usage(e)),
+        }
+    } else {
+        None
     };
     let mut solvers = match start_solvers::<S>(run, programs, by_hand, policy, out) {
         Ok(s) => s,
@@ -496,6 +584,7 @@ fn run_with<S: Service + 'static>(
         bar,
         last_line: Instant::now(),
         interactive,
+        trace,
     };
     let drive_args = Drive {
         plan,
@@ -521,6 +610,10 @@ fn run_with<S: Service + 'static>(
         record,
     );
     progress.bar.finish_and_clear();
+    let trace_error = progress
+        .trace
+        .take()
+        .and_then(|(mut w, error)| error.or(w.flush().err()));
     let grace = if error.is_none() {
         Duration::from_secs(5)
     } else {
@@ -533,6 +626,13 @@ fn run_with<S: Service + 'static>(
         .collect();
     drop(link);
     match error {
+        None if trace_error.is_some() => (
+            record,
+            Some(LinkError::Usage(format!(
+                "the run finished but its trace is incomplete: {}",
+                trace_error.unwrap_or_default()
+            ))),
+        ),
         None if !problems.is_empty() => (
             record,
             Some(LinkError::Protocol(format!(

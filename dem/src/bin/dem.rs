@@ -8,5 +8,6 @@ fn main() -> std::process::ExitCode {
         about: "DEM particle solver of slurry-cosim",
         connect: dem::process::connect_and_serve::<iceoryx2::prelude::ipc::Service>,
         alone: dem::process::run_alone,
+        replay: dem::process::replay,
     })
 }

@@ -8,5 +8,6 @@ fn main() -> std::process::ExitCode {
         about: "DNS fluid solver of slurry-cosim",
         connect: fluid::process::connect_and_serve::<iceoryx2::prelude::ipc::Service>,
         alone: fluid::process::run_alone,
+        replay: fluid::process::replay,
     })
 }
