@@ -3,6 +3,7 @@
 //! (`fluid`) and drives them through the coupling protocol.
 
 mod check;
+mod conformance;
 mod launch;
 mod plot;
 mod restart;
@@ -107,6 +108,13 @@ enum Cmd {
         #[arg(long, value_enum, default_value = "shm")]
         transport: Transport,
     },
+    /// Drive a fluid program through fixed exchanges of the protocol and report pass or
+    /// fail per check (docs/protocol.md); exit 0 if all pass.
+    Conformance {
+        /// The fluid program: a path, or a name found beside slurry or on PATH.
+        #[arg(long, value_name = "PROGRAM")]
+        fluid: String,
+    },
     /// Validate a config and print the scene as it will run.
     Check {
         /// The config file (TOML).
@@ -120,6 +128,13 @@ enum Cmd {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Cmd::Conformance { fluid } => match launch::find_program(&fluid, "--fluid") {
+            Ok(p) => ExitCode::from(conformance::conformance(&p)),
+            Err(e) => {
+                eprintln!("slurry: {e}");
+                ExitCode::from(EXIT_CONFIG)
+            }
+        },
         Cmd::Check { config, sets } => match load(&config, &sets) {
             Ok((c, plan)) => {
                 print!("{}", check::describe(&c, &plan));
