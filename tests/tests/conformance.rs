@@ -57,3 +57,11 @@ fn a_fluid_that_fails_mid_run_fails_the_checks_that_reach_it() {
         assert!(line.starts_with("PASS"), "{line}");
     }
 }
+
+/// The second fluid solver, the lattice Boltzmann `fluid-lbm`, passes the same checks.
+#[test]
+fn the_lattice_boltzmann_solver_passes_every_check() {
+    let (code, out) = conformance(bin("fluid-lbm").to_str().unwrap(), &[]);
+    assert_eq!(code, Some(0), "{out}");
+    assert_eq!(out.matches("PASS").count(), 6, "{out}");
+}
