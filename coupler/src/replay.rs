@@ -67,6 +67,21 @@ fn first_difference(path: &str, a: &Value, b: &Value) -> Option<(String, String,
             .find_map(|(i, (va, vb))| first_difference(&format!("{path}[{i}]"), va, vb)),
         // serde_json keeps an f64 exactly: equal values are equal bits (NaN is null on both).
         _ if a == b => None,
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (
+                x.as_f64().unwrap_or(f64::NAN),
+                y.as_f64().unwrap_or(f64::NAN),
+            );
+            let d = y - x;
+            Some((
+                path.to_owned(),
+                a.to_string(),
+                format!(
+                    "{b} (difference {d:.3e}, relative {:.3e})",
+                    d / x.abs().max(f64::MIN_POSITIVE)
+                ),
+            ))
+        }
         _ => Some((path.to_owned(), a.to_string(), b.to_string())),
     }
 }
@@ -215,7 +230,11 @@ mod tests {
         let b = json!({"id": 3, "force": [1.0, 2.5, 3.0], "torque": [0.0, 0.0, 1.0]});
         assert_eq!(
             first_difference("", &a, &b),
-            Some(("force[1]".into(), "2.0".into(), "2.5".into()))
+            Some((
+                "force[1]".into(),
+                "2.0".into(),
+                "2.5 (difference 5.000e-1, relative 2.500e-1)".into()
+            ))
         );
         assert_eq!(first_difference("", &a, &a), None);
         // Bits, not tolerance: the next f64 differs.
