@@ -84,10 +84,19 @@ impl Plan {
         }
         let umax = wall_velocity[0].abs().max(wall_velocity[1].abs());
         if umax > 0.0 {
+            // The fluid checks dt (max|u|/dx + max|v|/dy + max|w|/dz) <= 0.5 every step. The
+            // Couette profile alone stays below the wall speed, but particles add |v| and
+            // |w| and are pushed past it: with them the bound keeps a factor 2 (found by the
+            // stress suite: at 87 % of the plain bound the first step was refused).
+            let (margin, formula) = if particle_count > 0 {
+                (2.0, "0.5 * dx / (2 max|u_wall|): particles add |v| + |w|")
+            } else {
+                (1.0, "0.5 * dx / max|u_wall|")
+            };
             bounds.push(Bound {
                 name: "advective CFL",
-                dt_max: CFL_MAX * dx / umax,
-                formula: "0.5 * dx / max|u_wall|",
+                dt_max: CFL_MAX * dx / (margin * umax),
+                formula,
             });
         }
         if f.viscous == Viscous::AdamsBashforth2 {

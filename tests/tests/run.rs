@@ -555,7 +555,8 @@ fn fixed_startup_rule_keeps_the_configured_window() {
 /// Hamaker constant, the double layer screened as in configs/fig8_diameter.toml), 0.27 µm
 /// particles in a 1.5 µm box do not fit the default DLVO reach (cutoff gap
 /// 15 nm/√1e-3 = 0.47 µm; the solver needs 2 r + cutoff + skin ≤ L/2), and do at 1e-2
-/// (cutoff 150 nm).
+/// (cutoff 150 nm). The first is refused before any solver starts (exit 2, the key named:
+/// the particle solver's checks run in `slurry`'s pre-flight).
 #[test]
 fn dlvo_cutoff_tolerance_sets_the_pair_reach() {
     let small = [
@@ -582,8 +583,14 @@ fn dlvo_cutoff_tolerance_sets_the_pair_reach() {
     }
     let o = slurry(&args);
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("pair reach"), "{stderr}");
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("config error at 'domain.size'")
+            && stderr.contains("pair reach")
+            && stderr.contains("dlvo.cutoff_tolerance"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("slurry: run "), "a run started: {stderr}");
     let sets: Vec<&str> = small
         .iter()
         .copied()

@@ -7,6 +7,7 @@ mod conformance;
 mod launch;
 mod plot;
 mod restart;
+mod stress;
 mod summary;
 mod sweep;
 
@@ -115,6 +116,13 @@ enum Cmd {
         #[arg(long, value_name = "PROGRAM")]
         fluid: String,
     },
+    /// The stability stress suite: short runs of hard scenes, each of which must run stably
+    /// or be refused up front; writes DIR/stress.md and DIR/stress.csv.
+    Stress {
+        /// Output folder (created).
+        #[arg(long, default_value = "out/stress")]
+        out: PathBuf,
+    },
     /// Validate a config and print the scene as it will run.
     Check {
         /// The config file (TOML).
@@ -135,6 +143,7 @@ fn main() -> ExitCode {
                 ExitCode::from(EXIT_CONFIG)
             }
         },
+        Cmd::Stress { out } => ExitCode::from(stress::stress(&out)),
         Cmd::Check { config, sets } => match load(&config, &sets) {
             Ok((c, plan)) => {
                 print!("{}", check::describe(&c, &plan));
@@ -190,7 +199,48 @@ fn load(path: &Path, sets: &[String]) -> Result<(Config, Plan), ExitCode> {
     };
     let config = Config::load(path, sets).map_err(fail)?;
     let plan = Plan::new(&config).map_err(fail)?;
+    if let Err((key, why)) = preflight(&config, &plan) {
+        eprintln!("slurry: config error at '{key}': the particle solver refuses this scene: {why}");
+        return Err(ExitCode::from(EXIT_CONFIG));
+    }
     Ok((config, plan))
+}
+
+/// The particle solver's own checks of the scene, before any program starts: our `dem`
+/// is built here as it will be at its handshake (placement, the pair reach of the DLVO
+/// cutoff against the box, the time step against every force's time scale), so what it
+/// would refuse at start is a config error naming the key to change. Skipped for another
+/// `coupling.dem_program`, whose checks we cannot know.
+fn preflight(config: &Config, plan: &Plan) -> Result<(), (&'static str, String)> {
+    if config.coupling.dem_program != "dem" {
+        return Ok(());
+    }
+    let e = match dem::process::build(config, plan.wall_velocity, plan.dt_particle, false) {
+        Ok(_) => return Ok(()),
+        Err(e) => e,
+    };
+    let key = if e.starts_with("domain too small") {
+        "domain.size"
+    } else if e.starts_with("placing the particles") {
+        "particles.volume_fraction"
+    } else if e.starts_with("unsafe particle time step") {
+        "time.dt_particle"
+    } else if let Some(rest) = e.strip_prefix("invalid parameter ") {
+        // The dem names its parameter by the config's section and key.
+        match rest.split_whitespace().next().unwrap_or("") {
+            k if k.starts_with("contact.") => "contact",
+            k if k.starts_with("dlvo.") => "dlvo",
+            _ => "particles",
+        }
+    } else {
+        "particles"
+    };
+    let hint = if key == "domain.size" {
+        " (the pair reach includes the DLVO cutoff, set by dlvo.cutoff_tolerance, dlvo.hamaker and dlvo.zeta_potential: enlarge the box or shorten the reach)"
+    } else {
+        ""
+    };
+    Err((key, format!("{e}{hint}")))
 }
 
 fn wait_policy(config: &Config) -> WaitPolicy {

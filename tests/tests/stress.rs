@@ -1,0 +1,48 @@
+//! The stability stress suite (issue 7) as a test target: `slurry stress` runs its hard
+//! scenes (φ = 0.45, strong attraction, shear at the CFL bound, n at its bound, particles
+//! touching the walls, density ratio 1.03, particles small and large for the grid, and the
+//! scenes just beyond those limits); each must run stably or be refused up front, with the
+//! key to change named.
+
+use slurry_tests::*;
+
+#[test]
+fn every_stress_scene_runs_stably_or_is_refused_up_front() {
+    let dir = scratch("stress");
+    let o = slurry(&["stress", "--out", dir.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let table = std::fs::read_to_string(dir.join("stress.md")).unwrap();
+    let rows: Vec<&str> = table.lines().skip(2).collect();
+    assert_eq!(rows.len(), 14, "{table}");
+    let stable = rows.iter().filter(|r| r.contains("| stable |")).count();
+    let refused: Vec<&&str> = rows.iter().filter(|r| r.contains("| refused |")).collect();
+    assert_eq!(stable + refused.len(), 14, "{table}");
+    assert!(stable >= 8, "{table}");
+    for r in refused {
+        assert!(
+            r.contains("config error at '"),
+            "a refusal without its key: {r}"
+        );
+    }
+    // The scenes at a limit run; those beyond it are refused.
+    for (scene, outcome) in [
+        ("dense_lattice", "stable"),
+        ("shear_near_cfl", "stable"),
+        ("shear_above_cfl", "refused"),
+        ("n_at_bound", "stable"),
+        ("n_above_bound", "refused"),
+        ("attraction_reach_beyond_box", "refused"),
+    ] {
+        let row = rows
+            .iter()
+            .find(|r| r.contains(&format!("`{scene}`")))
+            .unwrap();
+        assert!(row.contains(&format!("| {outcome} |")), "{row}");
+    }
+}
