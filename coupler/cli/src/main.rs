@@ -2,6 +2,7 @@
 //! (DESIGN.md §4). It spawns the particle solver (`dem`) and the fluid solver
 //! (`fluid`) and drives them through the coupling protocol.
 
+mod bench;
 mod check;
 mod conformance;
 mod launch;
@@ -116,6 +117,19 @@ enum Cmd {
         #[arg(long, value_name = "PROGRAM")]
         fluid: String,
     },
+    /// Run time against error for the verification cases over resolutions and time steps;
+    /// writes DIR/bench.csv, DIR/bench.png (Pareto fronts) and DIR/bench.md.
+    Bench {
+        /// Output folder (created).
+        #[arg(long, default_value = "out/bench")]
+        out: PathBuf,
+        /// Relative error a setting must meet to count.
+        #[arg(long, default_value_t = 0.03)]
+        tolerance: f64,
+        /// Fewer settings (about 20 s instead of a few minutes).
+        #[arg(long)]
+        quick: bool,
+    },
     /// The stability stress suite: short runs of hard scenes, each of which must run stably
     /// or be refused up front; writes DIR/stress.md and DIR/stress.csv.
     Stress {
@@ -143,6 +157,11 @@ fn main() -> ExitCode {
                 ExitCode::from(EXIT_CONFIG)
             }
         },
+        Cmd::Bench {
+            out,
+            tolerance,
+            quick,
+        } => ExitCode::from(bench::bench(&out, tolerance, quick)),
         Cmd::Stress { out } => ExitCode::from(stress::stress(&out)),
         Cmd::Check { config, sets } => match load(&config, &sets) {
             Ok((c, plan)) => {

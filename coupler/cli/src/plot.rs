@@ -233,3 +233,69 @@ pub fn coordination_plot(path: &Path, runs: &[(String, Vec<f64>)]) -> Result<(),
     root.present().map_err(e)?;
     Ok(())
 }
+
+/// Error against wall time, both on log axes, one colour per case; each case's Pareto front
+/// (no other setting both faster and more accurate) is joined by a line.
+pub fn pareto_plot(path: &Path, cases: &[(String, Vec<(f64, f64)>)]) -> Result<(), String> {
+    font();
+    let all = || cases.iter().flat_map(|(_, p)| p.iter());
+    let lg = |v: f64| v.max(1e-300).log10();
+    let (t0, t1) = finite_range(all().map(|p| lg(p.0))).ok_or("no point to plot")?;
+    let (e0, e1) = finite_range(all().map(|p| lg(p.1))).ok_or("no point to plot")?;
+    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    let e = |x: DrawingAreaErrorKind<_>| format!("plotting {}: {x}", path.display());
+    root.fill(&WHITE).map_err(e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("error against run time (Pareto fronts)", ("sans-serif", 28))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d((t0 - 0.2)..(t1 + 0.2), (e0 - 0.5)..(e1 + 0.5))
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("log10 wall time (s)")
+        .y_desc("log10 |error| against the reference")
+        .label_style(("sans-serif", 18))
+        .axis_desc_style(("sans-serif", 20))
+        .draw()
+        .map_err(e)?;
+    let palette = [
+        RGBColor(214, 39, 40),
+        RGBColor(31, 119, 180),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+        RGBColor(255, 127, 14),
+        RGBColor(0, 0, 0),
+    ];
+    for (i, (name, pts)) in cases.iter().enumerate() {
+        let c = palette[i % palette.len()];
+        let mut front: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|p| !pts.iter().any(|q| q.0 < p.0 && q.1 < p.1))
+            .map(|p| (lg(p.0), lg(p.1)))
+            .collect();
+        front.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(LineSeries::new(front, c.stroke_width(2)))
+            .map_err(e)?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart
+            .draw_series(
+                pts.iter()
+                    .map(|p| Circle::new((lg(p.0), lg(p.1)), 5, c.filled())),
+            )
+            .map_err(e)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}

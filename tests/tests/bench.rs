@@ -1,0 +1,66 @@
+//! `slurry bench --quick` (issue 7): every case is measured against its reference and the
+//! tables and the plot are written. Speed is reported, never asserted (STYLE: benchmarks, not
+//! timed tests); the errors are checked against the references the cases state.
+
+use slurry_tests::*;
+
+#[test]
+fn bench_measures_every_case_against_its_reference() {
+    let dir = scratch("bench");
+    let o = slurry(&["bench", "--quick", "--out", dir.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
+    for case in [
+        "couette_startup",
+        "taylor_green",
+        "drag_array",
+        "dilute_viscosity",
+        "transport",
+    ] {
+        assert!(
+            csv.lines().any(|l| l.starts_with(case)),
+            "no {case} row:\n{csv}"
+        );
+    }
+    // The references hold where the cases are resolved, with second-order convergence in
+    // space (the 16 -> 32 error ratio near 4; measured 3.9 and 3.4): Couette within 1e-3 and
+    // Taylor-Green within 1e-2 at 32 cells; the drag array within 5 % (docs/validation.md),
+    // the dilute viscosity within 3 % of Einstein, and the threads give the processes' bits.
+    let error = |case: &str, setting: &str| -> f64 {
+        let line = csv
+            .lines()
+            .find(|l| l.starts_with(case) && l.contains(setting))
+            .unwrap_or_else(|| panic!("{case} {setting}:\n{csv}"));
+        let fields: Vec<&str> = line.rsplitn(4, ',').collect();
+        fields[2].parse().unwrap()
+    };
+    let (c16, c32) = (
+        error("couette_startup", "ny = 16, nu dt/dy^2 = 0.5").abs(),
+        error("couette_startup", "ny = 32, nu dt/dy^2 = 0.5").abs(),
+    );
+    assert!(c32 < 1e-3 && c16 / c32 > 3.0, "Couette: {c16:e} -> {c32:e}");
+    let (t16, t32) = (
+        error("taylor_green", "16^2 x 4, nu dt/h^2 = 0.5").abs(),
+        error("taylor_green", "32^2 x 4, nu dt/h^2 = 0.5").abs(),
+    );
+    assert!(
+        t32 < 1e-2 && t16 / t32 > 3.0,
+        "Taylor-Green: {t16:e} -> {t32:e}"
+    );
+    assert!(error("drag_array", "10^3").abs() < 0.05);
+    assert!(error("dilute_viscosity", "16^3").abs() < 0.03);
+    assert_eq!(error("transport", "local"), 0.0);
+    let png = std::fs::metadata(dir.join("bench.png")).unwrap();
+    assert!(png.len() > 10_000);
+    let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();
+    assert!(
+        md.contains("Targets") && md.contains("fastest setting"),
+        "{md}"
+    );
+}
