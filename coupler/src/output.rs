@@ -176,6 +176,26 @@ impl H5Writer {
         Ok((Self { file }, None))
     }
 
+    /// A solver's snapshot file: created anew, or with `resume_step` reopened as
+    /// [`Self::resume`] does (a note about a damaged file goes to stderr, prefixed with
+    /// `program`).
+    pub fn create_or_resume(
+        path: &Path,
+        resume_step: Option<u64>,
+        program: &str,
+    ) -> Result<Self, String> {
+        match resume_step {
+            Some(step) => {
+                let (h5, note) = Self::resume(path, step).map_err(|e| e.to_string())?;
+                if let Some(note) = note {
+                    eprintln!("{program}: {note}");
+                }
+                Ok(h5)
+            }
+            None => Self::create(path).map_err(|e| e.to_string()),
+        }
+    }
+
     /// Writes `/config`: the resolved config as TOML text.
     pub fn write_config(&self, toml_text: &str) -> Result<(), OutputError> {
         self.file

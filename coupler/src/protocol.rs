@@ -42,6 +42,19 @@ pub struct ParticleKinematics {
     pub density: f64,
 }
 
+impl ParticleKinematics {
+    /// Whether every number of the record is finite (a fluid solver refuses the step
+    /// otherwise, naming the particle).
+    pub fn is_finite(&self) -> bool {
+        let finite = |v: &[f64; 3]| v.iter().all(|x| x.is_finite());
+        finite(&self.position)
+            && finite(&self.velocity)
+            && finite(&self.angular_velocity)
+            && self.radius.is_finite()
+            && self.density.is_finite()
+    }
+}
+
 /// Hydrodynamic load on one particle, sent from the fluid solver to the
 /// particle solver after every fluid step (56 bytes).
 #[repr(C)]

@@ -195,16 +195,7 @@ impl SolverSide for DemSide {
         // In a coupled run the particles go to particles.h5, linked from the
         // coupler's run.h5 (DESIGN.md §6).
         let path = Path::new(scene.out_dir.as_str()).join("particles.h5");
-        let out = match resume {
-            Some(r) => {
-                let (h5, note) = H5Writer::resume(&path, r.step).map_err(|e| e.to_string())?;
-                if let Some(note) = note {
-                    eprintln!("dem: {note}");
-                }
-                h5
-            }
-            None => H5Writer::create(&path).map_err(|e| e.to_string())?,
-        };
+        let out = H5Writer::create_or_resume(&path, resume.map(|r| r.step), "dem")?;
         self.setup(&config, scene.wall_velocity, scene.dt_particle, false, out)?;
         if let Some(r) = resume {
             let state = StateReader::open(&r.dir, "dem", r.step)?;

@@ -251,16 +251,11 @@ impl SolverSide for FluidSide {
         // coupler's run.h5 (DESIGN.md §6).
         let out = if config.output.fields {
             let path = Path::new(scene.out_dir.as_str()).join("fields.h5");
-            Some(match resume {
-                Some(r) => {
-                    let (h5, note) = H5Writer::resume(&path, r.step).map_err(|e| e.to_string())?;
-                    if let Some(note) = note {
-                        eprintln!("fluid: {note}");
-                    }
-                    h5
-                }
-                None => H5Writer::create(&path).map_err(|e| e.to_string())?,
-            })
+            Some(H5Writer::create_or_resume(
+                &path,
+                resume.map(|r| r.step),
+                "fluid",
+            )?)
         } else {
             None
         };
@@ -324,13 +319,8 @@ impl SolverSide for FluidSide {
             ));
         }
         // Non-finite kinematics would poison the flow: name the particle instead.
-        if let Some((i, k)) = input.iter().enumerate().find(|(_, k)| {
-            let finite = |v: [f64; 3]| v.iter().all(|x| x.is_finite());
-            !(finite(k.position)
-                && finite(k.velocity)
-                && finite(k.angular_velocity)
-                && k.radius.is_finite())
-        }) {
+        if let Some(i) = input.iter().position(|k| !k.is_finite()) {
+            let k = &input[i];
             return Err(format!(
                 "step {}: the particle solver sent non-finite kinematics for particle {} (index {i}): \
                  position {:?} m, velocity {:?} m/s, angular velocity {:?} rad/s",

@@ -162,16 +162,11 @@ impl SolverSide for LbmSide {
         )?;
         if self.fields {
             let path = Path::new(scene.out_dir.as_str()).join("fields.h5");
-            self.out = Some(match resume {
-                Some(r) => {
-                    let (h5, note) = H5Writer::resume(&path, r.step).map_err(|e| e.to_string())?;
-                    if let Some(note) = note {
-                        eprintln!("fluid-lbm: {note}");
-                    }
-                    h5
-                }
-                None => H5Writer::create(&path).map_err(|e| e.to_string())?,
-            });
+            self.out = Some(H5Writer::create_or_resume(
+                &path,
+                resume.map(|r| r.step),
+                "fluid-lbm",
+            )?);
         }
         if let Some(r) = resume {
             let state = StateReader::open(&r.dir, "fluid", r.step)?;
@@ -223,12 +218,7 @@ impl SolverSide for LbmSide {
         }
         let mut particles = Vec::with_capacity(input.len());
         for (i, k) in input.iter().enumerate() {
-            let finite = |v: [f64; 3]| v.iter().all(|x| x.is_finite());
-            if !(finite(k.position)
-                && finite(k.velocity)
-                && finite(k.angular_velocity)
-                && k.radius.is_finite())
-            {
+            if !k.is_finite() {
                 return Err(format!(
                     "step {}: non-finite kinematics for particle {} (index {i})",
                     command.step, k.id

@@ -23,6 +23,17 @@ pub struct Point {
 
 static FONT: Once = Once::new();
 
+/// The series colours of the line plots (tab10's first six, then black).
+const PALETTE: [RGBColor; 7] = [
+    RGBColor(214, 39, 40),
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+    RGBColor(0, 0, 0),
+];
+
 /// Registers the bundled DejaVu Sans (Bitstream Vera licence, `assets/`) as "sans-serif",
 /// so plots render the same on a machine without fonts.
 fn font() {
@@ -104,7 +115,8 @@ pub fn viscosity_plot(
         .axis_desc_style(("sans-serif", 20))
         .draw()
         .map_err(e)?;
-    let palette = [
+    // The models' colours (red is the simulation's).
+    let model_colours = [
         RGBColor(31, 119, 180),
         RGBColor(44, 160, 44),
         RGBColor(148, 103, 189),
@@ -116,7 +128,7 @@ pub fn viscosity_plot(
     ];
     if phi_axis {
         for (i, m) in MODELS.iter().enumerate() {
-            let c = palette[i % palette.len()];
+            let c = model_colours[i % model_colours.len()];
             chart
                 .draw_series(LineSeries::new(curve_at(m.eval, 200), c.stroke_width(2)))
                 .map_err(e)?
@@ -127,7 +139,7 @@ pub fn viscosity_plot(
         }
     }
     for (i, (name, y)) in reference.iter().enumerate() {
-        let c = palette[i % palette.len()];
+        let c = model_colours[i % model_colours.len()];
         let y = *y;
         chart
             .draw_series(LineSeries::new(vec![(x0, y), (x1, y)], c.stroke_width(1)))
@@ -199,17 +211,8 @@ pub fn coordination_plot(path: &Path, runs: &[(String, Vec<f64>)]) -> Result<(),
         .axis_desc_style(("sans-serif", 20))
         .draw()
         .map_err(e)?;
-    let palette = [
-        RGBColor(214, 39, 40),
-        RGBColor(31, 119, 180),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-        RGBColor(23, 190, 207),
-        RGBColor(0, 0, 0),
-    ];
     for (i, (name, d)) in runs.iter().enumerate() {
-        let c = palette[i % palette.len()];
+        let c = PALETTE[i % PALETTE.len()];
         let line: Vec<(f64, f64)> = (0..=kmax)
             .map(|k| (k as f64, d.get(k).copied().unwrap_or(0.0)))
             .collect();
@@ -260,16 +263,8 @@ pub fn pareto_plot(path: &Path, cases: &[(String, Vec<(f64, f64)>)]) -> Result<(
         .axis_desc_style(("sans-serif", 20))
         .draw()
         .map_err(e)?;
-    let palette = [
-        RGBColor(214, 39, 40),
-        RGBColor(31, 119, 180),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-        RGBColor(0, 0, 0),
-    ];
     for (i, (name, pts)) in cases.iter().enumerate() {
-        let c = palette[i % palette.len()];
+        let c = PALETTE[i % PALETTE.len()];
         let mut front: Vec<(f64, f64)> = pts
             .iter()
             .filter(|p| !pts.iter().any(|q| q.0 < p.0 && q.1 < p.1))
