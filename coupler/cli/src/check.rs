@@ -110,6 +110,44 @@ pub fn describe(c: &Config, plan: &Plan) -> String {
             plan.contact_period,
             plan.contact_period / plan.dt_particle
         );
+        // The particle solver's own bounds on dt_particle, from the solver as it will run
+        // (the pre-flight has built it once already, so this cannot fail here).
+        if c.coupling.dem_program == "dem"
+            && let Ok(dem) = dem::process::build(c, plan.wall_velocity, plan.dt_particle, false)
+        {
+            let r = dem.stability();
+            let _ = writeln!(
+                s,
+                "bounds on dt_particle (velocity Verlet, checked by dem):"
+            );
+            let _ = writeln!(
+                s,
+                "  contact (normal)           period {:.4e} s",
+                r.contact_period
+            );
+            if r.tangential_period.is_finite() {
+                let _ = writeln!(
+                    s,
+                    "  contact (tangential)       period {:.4e} s",
+                    r.tangential_period
+                );
+            }
+            if r.dlvo_period.is_finite() {
+                let _ = writeln!(
+                    s,
+                    "  DLVO stiffness             period {:.4e} s (|dF/dh| = {:.3e} N/m at the clamp gap)",
+                    r.dlvo_period, r.dlvo_stiffness
+                );
+            }
+            let _ = writeln!(
+                s,
+                "  largest accepted dt_particle {:.4e} s, limited by {}; in use {:.4e} s ({:.0} % of it)",
+                r.recommended_max_dt,
+                r.limiting,
+                plan.dt_particle,
+                100.0 * plan.dt_particle / r.recommended_max_dt
+            );
+        }
     }
     let size = output_size(c, plan);
     let every = c.output.checkpoint_every;
