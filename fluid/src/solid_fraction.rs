@@ -42,6 +42,8 @@ pub struct SolidFraction {
     points: Vec<BandPoint>,
     /// `points[ranges[p].0 .. ranges[p].1]` belong to sphere `p`.
     ranges: Vec<(usize, usize)>,
+    /// Scratch: the x-chords of the `samples²` lines of one row of cells ([`chords`]).
+    chords: Vec<f64>,
 }
 
 impl SolidFraction {
@@ -82,6 +84,7 @@ impl SolidFraction {
             max_radius,
             points: Vec::with_capacity(per_sphere * count),
             ranges: vec![(0, 0); count],
+            chords: vec![0.0; samples * samples],
         })
     }
 
@@ -168,6 +171,10 @@ impl SolidFraction {
         let lo = |d: usize| ((c[d] - a - 0.5 * h[d] - o[d]) / h[d]).ceil() as i64;
         let hi = |d: usize| ((c[d] + a + 0.5 * h[d] - o[d]) / h[d]).floor() as i64;
         let n = g.cells.map(|x| x as i64);
+        let samples = self.samples;
+        // The chords depend on y and z only: computed once per row of cells along x, not
+        // once per cell (the same numbers, so the same fractions, bit for bit).
+        let mut chords = std::mem::take(&mut self.chords);
         for kk in lo(2)..=hi(2) {
             let k = kk.rem_euclid(n[2]) as usize;
             let rz = o[2] + kk as f64 * h[2] - c[2];
@@ -182,10 +189,20 @@ impl SolidFraction {
                     jj.rem_euclid(n[1]) as usize
                 };
                 let ry = o[1] + jj as f64 * h[1] - c[1];
+                let mut row_chords = false;
                 for ii in lo(0)..=hi(0) {
                     let i = ii.rem_euclid(n[0]) as usize;
                     let r = [o[0] + ii as f64 * h[0] - c[0], ry, rz];
-                    let alpha = cell_fraction(r, a, h, half_diag, self.samples);
+                    let alpha = match inside_or_outside(r, a, half_diag) {
+                        Some(alpha) => alpha,
+                        None => {
+                            if !row_chords {
+                                line_chords(ry, rz, a, h, samples, &mut chords);
+                                row_chords = true;
+                            }
+                            fraction_from_chords(&chords, r[0], h, samples)
+                        }
+                    };
                     if alpha > 0.0 {
                         // Capacity was reserved for the largest sphere: no reallocation.
                         self.points.push(BandPoint {
@@ -198,41 +215,67 @@ impl SolidFraction {
                 }
             }
         }
+        self.chords = chords;
     }
+}
+
+/// 1 if the box around `r` lies inside the sphere, 0 if outside, None if the surface may
+/// cross it (its centre within half a diagonal of the surface).
+fn inside_or_outside(r: [f64; 3], a: f64, half_diag: f64) -> Option<f64> {
+    let d = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+    if d + half_diag <= a {
+        Some(1.0)
+    } else if d - half_diag >= a {
+        Some(0.0)
+    } else {
+        None
+    }
+}
+
+/// The half-chords `sqrt(a² - y² - z²)` of the `n x n` x-lines through the box of a cell
+/// row at offsets `ry`, `rz` (m) from the centre; -1 for a line that misses the sphere.
+fn line_chords(ry: f64, rz: f64, a: f64, h: [f64; 3], n: usize, out: &mut [f64]) {
+    let (sy, sz) = (h[1] / n as f64, h[2] / n as f64);
+    let a2 = a * a;
+    for l in 0..n {
+        let y = ry - 0.5 * h[1] + (l as f64 + 0.5) * sy;
+        let c2y = a2 - y * y;
+        for m in 0..n {
+            let z = rz - 0.5 * h[2] + (m as f64 + 0.5) * sz;
+            let c2 = c2y - z * z;
+            out[l * n + m] = if c2y <= 0.0 || c2 <= 0.0 {
+                -1.0
+            } else {
+                c2.sqrt()
+            };
+        }
+    }
+}
+
+/// The fraction of the box at x-offset `rx` (m) inside the sphere, from the chords of its
+/// row: the mean covered length of the lines over h_x.
+fn fraction_from_chords(chords: &[f64], rx: f64, h: [f64; 3], n: usize) -> f64 {
+    let (x0, x1) = (rx - 0.5 * h[0], rx + 0.5 * h[0]);
+    let mut sum = 0.0;
+    for &c in chords {
+        if c < 0.0 {
+            continue;
+        }
+        let len = x1.min(c) - x0.max(-c);
+        if len > 0.0 {
+            sum += len;
+        }
+    }
+    (sum / (n * n) as f64 / h[0]).min(1.0)
 }
 
 /// Fraction of the box `r + [-h/2, h/2]^3` (m) inside the sphere of radius `a` (m) centred
 /// at the origin: `n x n` lines in y, z, exact chord in x (module docs).
 pub fn cell_fraction(r: [f64; 3], a: f64, h: [f64; 3], half_diag: f64, n: usize) -> f64 {
-    let d = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-    if d + half_diag <= a {
-        return 1.0;
+    if let Some(alpha) = inside_or_outside(r, a, half_diag) {
+        return alpha;
     }
-    if d - half_diag >= a {
-        return 0.0;
-    }
-    let (x0, x1) = (r[0] - 0.5 * h[0], r[0] + 0.5 * h[0]);
-    let (sy, sz) = (h[1] / n as f64, h[2] / n as f64);
-    let a2 = a * a;
-    let mut sum = 0.0;
-    for l in 0..n {
-        let y = r[1] - 0.5 * h[1] + (l as f64 + 0.5) * sy;
-        let c2y = a2 - y * y;
-        if c2y <= 0.0 {
-            continue;
-        }
-        for m in 0..n {
-            let z = r[2] - 0.5 * h[2] + (m as f64 + 0.5) * sz;
-            let c2 = c2y - z * z;
-            if c2 <= 0.0 {
-                continue;
-            }
-            let c = c2.sqrt();
-            let len = x1.min(c) - x0.max(-c);
-            if len > 0.0 {
-                sum += len;
-            }
-        }
-    }
-    (sum / (n * n) as f64 / h[0]).min(1.0)
+    let mut chords = vec![0.0; n * n];
+    line_chords(r[1], r[2], a, h, n, &mut chords);
+    fraction_from_chords(&chords, r[0], h, n)
 }
