@@ -11,12 +11,13 @@
 //! difference is reported with its step, the quantity and both values. Checkpoint commands
 //! are skipped (the replay must not touch the run's checkpoints).
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::protocol::{CommandKind, ParticleKinematics, ParticleLoad, Scene, Text};
+use crate::protocol::{CommandKind, ParticleKinematics, ParticleLoad, Scene, Status, Text};
 use crate::serve::{Resume, SolverSide};
 use crate::trace::{Entry, Side, Trace};
 
@@ -24,28 +25,34 @@ use crate::trace::{Entry, Side, Trace};
 pub trait Recorded: Sized + Serialize {
     /// The name of this data in messages ("kinematics", "loads").
     const NAME: &'static str;
-    /// This data of `step` in the trace, if recorded.
-    fn of_step(trace: &Trace, step: u64) -> Option<&[Self]>;
+    /// The records of one data entry, if it is of this kind, with their step.
+    fn of_entry(entry: &Entry) -> Option<(u64, &[Self])>;
 }
 
 impl Recorded for ParticleKinematics {
     const NAME: &'static str = "kinematics";
-    fn of_step(trace: &Trace, step: u64) -> Option<&[Self]> {
-        trace.entries.iter().rev().find_map(|e| match e {
-            Entry::Kinematics { header, records } if header.step == step => Some(&records[..]),
+    fn of_entry(entry: &Entry) -> Option<(u64, &[Self])> {
+        match entry {
+            Entry::Kinematics { header, records } => Some((header.step, records)),
             _ => None,
-        })
+        }
     }
 }
 
 impl Recorded for ParticleLoad {
     const NAME: &'static str = "loads";
-    fn of_step(trace: &Trace, step: u64) -> Option<&[Self]> {
-        trace.entries.iter().rev().find_map(|e| match e {
-            Entry::Loads { header, records } if header.step == step => Some(&records[..]),
+    fn of_entry(entry: &Entry) -> Option<(u64, &[Self])> {
+        match entry {
+            Entry::Loads { header, records } => Some((header.step, records)),
             _ => None,
-        })
+        }
     }
+}
+
+/// Every recorded slice of one kind by its step, read once (the newest wins, as a
+/// subscriber keeps the newest sample).
+fn by_step<T: Recorded>(trace: &Trace) -> HashMap<u64, &[T]> {
+    trace.entries.iter().filter_map(T::of_entry).collect()
 }
 
 /// The first field where two values differ (paths like `force[1]`), with both values.
@@ -118,16 +125,18 @@ where
         Side::Dem => "dem",
         Side::Fluid => "fluid",
     };
-    let recorded_status = |kind: u32, step: u64| {
-        trace.entries.iter().find_map(|e| match e {
-            Entry::Status { from, status }
-                if *from == side && status.kind == kind && status.step == step =>
-            {
-                Some(**status)
-            }
-            _ => None,
-        })
-    };
+    // The trace read once into maps: a replay then costs one lookup per step, not a scan.
+    let inputs = by_step::<X::In>(trace);
+    let outputs = by_step::<X::Out>(trace);
+    let mut done: HashMap<u64, Status> = HashMap::new();
+    for e in &trace.entries {
+        if let Entry::Status { from, status } = e
+            && *from == side
+            && status.kind == crate::protocol::StatusKind::StepDone as u32
+        {
+            done.entry(status.step).or_insert(**status);
+        }
+    }
     let mut steps = 0u64;
     let mut records = 0usize;
     let commands = trace.entries.iter().filter_map(|e| match e {
@@ -153,9 +162,8 @@ where
                 solver.hello(&scene, resume.as_ref())?;
             }
             CommandKind::Advance => {
-                let want =
-                    recorded_status(crate::protocol::StatusKind::StepDone as u32, command.step);
-                let input = X::In::of_step(trace, command.input_step);
+                let want = done.get(&command.step).copied();
+                let input = inputs.get(&command.input_step).copied();
                 let (Some(want), Some(input)) = (want, input) else {
                     // A trace cut short by a crash ends inside its last step.
                     if trace.truncated {
@@ -175,7 +183,7 @@ where
                         command.step
                     )));
                 }
-                if let Some(recorded) = X::Out::of_step(trace, command.step) {
+                if let Some(recorded) = outputs.get(&command.step).copied() {
                     if recorded.len() != solver.output_count() {
                         return Ok(Outcome::Diverged(format!(
                             "step {}: {} recorded records, {} replayed",
