@@ -21,7 +21,32 @@ use iceoryx2::prelude::Service;
 
 use crate::arrangement::{AggregateShape, Amount, Region, aggregates, lattice, random};
 use crate::params::{ContactParams, DemParams, DlvoParams, StokesDrag};
-use crate::{DemSolver, Particles};
+use crate::{DemError, DemSolver, Particles};
+
+/// Why [`build`] failed: placing the particles, or the solver refusing the scene (its
+/// [`DemError`] says which check: reach, time step, parameter).
+#[derive(Debug, Clone, PartialEq)]
+pub enum BuildError {
+    /// The initial arrangement could not be made.
+    Placement(DemError),
+    /// The solver refused the parameters or the particles.
+    Solver(DemError),
+}
+
+impl std::fmt::Display for BuildError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Placement(e) => write!(f, "placing the particles: {e}"),
+            Self::Solver(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl From<BuildError> for String {
+    fn from(e: BuildError) -> Self {
+        e.to_string()
+    }
+}
 
 /// Builds the particle solver of a config: parameters (Table 1 defaults from
 /// the config) and the initial arrangement. `alone` is true for `dem run`,
@@ -31,7 +56,7 @@ pub fn build(
     wall_velocity: [f64; 2],
     dt: f64,
     alone: bool,
-) -> Result<DemSolver, String> {
+) -> Result<DemSolver, BuildError> {
     let c = &config.contact;
     let v = &config.dlvo;
     let y_walls = config.domain.y_boundary == YBoundary::Walls;
@@ -99,8 +124,8 @@ pub fn build(
             )
         }
     }
-    .map_err(|e| format!("placing the particles: {e}"))?;
-    DemSolver::new(params, particles).map_err(|e| e.to_string())
+    .map_err(BuildError::Placement)?;
+    DemSolver::new(params, particles).map_err(BuildError::Solver)
 }
 
 /// The solver's histogram (index = coordination number) folded into the protocol's

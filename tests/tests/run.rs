@@ -293,6 +293,17 @@ fn check_prints_the_scene() {
         "{text}"
     );
     assert!(text.contains("subcycles n = 9"), "{text}");
+    // The dem's own bounds, from the solver the pre-flight built: the normal contact
+    // period 2π√(m*/kn) of two 0.54 µm silica spheres (m* = m/2, kn = 2000 N/m) limits.
+    let m = 2500.0 * std::f64::consts::PI / 6.0 * 0.54e-6f64.powi(3);
+    let period = 2.0 * std::f64::consts::PI * (0.5 * m / 2000.0).sqrt();
+    assert!(
+        text.contains("bounds on dt_particle")
+            && text.contains(&format!("contact (normal)           period {period:.4e} s"))
+            && text.contains("limited by the normal contact spring"),
+        "{text}"
+    );
+    assert!(text.contains("checkpoints every 1000 fluid steps"), "{text}");
 }
 
 /// `dem run` with the Stokes-drag approximation: a lone particle in the

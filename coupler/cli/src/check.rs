@@ -13,7 +13,7 @@ const FLUID_S_PER_CELL_STEP: f64 = 175e-9;
 const DEM_S_PER_PARTICLE_STEP: f64 = 0.1e-6;
 
 /// The text `slurry check` prints.
-pub fn describe(c: &Config, plan: &Plan) -> String {
+pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> String {
     let mut s = String::new();
     let d = &c.domain;
     let cells: usize = d.cells.iter().product();
@@ -110,12 +110,9 @@ pub fn describe(c: &Config, plan: &Plan) -> String {
             plan.contact_period,
             plan.contact_period / plan.dt_particle
         );
-        // The particle solver's own bounds on dt_particle, from the solver as it will run
-        // (the pre-flight has built it once already, so this cannot fail here).
-        if c.coupling.dem_program == "dem"
-            && let Ok(dem) = dem::process::build(c, plan.wall_velocity, plan.dt_particle, false)
-        {
-            let r = dem.stability();
+        // The particle solver's own bounds on dt_particle, from the solver as the
+        // pre-flight built it (None for another dem program).
+        if let Some(r) = dem {
             let _ = writeln!(
                 s,
                 "bounds on dt_particle (velocity Verlet, checked by dem):"

@@ -164,8 +164,8 @@ fn main() -> ExitCode {
         } => ExitCode::from(bench::bench(&out, tolerance, quick)),
         Cmd::Stress { out } => ExitCode::from(stress::stress(&out)),
         Cmd::Check { config, sets } => match load(&config, &sets) {
-            Ok((c, plan)) => {
-                print!("{}", check::describe(&c, &plan));
+            Ok((c, plan, dem)) => {
+                print!("{}", check::describe(&c, &plan, dem.as_ref()));
                 ExitCode::SUCCESS
             }
             Err(code) => code,
@@ -210,49 +210,65 @@ fn main() -> ExitCode {
     }
 }
 
-/// Loads and resolves a config; prints the error and returns exit code 2 on failure.
-fn load(path: &Path, sets: &[String]) -> Result<(Config, Plan), ExitCode> {
+/// Loads and resolves a config, and runs the particle solver's own checks on it
+/// ([`preflight`]); returns its stability report when it was built. Prints the error and
+/// returns exit code 2 on failure.
+fn load(
+    path: &Path,
+    sets: &[String],
+) -> Result<(Config, Plan, Option<dem::StabilityReport>), ExitCode> {
     let fail = |e: coupler::config::ConfigError| {
         eprintln!("slurry: {e}");
         ExitCode::from(EXIT_CONFIG)
     };
     let config = Config::load(path, sets).map_err(fail)?;
     let plan = Plan::new(&config).map_err(fail)?;
-    if let Err((key, why)) = preflight(&config, &plan) {
-        eprintln!("slurry: config error at '{key}': the particle solver refuses this scene: {why}");
-        return Err(ExitCode::from(EXIT_CONFIG));
+    match preflight(&config, &plan) {
+        Ok(dem) => Ok((config, plan, dem)),
+        Err((key, why)) => {
+            eprintln!(
+                "slurry: config error at '{key}': the particle solver refuses this scene: {why}"
+            );
+            Err(ExitCode::from(EXIT_CONFIG))
+        }
     }
-    Ok((config, plan))
 }
 
 /// The particle solver's own checks of the scene, before any program starts: our `dem`
 /// is built here as it will be at its handshake (placement, the pair reach of the DLVO
 /// cutoff against the box, the time step against every force's time scale), so what it
-/// would refuse at start is a config error naming the key to change. Skipped for another
-/// `coupling.dem_program`, whose checks we cannot know.
-fn preflight(config: &Config, plan: &Plan) -> Result<(), (&'static str, String)> {
+/// would refuse at start is a config error naming the key to change. Skipped (None) for
+/// another `coupling.dem_program`, whose checks we cannot know.
+fn preflight(
+    config: &Config,
+    plan: &Plan,
+) -> Result<Option<dem::StabilityReport>, (&'static str, String)> {
     if config.coupling.dem_program != "dem" {
-        return Ok(());
+        return Ok(None);
     }
+    use dem::DemError;
+    use dem::process::BuildError;
     let e = match dem::process::build(config, plan.wall_velocity, plan.dt_particle, false) {
-        Ok(_) => return Ok(()),
+        Ok(solver) => return Ok(Some(solver.stability())),
         Err(e) => e,
     };
-    let key = if e.starts_with("domain too small") {
-        "domain.size"
-    } else if e.starts_with("placing the particles") {
-        "particles.volume_fraction"
-    } else if e.starts_with("unsafe particle time step") {
-        "time.dt_particle"
-    } else if let Some(rest) = e.strip_prefix("invalid parameter ") {
-        // The dem names its parameter by the config's section and key.
-        match rest.split_whitespace().next().unwrap_or("") {
-            k if k.starts_with("contact.") => "contact",
-            k if k.starts_with("dlvo.") => "dlvo",
-            _ => "particles",
+    let key = match &e {
+        BuildError::Placement(_) => "particles.volume_fraction",
+        BuildError::Solver(DemError::DomainTooSmall(_)) => "domain.size",
+        BuildError::Solver(DemError::UnsafeTimeStep { .. }) => "time.dt_particle",
+        // The dem names its parameters by the config's section and key.
+        BuildError::Solver(DemError::InvalidParameter { name, .. })
+            if name.starts_with("contact.") =>
+        {
+            "contact"
         }
-    } else {
-        "particles"
+        BuildError::Solver(DemError::InvalidParameter { name, .. })
+            if name.starts_with("dlvo.") =>
+        {
+            "dlvo"
+        }
+        BuildError::Solver(DemError::InvalidParticles(_)) => "particles.positions",
+        BuildError::Solver(_) => "particles",
     };
     let hint = if key == "domain.size" {
         " (the pair reach includes the DLVO cutoff, set by dlvo.cutoff_tolerance, dlvo.hamaker and dlvo.zeta_potential: enlarge the box or shorten the reach)"
@@ -297,7 +313,7 @@ fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, resume: bool)
         );
         return EXIT_CONFIG;
     }
-    let (config, plan) = match load(config_path, sets) {
+    let (config, plan, _) = match load(config_path, sets) {
         Ok(x) => x,
         Err(_) => return EXIT_CONFIG,
     };
