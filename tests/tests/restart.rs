@@ -175,6 +175,10 @@ fn terminated_and_resumed_run_is_bitwise_the_uninterrupted_run() {
     let stopped_at = s["fluid_steps"].as_u64().unwrap();
     assert!(stopped_at > 0 && stopped_at < ref_summary["fluid_steps"].as_u64().unwrap());
     assert_eq!(s["checkpoint"]["last_step"].as_u64(), Some(stopped_at));
+    assert_eq!(
+        s["checkpoint"]["resume_command"].as_str(),
+        Some(format!("slurry run --resume {}", out.display()).as_str())
+    );
     assert_eq!(latest_checkpoint(&out), Some(stopped_at));
     let r = resume(&out);
     assert_eq!(
@@ -474,4 +478,49 @@ fn sigterm_to_every_process_still_checkpoints() {
     let steps = s["fluid_steps"].as_u64().unwrap();
     assert!(steps > 0);
     assert_eq!(latest_checkpoint(&out), Some(steps), "{}", s["status"]);
+}
+
+/// The lattice Boltzmann fluid program in a coupled run (`coupling.fluid_program =
+/// "fluid-lbm"`, as the README shows): η_r of the dilute scene within the band its partially
+/// saturated cells give (docs/validation.md §5: (η_r − 1) / 2.5 φ measured 0.84–0.94), and
+/// a SIGTERM after its first checkpoint resumed bitwise to the uninterrupted run.
+#[test]
+fn lattice_boltzmann_run_resumes_bitwise() {
+    let dir = scratch("restart_lbm");
+    let config = tiny_config(
+        &dir,
+        0.1,
+        "checkpoint_every = 100\n\n[coupling]\nfluid_program = \"fluid-lbm\"\n",
+    );
+    let reference = dir.join("reference");
+    let r = run_ok(&config, &reference, "shm", &[]);
+    let phi = r["volume_fraction"].as_f64().unwrap();
+    let excess = (r["relative_viscosity"].as_f64().unwrap() - 1.0) / (2.5 * phi);
+    assert!((0.6..1.1).contains(&excess), "(η_r - 1) / 2.5 φ = {excess}");
+    let out = dir.join("out");
+    let (mut child, run_id, pids) = start_run(&config, &out);
+    let t0 = Instant::now();
+    while latest_checkpoint(&out).is_none() {
+        assert!(t0.elapsed() < Duration::from_secs(30), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // SAFETY: a signal to our own child.
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    assert_eq!(
+        wait_exit(&mut child, Duration::from_secs(20)).code(),
+        Some(130)
+    );
+    assert_run_gone(&run_id, &pids);
+    let stopped = summary(&out)["fluid_steps"].as_u64().unwrap();
+    assert!(
+        stopped < r["fluid_steps"].as_u64().unwrap(),
+        "stopped at the end"
+    );
+    let resumed = resume(&out);
+    assert_eq!(
+        resumed["checkpoint"]["resumed_from_step"].as_u64(),
+        Some(stopped)
+    );
+    assert_same_physics(&r, &resumed, "fluid-lbm SIGTERM + resume");
+    assert_same_datasets(&reference, &out, "fluid-lbm SIGTERM + resume", false);
 }
