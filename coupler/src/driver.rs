@@ -202,6 +202,18 @@ pub fn drive<S: Service>(
     (record, error)
 }
 
+/// A checkpoint folder as the protocol's text (refused if it does not fit).
+fn path_text(dir: &std::path::Path) -> Result<Text, LinkError> {
+    let s = dir.display().to_string();
+    let t = Text::new(&s);
+    if t.as_str() != s {
+        return Err(LinkError::Checkpoint(format!(
+            "the checkpoint path {s} is longer than the protocol's {TEXT_CAPACITY} bytes"
+        )));
+    }
+    Ok(t)
+}
+
 /// Asks both solvers for their state at the end of `step`, then commits the checkpoint.
 fn checkpoint<S: Service>(
     wire: &mut Wire<'_, S>,
@@ -212,13 +224,7 @@ fn checkpoint<S: Service>(
     record: &mut Record,
 ) -> Result<(), LinkError> {
     let dir = checkpoints.prepare(step).map_err(LinkError::Checkpoint)?;
-    let path = Text::new(&dir.display().to_string());
-    if path.as_str() != dir.display().to_string() {
-        return Err(LinkError::Checkpoint(format!(
-            "the checkpoint path {} is longer than the protocol's {TEXT_CAPACITY} bytes",
-            dir.display()
-        )));
-    }
+    let path = path_text(&dir)?;
     // Both write at once, then both answers are collected.
     for role in [Role::Dem, Role::Fluid] {
         wire.send(
@@ -253,16 +259,7 @@ fn drive_inner<S: Service>(
     let start = run.resume.as_ref().map_or(0, |(step, _)| *step);
     let start_time = start as f64 * plan.dt_fluid;
     let resume_path = match &run.resume {
-        Some((_, dir)) => {
-            let t = Text::new(&dir.display().to_string());
-            if t.as_str() != dir.display().to_string() {
-                return Err(LinkError::Checkpoint(format!(
-                    "the checkpoint path {} is longer than the protocol's {TEXT_CAPACITY} bytes",
-                    dir.display()
-                )));
-            }
-            t
-        }
+        Some((_, dir)) => path_text(dir)?,
         None => Text::default(),
     };
     // Before the first step there is nothing to checkpoint: a termination request stops
