@@ -47,6 +47,8 @@ pub struct LbmSide {
     fields: bool,
     out: Option<H5Writer>,
     series: Series,
+    /// The particles of the step (scratch).
+    particles: Vec<Particle>,
 }
 
 #[derive(Default)]
@@ -104,7 +106,9 @@ impl LbmSide {
                 solver.tau()
             ));
         }
-        self.loads = solver.loads();
+        for (p, l) in self.loads.iter_mut().enumerate() {
+            *l = solver.load(p);
+        }
         let p = solver.params();
         let tau = solver.wall_shear_stress();
         let mean = 0.5 * (tau[0] + tau[1]);
@@ -216,7 +220,9 @@ impl SolverSide for LbmSide {
                 command.dt, self.dt_fluid
             ));
         }
-        let mut particles = Vec::with_capacity(input.len());
+        // Reused from step to step (no allocation in the time loop).
+        let mut particles = std::mem::take(&mut self.particles);
+        particles.clear();
         for (i, k) in input.iter().enumerate() {
             if !k.is_finite() {
                 return Err(format!(
@@ -233,7 +239,9 @@ impl SolverSide for LbmSide {
             });
         }
         let t0 = std::time::Instant::now();
-        let d = self.step(command.step, command.time, &particles)?;
+        let d = self.step(command.step, command.time, &particles);
+        self.particles = particles;
+        let d = d?;
         // One stage: the lattice step does streaming, collision and coupling in one pass.
         Ok((d, [0.0, 0.0, t0.elapsed().as_secs_f64(), 0.0, 0.0, 0.0]))
     }

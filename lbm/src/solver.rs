@@ -249,8 +249,11 @@ impl LbmSolver {
             self.covered[n] = None;
         }
         self.touched.clear();
-        self.particles = particles.to_vec();
-        self.sums = vec![([0.0; 3], [0.0; 3]); particles.len()];
+        // Buffers keep their capacity: no allocation once the count is known.
+        self.particles.clear();
+        self.particles.extend_from_slice(particles);
+        self.sums.clear();
+        self.sums.resize(particles.len(), ([0.0; 3], [0.0; 3]));
         let dx = self.params.dx();
         let tau_half = 1.0 / self.lam_p - 0.5;
         let [nx, ny, nz] = self.n;
@@ -456,19 +459,22 @@ impl LbmSolver {
         self.summed_steps = 0;
     }
 
-    /// The loads on the particles averaged over the steps since [`Self::reset_sums`], SI.
-    pub fn loads(&self) -> Vec<Load> {
+    /// The load on particle `p` averaged over the steps since [`Self::reset_sums`], SI.
+    pub fn load(&self, p: usize) -> Load {
         let dx = self.params.dx();
         let dt = self.params.dt;
         let f_unit = self.params.density * dx.powi(4) / (dt * dt);
         let m = self.summed_steps.max(1) as f64;
-        self.sums
-            .iter()
-            .map(|(f, t)| Load {
-                force: f.map(|x| x * f_unit / m),
-                torque: t.map(|x| x * f_unit * dx / m),
-            })
-            .collect()
+        let (f, t) = self.sums[p];
+        Load {
+            force: f.map(|x| x * f_unit / m),
+            torque: t.map(|x| x * f_unit * dx / m),
+        }
+    }
+
+    /// [`Self::load`] of every particle.
+    pub fn loads(&self) -> Vec<Load> {
+        (0..self.sums.len()).map(|p| self.load(p)).collect()
     }
 
     /// The shear stress of each wall, Pa, averaged since [`Self::reset_sums`] (momentum
