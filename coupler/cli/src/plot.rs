@@ -7,6 +7,7 @@ use std::sync::Once;
 
 use coupler::empirical::MODELS;
 use plotters::prelude::*;
+use plotters::coord::types::RangedCoordf64;
 use plotters::style::FontStyle;
 
 /// One simulated point.
@@ -186,45 +187,80 @@ pub fn viscosity_plot(
 
 /// Fraction of particles against coordination number, one line per run (Fig. 7).
 pub fn coordination_plot(path: &Path, runs: &[(String, Vec<f64>)]) -> Result<(), String> {
-    font();
     let kmax = runs
         .iter()
         .filter_map(|(_, d)| d.iter().rposition(|f| *f > 0.0))
         .max()
         .unwrap_or(0)
         .max(3);
+    let axes = Axes {
+        caption: "coordination number distribution",
+        x: -0.5..kmax as f64 + 0.5,
+        y: 0.0..1.05,
+        x_desc: "coordination number (neighbours within contact.coordination_gap)",
+        y_desc: "fraction of particles",
+    };
+    framed(path, axes, |chart, e| {
+        for (i, (name, d)) in runs.iter().enumerate() {
+            let c = PALETTE[i % PALETTE.len()];
+            let line: Vec<(f64, f64)> = (0..=kmax)
+                .map(|k| (k as f64, d.get(k).copied().unwrap_or(0.0)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
+                .map_err(e)?
+                .label(name.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            chart
+                .draw_series(line.iter().map(|p| Circle::new(*p, 4, c.filled())))
+                .map_err(e)?;
+        }
+        Ok(())
+    })
+}
+
+/// The axes of a line plot.
+struct Axes {
+    caption: &'static str,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    x_desc: &'static str,
+    y_desc: &'static str,
+}
+
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+type PlotError = DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>;
+
+/// A 1000 × 700 PNG at `path`: white background, the caption, a mesh with the axis
+/// descriptions, what `draw` adds, then the legend of the labelled series.
+fn framed(
+    path: &Path,
+    axes: Axes,
+    draw: impl FnOnce(&mut Chart<'_, '_>, &dyn Fn(PlotError) -> String) -> Result<(), String>,
+) -> Result<(), String> {
+    font();
     let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
-    let e = |x: DrawingAreaErrorKind<_>| format!("plotting {}: {x}", path.display());
+    let e = |x: PlotError| format!("plotting {}: {x}", path.display());
     root.fill(&WHITE).map_err(e)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption("coordination number distribution", ("sans-serif", 28))
+        .caption(axes.caption, ("sans-serif", 28))
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(-0.5..kmax as f64 + 0.5, 0.0..1.05)
+        .build_cartesian_2d(axes.x, axes.y)
         .map_err(e)?;
     chart
         .configure_mesh()
-        .x_desc("coordination number (neighbours within contact.coordination_gap)")
-        .y_desc("fraction of particles")
+        .x_desc(axes.x_desc)
+        .y_desc(axes.y_desc)
         .label_style(("sans-serif", 18))
         .axis_desc_style(("sans-serif", 20))
         .draw()
         .map_err(e)?;
-    for (i, (name, d)) in runs.iter().enumerate() {
-        let c = PALETTE[i % PALETTE.len()];
-        let line: Vec<(f64, f64)> = (0..=kmax)
-            .map(|k| (k as f64, d.get(k).copied().unwrap_or(0.0)))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
-            .map_err(e)?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        chart
-            .draw_series(line.iter().map(|p| Circle::new(*p, 4, c.filled())))
-            .map_err(e)?;
-    }
+    draw(&mut chart, &e)?;
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperRight)
@@ -240,57 +276,40 @@ pub fn coordination_plot(path: &Path, runs: &[(String, Vec<f64>)]) -> Result<(),
 /// Error against wall time, both on log axes, one colour per case; each case's Pareto front
 /// (no other setting both faster and more accurate) is joined by a line.
 pub fn pareto_plot(path: &Path, cases: &[(String, Vec<(f64, f64)>)]) -> Result<(), String> {
-    font();
     let all = || cases.iter().flat_map(|(_, p)| p.iter());
     let lg = |v: f64| v.max(1e-300).log10();
     let (t0, t1) = finite_range(all().map(|p| lg(p.0))).ok_or("no point to plot")?;
     let (e0, e1) = finite_range(all().map(|p| lg(p.1))).ok_or("no point to plot")?;
-    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
-    let e = |x: DrawingAreaErrorKind<_>| format!("plotting {}: {x}", path.display());
-    root.fill(&WHITE).map_err(e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("error against run time (Pareto fronts)", ("sans-serif", 28))
-        .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
-        .build_cartesian_2d((t0 - 0.2)..(t1 + 0.2), (e0 - 0.5)..(e1 + 0.5))
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("log10 wall time (s)")
-        .y_desc("log10 |error| against the reference")
-        .label_style(("sans-serif", 18))
-        .axis_desc_style(("sans-serif", 20))
-        .draw()
-        .map_err(e)?;
-    for (i, (name, pts)) in cases.iter().enumerate() {
-        let c = PALETTE[i % PALETTE.len()];
-        let mut front: Vec<(f64, f64)> = pts
-            .iter()
-            .filter(|p| !pts.iter().any(|q| q.0 < p.0 && q.1 < p.1))
-            .map(|p| (lg(p.0), lg(p.1)))
-            .collect();
-        front.sort_by(|a, b| a.0.total_cmp(&b.0));
-        chart
-            .draw_series(LineSeries::new(front, c.stroke_width(2)))
-            .map_err(e)?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        chart
-            .draw_series(
-                pts.iter()
-                    .map(|p| Circle::new((lg(p.0), lg(p.1)), 5, c.filled())),
-            )
-            .map_err(e)?;
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
+    let axes = Axes {
+        caption: "error against run time (Pareto fronts)",
+        x: (t0 - 0.2)..(t1 + 0.2),
+        y: (e0 - 0.5)..(e1 + 0.5),
+        x_desc: "log10 wall time (s)",
+        y_desc: "log10 |error| against the reference",
+    };
+    framed(path, axes, |chart, e| {
+        for (i, (name, pts)) in cases.iter().enumerate() {
+            let c = PALETTE[i % PALETTE.len()];
+            let mut front: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| !pts.iter().any(|q| q.0 < p.0 && q.1 < p.1))
+                .map(|p| (lg(p.0), lg(p.1)))
+                .collect();
+            front.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(LineSeries::new(front, c.stroke_width(2)))
+                .map_err(e)?
+                .label(name.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+            chart
+                .draw_series(
+                    pts.iter()
+                        .map(|p| Circle::new((lg(p.0), lg(p.1)), 5, c.filled())),
+                )
+                .map_err(e)?;
+        }
+        Ok(())
+    })
 }
