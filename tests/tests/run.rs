@@ -303,7 +303,10 @@ fn check_prints_the_scene() {
             && text.contains("limited by the normal contact spring"),
         "{text}"
     );
-    assert!(text.contains("checkpoints every 1000 fluid steps"), "{text}");
+    assert!(
+        text.contains("checkpoints every 1000 fluid steps"),
+        "{text}"
+    );
 }
 
 /// `dem run` with the Stokes-drag approximation: a lone particle in the

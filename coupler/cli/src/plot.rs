@@ -6,8 +6,8 @@ use std::path::Path;
 use std::sync::Once;
 
 use coupler::empirical::MODELS;
-use plotters::prelude::*;
 use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 /// One simulated point.
