@@ -61,6 +61,8 @@ pub struct Config {
     pub output: Output,
     /// How the rheology is evaluated.
     pub rheology: Rheology,
+    /// What the scene analysis may skip.
+    pub analysis: Analysis,
 }
 
 /// Boundary kind in y.
@@ -105,6 +107,19 @@ pub enum Viscous {
     AdamsBashforth2,
 }
 
+/// `fluid.advection`: whether the advective term of eq. (3) is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Advection {
+    /// Decided by the scene analysis from the Reynolds number ([`crate::analysis`]).
+    Auto,
+    /// Always computed.
+    On,
+    /// Never computed: Stokes mode, an approximation (the Navier-Stokes equations without
+    /// their inertial term).
+    Off,
+}
+
 /// `[fluid]`: the suspending liquid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -117,6 +132,11 @@ pub struct Fluid {
     pub body_force: [f64; 3],
     /// Viscous scheme. Default Crank–Nicolson (the explicit limit is ~1.4e-10 s here).
     pub viscous: Viscous,
+    /// The advective term: `"auto"` (off, as Stokes flow, when the particle and gap
+    /// Reynolds numbers are below [`crate::analysis::STOKES_REYNOLDS`] and
+    /// [`crate::analysis::STOKES_GAP_REYNOLDS`]; the reason is printed), `"on"`, or `"off"`
+    /// (Stokes mode, an approximation). Default auto.
+    pub advection: Advection,
     /// The immersed boundary (particle–fluid coupling).
     pub ibm: Ibm,
 }
@@ -155,6 +175,7 @@ impl Default for Fluid {
             viscosity: 21e-3,
             body_force: [0.0; 3],
             viscous: Viscous::CrankNicolson,
+            advection: Advection::Auto,
             ibm: Ibm::default(),
         }
     }
@@ -518,6 +539,25 @@ impl Default for Rheology {
         Self {
             immobile_threshold: 0.1,
             startup: Startup::Mser,
+        }
+    }
+}
+
+/// `[analysis]`: the scene analysis (`crate::analysis`), printed by `slurry check`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Analysis {
+    /// Skip what the scene does not need: the advective term at a negligible Reynolds
+    /// number (with `fluid.advection = "auto"`), DLVO forces negligible at every reachable
+    /// gap, the torque integration when nothing can exert a torque, the contact search when
+    /// no pair can ever touch. `false` computes everything (for comparison). Default true.
+    pub skip_unneeded: bool,
+}
+
+impl Default for Analysis {
+    fn default() -> Self {
+        Self {
+            skip_unneeded: true,
         }
     }
 }

@@ -13,6 +13,7 @@
 //! - [`checkpoint`]: the atomic checkpoint layout and the state files of the three roles.
 //! - [`trace`], [`replay`]: the recorded messages of a run, and one solver replayed alone against them.
 
+pub mod analysis;
 pub mod checkpoint;
 pub mod config;
 pub mod driver;

@@ -299,6 +299,7 @@ impl DemSolver {
         let h = 0.5 * dt;
         let p = &mut self.particles;
         let mut moved = false;
+        let (rotation, search) = (self.params.rotation, self.params.contact_search);
         for i in 0..p.len() {
             let a = h * self.inv_mass[i];
             let b = h * self.inv_inertia[i];
@@ -308,18 +309,24 @@ impl DemSolver {
             v[1] += a * f[1];
             v[2] += a * f[2];
             let w = &mut p.angular_velocity[i];
-            w[0] += b * t[0];
-            w[1] += b * t[1];
-            w[2] += b * t[2];
+            if rotation {
+                w[0] += b * t[0];
+                w[1] += b * t[1];
+                w[2] += b * t[2];
+            }
             let (v, w) = (*v, *w);
             let x = &mut p.position[i];
             x[0] += v[0] * dt;
             x[1] += v[1] * dt;
             x[2] += v[2] * dt;
             self.domain.wrap(x);
-            moved |= self.list.moved_too_far(i, *x);
+            moved |= search && self.list.moved_too_far(i, *x);
             self.v_pred[i] = [v[0] + a * f[0], v[1] + a * f[1], v[2] + a * f[2]];
-            self.w_pred[i] = [w[0] + b * t[0], w[1] + b * t[1], w[2] + b * t[2]];
+            self.w_pred[i] = if rotation {
+                [w[0] + b * t[0], w[1] + b * t[1], w[2] + b * t[2]]
+            } else {
+                w
+            };
             if self.ext_zero {
                 self.force[i] = [0.0; 3];
                 self.torque[i] = [0.0; 3];
@@ -334,6 +341,7 @@ impl DemSolver {
     fn half_kick(&mut self, dt: f64) {
         let h = 0.5 * dt;
         let p = &mut self.particles;
+        let rotation = self.params.rotation;
         for i in 0..p.len() {
             let a = h * self.inv_mass[i];
             let b = h * self.inv_inertia[i];
@@ -342,10 +350,12 @@ impl DemSolver {
             v[0] += a * f[0];
             v[1] += a * f[1];
             v[2] += a * f[2];
-            let w = &mut p.angular_velocity[i];
-            w[0] += b * t[0];
-            w[1] += b * t[1];
-            w[2] += b * t[2];
+            if rotation {
+                let w = &mut p.angular_velocity[i];
+                w[0] += b * t[0];
+                w[1] += b * t[1];
+                w[2] += b * t[2];
+            }
         }
     }
 
@@ -368,16 +378,19 @@ impl DemSolver {
             inv_i: &self.inv_inertia,
         };
         self.timers.integration += clock.lap();
-        pair_contacts(
-            &self.law,
-            &self.domain,
-            &mut self.list,
-            s,
-            &mut self.force,
-            &mut self.torque,
-            dt,
-            &mut self.pair_virial_xy,
-        );
+        let search = self.params.contact_search;
+        if search {
+            pair_contacts(
+                &self.law,
+                &self.domain,
+                &mut self.list,
+                s,
+                &mut self.force,
+                &mut self.torque,
+                dt,
+                &mut self.pair_virial_xy,
+            );
+        }
         if self.params.y_walls {
             wall_contacts(
                 &self.law,
@@ -393,15 +406,17 @@ impl DemSolver {
         }
         self.timers.contacts += clock.lap();
         if let Some(m) = &self.dlvo {
-            pair_dlvo(
-                m,
-                &self.domain,
-                &self.list,
-                s.x,
-                s.r,
-                &mut self.force,
-                &mut self.pair_virial_xy,
-            );
+            if search {
+                pair_dlvo(
+                    m,
+                    &self.domain,
+                    &self.list,
+                    s.x,
+                    s.r,
+                    &mut self.force,
+                    &mut self.pair_virial_xy,
+                );
+            }
             if self.params.y_walls {
                 wall_dlvo(
                     m,

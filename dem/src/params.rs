@@ -128,6 +128,13 @@ pub struct DemParams {
     /// checking dt. Default 0.5: the paper's dt = 1e-10 s passes for 0.54 um silica
     /// (limit 2.3e-10 s), while a step at the edge of instability is refused.
     pub dt_safety: f64,
+    /// Whether the angular velocities are integrated. `false` when nothing can exert a
+    /// torque (frictionless contacts, no fluid): every force is then central and the
+    /// angular velocities stay as they are, exactly. Default true.
+    pub rotation: bool,
+    /// Whether pairs are searched and their forces evaluated. `false` when no pair exists
+    /// (one particle). Default true.
+    pub contact_search: bool,
 }
 
 impl Default for DemParams {
@@ -143,6 +150,8 @@ impl Default for DemParams {
             stokes_drag: None,
             neighbour_skin: 50e-9,
             dt_safety: 0.5,
+            rotation: true,
+            contact_search: true,
         }
     }
 }

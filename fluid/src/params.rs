@@ -45,6 +45,9 @@ pub struct FluidParams {
     pub body_force: [f64; 3],
     /// Time integration of the viscous term.
     pub viscous: ViscousScheme,
+    /// Whether the advective term `-div(u u)` is computed; `false` solves the unsteady
+    /// Stokes equations (an approximation, valid at vanishing Reynolds number). Default true.
+    pub advection: bool,
 }
 
 impl Default for FluidParams {
@@ -63,6 +66,7 @@ impl Default for FluidParams {
             viscosity: 21e-3,
             body_force: [0.0; 3],
             viscous: ViscousScheme::CrankNicolson,
+            advection: true,
         }
     }
 }

@@ -44,6 +44,7 @@ pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, St
             Viscous::CrankNicolson => ViscousScheme::CrankNicolson,
             Viscous::AdamsBashforth2 => ViscousScheme::AdamsBashforth2,
         },
+        advection: !coupler::analysis::advection(config).skipped,
     };
     let mut solver = FluidSolver::new(&params).map_err(|e| e.to_string())?;
     if params.y_boundary == YBoundary::Walls {

@@ -72,7 +72,13 @@ impl FluidSolver {
         let t0 = Instant::now();
         // 1. Predictor, eq. (4): u* = u^n + dt [AB2(-div(uu)) + viscous - grad p^n / rho + f].
         //    Explicit increment du = dt [AB2(-div(uu)) + nu L u^n - grad p^n / rho + f].
-        self.advection();
+        if self.params.advection {
+            self.advection();
+        } else {
+            // Stokes mode: no advective tendency (h_new also collects the explicit
+            // viscous term, so it is cleared rather than left from the last step).
+            self.h_new.iter_mut().for_each(|h| h.fill(0.0));
+        }
         let t = lap(&mut self.timers.advection, t0);
         self.viscous_rhs(dt);
         let mut t = lap(&mut self.timers.viscous, t);

@@ -25,6 +25,7 @@ pub(crate) fn couette(cells: [usize; 3], viscous: crate::ViscousScheme) -> crate
         viscosity: 1e-3,
         body_force: [0.0; 3],
         viscous,
+        advection: true,
     };
     let mut s = crate::FluidSolver::new(&p).unwrap();
     s.set_linear_shear_profile();

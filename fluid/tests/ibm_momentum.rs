@@ -20,6 +20,7 @@ fn total_forcing_equals_minus_sum_of_particle_forces() {
         viscosity: 0.05,
         body_force: g,
         viscous: ViscousScheme::CrankNicolson,
+        advection: true,
     };
     let mut s = FluidSolver::new(&p).unwrap();
     s.set_velocity(

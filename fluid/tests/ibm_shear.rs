@@ -35,6 +35,7 @@ fn shear_case(scheme: ViscousScheme, diffusion: f64) {
         viscosity: 1.0,
         body_force: [0.0; 3],
         viscous: scheme,
+        advection: true,
     };
     let a = 4.0 * h; // d/h = 8
     let mut s = FluidSolver::new(&p).unwrap();

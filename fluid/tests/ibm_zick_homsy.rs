@@ -53,6 +53,7 @@ fn drag_with(
         viscosity: 1.0,
         body_force: [g, 0.0, 0.0],
         viscous: scheme,
+        advection: true,
     };
     let a = (3.0 * phi / (4.0 * PI)).cbrt();
     let h = 1.0 / n as f64;

@@ -34,6 +34,7 @@ fn steps_do_not_allocate() {
             cells: [12, 10, 8],
             y_boundary: y,
             viscous: visc,
+            advection: true,
             ..FluidParams::default()
         };
         let mut s = FluidSolver::new(&p).unwrap();

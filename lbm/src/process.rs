@@ -156,9 +156,9 @@ impl SolverSide for LbmSide {
     type Out = ParticleLoad;
 
     fn hello(&mut self, scene: &Scene, resume: Option<&Resume>) -> Result<(), String> {
-        self.fields = Config::load(Path::new(scene.config_path.as_str()), &[])
-            .map(|c| c.output.fields)
-            .unwrap_or(true);
+        let config = Config::load(Path::new(scene.config_path.as_str()), &[]).ok();
+        self.fields = config.as_ref().is_none_or(|c| c.output.fields);
+        refuse_stokes_mode(config.as_ref())?;
         self.setup(
             params_of_scene(scene),
             scene.dt_fluid,
@@ -307,8 +307,23 @@ pub fn replay(
     coupler::replay::replay(trace, coupler::trace::Side::Fluid, &mut LbmSide::new(), out)
 }
 
+/// The lattice Boltzmann scheme is the weakly compressible Navier-Stokes equations; it has
+/// no Stokes mode, so `fluid.advection = "off"` is refused rather than ignored.
+fn refuse_stokes_mode(config: Option<&Config>) -> Result<(), String> {
+    match config {
+        Some(c) if c.fluid.advection == coupler::config::Advection::Off => Err(
+            "fluid.advection = \"off\" (Stokes mode) is not available in fluid-lbm: the lattice \
+             Boltzmann scheme always carries the advective term; use \"auto\" or \"on\", or the \
+             DNS program `fluid`"
+                .into(),
+        ),
+        _ => Ok(()),
+    }
+}
+
 /// `fluid-lbm run CONFIG --out DIR`: the fluid alone, no particles; writes `DIR/run.h5`.
 pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<String, String> {
+    refuse_stokes_mode(Some(config))?;
     let plan = Plan::new(config).map_err(|e| e.to_string())?;
     let params = LbmParams {
         size: config.domain.size,

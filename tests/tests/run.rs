@@ -90,6 +90,31 @@ fn coupled_run_writes_summary_and_h5() {
             .starts_with("mser")
     );
 
+    // The scene analysis: each decision with its reason. The tiny slurry is Stokes flow, so
+    // the advective term is dropped, and the approximation is named among the caveats.
+    let analysis = s["physics"]["analysis"]
+        .as_array()
+        .expect("physics.analysis");
+    let stages: Vec<&str> = analysis
+        .iter()
+        .map(|d| d["stage"].as_str().unwrap())
+        .collect();
+    assert_eq!(stages, ["advection", "torque", "contact search", "DLVO"]);
+    let advection = &analysis[0];
+    assert!(
+        advection["skipped"] == true && advection["approximation"] == true,
+        "{advection}"
+    );
+    assert!(
+        s["physics"]["caveats"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c.as_str().unwrap().starts_with("advection skipped")),
+        "{}",
+        s["physics"]["caveats"]
+    );
+
     // run.h5: config, provenance, equal-length time series, and the
     // particles and fields of the solvers through external links.
     let h5 = hdf5::File::open(out.join("run.h5")).expect("run.h5");
@@ -307,6 +332,22 @@ fn check_prints_the_scene() {
         text.contains("checkpoints every 1000 fluid steps"),
         "{text}"
     );
+    // The scene analysis, one line per stage with the numbers that decided it.
+    assert!(
+        text.contains("advection         skipped (approximation): Stokes flow")
+            && text.contains("torque            computed: the fluid exerts a torque")
+            && text.contains("DLVO              computed: largest force"),
+        "{text}"
+    );
+    // Everything computed on request.
+    let o = slurry(&[
+        "check",
+        config.to_str().unwrap(),
+        "--set",
+        "analysis.skip_unneeded=false",
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && !text.contains("skipped"), "{text}");
 }
 
 /// `dem run` with the Stokes-drag approximation: a lone particle in the

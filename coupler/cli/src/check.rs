@@ -12,6 +12,16 @@ const FLUID_S_PER_CELL_STEP: f64 = 175e-9;
 /// DLVO and the per-step exchange; same source).
 const DEM_S_PER_PARTICLE_STEP: f64 = 0.1e-6;
 
+/// The scene analysis of a coupled run (`coupler::analysis` and the particle solver's DLVO
+/// decision), as the solvers will obey it.
+pub(crate) fn scene_decisions(c: &Config) -> Vec<coupler::analysis::Decision> {
+    let mut d = coupler::analysis::decisions(c, true);
+    if c.particle_count() > 0 {
+        d.push(dem::process::dlvo_decision(c));
+    }
+    d
+}
+
 /// The text `slurry check` prints.
 pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> String {
     let mut s = String::new();
@@ -60,16 +70,26 @@ pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> 
         c.particles.arrangement,
         c.particles.motion
     );
+    let decisions = scene_decisions(c);
+    let dlvo_on = c.dlvo.enabled && !decisions.iter().any(|d| d.stage == "DLVO" && d.skipped);
     let _ = writeln!(
         s,
         "physics     contacts on; DLVO {}; particle-fluid coupling: {}",
-        if c.dlvo.enabled { "on" } else { "off" },
+        if dlvo_on { "on" } else { "off" },
         if plan.particle_count > 0 {
             "Kajishima (2001) body-force IBM"
         } else {
             "none (no particles)"
         }
     );
+    let _ = writeln!(
+        s,
+        "analysis    what the scene needs (analysis.skip_unneeded = {}):",
+        c.analysis.skip_unneeded
+    );
+    for d in &decisions {
+        let _ = writeln!(s, "  {}", d.line());
+    }
     let _ = writeln!(
         s,
         "time        dt_particle = {:e} s, subcycles n = {} ({}), dt_fluid = {:e} s",

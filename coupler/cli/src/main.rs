@@ -375,12 +375,26 @@ fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, resume: bool)
     }
     let run = RunId::generate();
     coupler::run_id::register_pid(&run, std::process::id());
+    // What the scene analysis skips, on the same line (scripts read the run id off it).
+    let skipped: Vec<&str> = check::scene_decisions(&config)
+        .into_iter()
+        .filter(|d| d.skipped)
+        .map(|d| d.stage)
+        .collect();
     eprintln!(
-        "slurry: run {run}: {} particles, {} fluid steps of {:.3e} s, {} particle steps each{}",
+        "slurry: run {run}: {} particles, {} fluid steps of {:.3e} s, {} particle steps each{}{}",
         plan.particle_count,
         plan.macro_steps,
         plan.dt_fluid,
         plan.subcycles,
+        if skipped.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; not needed, skipped: {} (slurry check says why)",
+                skipped.join(", ")
+            )
+        },
         match &resumed {
             Some(r) => format!("; resuming after step {} ({})", r.step, r.dir.display()),
             None => String::new(),

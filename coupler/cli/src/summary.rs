@@ -43,6 +43,14 @@ fn caveats(config: &Config, plan: &Plan, window: &Window) -> Vec<String> {
                 .to_owned(),
         );
     }
+    for d in crate::check::scene_decisions(config) {
+        if d.skipped && d.approximation {
+            c.push(format!(
+                "{} skipped, an approximation: {}",
+                d.stage, d.reason
+            ));
+        }
+    }
     let d_over_dx = config.particles.diameter / plan.dx;
     if plan.particle_count > 0 && d_over_dx < 6.0 {
         c.push(format!(
@@ -240,6 +248,15 @@ impl Summary {
                 } else {
                     "none (no particles)"
                 },
+                "analysis": crate::check::scene_decisions(config)
+                    .iter()
+                    .map(|d| json!({
+                        "stage": d.stage,
+                        "skipped": d.skipped,
+                        "approximation": d.approximation,
+                        "reason": d.reason,
+                    }))
+                    .collect::<Vec<_>>(),
                 "viscous_diffusion_number": num(config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)),
                 "caveats": caveats(config, plan, &window),
             },

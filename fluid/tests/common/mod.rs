@@ -91,6 +91,7 @@ pub fn periodic_box(cells: [usize; 3], nu: f64, viscous: ViscousScheme) -> Fluid
         viscosity: nu,
         body_force: [0.0; 3],
         viscous,
+        advection: true,
     }
 }
 

@@ -1,0 +1,310 @@
+//! Scene analysis: which stages a scene does not need, decided from the config alone before
+//! any solver starts, printed by `slurry check` and `slurry run`, recorded in `summary.json`
+//! and obeyed by the solvers (each solver calls the same function, so they cannot disagree).
+//!
+//! Decided here (config only):
+//! - **advection** ([`advection`]): off (Stokes flow) when the particle and gap Reynolds
+//!   numbers are below [`STOKES_REYNOLDS`] and [`STOKES_GAP_REYNOLDS`], an approximation
+//!   whose size is stated (exact without particles: plane Couette flow);
+//! - **torque integration** ([`torque`]): off when nothing can exert a torque, exact;
+//! - **contact search** ([`contact_search`]): off when no pair exists, exact.
+//!
+//! The DLVO decision needs the DLVO laws and is taken by the particle solver
+//! (`dem::process::dlvo_decision`) with the same [`Decision`] type.
+//!
+//! `analysis.skip_unneeded = false` computes everything (the bench compares both).
+
+use crate::config::{Advection, Arrangement, Config, DragClosure, Motion, YBoundary};
+
+/// Particle Reynolds number `ρ γ̇ a² / μ` below which `fluid.advection = "auto"` drops the
+/// advective term.
+///
+/// The first inertial correction to the viscosity of a dilute suspension in shear is
+/// `1.34 φ Re^(3/2)` with this `Re` (Lin, Peery & Schowalter 1970, J. Fluid Mech. 44, 1):
+/// at `Re = 1e-3` it is `4.2e-5 φ`, far below the error bar of a run.
+pub const STOKES_REYNOLDS: f64 = 1e-3;
+
+/// Gap Reynolds number `ρ γ̇ (Ly/2)² / μ` below which the box also counts as Stokes flow:
+/// half the gap is then within `0.32 sqrt(ν/γ̇)`, the distance at which inertia starts to
+/// reshape a particle's disturbance flow (the inertial screening length of shear flow).
+pub const STOKES_GAP_REYNOLDS: f64 = 0.1;
+
+/// One stage the analysis considered.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    /// The stage, e.g. "advection".
+    pub stage: &'static str,
+    /// Whether the stage is skipped.
+    pub skipped: bool,
+    /// Why, with the numbers that decided it.
+    pub reason: String,
+    /// Whether skipping it changes the answer (false: exact, e.g. a force that is zero).
+    pub approximation: bool,
+}
+
+impl Decision {
+    fn keep(stage: &'static str, reason: String) -> Self {
+        Self {
+            stage,
+            skipped: false,
+            reason,
+            approximation: false,
+        }
+    }
+
+    fn skip(stage: &'static str, reason: String, approximation: bool) -> Self {
+        Self {
+            stage,
+            skipped: true,
+            reason,
+            approximation,
+        }
+    }
+
+    /// One line for `slurry check`: "advection   skipped (approximation): ...".
+    pub fn line(&self) -> String {
+        let what = match (self.skipped, self.approximation) {
+            (false, _) => "computed",
+            (true, false) => "skipped (exact)",
+            (true, true) => "skipped (approximation)",
+        };
+        format!("{:<17} {what}: {}", self.stage, self.reason)
+    }
+}
+
+/// The Reynolds numbers of a scene with particles: of the particles, `ρ (γ̇ a + |v|) a / μ`
+/// (|v| the largest initial speed of a `"list"` arrangement), and of the gap, `ρ γ̇ (Ly/2)²
+/// / μ`; or why they are not known before the run (a body force drives a flow of unknown
+/// speed).
+pub fn scene_reynolds(config: &Config) -> Result<(f64, f64), String> {
+    if config.fluid.body_force.iter().any(|&g| g != 0.0) {
+        return Err("a body force drives the flow: its speed is not known before the run".into());
+    }
+    let f = &config.fluid;
+    let a = 0.5 * config.particles.diameter;
+    let shear = if config.domain.y_boundary == YBoundary::Walls {
+        config.shear.rate.abs()
+    } else {
+        0.0
+    };
+    let v_max = if config.particles.arrangement == Arrangement::List {
+        config
+            .particles
+            .velocities
+            .iter()
+            .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+            .fold(0.0, f64::max)
+    } else {
+        0.0
+    };
+    let half_gap = 0.5 * config.domain.size[1];
+    let re_p = f.density * (shear * a + v_max) * a / f.viscosity;
+    let re_gap = f.density * shear * half_gap * half_gap / f.viscosity;
+    Ok((re_p, re_gap))
+}
+
+/// The advective term of eq. (3): computed, or dropped as Stokes flow.
+pub fn advection(config: &Config) -> Decision {
+    const STAGE: &str = "advection";
+    match config.fluid.advection {
+        Advection::On => return Decision::keep(STAGE, "fluid.advection = \"on\"".into()),
+        Advection::Off => {
+            return Decision::skip(
+                STAGE,
+                "fluid.advection = \"off\": Stokes mode, the inertial term of the \
+                 Navier-Stokes equations neglected"
+                    .into(),
+                true,
+            );
+        }
+        Advection::Auto => {}
+    }
+    if !config.analysis.skip_unneeded {
+        return Decision::keep(STAGE, "analysis.skip_unneeded = false".into());
+    }
+    // Only the staggered DNS has a Stokes mode; another fluid program (fluid-lbm, a third
+    // party's) solves its own equations.
+    let program = std::path::Path::new(&config.coupling.fluid_program);
+    if program.file_name().is_some_and(|n| n != "fluid") {
+        return Decision::keep(
+            STAGE,
+            format!(
+                "coupling.fluid_program = {:?} solves its own equations (only the DNS \
+                 program `fluid` has a Stokes mode)",
+                config.coupling.fluid_program
+            ),
+        );
+    }
+    let (re_p, re_gap) = match scene_reynolds(config) {
+        Err(why) => return Decision::keep(STAGE, why),
+        Ok(re) => re,
+    };
+    if config.particle_count() == 0 {
+        return Decision::skip(
+            STAGE,
+            "no particles and no body force: plane Couette flow (or rest), whose advective \
+             term is zero"
+                .into(),
+            false,
+        );
+    }
+    let numbers = format!(
+        "particle Reynolds number rho gamma_dot a^2 / mu = {re_p:.2e} (limit {STOKES_REYNOLDS:e}), \
+         gap Reynolds number rho gamma_dot (Ly/2)^2 / mu = {re_gap:.2e} (limit {STOKES_GAP_REYNOLDS:e})"
+    );
+    if re_p < STOKES_REYNOLDS && re_gap < STOKES_GAP_REYNOLDS {
+        Decision::skip(
+            STAGE,
+            format!(
+                "Stokes flow: {numbers}; the inertial viscosity correction 1.34 phi Re^1.5 \
+                 (Lin et al. 1970) is {:.1e} phi",
+                1.34 * re_p.powf(1.5)
+            ),
+            true,
+        )
+    } else {
+        Decision::keep(STAGE, format!("inertia may matter: {numbers}"))
+    }
+}
+
+/// The angular velocity update of the particles: needed only when something can exert a
+/// torque. In a coupled run the fluid always can (unless the particles are held); alone,
+/// only friction (tangential contact forces) and the Stokes-drag closure can, since the
+/// normal contact and the DLVO forces are central. `coupled` is false for `dem run`.
+pub fn torque(config: &Config, coupled: bool) -> Decision {
+    const STAGE: &str = "torque";
+    let p = &config.particles;
+    let c = &config.contact;
+    if !config.analysis.skip_unneeded {
+        return Decision::keep(STAGE, "analysis.skip_unneeded = false".into());
+    }
+    if p.motion == Motion::Fixed {
+        return Decision::skip(STAGE, "the particles are held fixed".into(), false);
+    }
+    if coupled {
+        return Decision::keep(STAGE, "the fluid exerts a torque on free particles".into());
+    }
+    if p.drag_closure == DragClosure::Stokes {
+        return Decision::keep(STAGE, "the Stokes-drag closure exerts a torque".into());
+    }
+    if c.friction == 0.0 || c.tangential_stiffness == 0.0 {
+        return Decision::skip(
+            STAGE,
+            format!(
+                "no tangential contact force (contact.friction = {}, \
+                 contact.tangential_stiffness = {}) and no fluid: every force is central",
+                c.friction, c.tangential_stiffness
+            ),
+            false,
+        );
+    }
+    Decision::keep(STAGE, "friction exerts a torque at contacts".into())
+}
+
+/// The pair search (neighbour list) and the pair forces: needed when a pair exists.
+pub fn contact_search(config: &Config) -> Decision {
+    const STAGE: &str = "contact search";
+    let n = config.particle_count();
+    if !config.analysis.skip_unneeded {
+        return Decision::keep(STAGE, "analysis.skip_unneeded = false".into());
+    }
+    if n <= 1 {
+        return Decision::skip(STAGE, format!("{n} particle(s): no pair exists"), false);
+    }
+    Decision::keep(STAGE, format!("{n} particles"))
+}
+
+/// The decisions taken from the config alone, in the order `slurry check` prints them.
+pub fn decisions(config: &Config, coupled: bool) -> Vec<Decision> {
+    vec![
+        advection(config),
+        torque(config, coupled),
+        contact_search(config),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quickstart() -> Config {
+        let mut c = Config::default();
+        c.domain.size = [3e-6; 3];
+        c.domain.cells = [24; 3];
+        c
+    }
+
+    #[test]
+    fn paper_scenes_are_stokes_flow() {
+        // Ethylene glycol at 1e5 1/s, a = 0.27 um, in a 3 um gap.
+        let c = quickstart();
+        let (re_p, re_gap) = scene_reynolds(&c).unwrap();
+        let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+        assert!(
+            rel(re_p, 1113.0 * 1e5 * 0.27e-6 * 0.27e-6 / 21e-3) < 1e-12,
+            "{re_p}"
+        );
+        assert!(
+            rel(re_gap, 1113.0 * 1e5 * 1.5e-6 * 1.5e-6 / 21e-3) < 1e-12,
+            "{re_gap}"
+        );
+        let d = advection(&c);
+        assert!(d.skipped && d.approximation, "{d:?}");
+        // Without particles the Couette flow has no advective term at all.
+        let mut c = quickstart();
+        c.particles.volume_fraction = None;
+        c.particles.count = Some(0);
+        let d = advection(&c);
+        assert!(d.skipped && !d.approximation, "{d:?}");
+    }
+
+    #[test]
+    fn advection_kept_when_inertial_or_asked() {
+        let mut c = quickstart();
+        c.shear.rate = 1e7; // particle Re = 0.04
+        assert!(!advection(&c).skipped);
+        let mut c = quickstart();
+        c.fluid.advection = Advection::On;
+        assert!(!advection(&c).skipped);
+        let mut c = quickstart();
+        c.analysis.skip_unneeded = false;
+        assert!(!advection(&c).skipped);
+        let mut c = quickstart();
+        c.fluid.body_force = [1.0, 0.0, 0.0];
+        assert!(!advection(&c).skipped);
+        let mut c = quickstart();
+        c.domain.size = [30e-6; 3]; // gap Re = 1.2
+        assert!(!advection(&c).skipped);
+        let mut c = quickstart();
+        c.coupling.fluid_program = "fluid-lbm".into();
+        assert!(!advection(&c).skipped);
+        c.coupling.fluid_program = "/opt/slurry/bin/fluid".into();
+        assert!(advection(&c).skipped);
+        let mut c = quickstart();
+        c.shear.rate = 1e9;
+        c.fluid.advection = Advection::Off;
+        assert!(advection(&c).skipped);
+    }
+
+    #[test]
+    fn torque_only_when_something_can_exert_it() {
+        let mut c = quickstart();
+        assert!(!torque(&c, true).skipped);
+        assert!(!torque(&c, false).skipped, "friction 0.1 by default");
+        c.contact.friction = 0.0;
+        assert!(torque(&c, false).skipped);
+        assert!(!torque(&c, true).skipped);
+        c.particles.drag_closure = DragClosure::Stokes;
+        assert!(!torque(&c, false).skipped);
+    }
+
+    #[test]
+    fn contact_search_only_with_pairs() {
+        let mut c = quickstart();
+        c.particles.volume_fraction = None;
+        c.particles.count = Some(1);
+        assert!(contact_search(&c).skipped);
+        c.particles.count = Some(2);
+        assert!(!contact_search(&c).skipped);
+    }
+}
