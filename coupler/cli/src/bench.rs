@@ -12,7 +12,10 @@
 //! - `dilute_viscosity` (the coupled run, three processes): η_r of a dilute slurry (φ ≈ 0.05)
 //!   against Einstein's 1 + 2.5 φ;
 //! - `transport`: the same coupled run over `--transport local` (threads), for the cost of
-//!   the process split.
+//!   the process split;
+//! - `skip_*`: each skip of the scene analysis (`coupler::analysis`) against the same run
+//!   computing everything: the time saved, and how far the answer moves (against its error
+//!   bar for the approximations, bitwise for the exact skips).
 
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -44,6 +47,7 @@ fn couette_startup(ny: usize, diffusion: f64) -> Row {
         viscosity: mu,
         body_force: [0.0; 3],
         viscous: ViscousScheme::CrankNicolson,
+        advection: true,
     };
     let t0 = Instant::now();
     let mut s = FluidSolver::new(&p).expect("valid parameters");
@@ -90,6 +94,7 @@ fn taylor_green(n: usize, diffusion: f64) -> Row {
         viscosity: mu,
         body_force: [0.0; 3],
         viscous: ViscousScheme::CrankNicolson,
+        advection: true,
     };
     let k = 2.0 * PI / l;
     let t0 = Instant::now();
@@ -129,6 +134,7 @@ fn drag_array(n: usize) -> Row {
         viscosity: 1.0,
         body_force: [g, 0.0, 0.0],
         viscous: ViscousScheme::AdamsBashforth2,
+        advection: true,
     };
     let a = (3.0 * phi / (4.0 * PI)).cbrt();
     let h = 1.0 / n as f64;
@@ -164,8 +170,28 @@ fn drag_array(n: usize) -> Row {
     }
 }
 
-/// A coupled run of the dilute scene: (η_r, φ, wall seconds), or why it failed.
-fn coupled(dir: &Path, name: &str, sets: &[String]) -> Result<(f64, f64, f64), String> {
+/// What the bench reads from a coupled run's `summary.json`.
+struct Coupled {
+    /// η_r and its standard error.
+    eta: f64,
+    stderr: f64,
+    /// Volume fraction.
+    phi: f64,
+    /// Wall time of the whole run (launch included), s.
+    wall: f64,
+    /// The solvers' compute time, s: fluid, particles.
+    compute: [f64; 2],
+    /// Seconds per stage (`summary.json` `timings_s`): the fluid's six, then the
+    /// particles' five (the order of `docs/protocol.md`).
+    stages: [f64; 11],
+}
+
+/// Index into [`Coupled::stages`] of the fluid's advection and the particles' DLVO.
+const STAGE_ADVECTION: usize = 0;
+const STAGE_DLVO: usize = 6 + 2;
+
+/// A coupled run of the dilute scene, or why it failed.
+fn coupled(dir: &Path, name: &str, sets: &[String]) -> Result<Coupled, String> {
     let out = dir.join(name);
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("slurry"));
     let config = dir.join("dilute.toml");
@@ -191,7 +217,124 @@ fn coupled(dir: &Path, name: &str, sets: &[String]) -> Result<(f64, f64, f64), S
     let text = std::fs::read_to_string(out.join("summary.json")).map_err(|e| e.to_string())?;
     let s: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
     let f = |k: &str| s[k].as_f64().unwrap_or(f64::NAN);
-    Ok((f("relative_viscosity"), f("volume_fraction"), wall))
+    let t = |k: &str| s["timings_s"][k].as_f64().unwrap_or(f64::NAN);
+    let mut stages = [f64::NAN; 11];
+    let listed = s["timings_s"]["fluid_stages"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .take(6)
+        .chain(
+            s["timings_s"]["dem_stages"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .take(5),
+        );
+    for (x, v) in stages.iter_mut().zip(listed) {
+        *x = v.as_f64().unwrap_or(f64::NAN);
+    }
+    Ok(Coupled {
+        stages,
+        eta: f("relative_viscosity"),
+        stderr: f("relative_viscosity_stderr"),
+        phi: f("volume_fraction"),
+        wall,
+        compute: [t("fluid_compute"), t("dem_compute")],
+    })
+}
+
+/// One skip of the scene analysis measured: the scene with the skip (`with`) against the
+/// same scene computing everything (`full`): a row (wall time with the skip, the relative
+/// change of η_r as its error) and a line for `bench.md`.
+/// `stage` indexes [`Coupled::stages`]: the stage the skip removes, whose own time is the
+/// saving (the wall times of two runs differ by a few percent anyway on this VM).
+fn skip_row(
+    case: &'static str,
+    what: &str,
+    stage: usize,
+    with: &Coupled,
+    full: &Coupled,
+    reference: &'static str,
+) -> (Row, String) {
+    let change = with.eta / full.eta - 1.0;
+    let bar = with.stderr.max(full.stderr) / full.eta;
+    let line = format!(
+        "{what}: the stage took {:.3} s of {:.2} s compute and takes {:.3} s; wall {:.2} s -> {:.2} s ({:+.1} %); eta_r {:.6} -> {:.6} ({change:+.1e}), error bar {bar:.1e}: {}",
+        full.stages[stage],
+        full.compute[0] + full.compute[1],
+        with.stages[stage],
+        full.wall,
+        with.wall,
+        100.0 * (with.wall / full.wall - 1.0),
+        full.eta,
+        with.eta,
+        if change.abs() < bar {
+            "moves less than its error bar"
+        } else {
+            "MOVES MORE THAN ITS ERROR BAR"
+        }
+    );
+    let row = Row {
+        case,
+        setting: what.to_owned(),
+        wall_s: with.wall,
+        error: change,
+        reference,
+    };
+    (row, line)
+}
+
+/// The exact torque skip of the particle solver alone: a frictionless sheared slurry
+/// (`dem run` physics, no fluid) stepped with and without the angular integration. The
+/// trajectories must agree bit for bit; returns the row and a line for `bench.md`.
+fn skip_torque() -> Result<(Row, String), String> {
+    use coupler::config::Config;
+    let mut c = Config::default();
+    c.particles.volume_fraction = Some(0.2);
+    c.contact.friction = 0.0;
+    let u = c.shear.rate * c.domain.size[1];
+    let steps = 20_000;
+    let mut run = |skip: bool| -> Result<(f64, Vec<[f64; 3]>, bool), String> {
+        c.analysis.skip_unneeded = skip;
+        let mut s = dem::process::build(&c, [-0.5 * u, 0.5 * u], c.time.dt_particle, true)
+            .map_err(|e| e.to_string())?;
+        let t0 = Instant::now();
+        s.advance(steps);
+        let wall = t0.elapsed().as_secs_f64();
+        let p = s.particles();
+        let state = p.position.iter().chain(&p.velocity).copied().collect();
+        Ok((wall, state, s.params().rotation))
+    };
+    // Alternating, best of three each (the first run also warms the caches).
+    let (mut full_s, full, rot_full) = run(false)?;
+    let (mut with_s, with, rot_with) = run(true)?;
+    for _ in 0..2 {
+        full_s = full_s.min(run(false)?.0);
+        with_s = with_s.min(run(true)?.0);
+    }
+    if !rot_full || rot_with {
+        return Err("the torque skip did not switch as expected".into());
+    }
+    let equal = full
+        .iter()
+        .flatten()
+        .zip(with.iter().flatten())
+        .all(|(a, b)| a.to_bits() == b.to_bits());
+    let n = full.len() / 2;
+    let line = format!(
+        "torque (dem alone, {n} frictionless particles, {steps} steps, best of 3): {full_s:.3} s -> {with_s:.3} s ({:+.1} %); positions and velocities {}",
+        100.0 * (with_s / full_s - 1.0),
+        if equal { "bitwise equal" } else { "DIFFER" }
+    );
+    let row = Row {
+        case: "skip_torque",
+        setting: format!("dem alone, {n} frictionless particles, {steps} steps"),
+        wall_s: with_s,
+        error: if equal { 0.0 } else { f64::NAN },
+        reference: "the same steps with the angular integration",
+    };
+    Ok((row, line))
 }
 
 const DILUTE: &str = r#"# The bench's dilute slurry: silica in ethylene glycol at 1e5 1/s, 2 µm box.
@@ -263,7 +406,7 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
     let mut dilute_ok: Option<(f64, f64)> = None;
     for (i, (name, sets)) in settings.iter().enumerate() {
         match coupled(dir, &format!("dilute_{i}"), sets) {
-            Ok((eta, phi, wall)) => {
+            Ok(Coupled { eta, phi, wall, .. }) => {
                 let einstein = 1.0 + 2.5 * phi;
                 let err = eta / einstein - 1.0;
                 if i == 0 {
@@ -288,7 +431,7 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
     }
     let local = coupled(dir, "dilute_local", &["--transport=local".to_owned()]);
     let transport_line = match local {
-        Ok((eta, _, wall)) => {
+        Ok(Coupled { eta, wall, .. }) => {
             say(
                 Row {
                     case: "transport",
@@ -307,6 +450,67 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
         }
         Err(e) => format!("the local-transport run failed: {e}"),
     };
+    // The skips of the scene analysis, each against the same run computing everything.
+    let mut skip_lines = Vec::new();
+    if !quick {
+        let on = |sets: &[&str]| sets.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        type Pair = (
+            &'static str,
+            &'static str,
+            usize,
+            Vec<String>,
+            Vec<String>,
+            &'static str,
+        );
+        let pairs: [Pair; 2] = [
+            (
+                "skip_advection",
+                "advection (Stokes mode, auto)",
+                STAGE_ADVECTION,
+                vec![],
+                on(&["fluid.advection=\"on\""]),
+                "the same run with fluid.advection = \"on\"",
+            ),
+            (
+                "skip_dlvo",
+                "DLVO (zeta 5 mV: negligible)",
+                STAGE_DLVO,
+                on(&["dlvo.zeta_potential=-0.005", "fluid.advection=\"off\""]),
+                on(&[
+                    "dlvo.zeta_potential=-0.005",
+                    "fluid.advection=\"off\"",
+                    "analysis.skip_unneeded=false",
+                ]),
+                "the same run with the DLVO forces evaluated",
+            ),
+        ];
+        for (case, what, stage, with, full, reference) in pairs {
+            match (
+                coupled(dir, &format!("{case}_with"), &with),
+                coupled(dir, &format!("{case}_full"), &full),
+            ) {
+                (Ok(w), Ok(f)) => {
+                    let (row, line) = skip_row(case, what, stage, &w, &f, reference);
+                    say(row, &mut rows);
+                    skip_lines.push(line);
+                }
+                (Err(e), _) | (_, Err(e)) => {
+                    eprintln!("slurry: bench: {case} failed: {e}");
+                    skip_lines.push(format!("{what}: failed: {e}"));
+                }
+            }
+        }
+        match skip_torque() {
+            Ok((row, line)) => {
+                say(row, &mut rows);
+                skip_lines.push(line);
+            }
+            Err(e) => skip_lines.push(format!("torque: failed: {e}")),
+        }
+        skip_lines.push(
+            "contact search (one particle: no pair exists): exact, nothing to measure beyond the list's bookkeeping; pinned by a dem unit test".into(),
+        );
+    }
     // The tables.
     let mut csv = String::from("case,setting,wall_time_s,error,reference,meets_tolerance\n");
     for r in &rows {
@@ -345,9 +549,17 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
             None => "not met".into(),
         }
     ));
+    if !skip_lines.is_empty() {
+        md.push_str(
+            "\nSkips of the scene analysis (each against the same run computing everything):\n",
+        );
+        for l in &skip_lines {
+            md.push_str(&format!("- {l}\n"));
+        }
+    }
     let points: Vec<(String, Vec<(f64, f64)>)> = cases
         .iter()
-        .filter(|c| **c != "transport")
+        .filter(|c| **c != "transport" && !c.starts_with("skip_"))
         .map(|c| {
             (
                 c.to_string(),
