@@ -69,21 +69,23 @@ const SCENES: &[Scene] = &[
         what: "φ = 0.45, random placement",
         sets: &["particles.volume_fraction=0.45"],
     },
+    // Below ~1.5e-20 J the attraction is under 1e-3 of the shear drag at 1e5 1/s and the
+    // scene analysis switches it off (dem::process::dlvo_decision): no stress at all.
     Scene {
         name: "strong_attraction",
-        what: "ζ = −1 mV, Hamaker 1.19e-21 J (10×), φ = 0.2, 3 µm box",
+        what: "ζ = −1 mV, Hamaker 5e-20 J (420× Table 1, 3.5× silica in water), φ = 0.2, 3 µm box",
         sets: &[
             BOX3,
             CELLS24,
             "dlvo.zeta_potential=-0.001",
-            "dlvo.hamaker=1.19e-21",
+            "dlvo.hamaker=5e-20",
             "particles.volume_fraction=0.2",
         ],
     },
     Scene {
         name: "attraction_reach_beyond_box",
         what: "the same attraction in the 2 µm box",
-        sets: &["dlvo.zeta_potential=-0.001", "dlvo.hamaker=1.19e-21"],
+        sets: &["dlvo.zeta_potential=-0.001", "dlvo.hamaker=5e-20"],
     },
     Scene {
         name: "shear_near_cfl",
