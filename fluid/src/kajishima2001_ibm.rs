@@ -76,6 +76,7 @@ use crate::params::YBoundary;
 use crate::solid_fraction::SolidFraction;
 use crate::solver::FluidSolver;
 use crate::{FluidParams, StepDiagnostics};
+use rayon::prelude::*;
 
 /// Kinematics of one rigid sphere, SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -245,24 +246,33 @@ impl Kajishima2001Ibm {
             ));
         }
         self.update_fraction()?;
-        for p in 0..self.spheres.len() {
-            self.start[p] = moments(&self.fraction, p, [solver.u(), solver.v(), solver.w()]);
-            self.loads[p] = HydroLoad::default();
-        }
+        // The momentum sums of each sphere are independent: in parallel over the spheres
+        // (the forcing itself stays in sphere order, as overlapping bands add up in turn).
+        let fraction = &self.fraction;
+        let fields = [solver.u(), solver.v(), solver.w()];
+        self.start
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(p, m)| *m = moments(fraction, p, fields));
+        self.loads.fill(HydroLoad::default());
         let d = solver.step_with_forcing(dt, self)?;
         let c = self.density * self.grid.cell_volume() / dt;
-        for p in 0..self.spheres.len() {
-            let end = moments(&self.fraction, p, [solver.u(), solver.v(), solver.w()]);
-            let s0 = &self.start[p];
-            let l = &mut self.loads[p];
-            for i in 0..3 {
-                l.force[i] = l.forcing_force[i] + c * (end.m[i] - s0.m[i]);
-                l.torque[i] = l.forcing_torque[i] + c * (end.l[i] - s0.l[i]);
-                for j in 0..3 {
-                    l.stresslet[i][j] += c * (end.s[i][j] - s0.s[i][j]);
+        let fraction = &self.fraction;
+        let fields = [solver.u(), solver.v(), solver.w()];
+        self.loads
+            .par_iter_mut()
+            .zip(&self.start)
+            .enumerate()
+            .for_each(|(p, (l, s0))| {
+                let end = moments(fraction, p, fields);
+                for i in 0..3 {
+                    l.force[i] = l.forcing_force[i] + c * (end.m[i] - s0.m[i]);
+                    l.torque[i] = l.forcing_torque[i] + c * (end.l[i] - s0.l[i]);
+                    for j in 0..3 {
+                        l.stresslet[i][j] += c * (end.s[i][j] - s0.s[i][j]);
+                    }
                 }
-            }
-        }
+            });
         if self.params.lubrication.enabled {
             add_lubrication(
                 &self.params.lubrication,

@@ -14,6 +14,8 @@
 //! to the point's image nearest to it. With walls in y, points beyond the walls and the
 //! wall face of `v` (`j = 0`, always 0) are left out.
 
+use rayon::prelude::*;
+
 use crate::error::FluidError;
 use crate::grid::{Component, Grid};
 
@@ -31,7 +33,8 @@ pub struct BandPoint {
 }
 
 /// The band points of every sphere, recomputed as the spheres move without allocating
-/// (storage sized once for a number of spheres and a largest radius).
+/// (storage sized once for a number of spheres and a largest radius). The spheres are
+/// independent, so their bands are computed in parallel, each into its own storage.
 #[derive(Debug, Clone)]
 pub struct SolidFraction {
     grid: Grid,
@@ -39,10 +42,17 @@ pub struct SolidFraction {
     /// Sub-samples per direction (y and z) of a control volume.
     samples: usize,
     max_radius: f64,
+    /// Per sphere: its band points, and scratch for the x-chords of the `samples²` lines
+    /// of one row of cells ([`line_chords`]).
+    bands: Vec<Band>,
+    /// The spheres of the last update: centre (m) and radius (m).
+    spheres: Vec<([f64; 3], f64)>,
+}
+
+/// One sphere's band points and its scratch.
+#[derive(Debug, Clone)]
+struct Band {
     points: Vec<BandPoint>,
-    /// `points[ranges[p].0 .. ranges[p].1]` belong to sphere `p`.
-    ranges: Vec<(usize, usize)>,
-    /// Scratch: the x-chords of the `samples²` lines of one row of cells ([`chords`]).
     chords: Vec<f64>,
 }
 
@@ -77,14 +87,17 @@ impl SolidFraction {
             per_component *= span.min(grid.cells[d]);
         }
         let per_sphere = 3 * per_component;
+        let band = Band {
+            points: Vec::with_capacity(per_sphere),
+            chords: vec![0.0; samples * samples],
+        };
         Ok(Self {
             grid: grid.clone(),
             periodic,
             samples,
             max_radius,
-            points: Vec::with_capacity(per_sphere * count),
-            ranges: vec![(0, 0); count],
-            chords: vec![0.0; samples * samples],
+            bands: vec![band; count],
+            spheres: Vec::with_capacity(count),
         })
     }
 
@@ -96,7 +109,7 @@ impl SolidFraction {
 
     /// Number of spheres the storage holds.
     pub fn count(&self) -> usize {
-        self.ranges.len()
+        self.bands.len()
     }
 
     /// Largest radius the storage was sized for, m.
@@ -110,14 +123,14 @@ impl SolidFraction {
         &mut self,
         spheres: impl ExactSizeIterator<Item = ([f64; 3], f64)>,
     ) -> Result<(), FluidError> {
-        if spheres.len() != self.ranges.len() {
+        if spheres.len() != self.bands.len() {
             return Err(FluidError::InvalidParams(format!(
                 "IBM: {} spheres given, storage sized for {}",
                 spheres.len(),
-                self.ranges.len()
+                self.bands.len()
             )));
         }
-        self.points.clear();
+        self.spheres.clear();
         for (p, (centre, radius)) in spheres.enumerate() {
             if !(radius > 0.0 && radius <= self.max_radius * (1.0 + 1e-12)) {
                 return Err(FluidError::InvalidParams(format!(
@@ -130,19 +143,24 @@ impl SolidFraction {
                     "IBM: sphere {p} has a non-finite centre {centre:?} m"
                 )));
             }
-            let start = self.points.len();
-            for comp in [Component::U, Component::V, Component::W] {
-                self.band(comp, centre, radius);
-            }
-            self.ranges[p] = (start, self.points.len());
+            self.spheres.push((centre, radius));
         }
+        let (grid, periodic, samples) = (&self.grid, self.periodic, self.samples);
+        self.bands
+            .par_iter_mut()
+            .zip(&self.spheres)
+            .for_each(|(band, &(centre, radius))| {
+                band.points.clear();
+                for comp in [Component::U, Component::V, Component::W] {
+                    band.add(grid, periodic, samples, comp, centre, radius);
+                }
+            });
         Ok(())
     }
 
     /// The band points of sphere `p`.
     pub fn points(&self, p: usize) -> &[BandPoint] {
-        let (a, b) = self.ranges[p];
-        &self.points[a..b]
+        &self.bands[p].points
     }
 
     /// `sum alpha dV` of sphere `p` over the points of `component` (0, 1, 2), m^3: the
@@ -155,9 +173,19 @@ impl SolidFraction {
             .sum::<f64>()
             * self.grid.cell_volume()
     }
+}
 
-    fn band(&mut self, comp: Component, c: [f64; 3], a: f64) {
-        let g = &self.grid;
+impl Band {
+    /// Appends the points of `comp` covered by the sphere of radius `a` (m) at `c` (m).
+    fn add(
+        &mut self,
+        g: &Grid,
+        periodic: [bool; 3],
+        samples: usize,
+        comp: Component,
+        c: [f64; 3],
+        a: f64,
+    ) {
         let h = g.spacing;
         let o = g.origin(comp);
         let ci = match comp {
@@ -165,13 +193,12 @@ impl SolidFraction {
             Component::V => 1,
             _ => 2,
         };
-        let walls = !self.periodic[1];
+        let walls = !periodic[1];
         let half_diag = 0.5 * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
         // Unwrapped index range of the points within a + h/2 of the centre.
         let lo = |d: usize| ((c[d] - a - 0.5 * h[d] - o[d]) / h[d]).ceil() as i64;
         let hi = |d: usize| ((c[d] + a + 0.5 * h[d] - o[d]) / h[d]).floor() as i64;
         let n = g.cells.map(|x| x as i64);
-        let samples = self.samples;
         // The chords depend on y and z only: computed once per row of cells along x, not
         // once per cell (the same numbers, so the same fractions, bit for bit).
         let mut chords = std::mem::take(&mut self.chords);
@@ -256,15 +283,12 @@ fn line_chords(ry: f64, rz: f64, a: f64, h: [f64; 3], n: usize, out: &mut [f64])
 /// row: the mean covered length of the lines over h_x.
 fn fraction_from_chords(chords: &[f64], rx: f64, h: [f64; 3], n: usize) -> f64 {
     let (x0, x1) = (rx - 0.5 * h[0], rx + 0.5 * h[0]);
+    // Branch-free: a missed line (c = -1 m, far beyond any cell) and a line that does not
+    // reach this cell both give a negative length, clamped to +0, and adding +0 leaves the
+    // (non-negative) sum as it is: the same bits as skipping them.
     let mut sum = 0.0;
     for &c in chords {
-        if c < 0.0 {
-            continue;
-        }
-        let len = x1.min(c) - x0.max(-c);
-        if len > 0.0 {
-            sum += len;
-        }
+        sum += (x1.min(c) - x0.max(-c)).max(0.0);
     }
     (sum / (n * n) as f64 / h[0]).min(1.0)
 }
