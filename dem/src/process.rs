@@ -197,7 +197,10 @@ pub struct DemSide {
     force: Vec<[f64; 3]>,
     torque: Vec<[f64; 3]>,
     out: Option<H5Writer>,
+    /// The time series of a solo run (`dem run`); a coupled run's is the coupler's.
     series: Series,
+    /// Whether this is a solo run, which records `series`.
+    solo: bool,
 }
 
 /// The particle time series written by a solo run.
@@ -218,6 +221,7 @@ impl DemSide {
             torque: Vec::new(),
             out: None,
             series: Series::default(),
+            solo: false,
         }
     }
 
@@ -385,9 +389,11 @@ impl SolverSide for DemSide {
                 command.step, command.time, d.max_overlap
             ));
         }
-        self.series.time.push(command.time);
-        self.series.kinetic_energy.push(d.kinetic_energy_particles);
-        self.series.coordination.push(d.mean_coordination_number);
+        if self.solo {
+            self.series.time.push(command.time);
+            self.series.kinetic_energy.push(d.kinetic_energy_particles);
+            self.series.coordination.push(d.mean_coordination_number);
+        }
         Ok((d, stages))
     }
 
@@ -442,6 +448,7 @@ pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<Stri
     let plan = Plan::new(config).map_err(|e| e.to_string())?;
     let h5 = create_solo_run(out, &config.to_toml(), "dem").map_err(|e| e.to_string())?;
     let mut side = DemSide::new();
+    side.solo = true;
     side.setup(config, plan.wall_velocity, plan.dt_particle, true, h5)?;
     let scene = plan.scene(
         config,

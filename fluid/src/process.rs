@@ -75,7 +75,10 @@ pub struct FluidSide {
     ids: Vec<u64>,
     fields: bool,
     out: Option<H5Writer>,
+    /// The time series of a solo run (`fluid run`); a coupled run's is the coupler's.
     series: Series,
+    /// Whether this is a solo run, which records `series`.
+    solo: bool,
     /// Strain rate below which a cell counts as immobile (section 4.4), 1/s.
     immobile_rate: f64,
     /// The apparent solid fraction is evaluated every this many steps (the coupler's
@@ -141,6 +144,7 @@ impl FluidSide {
             fields: true,
             out: None,
             series: Series::default(),
+            solo: false,
             immobile_rate: 0.0,
             sample_every: 1,
             mask: Vec::new(),
@@ -207,14 +211,16 @@ impl FluidSide {
         ];
         let tau = 0.5 * (d.wall_shear_stress[0] + d.wall_shear_stress[1]);
         let rate = solver.params().mean_shear_rate();
-        self.series.time.push(time);
-        self.series.tau.push(tau);
-        self.series.eta_r.push(if rate > 0.0 {
-            tau / (rate * solver.params().viscosity)
-        } else {
-            f64::NAN
-        });
-        self.series.energy.push(d.kinetic_energy);
+        if self.solo {
+            self.series.time.push(time);
+            self.series.tau.push(tau);
+            self.series.eta_r.push(if rate > 0.0 {
+                tau / (rate * solver.params().viscosity)
+            } else {
+                f64::NAN
+            });
+            self.series.energy.push(d.kinetic_energy);
+        }
         // The second route to the suspension stress: the particles' stresslets.
         let volume: f64 = solver.params().size.iter().product();
         let particle_stress_xy = self.ibm.as_ref().map_or(0.0, |ibm| {
@@ -406,6 +412,7 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
     let plan = Plan::new(config).map_err(|e| e.to_string())?;
     let h5 = create_solo_run(out, &config.to_toml(), "fluid").map_err(|e| e.to_string())?;
     let mut side = FluidSide::new();
+    side.solo = true;
     side.setup(config, plan.wall_velocity, 0, Some(h5))?;
     let started = std::time::Instant::now();
     for step in 1..=plan.macro_steps {

@@ -46,7 +46,10 @@ pub struct LbmSide {
     loads: Vec<Load>,
     fields: bool,
     out: Option<H5Writer>,
+    /// The time series of a solo run (`fluid-lbm run`); a coupled run's is the coupler's.
     series: Series,
+    /// Whether this is a solo run, which records `series`.
+    solo: bool,
     /// The particles of the step (scratch).
     particles: Vec<Particle>,
 }
@@ -117,14 +120,16 @@ impl LbmSide {
         } else {
             0.0
         };
-        self.series.time.push(time);
-        self.series.tau.push(mean);
-        self.series.eta_r.push(if rate > 0.0 {
-            mean / (rate * p.viscosity)
-        } else {
-            f64::NAN
-        });
-        self.series.energy.push(energy);
+        if self.solo {
+            self.series.time.push(time);
+            self.series.tau.push(mean);
+            self.series.eta_r.push(if rate > 0.0 {
+                mean / (rate * p.viscosity)
+            } else {
+                f64::NAN
+            });
+            self.series.energy.push(energy);
+        }
         Ok(Diagnostics {
             wall_shear_stress: tau,
             kinetic_energy_fluid: energy,
@@ -337,6 +342,7 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
     };
     let h5 = create_solo_run(out, &config.to_toml(), "fluid-lbm").map_err(|e| e.to_string())?;
     let mut side = LbmSide::new();
+    side.solo = true;
     side.setup(params, plan.dt_fluid, 0)?;
     side.fields = config.output.fields;
     side.out = Some(h5);
