@@ -1,7 +1,6 @@
 //! Diagnostics of the flow state: divergence, kinetic energy, wall shear stress, mean profile,
 //! CFL and diffusion numbers, and the stability limits of the time step.
 
-use crate::kernel;
 use crate::params::{ViscousScheme, YBoundary};
 use crate::solver::FluidSolver;
 
@@ -55,10 +54,42 @@ pub struct StepDiagnostics {
     pub wall_shear_stress: [f64; 2],
 }
 
+/// `max |x|` over `f` (0 if empty), in four independent lanes so that the comparisons
+/// overlap; the maximum does not depend on the order, so the result is exact.
+fn abs_max(f: &[f64]) -> f64 {
+    let mut m = [0.0f64; 4];
+    let mut chunks = f.chunks_exact(4);
+    for c in &mut chunks {
+        for l in 0..4 {
+            m[l] = m[l].max(c[l].abs());
+        }
+    }
+    let tail = chunks
+        .remainder()
+        .iter()
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    m[0].max(m[1]).max(m[2].max(m[3])).max(tail)
+}
+
+/// `sum x²` over `f` in four independent lanes (so that the additions overlap), the lanes
+/// added at the end. The grouping is fixed, so the result is the same on any number of
+/// threads (the determinism tests rely on that).
+fn sum_of_squares(f: &[f64]) -> f64 {
+    let mut s = [0.0f64; 4];
+    let mut chunks = f.chunks_exact(4);
+    for c in &mut chunks {
+        for l in 0..4 {
+            s[l] += c[l] * c[l];
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|x| x * x).sum();
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
 impl FluidSolver {
     /// `max|u|/dx + max|v|/dy + max|w|/dz` including the wall velocities, 1/s.
     pub(crate) fn advective_rate(&self) -> f64 {
-        let amax = |f: &[f64]| f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let amax = |f: &[f64]| abs_max(f);
         let mut umax = amax(&self.u);
         if self.params.y_boundary == YBoundary::Walls {
             umax = umax
@@ -97,15 +128,28 @@ impl FluidSolver {
 
     /// Largest |divergence| over the cells, 1/s.
     pub fn max_divergence(&self) -> f64 {
+        use rayon::prelude::*;
+        // Row by row (`Stencil::div` at every point, pinned by
+        // `max_divergence_rows_match_point_operator`); a maximum, so the order is free.
         let st = &self.stencil;
-        let (u, v, w) = (&self.u[..], &self.v[..], &self.w[..]);
-        kernel::max(st.n, |i, j, k| st.div(u, v, w, i, j, k).abs())
+        let [_, ny, nz] = st.n;
+        let fields = [&self.u[..], &self.v[..], &self.w[..]];
+        (0..nz)
+            .into_par_iter()
+            .map(|k| {
+                let mut m = 0.0f64;
+                for j in 0..ny {
+                    st.div_row(fields, j, k, |_, d| m = m.max(d.abs()));
+                }
+                m
+            })
+            .reduce(|| 0.0, f64::max)
     }
 
     /// Kinetic energy `rho/2 sum (u^2 + v^2 + w^2) dV`, J, each component summed over its own
     /// staggered points (the discrete energy the advection scheme conserves).
     pub fn kinetic_energy(&self) -> f64 {
-        let sq = |f: &[f64]| f.iter().map(|x| x * x).sum::<f64>();
+        let sq = sum_of_squares;
         0.5 * self.params.density
             * self.grid.cell_volume()
             * (sq(&self.u) + sq(&self.v) + sq(&self.w))
@@ -290,5 +334,32 @@ impl FluidSolver {
             kinetic_energy: self.kinetic_energy(),
             wall_shear_stress: self.wall_shear_stress(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::ViscousScheme;
+    use crate::testing::{couette, noise};
+
+    /// The row kernel of the divergence against the point operator, bit for bit.
+    #[test]
+    fn max_divergence_rows_match_point_operator() {
+        let mut s = couette([7, 5, 6], ViscousScheme::CrankNicolson);
+        let n = s.stencil.n;
+        let len = n.iter().product();
+        s.u = noise(len, 7);
+        s.v = noise(len, 8);
+        s.w = noise(len, 9);
+        let st = &s.stencil;
+        let mut expected = 0.0f64;
+        for k in 0..n[2] {
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    expected = expected.max(st.div(&s.u, &s.v, &s.w, i, j, k).abs());
+                }
+            }
+        }
+        assert_eq!(s.max_divergence(), expected);
     }
 }

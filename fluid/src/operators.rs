@@ -226,6 +226,36 @@ impl Stencil {
             + (w[self.id(i, j, self.kp[k])] - w[c]) * self.inv_h[2]
     }
 
+    /// [`Self::div`] at every point of the x row `(j, k)`, handed to `f(i, divergence)` in
+    /// order of `i`: the same arithmetic, with the rows as slices (no index tables inside
+    /// the row), so the loop vectorises.
+    #[inline]
+    pub fn div_row(
+        &self,
+        [u, v, w]: [&[f64]; 3],
+        j: usize,
+        k: usize,
+        mut f: impl FnMut(usize, f64),
+    ) {
+        let nx = self.n[0];
+        let b = self.id(0, j, k);
+        let (uc, vc, wc) = (&u[b..b + nx], &v[b..b + nx], &w[b..b + nx]);
+        let bt = self.id(0, j, self.kp[k]);
+        let wt = &w[bt..bt + nx];
+        let top = self.walls && j + 1 == self.n[1];
+        let bn = self.id(0, self.jp[j], k);
+        let vn = &v[bn..bn + nx];
+        let [idx, idy, idz] = self.inv_h;
+        let point = |i: usize, ip: usize| {
+            let vn = if top { 0.0 } else { vn[i] };
+            (uc[ip] - uc[i]) * idx + (vn - vc[i]) * idy + (wt[i] - wc[i]) * idz
+        };
+        for i in 0..nx - 1 {
+            f(i, point(i, i + 1));
+        }
+        f(nx - 1, point(nx - 1, self.ip[nx - 1]));
+    }
+
     /// `dp/dx` of the cell-centred `p` at the x-face `u(i, j, k)`, units of `p` per m.
     #[inline]
     pub fn grad_x(&self, p: &[f64], i: usize, j: usize, k: usize) -> f64 {

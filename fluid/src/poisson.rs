@@ -1,18 +1,31 @@
 //! Pressure Poisson equation of the projection, eq. (5): `L phi = div(u*) / dt` with
 //! `d phi / dy = 0` on the walls, solved directly ([`crate::spectral`]).
 
-use crate::kernel;
+use rayon::prelude::*;
+
 use crate::solver::FluidSolver;
 
 impl FluidSolver {
     /// Divergence of `u*` into `div` and the solution `phi` (m^2/s^2) into `phi`.
     pub(crate) fn poisson(&mut self, dt: f64) {
         let st = &self.stencil;
-        let (u, v, w) = (&self.u[..], &self.v[..], &self.w[..]);
-        kernel::fill(st.n, &mut self.div, |i, j, k| st.div(u, v, w, i, j, k));
-        let div = &self.div;
+        let [nx, ny, _] = st.n;
+        let fields = [&self.u[..], &self.v[..], &self.w[..]];
         let inv_dt = 1.0 / dt;
-        kernel::fill(st.n, &mut self.phi, |i, j, k| div[st.id(i, j, k)] * inv_dt);
+        // Row by row (`Stencil::div_row`, the arithmetic of `Stencil::div`).
+        self.div
+            .par_chunks_mut(nx * ny)
+            .zip(self.phi.par_chunks_mut(nx * ny))
+            .enumerate()
+            .for_each(|(k, (dp, pp))| {
+                for j in 0..ny {
+                    let (dr, pr) = (&mut dp[j * nx..(j + 1) * nx], &mut pp[j * nx..(j + 1) * nx]);
+                    st.div_row(fields, j, k, |i, d| {
+                        dr[i] = d;
+                        pr[i] = d * inv_dt;
+                    });
+                }
+            });
         self.spectral.solve(&self.op_p, &mut self.phi);
     }
 }

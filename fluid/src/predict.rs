@@ -11,7 +11,6 @@
 use rayon::prelude::*;
 
 use crate::grid::Component;
-use crate::kernel;
 use crate::operators::Stencil;
 use crate::params::ViscousScheme;
 use crate::solver::FluidSolver;
@@ -19,6 +18,8 @@ use crate::solver::FluidSolver;
 /// The advective tendencies `-d(u_j u_i)/dx_j` of the three components, row by row: the
 /// energy-conserving divergence form of `Stencil::adv_u`, `adv_v`, `adv_w` (tested against
 /// them) with the neighbouring rows as slices and the x neighbours wrapped only at the ends.
+/// The wall rows are told apart at compile time ([`AdvRows::point`]), so the points of a
+/// row away from the ends run without a branch.
 #[allow(clippy::too_many_arguments)] // three fields in, three tendencies out
 fn advection_rows(
     st: &Stencil,
@@ -31,7 +32,6 @@ fn advection_rows(
 ) {
     let [nx, ny, _] = st.n;
     let plane = nx * ny;
-    let [idx, idy, idz] = st.inv_h;
     let walls = st.walls;
     hu.par_chunks_mut(plane)
         .zip(hv.par_chunks_mut(plane))
@@ -42,77 +42,146 @@ fn advection_rows(
             let r = |f, j, kk| row_at(f, st.id(0, j, kk), nx);
             for j in 0..ny {
                 let (jp, jm) = (st.jp[j], st.jm[j]);
-                let top = walls && j + 1 == ny;
-                let bot = walls && j == 0;
                 let o = j * nx;
-                let (u0, v0, w0) = (r(u, j, k), r(v, j, k), r(w, j, k));
-                let (u_jp, u_jm) = (r(u, jp, k), r(u, jm, k));
-                let (u_kp, u_km) = (r(u, j, kp), r(u, j, km));
-                let (v_jp, v_jm) = (r(v, jp, k), r(v, jm, k));
-                let (v_kp, v_km) = (r(v, j, kp), r(v, j, km));
-                let v_jp_km = r(v, jp, km);
-                let (w_jp, w_jm) = (r(w, jp, k), r(w, jm, k));
-                let (w_kp, w_km) = (r(w, j, kp), r(w, j, km));
-                let w_jm_kp = r(w, jm, kp);
-                let (ou, ov, ow) = (&mut pu[o..o + nx], &mut pv[o..o + nx], &mut pw[o..o + nx]);
-                for i in 0..nx {
-                    let (ip, im) = if i == 0 || i + 1 == nx {
-                        (st.ip[i], st.im[i])
-                    } else {
-                        (i + 1, i - 1)
-                    };
-                    // u at its x-face.
-                    let uc = u0[i];
-                    let ue = 0.5 * (uc + u0[ip]);
-                    let uw = 0.5 * (u0[im] + uc);
-                    let fx = (ue * ue - uw * uw) * idx;
-                    let gn = if top {
-                        0.0
-                    } else {
-                        0.25 * (v_jp[im] + v_jp[i]) * (uc + u_jp[i])
-                    };
-                    let gs = if bot {
-                        0.0
-                    } else {
-                        0.25 * (v0[im] + v0[i]) * (u_jm[i] + uc)
-                    };
-                    let hn = 0.25 * (w_kp[im] + w_kp[i]) * (uc + u_kp[i]);
-                    let hs = 0.25 * (w0[im] + w0[i]) * (u_km[i] + uc);
-                    ou[i] = -(fx + (gn - gs) * idy + (hn - hs) * idz);
-                    // v at its y-face (0 on a wall face).
-                    ov[i] = if bot {
-                        0.0
-                    } else {
-                        let vc = v0[i];
-                        let ge = 0.25 * (u0[ip] + u_jm[ip]) * (vc + v0[ip]);
-                        let gw = 0.25 * (u0[i] + u_jm[i]) * (v0[im] + vc);
-                        let vn_face = if top { 0.0 } else { v_jp[i] };
-                        let vn = 0.5 * (vc + vn_face);
-                        let vs = 0.5 * (v_jm[i] + vc);
-                        let hn = 0.25 * (w_kp[i] + w_jm_kp[i]) * (vc + v_kp[i]);
-                        let hs = 0.25 * (w0[i] + w_jm[i]) * (v_km[i] + vc);
-                        -((ge - gw) * idx + (vn * vn - vs * vs) * idy + (hn - hs) * idz)
-                    };
-                    // w at its z-face.
-                    let wc = w0[i];
-                    let ge = 0.25 * (u0[ip] + u_km[ip]) * (wc + w0[ip]);
-                    let gw = 0.25 * (u0[i] + u_km[i]) * (w0[im] + wc);
-                    let gn = if top {
-                        0.0
-                    } else {
-                        0.25 * (v_jp[i] + v_jp_km[i]) * (wc + w_jp[i])
-                    };
-                    let gs = if bot {
-                        0.0
-                    } else {
-                        0.25 * (v0[i] + v_km[i]) * (w_jm[i] + wc)
-                    };
-                    let wt = 0.5 * (wc + w_kp[i]);
-                    let wb = 0.5 * (w_km[i] + wc);
-                    ow[i] = -((ge - gw) * idx + (gn - gs) * idy + (wt * wt - wb * wb) * idz);
+                let rows = AdvRows {
+                    inv_h: st.inv_h,
+                    u0: r(u, j, k),
+                    v0: r(v, j, k),
+                    w0: r(w, j, k),
+                    u_jp: r(u, jp, k),
+                    u_jm: r(u, jm, k),
+                    u_kp: r(u, j, kp),
+                    u_km: r(u, j, km),
+                    v_jp: r(v, jp, k),
+                    v_jm: r(v, jm, k),
+                    v_kp: r(v, j, kp),
+                    v_km: r(v, j, km),
+                    v_jp_km: r(v, jp, km),
+                    w_jp: r(w, jp, k),
+                    w_jm: r(w, jm, k),
+                    w_kp: r(w, j, kp),
+                    w_km: r(w, j, km),
+                    w_jm_kp: r(w, jm, kp),
+                };
+                let out = (&mut pu[o..o + nx], &mut pv[o..o + nx], &mut pw[o..o + nx]);
+                match (walls && j + 1 == ny, walls && j == 0) {
+                    (false, false) => rows.row::<false, false>(st, out),
+                    (true, false) => rows.row::<true, false>(st, out),
+                    (false, true) => rows.row::<false, true>(st, out),
+                    (true, true) => rows.row::<true, true>(st, out),
                 }
             }
         });
+}
+
+/// The rows around one x row of the three components that its advective tendencies read.
+struct AdvRows<'a> {
+    inv_h: [f64; 3],
+    u0: &'a [f64],
+    v0: &'a [f64],
+    w0: &'a [f64],
+    u_jp: &'a [f64],
+    u_jm: &'a [f64],
+    u_kp: &'a [f64],
+    u_km: &'a [f64],
+    v_jp: &'a [f64],
+    v_jm: &'a [f64],
+    v_kp: &'a [f64],
+    v_km: &'a [f64],
+    v_jp_km: &'a [f64],
+    w_jp: &'a [f64],
+    w_jm: &'a [f64],
+    w_kp: &'a [f64],
+    w_km: &'a [f64],
+    w_jm_kp: &'a [f64],
+}
+
+impl AdvRows<'_> {
+    /// The tendencies of the whole row: the ends with the periodic wrap, the points between
+    /// with `i +- 1`.
+    #[inline(always)]
+    fn row<const TOP: bool, const BOT: bool>(
+        &self,
+        st: &Stencil,
+        (ou, ov, ow): (&mut [f64], &mut [f64], &mut [f64]),
+    ) {
+        let nx = ou.len();
+        for i in 1..nx.saturating_sub(1) {
+            let (a, b, c) = self.point::<TOP, BOT>(i, i + 1, i - 1);
+            (ou[i], ov[i], ow[i]) = (a, b, c);
+        }
+        for i in [0, nx - 1] {
+            let (a, b, c) = self.point::<TOP, BOT>(i, st.ip[i], st.im[i]);
+            (ou[i], ov[i], ow[i]) = (a, b, c);
+        }
+    }
+
+    /// `(H_u, H_v, H_w)` at point `i` with x neighbours `ip`, `im`; `TOP` / `BOT`: the row
+    /// next to the top / bottom wall (walls in y), where the wall face terms vanish.
+    #[inline(always)]
+    fn point<const TOP: bool, const BOT: bool>(
+        &self,
+        i: usize,
+        ip: usize,
+        im: usize,
+    ) -> (f64, f64, f64) {
+        let [idx, idy, idz] = self.inv_h;
+        let (u0, v0, w0) = (self.u0, self.v0, self.w0);
+        let (u_jp, u_jm, u_kp, u_km) = (self.u_jp, self.u_jm, self.u_kp, self.u_km);
+        let (v_jp, v_jm, v_kp, v_km) = (self.v_jp, self.v_jm, self.v_kp, self.v_km);
+        let (w_jp, w_jm, w_kp, w_km) = (self.w_jp, self.w_jm, self.w_kp, self.w_km);
+        let (v_jp_km, w_jm_kp) = (self.v_jp_km, self.w_jm_kp);
+        // u at its x-face.
+        let uc = u0[i];
+        let ue = 0.5 * (uc + u0[ip]);
+        let uw = 0.5 * (u0[im] + uc);
+        let fx = (ue * ue - uw * uw) * idx;
+        let gn = if TOP {
+            0.0
+        } else {
+            0.25 * (v_jp[im] + v_jp[i]) * (uc + u_jp[i])
+        };
+        let gs = if BOT {
+            0.0
+        } else {
+            0.25 * (v0[im] + v0[i]) * (u_jm[i] + uc)
+        };
+        let hn = 0.25 * (w_kp[im] + w_kp[i]) * (uc + u_kp[i]);
+        let hs = 0.25 * (w0[im] + w0[i]) * (u_km[i] + uc);
+        let hu = -(fx + (gn - gs) * idy + (hn - hs) * idz);
+        // v at its y-face (0 on a wall face).
+        let hv = if BOT {
+            0.0
+        } else {
+            let vc = v0[i];
+            let ge = 0.25 * (u0[ip] + u_jm[ip]) * (vc + v0[ip]);
+            let gw = 0.25 * (u0[i] + u_jm[i]) * (v0[im] + vc);
+            let vn_face = if TOP { 0.0 } else { v_jp[i] };
+            let vn = 0.5 * (vc + vn_face);
+            let vs = 0.5 * (v_jm[i] + vc);
+            let hn = 0.25 * (w_kp[i] + w_jm_kp[i]) * (vc + v_kp[i]);
+            let hs = 0.25 * (w0[i] + w_jm[i]) * (v_km[i] + vc);
+            -((ge - gw) * idx + (vn * vn - vs * vs) * idy + (hn - hs) * idz)
+        };
+        // w at its z-face.
+        let wc = w0[i];
+        let ge = 0.25 * (u0[ip] + u_km[ip]) * (wc + w0[ip]);
+        let gw = 0.25 * (u0[i] + u_km[i]) * (w0[im] + wc);
+        let gn = if TOP {
+            0.0
+        } else {
+            0.25 * (v_jp[i] + v_jp_km[i]) * (wc + w_jp[i])
+        };
+        let gs = if BOT {
+            0.0
+        } else {
+            0.25 * (v0[i] + v_km[i]) * (w_jm[i] + wc)
+        };
+        let wt = 0.5 * (wc + w_kp[i]);
+        let wb = 0.5 * (w_km[i] + wc);
+        let hw = -((ge - gw) * idx + (gn - gs) * idy + (wt * wt - wb * wb) * idz);
+        (hu, hv, hw)
+    }
 }
 
 /// The row `&f[b..b + n]` (a function, so the slice borrows the field, not a closure).
@@ -196,6 +265,37 @@ fn viscous_rows(
                     Component::V => st.inv_h[1],
                     Component::W => st.inv_h[2],
                 };
+                // Rows away from the walls (all rows when periodic): both y neighbours are
+                // rows of the field, so the points 1 .. nx-1 need no branch at all and
+                // vectorise; the same arithmetic, in the same order, as the loop below.
+                if let (Some(fno), Some(fso)) = (fno, fso)
+                    && nx >= 3
+                {
+                    let row = Row {
+                        fc,
+                        ft,
+                        fb,
+                        fno,
+                        fso,
+                        hold,
+                        pc,
+                        pg,
+                    };
+                    interior_points(&row, hr, dr, [ix2, iy2, iz2], ginv, force, c);
+                    for i in [0, nx - 1] {
+                        let (ip, im) = (st.ip[i], st.im[i]);
+                        let x = fc[i];
+                        let lap = (fc[ip] - 2.0 * x + fc[im]) * ix2
+                            + (fno[i] - 2.0 * x + fso[i]) * iy2
+                            + (ft[i] - 2.0 * x + fb[i]) * iz2;
+                        let grad = match pg {
+                            None => (pc[i] - pc[im]) * ginv,
+                            Some(q) => (pc[i] - q[i]) * ginv,
+                        };
+                        assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
+                    }
+                    continue;
+                }
                 for i in 0..nx {
                     let (ip, im) = if i == 0 || i + 1 == nx {
                         (st.ip[i], st.im[i])
@@ -219,18 +319,90 @@ fn viscous_rows(
                         None => (pc[i] - pc[im]) * ginv,
                         Some(q) => (pc[i] - q[i]) * ginv,
                     };
-                    if c.implicit {
-                        dr[i] = c.dt
-                            * (c.b1 * hr[i] + c.b0 * hold[i] - grad * c.inv_rho
-                                + force
-                                + c.nu * lap);
-                    } else {
-                        hr[i] += c.nu * lap;
-                        dr[i] = c.dt * (c.b1 * hr[i] + c.b0 * hold[i] - grad * c.inv_rho + force);
-                    }
+                    assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
                 }
             }
         });
+}
+
+/// The neighbouring rows of one row of a velocity component, all of length `nx`.
+struct Row<'a> {
+    fc: &'a [f64],
+    ft: &'a [f64],
+    fb: &'a [f64],
+    fno: &'a [f64],
+    fso: &'a [f64],
+    hold: &'a [f64],
+    pc: &'a [f64],
+    /// The pressure row the gradient differences against (`None`: the x neighbour in `pc`).
+    pg: Option<&'a [f64]>,
+}
+
+/// The predictor increment at one point from its Laplacian and pressure gradient (see
+/// [`viscous_rows`]).
+#[inline(always)]
+fn assemble(
+    h: &mut f64,
+    d: &mut f64,
+    hold: f64,
+    lap: f64,
+    grad: f64,
+    force: f64,
+    c: &Coefficients,
+) {
+    if c.implicit {
+        *d = c.dt * (c.b1 * *h + c.b0 * hold - grad * c.inv_rho + force + c.nu * lap);
+    } else {
+        *h += c.nu * lap;
+        *d = c.dt * (c.b1 * *h + c.b0 * hold - grad * c.inv_rho + force);
+    }
+}
+
+/// [`viscous_rows`] at the points `1 .. nx - 1` of a row whose y neighbours are field rows:
+/// straight-line code over equal-length slices (no wrap, no wall closure), so the bounds
+/// checks go and the loop vectorises.
+#[inline(always)]
+fn interior_points(
+    r: &Row<'_>,
+    h: &mut [f64],
+    d: &mut [f64],
+    [ix2, iy2, iz2]: [f64; 3],
+    ginv: f64,
+    force: f64,
+    c: &Coefficients,
+) {
+    let n = r.fc.len() - 2;
+    let (w, x, e) = (&r.fc[..n], &r.fc[1..n + 1], &r.fc[2..n + 2]);
+    let (no, so) = (&r.fno[1..n + 1], &r.fso[1..n + 1]);
+    let (t, b) = (&r.ft[1..n + 1], &r.fb[1..n + 1]);
+    let hold = &r.hold[1..n + 1];
+    let (h, d) = (&mut h[1..n + 1], &mut d[1..n + 1]);
+    let pc = &r.pc[1..n + 1];
+    // The pressure the gradient subtracts: the west neighbour for u, the row below (v) or
+    // behind (w) otherwise.
+    let pq = match r.pg {
+        None => &r.pc[..n],
+        Some(q) => &q[1..n + 1],
+    };
+    let lap = |i: usize| {
+        let xi = x[i];
+        (e[i] - 2.0 * xi + w[i]) * ix2
+            + (no[i] - 2.0 * xi + so[i]) * iy2
+            + (t[i] - 2.0 * xi + b[i]) * iz2
+    };
+    // The scheme chosen outside the loop, so that each loop is branch-free.
+    if c.implicit {
+        for i in 0..n {
+            let grad = (pc[i] - pq[i]) * ginv;
+            d[i] = c.dt * (c.b1 * h[i] + c.b0 * hold[i] - grad * c.inv_rho + force + c.nu * lap(i));
+        }
+    } else {
+        for i in 0..n {
+            let grad = (pc[i] - pq[i]) * ginv;
+            h[i] += c.nu * lap(i);
+            d[i] = c.dt * (c.b1 * h[i] + c.b0 * hold[i] - grad * c.inv_rho + force);
+        }
+    }
 }
 
 impl FluidSolver {
@@ -292,17 +464,15 @@ impl FluidSolver {
             self.spectral.solve_pair(&self.op_uw, du, dw);
             self.spectral.solve(&self.op_v, dv);
         }
-        let n = self.stencil.n;
-        let [du, dv, dw] = &self.du;
-        kernel::update(n, &mut self.u, |i, j, k, x| {
-            *x += du[i + n[0] * (j + n[1] * k)]
-        });
-        kernel::update(n, &mut self.v, |i, j, k, x| {
-            *x += dv[i + n[0] * (j + n[1] * k)]
-        });
-        kernel::update(n, &mut self.w, |i, j, k, x| {
-            *x += dw[i + n[0] * (j + n[1] * k)]
-        });
+        let plane = self.stencil.n[0] * self.stencil.n[1];
+        for (f, d) in [&mut self.u, &mut self.v, &mut self.w]
+            .into_iter()
+            .zip(&self.du)
+        {
+            f.par_chunks_mut(plane)
+                .zip(d.par_chunks(plane))
+                .for_each(|(f, d)| f.iter_mut().zip(d).for_each(|(x, y)| *x += y));
+        }
     }
 }
 
