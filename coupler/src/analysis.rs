@@ -3,6 +3,9 @@
 //! and obeyed by the solvers (each solver calls the same function, so they cannot disagree).
 //!
 //! Decided here (config only):
+//! - **particle process** ([`particle_process`]): without particles the particle role is
+//!   served by an idle thread of the coupler instead of a process (and the fluid has no
+//!   immersed boundary), exact;
 //! - **advection** ([`advection`]): off (Stokes flow) when the particle and gap Reynolds
 //!   numbers are below [`STOKES_REYNOLDS`] and [`STOKES_GAP_REYNOLDS`], an approximation
 //!   whose size is stated (exact without particles: plane Couette flow);
@@ -214,9 +217,32 @@ pub fn contact_search(config: &Config) -> Decision {
     Decision::keep(STAGE, format!("{n} particles"))
 }
 
+/// The particle solver's process: not started when there are no particles. The protocol
+/// still has its particle role (checkpoints, traces and the time loop stay the same), served
+/// by a thread of the coupler that has nothing to integrate; the fluid then has no immersed
+/// boundary.
+pub fn particle_process(config: &Config) -> Decision {
+    const STAGE: &str = "particle process";
+    let n = config.particle_count();
+    if !config.analysis.skip_unneeded {
+        return Decision::keep(STAGE, "analysis.skip_unneeded = false".into());
+    }
+    if n == 0 {
+        return Decision::skip(
+            STAGE,
+            "no particles: the particle role is an idle thread of the coupler, and the fluid \
+             has no immersed boundary"
+                .into(),
+            false,
+        );
+    }
+    Decision::keep(STAGE, format!("{n} particles"))
+}
+
 /// The decisions taken from the config alone, in the order `slurry check` prints them.
 pub fn decisions(config: &Config, coupled: bool) -> Vec<Decision> {
     vec![
+        particle_process(config),
         advection(config),
         torque(config, coupled),
         contact_search(config),
@@ -296,6 +322,17 @@ mod tests {
         assert!(!torque(&c, true).skipped);
         c.particles.drag_closure = DragClosure::Stokes;
         assert!(!torque(&c, false).skipped);
+    }
+
+    #[test]
+    fn particle_process_only_with_particles() {
+        let mut c = quickstart();
+        assert!(!particle_process(&c).skipped);
+        c.particles.volume_fraction = None;
+        c.particles.count = Some(0);
+        assert!(particle_process(&c).skipped);
+        c.analysis.skip_unneeded = false;
+        assert!(!particle_process(&c).skipped);
     }
 
     #[test]

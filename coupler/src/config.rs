@@ -550,7 +550,8 @@ pub struct Analysis {
     /// Skip what the scene does not need: the advective term at a negligible Reynolds
     /// number (with `fluid.advection = "auto"`), DLVO forces negligible at every reachable
     /// gap, the torque integration when nothing can exert a torque, the contact search when
-    /// no pair can ever touch. `false` computes everything (for comparison). Default true.
+    /// no pair exists, the particle process when there are no particles. `false` computes
+    /// everything (for comparison). Default true.
     pub skip_unneeded: bool,
 }
 

@@ -99,8 +99,17 @@ fn coupled_run_writes_summary_and_h5() {
         .iter()
         .map(|d| d["stage"].as_str().unwrap())
         .collect();
-    assert_eq!(stages, ["advection", "torque", "contact search", "DLVO"]);
-    let advection = &analysis[0];
+    assert_eq!(
+        stages,
+        [
+            "particle process",
+            "advection",
+            "torque",
+            "contact search",
+            "DLVO"
+        ]
+    );
+    let advection = &analysis[1];
     assert!(
         advection["skipped"] == true && advection["approximation"] == true,
         "{advection}"
@@ -216,6 +225,14 @@ fn coupled_run_without_particles_is_plane_couette() {
         s["relative_viscosity_stresslet"], 1.0,
         "no particles, no stresslet"
     );
+    // The scene analysis: no particle process (its role is a thread of the coupler, so
+    // no dem.log), and no advective term (plane Couette flow has none), both exact.
+    let analysis = s["physics"]["analysis"].as_array().unwrap();
+    for stage in ["particle process", "advection"] {
+        let d = analysis.iter().find(|d| d["stage"] == stage).unwrap();
+        assert!(d["skipped"] == true && d["approximation"] == false, "{d}");
+    }
+    assert!(out.join("fluid.log").exists() && !out.join("dem.log").exists());
     // u at the cell centres next to the top wall (j = 15, y = 15.5 dy):
     // the Couette profile u = U (y/Ly - 1/2) with U = γ̇ Ly = 0.2 m/s.
     let h5 = hdf5::File::open(out.join("run.h5")).unwrap();

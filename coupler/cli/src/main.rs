@@ -658,7 +658,9 @@ fn run_with<S: Service + 'static>(
     } else {
         None
     };
-    let mut solvers = match start_solvers::<S>(run, programs, by_hand, policy, out) {
+    // No particles: the particle role is a thread here, not a process (scene analysis).
+    let dem_thread = coupler::analysis::particle_process(config).skipped;
+    let mut solvers = match start_solvers::<S>(run, programs, by_hand, policy, out, dem_thread) {
         Ok(s) => s,
         Err(e) => return fail(e),
     };
@@ -758,14 +760,30 @@ fn run_with<S: Service + 'static>(
     }
 }
 
+/// Starts the solvers: as processes of `programs` (or left to the user, `by_hand`), or as
+/// threads of this process when `programs` is `None` (`--transport local`). With
+/// `dem_thread` the particle role is a thread even with programs (a scene without
+/// particles: nothing for a process to do).
 fn start_solvers<S: Service>(
     run: &RunId,
     programs: Option<(PathBuf, PathBuf)>,
     by_hand: &[SolverRole],
     policy: WaitPolicy,
     out: &Path,
+    dem_thread: bool,
 ) -> Result<Solvers, LinkError> {
     let connect_timeout = Duration::from_secs(30);
+    let start_dem_thread = || -> Result<Solver, LinkError> {
+        let r = run.clone();
+        let dem = std::thread::Builder::new()
+            .name("dem".into())
+            .spawn(move || {
+                dem::process::connect_and_serve::<S>(&r, policy, connect_timeout)
+                    .map_err(|e| e.to_string())
+            })
+            .map_err(|e| LinkError::Usage(format!("cannot start the dem thread: {e}")))?;
+        Ok(Solver::Thread(Some(dem)))
+    };
     let (dem, fluid) = match programs {
         Some((dem_prog, fluid_prog)) => {
             let start = |role: SolverRole, prog: &Path, log: &str| -> Result<Solver, LinkError> {
@@ -779,21 +797,16 @@ fn start_solvers<S: Service>(
                 }
                 Ok(s)
             };
-            (
-                start(SolverRole::Dem, &dem_prog, "dem.log")?,
-                start(SolverRole::Fluid, &fluid_prog, "fluid.log")?,
-            )
+            let dem = if dem_thread && !by_hand.contains(&SolverRole::Dem) {
+                start_dem_thread()?
+            } else {
+                start(SolverRole::Dem, &dem_prog, "dem.log")?
+            };
+            (dem, start(SolverRole::Fluid, &fluid_prog, "fluid.log")?)
         }
         None => {
-            let r1 = run.clone();
             let r2 = run.clone();
-            let dem = std::thread::Builder::new()
-                .name("dem".into())
-                .spawn(move || {
-                    dem::process::connect_and_serve::<S>(&r1, policy, connect_timeout)
-                        .map_err(|e| e.to_string())
-                })
-                .map_err(|e| LinkError::Usage(format!("cannot start the dem thread: {e}")))?;
+            let dem = start_dem_thread()?;
             let fluid = std::thread::Builder::new()
                 .name("fluid".into())
                 .spawn(move || {
@@ -801,7 +814,7 @@ fn start_solvers<S: Service>(
                         .map_err(|e| e.to_string())
                 })
                 .map_err(|e| LinkError::Usage(format!("cannot start the fluid thread: {e}")))?;
-            (Solver::Thread(Some(dem)), Solver::Thread(Some(fluid)))
+            (dem, Solver::Thread(Some(fluid)))
         }
     };
     Ok(Solvers {
