@@ -402,15 +402,23 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
         ));
     }
     let mut shm_wall = f64::NAN;
+    let mut compute = [f64::NAN; 2];
     let mut shm_eta = f64::NAN;
     let mut dilute_ok: Option<(f64, f64)> = None;
     for (i, (name, sets)) in settings.iter().enumerate() {
         match coupled(dir, &format!("dilute_{i}"), sets) {
-            Ok(Coupled { eta, phi, wall, .. }) => {
+            Ok(Coupled {
+                eta,
+                phi,
+                wall,
+                compute: c,
+                ..
+            }) => {
                 let einstein = 1.0 + 2.5 * phi;
                 let err = eta / einstein - 1.0;
                 if i == 0 {
                     (shm_wall, shm_eta) = (wall, eta);
+                    compute = c;
                 }
                 if err.abs() <= 0.03 && wall < 60.0 && dilute_ok.is_none() {
                     dilute_ok = Some((err, wall));
@@ -543,10 +551,20 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
         }
     }
     md.push_str(&format!(
-        "\nTargets (issue 7):\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: not measurable (the parallel scheme is refused: unstable with this coupling, docs/performance.md)\n",
+        "\nTargets (issue 7):\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: not measurable (the parallel scheme is refused: unstable with this coupling, docs/performance.md); {}\n",
         match dilute_ok {
             Some((e, w)) => format!("met ({:+.2} % in {w:.1} s)", 100.0 * e),
             None => "not met".into(),
+        },
+        {
+            // Amdahl: overlapping the particles with the fluid saves at most the shorter.
+            let [f, d] = compute;
+            format!(
+                "and bounded on this scene: the particles take {:.1} % of the compute ({d:.2} s of {:.2} s), so overlapping them with the fluid gains at most {:.3}x",
+                100.0 * d / (f + d),
+                f + d,
+                (f + d) / f.max(d)
+            )
         }
     ));
     if !skip_lines.is_empty() {
