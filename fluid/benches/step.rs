@@ -47,14 +47,21 @@ fn benches(c: &mut Criterion) {
             cells[0], cells[1], cells[2]
         );
         c.bench_function(&name, |b| b.iter(|| black_box(s.step(dt).unwrap())));
+        // The whole measurement loop on a pool worker, as the fluid process runs its steps
+        // (`fluid::process`): no hand-over from the caller thread per parallel loop.
+        c.bench_function(&format!("{name} in a rayon worker"), |b| {
+            rayon::scope(|_| b.iter(|| black_box(s.step(dt).unwrap())))
+        });
         s.reset_timers();
-        for _ in 0..50 {
-            s.step(dt).unwrap();
-        }
+        rayon::scope(|_| {
+            for _ in 0..50 {
+                s.step(dt).unwrap();
+            }
+        });
         let t = s.timers();
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3 / t.steps as f64;
         println!(
-            "  stages (ms/step): advection {:.3}, viscous {:.3}, poisson {:.3}, correct {:.3}, diagnostics {:.3}",
+            "  stages (ms/step, in a rayon worker): advection {:.3}, viscous {:.3}, poisson {:.3}, correct {:.3}, diagnostics {:.3}",
             ms(t.advection),
             ms(t.viscous),
             ms(t.poisson),
@@ -71,6 +78,10 @@ fn benches(c: &mut Criterion) {
     c.bench_function(
         &format!("poisson solve 40^3 walls (threads {threads})"),
         |b| b.iter(|| sol.solve(&op, black_box(&mut f))),
+    );
+    c.bench_function(
+        &format!("poisson solve 40^3 walls (threads {threads}) in a rayon worker"),
+        |b| rayon::scope(|_| b.iter(|| sol.solve(&op, black_box(&mut f)))),
     );
     let mut planner = FftPlanner::<f64>::new();
     let (fwd, inv) = (planner.plan_fft_forward(40), planner.plan_fft_inverse(40));

@@ -192,10 +192,15 @@ impl FluidSide {
         let solver = self.solver.as_mut().expect("hello comes first");
         solver.reset_timers();
         let started = std::time::Instant::now();
-        let d = match self.ibm.as_mut() {
+        // The step runs on a worker of the rayon pool: its parallel loops then start from a
+        // worker (the others steal) instead of handing each loop over from this thread and
+        // sleeping until it is done, a thread switch per loop (tens of loops per step, ~25 µs
+        // each on the development VM: 40^3 step 3.9 -> 2.2 ms on one thread).
+        let ibm = &mut self.ibm;
+        let d = rayon::scope(|_| match ibm.as_mut() {
             Some(ibm) => ibm.step(solver, dt),
             None => solver.step(dt),
-        }
+        })
         .map_err(|e| e.to_string())?;
         let t = solver.timers();
         // The IBM's own work outside the solver's stages (alpha, momentum sums) counts as
