@@ -283,13 +283,26 @@ fn line_chords(ry: f64, rz: f64, a: f64, h: [f64; 3], n: usize, out: &mut [f64])
 /// row: the mean covered length of the lines over h_x.
 fn fraction_from_chords(chords: &[f64], rx: f64, h: [f64; 3], n: usize) -> f64 {
     let (x0, x1) = (rx - 0.5 * h[0], rx + 0.5 * h[0]);
-    // Branch-free: a missed line (c = -1 m, far beyond any cell) and a line that does not
-    // reach this cell both give a negative length, clamped to +0, and adding +0 leaves the
-    // (non-negative) sum as it is: the same bits as skipping them.
-    let mut sum = 0.0;
-    for &c in chords {
-        sum += (x1.min(c) - x0.max(-c)).max(0.0);
+    // A missed line (c = -1 m, far beyond any cell) and a line that does not reach this
+    // cell both give a negative length, clamped to +0.
+    // Four lanes, added at the end, so that the lines overlap (the order of the additions
+    // is fixed: the result does not depend on anything but the chords). The chords are
+    // never NaN, so the comparisons are plain selects, which vectorise.
+    let covered = |c: f64| {
+        let hi = if x1 < c { x1 } else { c };
+        let lo = if x0 > -c { x0 } else { -c };
+        let len = hi - lo;
+        if len > 0.0 { len } else { 0.0 }
+    };
+    let mut lanes = [0.0f64; 4];
+    let mut quads = chords.chunks_exact(4);
+    for q in &mut quads {
+        for l in 0..4 {
+            lanes[l] += covered(q[l]);
+        }
     }
+    let tail: f64 = quads.remainder().iter().map(|&c| covered(c)).sum();
+    let sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail;
     (sum / (n * n) as f64 / h[0]).min(1.0)
 }
 
