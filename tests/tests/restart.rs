@@ -15,10 +15,11 @@ use std::time::{Duration, Instant};
 
 use slurry_tests::*;
 
-/// The scene of the restart tests: the tiny scene over strain 0.6 (6667 fluid steps, about
-/// 15 s here), checkpoints every 40 steps.
+/// The scene of the restart tests: the tiny scene over strain 1.5 (16 667 fluid steps),
+/// checkpoints every 40 steps; long enough that 20 kills at 50-950 ms after each start land
+/// before the end (at strain 0.6 the run finished after 13, once the solvers got faster).
 fn long_config(dir: &Path) -> PathBuf {
-    tiny_config(dir, 0.6, "checkpoint_every = 40\n")
+    tiny_config(dir, 1.5, "checkpoint_every = 40\n")
 }
 
 /// The uninterrupted run all others are compared with (run once per test binary).
