@@ -308,18 +308,26 @@ impl FluidSolver {
                 }
             }
         }
-        let mut count = 0usize;
-        for k in 0..nz {
-            for j in 0..ny {
-                for i in 0..nx {
-                    let id = g.index(i, j, k);
-                    if mask[id] || (threshold > 0.0 && self.local_strain_rate(i, j, k) < threshold)
-                    {
-                        count += 1;
+        // A count, so the planes can be counted in parallel in any order.
+        use rayon::prelude::*;
+        let mask = &mask[..];
+        let count: usize = (0..nz)
+            .into_par_iter()
+            .map(|k| {
+                let mut count = 0usize;
+                for j in 0..ny {
+                    for i in 0..nx {
+                        let id = g.index(i, j, k);
+                        if mask[id]
+                            || (threshold > 0.0 && self.local_strain_rate(i, j, k) < threshold)
+                        {
+                            count += 1;
+                        }
                     }
                 }
-            }
-        }
+                count
+            })
+            .sum();
         count as f64 / (nx * ny * nz) as f64
     }
 
