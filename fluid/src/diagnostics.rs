@@ -86,6 +86,14 @@ fn sum_of_squares(f: &[f64]) -> f64 {
     (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
+/// Scratch of [`FluidSolver::apparent_solid_fraction`]: a flag and the centre velocity per
+/// cell, sized at the first call.
+#[derive(Debug, Clone, Default)]
+pub struct ApparentScratch {
+    mask: Vec<bool>,
+    centre: Vec<[f64; 3]>,
+}
+
 impl FluidSolver {
     /// `max|u|/dx + max|v|/dy + max|w|/dz` including the wall velocities, 1/s.
     pub(crate) fn advective_rate(&self) -> f64 {
@@ -209,6 +217,38 @@ impl FluidSolver {
     /// first cell uses the wall velocity dy/2 away: a one-sided difference over 1.5 dy).
     /// Equals the shear rate for a simple shear flow; 0 for rigid-body motion.
     pub fn local_strain_rate(&self, i: usize, j: usize, k: usize) -> f64 {
+        self.strain_rate_with(i, j, k, |i, j, k| self.cell_centre_velocity(i, j, k))
+    }
+
+    /// The velocity at the centre of cell `(i, j, k)`, m/s: the mean of the two faces of
+    /// each component (`v` is 0 on the top wall).
+    #[inline]
+    fn cell_centre_velocity(&self, i: usize, j: usize, k: usize) -> [f64; 3] {
+        let st = &self.stencil;
+        let g = &self.grid;
+        let (u, v, w) = (&self.u[..], &self.v[..], &self.w[..]);
+        let v_top = if st.walls && j + 1 == st.n[1] {
+            0.0
+        } else {
+            v[g.index(i, st.jp[j], k)]
+        };
+        [
+            0.5 * (u[g.index(i, j, k)] + u[g.index(st.ip[i], j, k)]),
+            0.5 * (v[g.index(i, j, k)] + v_top),
+            0.5 * (w[g.index(i, j, k)] + w[g.index(i, j, st.kp[k])]),
+        ]
+    }
+
+    /// [`Self::local_strain_rate`] with the cell-centre velocities from `centre` (computed
+    /// on the spot, or read from an array of them: the same numbers either way).
+    #[inline]
+    fn strain_rate_with(
+        &self,
+        i: usize,
+        j: usize,
+        k: usize,
+        centre: impl Fn(usize, usize, usize) -> [f64; 3],
+    ) -> f64 {
         let st = &self.stencil;
         let g = &self.grid;
         let [_, ny, _] = st.n;
@@ -220,14 +260,6 @@ impl FluidSolver {
             } else {
                 v[g.index(i, st.jp[j], k)]
             }
-        };
-        // Cell-centre velocity of cell (i, j, k).
-        let centre = |i: usize, j: usize, k: usize| -> [f64; 3] {
-            [
-                0.5 * (u[g.index(i, j, k)] + u[g.index(st.ip[i], j, k)]),
-                0.5 * (v[g.index(i, j, k)] + v_top(i, j, k)),
-                0.5 * (w[g.index(i, j, k)] + w[g.index(i, j, st.kp[k])]),
-            ]
         };
         // c (a - b), componentwise.
         let scaled_diff = |a: [f64; 3], b: [f64; 3], c: f64| {
@@ -262,18 +294,35 @@ impl FluidSolver {
     /// [`local_strain_rate`](Self::local_strain_rate) below `threshold`, 1/s). The solid
     /// cells are counted by geometry because the strain-rate stencil reaches a cell beyond
     /// the surface, which at a few cells per diameter would miss most of a sphere's inside.
-    /// `mask` is scratch of one flag per cell (resized once; no allocation after).
+    /// `scratch` holds a flag and the centre velocity per cell (sized once; no
+    /// allocation after).
     /// 0 when `threshold <= 0` and there are no spheres.
     pub fn apparent_solid_fraction(
         &self,
         threshold: f64,
         spheres: &[crate::Sphere],
-        mask: &mut Vec<bool>,
+        scratch: &mut ApparentScratch,
     ) -> f64 {
+        use rayon::prelude::*;
         let g = &self.grid;
         let [nx, ny, nz] = g.cells;
+        let ApparentScratch { mask, centre } = scratch;
         mask.clear();
         mask.resize(nx * ny * nz, false);
+        // The cell-centre velocities once per cell (each cell's strain rate reads six).
+        if threshold > 0.0 {
+            centre.resize(nx * ny * nz, [0.0; 3]);
+            centre
+                .par_chunks_mut(nx * ny)
+                .enumerate()
+                .for_each(|(k, plane)| {
+                    for j in 0..ny {
+                        for i in 0..nx {
+                            plane[i + nx * j] = self.cell_centre_velocity(i, j, k);
+                        }
+                    }
+                });
+        }
         let h = g.spacing;
         for s in spheres {
             let r2 = s.radius * s.radius;
@@ -309,8 +358,8 @@ impl FluidSolver {
             }
         }
         // A count, so the planes can be counted in parallel in any order.
-        use rayon::prelude::*;
-        let mask = &mask[..];
+        let (mask, centre) = (&mask[..], &centre[..]);
+        let at = |i: usize, j: usize, k: usize| centre[g.index(i, j, k)];
         let count: usize = (0..nz)
             .into_par_iter()
             .map(|k| {
@@ -319,7 +368,7 @@ impl FluidSolver {
                     for i in 0..nx {
                         let id = g.index(i, j, k);
                         if mask[id]
-                            || (threshold > 0.0 && self.local_strain_rate(i, j, k) < threshold)
+                            || (threshold > 0.0 && self.strain_rate_with(i, j, k, at) < threshold)
                         {
                             count += 1;
                         }

@@ -46,7 +46,9 @@ pub mod stresslet;
 mod testing;
 mod timers;
 
-pub use diagnostics::{MAX_CFL, MAX_DIFFUSION_NUMBER_AB2, StabilityLimits, StepDiagnostics};
+pub use diagnostics::{
+    ApparentScratch, MAX_CFL, MAX_DIFFUSION_NUMBER_AB2, StabilityLimits, StepDiagnostics,
+};
 pub use error::FluidError;
 pub use forcing::{ForcingStage, VelocityMut};
 pub use grid::{Component, Grid};

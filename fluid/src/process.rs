@@ -84,8 +84,8 @@ pub struct FluidSide {
     /// The apparent solid fraction is evaluated every this many steps (the coupler's
     /// time-series cadence).
     sample_every: u64,
-    /// Scratch of the apparent solid fraction: one flag per cell.
-    mask: Vec<bool>,
+    /// Scratch of the apparent solid fraction: a flag and a centre velocity per cell.
+    mask: crate::ApparentScratch,
     /// A fault to inject (tests of the failure handling).
     fault: Fault,
 }
@@ -147,7 +147,7 @@ impl FluidSide {
             solo: false,
             immobile_rate: 0.0,
             sample_every: 1,
-            mask: Vec::new(),
+            mask: crate::ApparentScratch::default(),
             fault: Fault::default(),
         }
     }

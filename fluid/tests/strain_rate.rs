@@ -22,7 +22,7 @@ fn simple_shear_has_the_shear_rate_everywhere() {
             "cell ({i},{j},{k}): {r} vs {rate}"
         );
     }
-    let mut mask = Vec::new();
+    let mut mask = fluid::ApparentScratch::default();
     assert_eq!(s.apparent_solid_fraction(0.999 * rate, &[], &mut mask), 0.0);
     assert_eq!(s.apparent_solid_fraction(1.001 * rate, &[], &mut mask), 1.0);
     assert_eq!(s.apparent_solid_fraction(0.0, &[], &mut mask), 0.0);
@@ -52,7 +52,10 @@ fn rigid_motion_is_immobile_and_extension_has_its_rate() {
     params.wall_velocity = [0.3, 0.3];
     let mut s = FluidSolver::new(&params).unwrap();
     s.set_velocity(|_| 0.3, |_| 0.0, |_| 0.0);
-    assert_eq!(s.apparent_solid_fraction(1e-9, &[], &mut Vec::new()), 1.0);
+    assert_eq!(
+        s.apparent_solid_fraction(1e-9, &[], &mut fluid::ApparentScratch::default()),
+        1.0
+    );
     let e = 1e4;
     params.wall_velocity = [0.0, 0.0];
     let mut s = FluidSolver::new(&params).unwrap();
