@@ -60,6 +60,9 @@ fn stokes_mode_decays_each_wave_at_the_discrete_rate() {
     let stokes = deviation(false, 40);
     assert!(stokes < 1e-12, "Stokes mode deviates by {stokes:e}");
     let navier_stokes = deviation(true, 40);
+    eprintln!(
+        "deviation from the discrete Stokes solution: {stokes:e} without advection, {navier_stokes:e} with it"
+    );
     assert!(
         navier_stokes > 1e-4,
         "with advection the waves should interact, deviation only {navier_stokes:e}"
