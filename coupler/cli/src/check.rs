@@ -5,9 +5,10 @@ use std::fmt::Write;
 use coupler::config::{Config, Viscous, YBoundary};
 use coupler::plan::Plan;
 
-/// Fluid cost per cell and step, s: 2.4 ms per 24³ step and 11.3 ms per
-/// 40³ step measured here (`docs/performance.md`); only for the estimate.
-const FLUID_S_PER_CELL_STEP: f64 = 175e-9;
+/// Fluid cost per cell and step, s: 1.84 ms per 24³ step of the quickstart with its
+/// 33 particles (immersed boundary included), 1.55 ms per bare 40³ AB2 step on two threads,
+/// measured here (`docs/performance.md`, 2026-12-14); only for the estimate.
+const FLUID_S_PER_CELL_STEP: f64 = 135e-9;
 /// Particle cost per particle and sub-step, s (0.03–0.1 µs measured, with
 /// DLVO and the per-step exchange; same source).
 const DEM_S_PER_PARTICLE_STEP: f64 = 0.1e-6;
