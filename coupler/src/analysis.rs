@@ -76,7 +76,8 @@ impl Decision {
 }
 
 /// The Reynolds numbers of a scene with particles: of the particles, `ρ (γ̇ a + |v|) a / μ`
-/// (|v| the largest initial speed of a `"list"` arrangement), and of the gap, `ρ γ̇ (Ly/2)²
+/// (|v| the largest initial surface speed `|v| + |ω| a` of a `"list"` arrangement), and of
+/// the gap, `ρ γ̇ (Ly/2)²
 /// / μ`; or why they are not known before the run (a body force drives a flow of unknown
 /// speed).
 pub fn scene_reynolds(config: &Config) -> Result<(f64, f64), String> {
@@ -90,13 +91,13 @@ pub fn scene_reynolds(config: &Config) -> Result<(f64, f64), String> {
     } else {
         0.0
     };
+    // The fastest initial surface speed of a "list" arrangement: |v| + |omega| a.
+    let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     let v_max = if config.particles.arrangement == Arrangement::List {
-        config
-            .particles
-            .velocities
-            .iter()
-            .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
-            .fold(0.0, f64::max)
+        let p = &config.particles;
+        let speed = p.velocities.iter().map(norm).fold(0.0, f64::max);
+        let spin = p.angular_velocities.iter().map(norm).fold(0.0, f64::max);
+        speed + spin * a
     } else {
         0.0
     };
@@ -300,6 +301,11 @@ mod tests {
         assert!(!advection(&c).skipped);
         let mut c = quickstart();
         c.domain.size = [30e-6; 3]; // gap Re = 1.2
+        assert!(!advection(&c).skipped);
+        let mut c = quickstart();
+        c.particles.arrangement = Arrangement::List;
+        c.particles.positions = vec![[1e-6; 3]];
+        c.particles.angular_velocities = vec![[0.0, 0.0, 1e7]]; // surface 2.7 m/s: Re = 0.04
         assert!(!advection(&c).skipped);
         let mut c = quickstart();
         c.coupling.fluid_program = "fluid-lbm".into();

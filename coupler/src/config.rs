@@ -848,6 +848,16 @@ impl Config {
             "(strain)",
         )?;
         let cpl = &self.coupling;
+        let lbm = std::path::Path::new(&cpl.fluid_program)
+            .file_name()
+            .is_some_and(|n| n == "fluid-lbm");
+        if lbm && self.fluid.advection == Advection::Off {
+            return Err(ConfigError::new(
+                "fluid.advection",
+                "\"off\" (Stokes mode) is not available with coupling.fluid_program = \"fluid-lbm\": \
+                 the lattice Boltzmann scheme always carries the advective term; use \"auto\" or \"on\"",
+            ));
+        }
         if cpl.fluid_program.trim().is_empty() {
             return Err(ConfigError::new(
                 "coupling.fluid_program",

@@ -59,8 +59,11 @@ pub const DLVO_NEGLIGIBLE: f64 = 1e-3;
 /// computed cutoff, sphere-sphere or sphere-wall) is below [`DLVO_NEGLIGIBLE`] of the
 /// hydrodynamic force scale. Both terms fall off monotonically with the gap, so
 /// `|F_vdW| + |F_edl|` at the clamp, with the wall's reduced radius `a` (twice a pair's),
-/// bounds it.
-pub fn dlvo_decision(config: &Config) -> coupler::analysis::Decision {
+/// bounds it. The bound is per pair (or per wall): a particle with many neighbours within
+/// the cutoff feels several such forces, partly cancelling; the bench measures the effect
+/// (`slurry bench`, `skip_dlvo`). `alone` (`dem run`): without the drag closure no
+/// hydrodynamic force exists to compare with, and DLVO is kept.
+pub fn dlvo_decision(config: &Config, alone: bool) -> coupler::analysis::Decision {
     let v = &config.dlvo;
     let decision = |skipped, reason: String| coupler::analysis::Decision {
         stage: "DLVO",
@@ -73,6 +76,12 @@ pub fn dlvo_decision(config: &Config) -> coupler::analysis::Decision {
     }
     if !config.analysis.skip_unneeded {
         return decision(false, "analysis.skip_unneeded = false".into());
+    }
+    if alone && config.particles.drag_closure == DragClosure::None {
+        return decision(
+            false,
+            "no hydrodynamic force to compare with (dem run without the drag closure)".into(),
+        );
     }
     let m = crate::dlvo::Dlvo::new(&dlvo_params(v));
     let a = 0.5 * config.particles.diameter;
@@ -131,7 +140,7 @@ pub fn build(
             tangential_restitution: c.tangential_restitution,
             friction: c.friction,
         },
-        dlvo: (!dlvo_decision(config).skipped).then(|| dlvo_params(v)),
+        dlvo: (!dlvo_decision(config, alone).skipped).then(|| dlvo_params(v)),
         coordination_gap: c.coordination_gap,
         stokes_drag: (alone && config.particles.drag_closure == DragClosure::Stokes).then_some(
             StokesDrag {

@@ -65,17 +65,24 @@ fn dlvo_is_skipped_exactly_below_the_threshold() {
     // force at the clamp gap is ~1.6e-4 of the shear drag at 1e5 1/s.
     let mut c = Config::default();
     c.dlvo.zeta_potential = -0.005;
-    let d = dlvo_decision(&c);
+    let d = dlvo_decision(&c, false);
     assert!(d.skipped && d.approximation, "{d:?}");
     // The ratio scales as 1 / shear rate: 10x slower shear brings it above 1e-3.
     c.shear.rate = 1e4;
-    assert!(!dlvo_decision(&c).skipped);
+    assert!(!dlvo_decision(&c, false).skipped);
     // The Table 1 default (zeta = -0.1 V) is far from negligible.
     let c = Config::default();
-    let d = dlvo_decision(&c);
+    let d = dlvo_decision(&c, false);
     assert!(!d.skipped, "{d:?}");
     let mut c = Config::default();
     c.dlvo.zeta_potential = -0.005;
     c.analysis.skip_unneeded = false;
-    assert!(!dlvo_decision(&c).skipped);
+    assert!(!dlvo_decision(&c, false).skipped);
+    // Particles alone without the drag closure: no force to compare with, DLVO kept; with
+    // the closure the shear drag is the yardstick again.
+    let mut c = Config::default();
+    c.dlvo.zeta_potential = -0.005;
+    assert!(!dlvo_decision(&c, true).skipped);
+    c.particles.drag_closure = coupler::config::DragClosure::Stokes;
+    assert!(dlvo_decision(&c, true).skipped);
 }

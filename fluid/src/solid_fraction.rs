@@ -87,16 +87,19 @@ impl SolidFraction {
             per_component *= span.min(grid.cells[d]);
         }
         let per_sphere = 3 * per_component;
-        let band = Band {
-            points: Vec::with_capacity(per_sphere),
-            chords: vec![0.0; samples * samples],
-        };
+        // Each band built on its own: a clone of a Vec keeps its length, not its capacity.
+        let bands = (0..count)
+            .map(|_| Band {
+                points: Vec::with_capacity(per_sphere),
+                chords: vec![0.0; samples * samples],
+            })
+            .collect();
         Ok(Self {
             grid: grid.clone(),
             periodic,
             samples,
             max_radius,
-            bands: vec![band; count],
+            bands,
             spheres: Vec::with_capacity(count),
         })
     }

@@ -18,7 +18,7 @@ const DEM_S_PER_PARTICLE_STEP: f64 = 0.1e-6;
 pub(crate) fn scene_decisions(c: &Config) -> Vec<coupler::analysis::Decision> {
     let mut d = coupler::analysis::decisions(c, true);
     if c.particle_count() > 0 {
-        d.push(dem::process::dlvo_decision(c));
+        d.push(dem::process::dlvo_decision(c, false));
     }
     d
 }

@@ -325,7 +325,13 @@ fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, resume: bool)
         return EXIT_CONFIG;
     }
     let programs = if transport == Transport::Shm {
-        let dem = launch::find_program(&config.coupling.dem_program, "coupling.dem_program");
+        // Without particles no particle process starts (scene analysis): its program is not
+        // needed (the name stays, for a --by-hand dem).
+        let dem = if coupler::analysis::particle_process(&config).skipped {
+            Ok(PathBuf::from(&config.coupling.dem_program))
+        } else {
+            launch::find_program(&config.coupling.dem_program, "coupling.dem_program")
+        };
         let fluid = launch::find_program(&config.coupling.fluid_program, "coupling.fluid_program");
         match (dem, fluid) {
             (Ok(d), Ok(f)) => Some((d, f)),
@@ -773,8 +779,16 @@ fn start_solvers<S: Service>(
     dem_thread: bool,
 ) -> Result<Solvers, LinkError> {
     let connect_timeout = Duration::from_secs(30);
+    // The particle role as a thread: with solver processes (`dem_thread`) it waits like one
+    // (spin, then block: a busy-polling idle thread would take a core from the fluid).
+    let thread_policy = if programs.is_some() {
+        WaitPolicy::default()
+    } else {
+        policy
+    };
     let start_dem_thread = || -> Result<Solver, LinkError> {
         let r = run.clone();
+        let policy = thread_policy;
         let dem = std::thread::Builder::new()
             .name("dem".into())
             .spawn(move || {
