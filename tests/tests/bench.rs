@@ -20,6 +20,7 @@ fn bench_measures_every_case_against_its_reference() {
         "couette_startup",
         "taylor_green",
         "drag_array",
+        "free_sphere_shear",
         "dilute_viscosity",
         "transport",
     ] {
@@ -54,6 +55,10 @@ fn bench_measures_every_case_against_its_reference() {
         "Taylor-Green: {t16:e} -> {t32:e}"
     );
     assert!(error("drag_array", "10^3").abs() < 0.05);
+    // The free sphere turns at -gamma_dot/2 less the IBM's torque error at d/h = 4 and the
+    // walls' slowing (measured -10.3 %; -6.6 % and -4.3 % at d/h = 6 and 8, full bench).
+    let free = error("free_sphere_shear", "12^3");
+    assert!((-0.15..0.0).contains(&free), "free sphere: {free:+e}");
     assert!(error("dilute_viscosity", "16^3").abs() < 0.03);
     assert_eq!(error("transport", "local"), 0.0);
     let png = std::fs::metadata(dir.join("bench.png")).unwrap();

@@ -9,6 +9,8 @@
 //! - `taylor_green` (fluid alone, periodic): the kinetic energy decay exp(-4 ν k² t);
 //! - `drag_array` (fluid + immersed boundary): simple cubic array, K against Zick & Homsy
 //!   (1982) at φ = 0.125;
+//! - `free_sphere_shear` (fluid + immersed boundary + the sphere's rotation): a torque-free
+//!   sphere in plane Couette flow turns at -γ̇/2 (Jeffery 1922);
 //! - `dilute_viscosity` (the coupled run, three processes): η_r of a dilute slurry (φ ≈ 0.05)
 //!   against Einstein's 1 + 2.5 φ;
 //! - `transport`: the same coupled run over `--transport local` (threads), for the cost of
@@ -167,6 +169,53 @@ fn drag_array(n: usize) -> Row {
         wall_s: t0.elapsed().as_secs_f64(),
         error: k / k_zh - 1.0,
         reference: "Zick & Homsy (1982) at phi = 0.125",
+    }
+}
+
+/// A torque-free sphere at the centre of a plane Couette cell (fluid + immersed boundary;
+/// its rotation integrated from the IBM torque, I dω/dt = T): it turns with the fluid at
+/// ω_z = -γ̇/2 (Jeffery 1922, unbounded Stokes flow; the walls 2.5 radii away slow it a
+/// little, part of the error). The sphere's radius is a sixth of the gap; `n` cells.
+fn free_sphere(n: usize) -> Row {
+    let gamma = 1e-2; // 1/s: Re = gamma a^2 / nu ~ 3e-4
+    let p = FluidParams {
+        size: [1.0; 3],
+        cells: [n; 3],
+        y_boundary: YBoundary::Walls,
+        wall_velocity: [-0.5 * gamma, 0.5 * gamma],
+        density: 1.0,
+        viscosity: 1.0,
+        body_force: [0.0; 3],
+        viscous: ViscousScheme::CrankNicolson,
+        advection: true,
+    };
+    let h = 1.0 / n as f64;
+    let a = 1.0 / 6.0;
+    let t0 = Instant::now();
+    let mut s = FluidSolver::new(&p).expect("valid parameters");
+    s.set_linear_shear_profile();
+    let mut ibm = Kajishima2001Ibm::new(&p, 1, a, IbmParams::default()).expect("valid IBM");
+    // Off the grid's symmetry points in x and z, on the centre plane in y (where u = 0).
+    ibm.spheres_mut()[0].position = [0.5 + 0.31 * h, 0.5, 0.5 - 0.17 * h];
+    ibm.spheres_mut()[0].radius = a;
+    // Density 10: the rotational relaxation time rho_p a^2 / (15 mu) = 0.019 is several
+    // steps, so the explicit update of omega is stable; the steady rate does not depend on it.
+    let inertia = 0.4 * 10.0 * 4.0 / 3.0 * PI * a.powi(5);
+    let dt = h * h; // nu dt / h^2 = 1
+    // Ten channel viscous times (Ly^2 / (pi^2 nu)) and 50 rotational relaxation times.
+    let steps = (1.0 / dt).ceil() as usize;
+    let mut omega = 0.0;
+    for _ in 0..steps {
+        ibm.step(&mut s, dt).expect("stable step");
+        omega += dt * ibm.loads()[0].torque[2] / inertia;
+        ibm.spheres_mut()[0].angular_velocity = [0.0, 0.0, omega];
+    }
+    Row {
+        case: "free_sphere_shear",
+        setting: format!("d/h = {:.0} ({n}^3), {steps} steps", 2.0 * a / h),
+        wall_s: t0.elapsed().as_secs_f64(),
+        error: omega / (-0.5 * gamma) - 1.0,
+        reference: "omega = -gamma_dot / 2 (Jeffery 1922; unbounded)",
     }
 }
 
@@ -391,6 +440,10 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
     let drag: &[usize] = if quick { &[10] } else { &[10, 16, 26] };
     for &n in drag {
         say(drag_array(n), &mut rows);
+    }
+    let free: &[usize] = if quick { &[12] } else { &[12, 18, 24] };
+    for &n in free {
+        say(free_sphere(n), &mut rows);
     }
     // The coupled scene over resolution and sub-cycling (n = 9 is the auto choice).
     let mut settings: Vec<(String, Vec<String>)> = vec![("16^3, n = 9".into(), vec![])];
