@@ -265,38 +265,9 @@ fn viscous_rows(
                     Component::V => st.inv_h[1],
                     Component::W => st.inv_h[2],
                 };
-                // Rows away from the walls (all rows when periodic): both y neighbours are
-                // rows of the field, so the points 1 .. nx-1 need no branch at all and
-                // vectorise; the same arithmetic, in the same order, as the loop below.
-                if let (Some(fno), Some(fso)) = (fno, fso)
-                    && nx >= 3
-                {
-                    let row = Row {
-                        fc,
-                        ft,
-                        fb,
-                        fno,
-                        fso,
-                        hold,
-                        pc,
-                        pg,
-                    };
-                    interior_points(&row, hr, dr, [ix2, iy2, iz2], ginv, force, c);
-                    for i in [0, nx - 1] {
-                        let (ip, im) = (st.ip[i], st.im[i]);
-                        let x = fc[i];
-                        let lap = (fc[ip] - 2.0 * x + fc[im]) * ix2
-                            + (fno[i] - 2.0 * x + fso[i]) * iy2
-                            + (ft[i] - 2.0 * x + fb[i]) * iz2;
-                        let grad = match pg {
-                            None => (pc[i] - pc[im]) * ginv,
-                            Some(q) => (pc[i] - q[i]) * ginv,
-                        };
-                        assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
-                    }
-                    continue;
-                }
-                for i in 0..nx {
+                // The Laplacian and the pressure gradient at point i, any row (the wall
+                // closure where a y neighbour is missing, the periodic wrap at the ends).
+                let lap_grad = |i: usize| {
                     let (ip, im) = if i == 0 || i + 1 == nx {
                         (st.ip[i], st.im[i])
                     } else {
@@ -319,6 +290,33 @@ fn viscous_rows(
                         None => (pc[i] - pc[im]) * ginv,
                         Some(q) => (pc[i] - q[i]) * ginv,
                     };
+                    (lap, grad)
+                };
+                // Rows away from the walls (all rows when periodic): both y neighbours are
+                // rows of the field, so the points 1 .. nx-1 need no branch at all and
+                // vectorise; the same arithmetic, in the same order, as `lap_grad`.
+                if let (Some(fno), Some(fso)) = (fno, fso)
+                    && nx >= 3
+                {
+                    let row = Row {
+                        fc,
+                        ft,
+                        fb,
+                        fno,
+                        fso,
+                        hold,
+                        pc,
+                        pg,
+                    };
+                    interior_points(&row, hr, dr, [ix2, iy2, iz2], ginv, force, c);
+                    for i in [0, nx - 1] {
+                        let (lap, grad) = lap_grad(i);
+                        assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
+                    }
+                    continue;
+                }
+                for i in 0..nx {
+                    let (lap, grad) = lap_grad(i);
                     assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
                 }
             }
