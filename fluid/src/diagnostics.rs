@@ -157,10 +157,9 @@ impl FluidSolver {
     /// Kinetic energy `rho/2 sum (u^2 + v^2 + w^2) dV`, J, each component summed over its own
     /// staggered points (the discrete energy the advection scheme conserves).
     pub fn kinetic_energy(&self) -> f64 {
-        let sq = sum_of_squares;
         0.5 * self.params.density
             * self.grid.cell_volume()
-            * (sq(&self.u) + sq(&self.v) + sq(&self.w))
+            * (sum_of_squares(&self.u) + sum_of_squares(&self.v) + sum_of_squares(&self.w))
     }
 
     /// Area-averaged wall shear stress `mu du/dy`, Pa, at `y = 0` and at `y = Ly`: one-sided

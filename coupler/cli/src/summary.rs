@@ -35,7 +35,12 @@ fn num(v: f64) -> Value {
 }
 
 /// Known limits of the physics that apply to this run (docs/validation.md).
-fn caveats(config: &Config, plan: &Plan, window: &Window) -> Vec<String> {
+fn caveats(
+    config: &Config,
+    plan: &Plan,
+    window: &Window,
+    decisions: &[coupler::analysis::Decision],
+) -> Vec<String> {
     let mut c = Vec::new();
     if window.drifting {
         c.push(
@@ -43,7 +48,7 @@ fn caveats(config: &Config, plan: &Plan, window: &Window) -> Vec<String> {
                 .to_owned(),
         );
     }
-    for d in crate::check::scene_decisions(config) {
+    for d in decisions {
         if d.skipped && d.approximation {
             c.push(format!(
                 "{} skipped, an approximation: {}",
@@ -185,6 +190,9 @@ impl Summary {
             Some(e) => e.to_string(),
         };
         let config_json = serde_json::to_value(config).unwrap_or(Value::Null);
+        // The scene analysis, as the solvers obeyed it (once: the DLVO decision solves for
+        // its cutoff).
+        let decisions = crate::check::scene_decisions(config);
         let json = json!({
             "status": status,
             "relative_viscosity": num(v.map_or(f64::NAN, |v| v.relative)),
@@ -248,7 +256,7 @@ impl Summary {
                 } else {
                     "none (no particles)"
                 },
-                "analysis": crate::check::scene_decisions(config)
+                "analysis": decisions
                     .iter()
                     .map(|d| json!({
                         "stage": d.stage,
@@ -258,7 +266,7 @@ impl Summary {
                     }))
                     .collect::<Vec<_>>(),
                 "viscous_diffusion_number": num(config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)),
-                "caveats": caveats(config, plan, &window),
+                "caveats": caveats(config, plan, &window, &decisions),
             },
             "config": config_json,
         });
