@@ -1193,6 +1193,26 @@ mod tests {
     }
 
     #[test]
+    fn stokes_mode_keys_parse_and_lbm_refuses_it() {
+        let c = Config::parse(
+            "[fluid]\nadvection = \"off\"\n[analysis]\nskip_unneeded = false\n",
+            &[],
+        )
+        .unwrap();
+        assert_eq!(c.fluid.advection, Advection::Off);
+        assert!(!c.analysis.skip_unneeded);
+        assert_eq!(Config::default().fluid.advection, Advection::Auto);
+        let e = Config::parse(
+            "[fluid]\nadvection = \"off\"\n[coupling]\nfluid_program = \"fluid-lbm\"\n",
+            &[],
+        )
+        .unwrap_err();
+        assert_eq!(e.key, "fluid.advection", "{e}");
+        let e = Config::parse("[fluid]\nadvection = \"maybe\"\n", &[]).unwrap_err();
+        assert_eq!(e.key, "fluid.advection", "{e}");
+    }
+
+    #[test]
     fn unknown_key_is_named() {
         let e = Config::parse("[particles]\ndiametre = 1e-6\n", &[]).unwrap_err();
         assert!(e.to_string().contains("diametre"), "{e}");
