@@ -21,6 +21,9 @@
 //! field `[k][j][i]` -> FFT x (rows contiguous) -> transpose to `[i][j][k]` -> FFT z ->
 //! tridiagonal solve (or FFT) in y -> inverse FFT z -> transpose back -> inverse FFT x.
 //! Every stage is parallel over planes (`k` planes before the transpose, `i` planes after).
+//! The real path saves two passes over the spectrum: the separation of the packed pairs is
+//! done while transposing, and the inverse transpose while packing the rows for the inverse
+//! x transform (each k-plane gathers its modes).
 
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -96,6 +99,8 @@ pub struct SpectralSolver {
     scratch_b_len: usize,
     /// One x row per k-plane for the real path's packing of two rows into one transform.
     rows: Vec<Complex64>,
+    /// The real path's inverse: the `nx/2 + 1` modes of two rows, gathered per k-plane.
+    gather: Vec<Complex64>,
 }
 
 impl std::fmt::Debug for SpectralSolver {
@@ -156,6 +161,7 @@ impl SpectralSolver {
             scratch_b: vec![Complex64::default(); scratch_b_len * n[0]],
             scratch_b_len,
             rows: vec![Complex64::default(); n[0] * n[1].div_ceil(2) * n[2]],
+            gather: vec![Complex64::default(); 2 * (n[0] / 2 + 1) * n[2]],
         }
     }
 
@@ -252,17 +258,16 @@ impl SpectralSolver {
     pub fn solve(&mut self, op: &YOperator, field: &mut [f64]) {
         let [nx, ny, nz] = self.n;
         let nxh = nx / 2 + 1;
-        let plane_h = nxh * ny;
         let pairs = ny.div_ceil(2);
-        let fx = &self.fft_x[0];
         let sa = self.scratch_a_len;
-        // Forward: per k-plane, the ny/2 packed rows go through one batched call.
-        self.buf_a[..plane_h * nz]
-            .par_chunks_mut(plane_h)
-            .zip(self.rows.par_chunks_mut(pairs * nx))
+        // Forward FFT in x: per k-plane, the ny/2 packed rows go through one batched call and
+        // stay packed in `rows` (`[k][q][i]`).
+        let fx = &self.fft_x[0];
+        self.rows
+            .par_chunks_mut(pairs * nx)
             .zip(self.scratch_a.par_chunks_mut(sa))
             .enumerate()
-            .for_each(|(k, ((dst, z), scr))| {
+            .for_each(|(k, (z, scr))| {
                 let src = &field[k * nx * ny..(k + 1) * nx * ny];
                 for (q, zq) in z.chunks_exact_mut(nx).enumerate() {
                     let (j, two) = (2 * q, 2 * q + 1 < ny);
@@ -279,44 +284,35 @@ impl SpectralSolver {
                     }
                 }
                 fx.process_with_scratch(z, scr);
-                for (q, zq) in z.chunks_exact(nx).enumerate() {
-                    let (j, two) = (2 * q, 2 * q + 1 < ny);
-                    let (da, rest) = dst[j * nxh..].split_at_mut(nxh);
-                    if !two {
-                        da.copy_from_slice(&zq[..nxh]);
-                        continue;
-                    }
-                    let db = &mut rest[..nxh];
-                    for m in 0..nxh {
-                        let zm = zq[m];
-                        let zc = zq[if m == 0 { 0 } else { nx - m }].conj();
-                        da[m] = 0.5 * (zm + zc);
-                        // (zm - zc) / 2i
-                        let d = 0.5 * (zm - zc);
-                        db[m] = Complex64::new(d.im, -d.re);
-                    }
-                }
             });
-        transpose_a_to_b_modes(&self.buf_a, &mut self.buf_b, self.n, nxh);
+        // The pairs separated and transposed to `[m][j][k]` in one pass over `rows`.
+        unpack_transpose(&self.rows, &mut self.buf_b, self.n);
         self.solve_planes(op, nxh);
-        transpose_b_to_a_modes(&self.buf_b, &mut self.buf_a, self.n, nxh);
+        // Inverse: each k-plane gathers its modes from `buf_b` (the inverse transpose),
+        // rebuilds the full spectra of its pairs, transforms and unpacks.
         let periodic_y = op.kind == YKind::Periodic;
         let points = if periodic_y { nx * ny * nz } else { nx * nz };
         let scale = 1.0 / points as f64;
         let ix = &self.fft_x[1];
-        let src_all = &self.buf_a;
+        let spec = &self.buf_b;
+        let plane_b = ny * nz;
         field
             .par_chunks_mut(nx * ny)
             .zip(self.rows.par_chunks_mut(pairs * nx))
             .zip(self.scratch_a.par_chunks_mut(sa))
+            .zip(self.gather.par_chunks_mut(2 * nxh))
             .enumerate()
-            .for_each(|(k, ((out, z), scr))| {
-                let src = &src_all[k * plane_h..(k + 1) * plane_h];
+            .for_each(|(k, (((out, z), scr), ab))| {
+                let (a, b) = ab.split_at_mut(nxh);
                 for (q, zq) in z.chunks_exact_mut(nx).enumerate() {
                     let (j, two) = (2 * q, 2 * q + 1 < ny);
-                    let a = &src[j * nxh..(j + 1) * nxh];
+                    for m in 0..nxh {
+                        a[m] = spec[m * plane_b + j * nz + k];
+                    }
                     if two {
-                        let b = &src[(j + 1) * nxh..(j + 2) * nxh];
+                        for m in 0..nxh {
+                            b[m] = spec[m * plane_b + (j + 1) * nz + k];
+                        }
                         // Z = A + iB over the full spectrum, A(n-m) = conj A(m).
                         for m in 0..nxh {
                             zq[m] = Complex64::new(a[m].re - b[m].im, a[m].im + b[m].re);
@@ -508,20 +504,15 @@ fn thomas_plane(
 /// line of the source is read once per block instead of once per plane.
 const BLOCK: usize = 4;
 
-/// `b[(i ny + j) nz + k] = a[(k ny + j) nx + i]`, parallel over i-planes of `b`.
-fn transpose_a_to_b(a: &[Complex64], b: &mut [Complex64], n: [usize; 3]) {
-    transpose_a_to_b_modes(a, b, n, n[0]);
-}
-
-/// Inverse of [`transpose_a_to_b`], parallel over k-planes of `a`.
-fn transpose_b_to_a(b: &[Complex64], a: &mut [Complex64], n: [usize; 3]) {
-    transpose_b_to_a_modes(b, a, n, n[0]);
-}
-
-/// [`transpose_a_to_b`] of the first `nxh` x modes of rows stored with stride `nxh`:
-/// `b[(m ny + j) nz + k] = a[(k ny + j) nxh + m]`, in blocks of [`BLOCK`] m-planes.
-fn transpose_a_to_b_modes(a: &[Complex64], b: &mut [Complex64], n: [usize; 3], nxh: usize) {
-    let [_, ny, nz] = n;
+/// The forward real path's separation of the packed pairs and transpose, in one pass:
+/// `rows[(k pairs + q) nx + i]` holds the x spectrum `Z = A + iB` of rows `j = 2q` and
+/// `j + 1`, and `b[(m ny + j) nz + k]` receives `A(m) = (Z(m) + conj Z(n - m)) / 2` and
+/// `b[(m ny + j + 1) nz + k]` `B(m) = (Z(m) - conj Z(n - m)) / 2i`, for the `nx/2 + 1`
+/// non-negative modes, in blocks of [`BLOCK`] m-planes (parallel over the blocks).
+fn unpack_transpose(rows: &[Complex64], b: &mut [Complex64], n: [usize; 3]) {
+    let [nx, ny, nz] = n;
+    let nxh = nx / 2 + 1;
+    let pairs = ny.div_ceil(2);
     let plane = ny * nz;
     b[..nxh * plane]
         .par_chunks_mut(BLOCK * plane)
@@ -530,8 +521,41 @@ fn transpose_a_to_b_modes(a: &[Complex64], b: &mut [Complex64], n: [usize; 3], n
             let m0 = blk * BLOCK;
             let w = p.len() / plane;
             for k in 0..nz {
+                for q in 0..pairs {
+                    let zq = &rows[(k * pairs + q) * nx..(k * pairs + q + 1) * nx];
+                    let (j, two) = (2 * q, 2 * q + 1 < ny);
+                    for dm in 0..w {
+                        let m = m0 + dm;
+                        let zm = zq[m];
+                        if !two {
+                            p[dm * plane + j * nz + k] = zm;
+                            continue;
+                        }
+                        let zc = zq[if m == 0 { 0 } else { nx - m }].conj();
+                        p[dm * plane + j * nz + k] = 0.5 * (zm + zc);
+                        // (zm - zc) / 2i
+                        let d = 0.5 * (zm - zc);
+                        p[dm * plane + (j + 1) * nz + k] = Complex64::new(d.im, -d.re);
+                    }
+                }
+            }
+        });
+}
+
+/// `b[(i ny + j) nz + k] = a[(k ny + j) nx + i]`, in blocks of [`BLOCK`] i-planes of `b`
+/// (parallel over the blocks).
+fn transpose_a_to_b(a: &[Complex64], b: &mut [Complex64], n: [usize; 3]) {
+    let [nx, ny, nz] = n;
+    let plane = ny * nz;
+    b[..nx * plane]
+        .par_chunks_mut(BLOCK * plane)
+        .enumerate()
+        .for_each(|(blk, p)| {
+            let m0 = blk * BLOCK;
+            let w = p.len() / plane;
+            for k in 0..nz {
                 for j in 0..ny {
-                    let src = &a[(k * ny + j) * nxh + m0..(k * ny + j) * nxh + m0 + w];
+                    let src = &a[(k * ny + j) * nx + m0..(k * ny + j) * nx + m0 + w];
                     for (dm, v) in src.iter().enumerate() {
                         p[dm * plane + j * nz + k] = *v;
                     }
@@ -540,21 +564,21 @@ fn transpose_a_to_b_modes(a: &[Complex64], b: &mut [Complex64], n: [usize; 3], n
         });
 }
 
-/// Inverse of [`transpose_a_to_b_modes`], in blocks of [`BLOCK`] k-planes.
-fn transpose_b_to_a_modes(b: &[Complex64], a: &mut [Complex64], n: [usize; 3], nxh: usize) {
-    let [_, ny, nz] = n;
-    let plane = nxh * ny;
+/// Inverse of [`transpose_a_to_b`], in blocks of [`BLOCK`] k-planes of `a`.
+fn transpose_b_to_a(b: &[Complex64], a: &mut [Complex64], n: [usize; 3]) {
+    let [nx, ny, nz] = n;
+    let plane = nx * ny;
     a[..nz * plane]
         .par_chunks_mut(BLOCK * plane)
         .enumerate()
         .for_each(|(blk, p)| {
             let k0 = blk * BLOCK;
             let w = p.len() / plane;
-            for m in 0..nxh {
+            for m in 0..nx {
                 for j in 0..ny {
                     let src = &b[(m * ny + j) * nz + k0..(m * ny + j) * nz + k0 + w];
                     for (dk, v) in src.iter().enumerate() {
-                        p[dk * plane + j * nxh + m] = *v;
+                        p[dk * plane + j * nx + m] = *v;
                     }
                 }
             }
