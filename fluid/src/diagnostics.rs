@@ -61,7 +61,12 @@ fn abs_max(f: &[f64]) -> f64 {
     let mut chunks = f.chunks_exact(4);
     for c in &mut chunks {
         for l in 0..4 {
-            m[l] = m[l].max(c[l].abs());
+            // A comparison, not `f64::max`: the same value (a NaN is skipped by both), but it
+            // compiles to one vector max per lane group instead of a NaN-handling sequence.
+            let a = c[l].abs();
+            if a > m[l] {
+                m[l] = a;
+            }
         }
     }
     let tail = chunks
@@ -86,6 +91,17 @@ fn sum_of_squares(f: &[f64]) -> f64 {
     (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
+/// The per-step field sums of one z-plane (see [`FluidSolver::diagnostics`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct PlaneSums {
+    /// `max|u|`, `max|v|`, `max|w|` over the plane, m/s.
+    amax: [f64; 3],
+    /// The sums of `u^2`, `v^2`, `w^2` over the plane, m^2/s^2.
+    squares: [f64; 3],
+    /// The largest |divergence| of the plane's cells, 1/s.
+    max_div: f64,
+}
+
 /// Scratch of [`FluidSolver::apparent_solid_fraction`]: a flag and the centre velocity per
 /// cell, sized at the first call.
 #[derive(Debug, Clone, Default)]
@@ -97,18 +113,24 @@ pub struct ApparentScratch {
 impl FluidSolver {
     /// `max|u|/dx + max|v|/dy + max|w|/dz` including the wall velocities, 1/s.
     pub(crate) fn advective_rate(&self) -> f64 {
-        let amax = |f: &[f64]| abs_max(f);
-        let mut umax = amax(&self.u);
+        use rayon::prelude::*;
+        let plane = self.stencil.n[0] * self.stencil.n[1];
+        // A maximum, so the planes may be reduced in any order.
+        let amax = |f: &[f64]| f.par_chunks(plane).map(abs_max).reduce(|| 0.0, f64::max);
+        self.rate_from_maxima([amax(&self.u), amax(&self.v), amax(&self.w)])
+    }
+
+    /// [`Self::advective_rate`] from `max|u|`, `max|v|`, `max|w|` of the field.
+    fn rate_from_maxima(&self, [mut umax, vmax, wmax]: [f64; 3]) -> f64 {
         if self.params.y_boundary == YBoundary::Walls {
             umax = umax
                 .max(self.params.wall_velocity[0].abs())
                 .max(self.params.wall_velocity[1].abs());
         }
         let ih = self.stencil.inv_h;
-        umax * ih[0] + amax(&self.v) * ih[1] + amax(&self.w) * ih[2]
+        umax * ih[0] + vmax * ih[1] + wmax * ih[2]
     }
 
-    /// `nu (1/dx^2 + 1/dy^2 + 1/dz^2)`, 1/s.
     pub(crate) fn diffusion_rate(&self) -> f64 {
         self.nu * self.stencil.inv_h2.iter().sum::<f64>()
     }
@@ -138,16 +160,20 @@ impl FluidSolver {
     pub fn max_divergence(&self) -> f64 {
         use rayon::prelude::*;
         // Row by row (`Stencil::div` at every point, pinned by
-        // `max_divergence_rows_match_point_operator`); a maximum, so the order is free.
+        // `max_divergence_rows_match_point_operator`); a maximum, so the order is free. Not
+        // on the time loop (the per-step diagnostics reuse their own rows), so each plane
+        // may allocate its row.
         let st = &self.stencil;
-        let [_, ny, nz] = st.n;
+        let [nx, ny, nz] = st.n;
         let fields = [&self.u[..], &self.v[..], &self.w[..]];
         (0..nz)
             .into_par_iter()
             .map(|k| {
+                let mut row = vec![0.0; nx];
                 let mut m = 0.0f64;
                 for j in 0..ny {
-                    st.div_row(fields, j, k, |_, d| m = m.max(d.abs()));
+                    st.div_row(fields, j, k, &mut row);
+                    m = m.max(abs_max(&row));
                 }
                 m
             })
@@ -156,10 +182,18 @@ impl FluidSolver {
 
     /// Kinetic energy `rho/2 sum (u^2 + v^2 + w^2) dV`, J, each component summed over its own
     /// staggered points (the discrete energy the advection scheme conserves).
+    ///
+    /// Each sum of squares is taken per z-plane (four lanes) and the planes are added in
+    /// order: the grouping of the per-step diagnostics, which sum the planes in parallel.
     pub fn kinetic_energy(&self) -> f64 {
-        0.5 * self.params.density
-            * self.grid.cell_volume()
-            * (sum_of_squares(&self.u) + sum_of_squares(&self.v) + sum_of_squares(&self.w))
+        let plane = self.stencil.n[0] * self.stencil.n[1];
+        let sum = |f: &[f64]| f.chunks(plane).map(sum_of_squares).fold(0.0, |a, x| a + x);
+        self.energy_from_sums([sum(&self.u), sum(&self.v), sum(&self.w)])
+    }
+
+    /// [`Self::kinetic_energy`] from the sums of squares of `u`, `v`, `w`.
+    fn energy_from_sums(&self, [su, sv, sw]: [f64; 3]) -> f64 {
+        0.5 * self.params.density * self.grid.cell_volume() * (su + sv + sw)
     }
 
     /// Area-averaged wall shear stress `mu du/dy`, Pa, at `y = 0` and at `y = Ly`: one-sided
@@ -380,14 +414,52 @@ impl FluidSolver {
     }
 
     /// Diagnostics of the current state after a step of `dt` (s).
-    pub(crate) fn diagnostics(&self, dt: f64) -> StepDiagnostics {
+    ///
+    /// The field sums behind them (|u|, |v|, |w| maxima, sums of squares, the largest
+    /// |divergence|) are taken in one parallel pass over the z-planes, each plane's into
+    /// `plane_sums`, then reduced in plane order: the same values as
+    /// [`Self::max_divergence`], [`Self::advective_rate`] and [`Self::kinetic_energy`] (pinned
+    /// by `fused_diagnostics_match_the_separate_sums`), at one read of the velocity field.
+    pub(crate) fn diagnostics(&mut self, dt: f64) -> StepDiagnostics {
+        use rayon::prelude::*;
+        let st = &self.stencil;
+        let [nx, ny, _] = st.n;
+        let plane = nx * ny;
+        let fields = [&self.u[..], &self.v[..], &self.w[..]];
+        self.plane_sums
+            .par_iter_mut()
+            .zip(self.div_rows.par_chunks_mut(nx))
+            .enumerate()
+            .for_each(|(k, (ps, row))| {
+                for (c, f) in fields.iter().enumerate() {
+                    let f = &f[k * plane..(k + 1) * plane];
+                    ps.amax[c] = abs_max(f);
+                    ps.squares[c] = sum_of_squares(f);
+                }
+                // Each row's divergence stored, then its |max| in lanes (a running scalar
+                // max would chain every point on the one before).
+                let mut m = 0.0f64;
+                for j in 0..ny {
+                    st.div_row(fields, j, k, row);
+                    m = m.max(abs_max(row));
+                }
+                ps.max_div = m;
+            });
+        let (mut amax, mut squares, mut max_div) = ([0.0f64; 3], [0.0f64; 3], 0.0f64);
+        for ps in &self.plane_sums {
+            for c in 0..3 {
+                amax[c] = amax[c].max(ps.amax[c]);
+                squares[c] += ps.squares[c];
+            }
+            max_div = max_div.max(ps.max_div);
+        }
         StepDiagnostics {
             time: self.time,
             dt,
-            max_divergence: self.max_divergence(),
-            cfl: dt * self.advective_rate(),
+            max_divergence: max_div,
+            cfl: dt * self.rate_from_maxima(amax),
             diffusion_number: dt * self.diffusion_rate(),
-            kinetic_energy: self.kinetic_energy(),
+            kinetic_energy: self.energy_from_sums(squares),
             wall_shear_stress: self.wall_shear_stress(),
         }
     }
@@ -417,5 +489,32 @@ mod tests {
             }
         }
         assert_eq!(s.max_divergence(), expected);
+    }
+
+    /// The fused per-step pass gives the same numbers as the separate diagnostics.
+    #[test]
+    fn fused_diagnostics_match_the_separate_sums() {
+        let mut s = couette([7, 5, 6], ViscousScheme::AdamsBashforth2);
+        let len = s.stencil.n.iter().product();
+        s.u = noise(len, 3);
+        s.v = noise(len, 4);
+        s.w = noise(len, 5);
+        let dt = 1e-9;
+        let d = s.diagnostics(dt);
+        assert_eq!(d.max_divergence, s.max_divergence());
+        assert_eq!(d.cfl, dt * s.advective_rate());
+        assert_eq!(d.kinetic_energy, s.kinetic_energy());
+        // Against a plain serial sum (another grouping): equal to round-off.
+        let plain: f64 = [&s.u, &s.v, &s.w]
+            .iter()
+            .flat_map(|f| f.iter())
+            .map(|x| x * x)
+            .sum();
+        let ke = 0.5 * s.params.density * s.grid.cell_volume() * plain;
+        assert!(
+            (d.kinetic_energy - ke).abs() <= 1e-14 * ke,
+            "{} vs {ke}",
+            d.kinetic_energy
+        );
     }
 }

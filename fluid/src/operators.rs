@@ -226,18 +226,13 @@ impl Stencil {
             + (w[self.id(i, j, self.kp[k])] - w[c]) * self.inv_h[2]
     }
 
-    /// [`Self::div`] at every point of the x row `(j, k)`, handed to `f(i, divergence)` in
-    /// order of `i`: the same arithmetic, with the rows as slices (no index tables inside
-    /// the row), so the loop vectorises.
+    /// [`Self::div`] at every point of the x row `(j, k)` into `out` (length `nx`): the same
+    /// arithmetic, with the rows as equal-length slices and the top wall told apart outside
+    /// the loop, so that the points vectorise.
     #[inline]
-    pub fn div_row(
-        &self,
-        [u, v, w]: [&[f64]; 3],
-        j: usize,
-        k: usize,
-        mut f: impl FnMut(usize, f64),
-    ) {
+    pub fn div_row(&self, [u, v, w]: [&[f64]; 3], j: usize, k: usize, out: &mut [f64]) {
         let nx = self.n[0];
+        assert_eq!(out.len(), nx, "div_row needs a row of nx values");
         let b = self.id(0, j, k);
         let (uc, vc, wc) = (&u[b..b + nx], &v[b..b + nx], &w[b..b + nx]);
         let bt = self.id(0, j, self.kp[k]);
@@ -250,10 +245,21 @@ impl Stencil {
             let vn = if top { 0.0 } else { vn[i] };
             (uc[ip] - uc[i]) * idx + (vn - vc[i]) * idy + (wt[i] - wc[i]) * idz
         };
-        for i in 0..nx - 1 {
-            f(i, point(i, i + 1));
+        let m = nx - 1;
+        let (uw, ue) = (&uc[..m], &uc[1..]);
+        let (vs, wb, wf, o) = (&vc[..m], &wc[..m], &wt[..m], &mut out[..m]);
+        if top {
+            // v = 0 on the top wall face.
+            for i in 0..m {
+                o[i] = (ue[i] - uw[i]) * idx + (0.0 - vs[i]) * idy + (wf[i] - wb[i]) * idz;
+            }
+        } else {
+            let vn = &vn[..m];
+            for i in 0..m {
+                o[i] = (ue[i] - uw[i]) * idx + (vn[i] - vs[i]) * idy + (wf[i] - wb[i]) * idz;
+            }
         }
-        f(nx - 1, point(nx - 1, self.ip[nx - 1]));
+        out[m] = point(m, self.ip[m]);
     }
 
     /// `dp/dx` of the cell-centred `p` at the x-face `u(i, j, k)`, units of `p` per m.

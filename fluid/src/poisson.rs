@@ -20,10 +20,10 @@ impl FluidSolver {
             .for_each(|(k, (dp, pp))| {
                 for j in 0..ny {
                     let (dr, pr) = (&mut dp[j * nx..(j + 1) * nx], &mut pp[j * nx..(j + 1) * nx]);
-                    st.div_row(fields, j, k, |i, d| {
-                        dr[i] = d;
-                        pr[i] = d * inv_dt;
-                    });
+                    st.div_row(fields, j, k, dr);
+                    for (p, d) in pr.iter_mut().zip(dr.iter()) {
+                        *p = d * inv_dt;
+                    }
                 }
             });
         self.spectral.solve(&self.op_p, &mut self.phi);

@@ -1,5 +1,6 @@
 //! The fluid solver's state, construction, initial conditions and accessors.
 
+use crate::diagnostics::PlaneSums;
 use crate::error::FluidError;
 use crate::grid::Grid;
 use crate::operators::Stencil;
@@ -38,6 +39,10 @@ pub struct FluidSolver {
     /// Previous time step (None before the first step: AB2 starts with Euler).
     pub(crate) dt_old: Option<f64>,
     pub(crate) timers: StageTimers,
+    /// The per-step diagnostics' sums, one entry per z-plane (no allocation in the loop).
+    pub(crate) plane_sums: Vec<PlaneSums>,
+    /// One x row of divergences per z-plane, for the same pass.
+    pub(crate) div_rows: Vec<f64>,
 }
 
 impl std::fmt::Debug for FluidSolver {
@@ -94,6 +99,8 @@ impl FluidSolver {
             time: 0.0,
             dt_old: None,
             timers: StageTimers::default(),
+            plane_sums: vec![PlaneSums::default(); params.cells[2]],
+            div_rows: vec![0.0; params.cells[0] * params.cells[2]],
         })
     }
 
