@@ -2,6 +2,7 @@
 //! AB2 viscous), the Poisson solve alone, and the FFT work a real Poisson solve cannot avoid:
 //! one forward + inverse real FFT pair over the periodic directions of a 40^3 field (x rows
 //! packed two per complex transform, then z over the nx/2 + 1 modes), without the transposes.
+//! At the end it prints issue 3's two ratio targets, measured side by side ([`targets`]).
 #![allow(missing_docs)] // criterion_group!/criterion_main! generate undocumented items
 use criterion::{Criterion, criterion_group, criterion_main};
 use fluid::spectral::{SpectralSolver, YKind};
@@ -114,5 +115,77 @@ fn benches(c: &mut Criterion) {
     );
 }
 
-criterion_group!(name = step; config = Criterion::default().sample_size(20); targets = benches);
+/// Median of `reps` calls of `timed`, each returning the seconds it measured.
+fn median_s(reps: usize, mut timed: impl FnMut() -> f64) -> f64 {
+    let mut t: Vec<f64> = (0..reps).map(|_| timed()).collect();
+    t.sort_by(f64::total_cmp);
+    t[reps / 2]
+}
+
+/// Seconds one call of `f` takes.
+fn time_s(f: impl FnOnce()) -> f64 {
+    let t0 = std::time::Instant::now();
+    f();
+    t0.elapsed().as_secs_f64()
+}
+
+/// Issue 3's two ratio targets, measured side by side on a pool worker after the criterion
+/// runs: an AB2 40^3 Couette step against one Poisson solve (target <= 3), and the Poisson
+/// solve against the serial real FFT pair over the grid (target <= 2). The Poisson
+/// right-hand side is the same non-trivial field every time (solved in place, a field
+/// decays to zeros, which the criterion rows above do not mind but a median should not see).
+fn targets(_c: &mut Criterion) {
+    let threads = rayon::current_num_threads();
+    let reps = 300;
+    let mut s = couette([40, 40, 40], ViscousScheme::AdamsBashforth2);
+    let dt = 0.5 * s.stable_dt().viscous_explicit;
+    let g = Grid::new([5e-6; 3], [40, 40, 40]);
+    let mut sol = SpectralSolver::new(&g);
+    let op = sol.operator(YKind::CentreNeumann, 0.0, 1.0);
+    let rhs: Vec<f64> = (0..g.len())
+        .map(|q| ((q * 7919) % 1000) as f64 * 1e-3)
+        .collect();
+    let mut f = rhs.clone();
+    let mut planner = FftPlanner::<f64>::new();
+    let (fwd, inv) = (planner.plan_fft_forward(40), planner.plan_fft_inverse(40));
+    let mut xrows = vec![Complex64::new(1.0, 0.5); 40 * 20 * 40];
+    let mut zrows = vec![Complex64::new(1.0, 0.5); 21 * 40 * 40];
+    let mut scratch = vec![
+        Complex64::default();
+        fwd.get_inplace_scratch_len()
+            .max(inv.get_inplace_scratch_len())
+    ];
+    let (step, poisson, fft) = rayon::scope(|_| {
+        let step = median_s(reps, || {
+            time_s(|| {
+                black_box(s.step(dt).unwrap());
+            })
+        });
+        let poisson = median_s(reps, || {
+            f.copy_from_slice(&rhs);
+            time_s(|| sol.solve(&op, black_box(&mut f)))
+        });
+        let fft = median_s(reps, || {
+            time_s(|| {
+                fwd.process_with_scratch(black_box(&mut xrows), &mut scratch);
+                fwd.process_with_scratch(&mut zrows, &mut scratch);
+                inv.process_with_scratch(&mut zrows, &mut scratch);
+                inv.process_with_scratch(&mut xrows, &mut scratch);
+            })
+        });
+        (step, poisson, fft)
+    });
+    println!(
+        "issue 3 targets ({threads} threads, medians of {reps}, on a pool worker): \
+         AB2 40^3 step {:.3} ms = {:.2}x one Poisson solve (target <= 3); \
+         Poisson {:.3} ms = {:.2}x the serial real FFT pair {:.3} ms (target <= 2)",
+        step * 1e3,
+        step / poisson,
+        poisson * 1e3,
+        poisson / fft,
+        fft * 1e3
+    );
+}
+
+criterion_group!(name = step; config = Criterion::default().sample_size(20); targets = benches, targets);
 criterion_main!(step);
