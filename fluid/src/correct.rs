@@ -20,12 +20,20 @@ impl FluidSolver {
         let phi = &self.phi[..];
         let walls = st.walls;
         let [idx, idy, idz] = st.inv_h;
+        let rho = self.params.density;
+        let half_nu = match self.params.viscous {
+            ViscousScheme::CrankNicolson => 0.5 * self.nu,
+            ViscousScheme::AdamsBashforth2 => 0.0,
+        };
+        let div = &self.div[..];
         let (u, v, w) = (&mut self.u, &mut self.v, &mut self.w);
+        // Velocity and pressure of each z-plane in one parallel loop.
         u.par_chunks_mut(plane)
             .zip(v.par_chunks_mut(plane))
             .zip(w.par_chunks_mut(plane))
+            .zip(self.p.par_chunks_mut(plane))
             .enumerate()
-            .for_each(|(k, ((pu, pv), pw))| {
+            .for_each(|(k, (((pu, pv), pw), pp))| {
                 let km = st.km[k];
                 for j in 0..ny {
                     let o = j * nx;
@@ -51,17 +59,10 @@ impl FluidSolver {
                         *x -= dt * ((pc - ps) * idz);
                     }
                 }
-            });
-        let rho = self.params.density;
-        let half_nu = match self.params.viscous {
-            ViscousScheme::CrankNicolson => 0.5 * self.nu,
-            ViscousScheme::AdamsBashforth2 => 0.0,
-        };
-        let div = &self.div[..];
-        self.p
-            .par_chunks_mut(plane)
-            .zip(phi.par_chunks(plane).zip(div.par_chunks(plane)))
-            .for_each(|(pp, (f, d))| {
+                let (f, d) = (
+                    &phi[k * plane..(k + 1) * plane],
+                    &div[k * plane..(k + 1) * plane],
+                );
                 for (x, (f, d)) in pp.iter_mut().zip(f.iter().zip(d)) {
                     *x += rho * (f - half_nu * d);
                 }

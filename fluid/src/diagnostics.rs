@@ -115,9 +115,16 @@ impl FluidSolver {
     pub(crate) fn advective_rate(&self) -> f64 {
         use rayon::prelude::*;
         let plane = self.stencil.n[0] * self.stencil.n[1];
-        // A maximum, so the planes may be reduced in any order.
-        let amax = |f: &[f64]| f.par_chunks(plane).map(abs_max).reduce(|| 0.0, f64::max);
-        self.rate_from_maxima([amax(&self.u), amax(&self.v), amax(&self.w)])
+        // Maxima, so the planes may be reduced in any order; the three fields in one loop.
+        let max3 = |a: [f64; 3], b: [f64; 3]| [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])];
+        let m = self
+            .u
+            .par_chunks(plane)
+            .zip(self.v.par_chunks(plane))
+            .zip(self.w.par_chunks(plane))
+            .map(|((u, v), w)| [abs_max(u), abs_max(v), abs_max(w)])
+            .reduce(|| [0.0; 3], max3);
+        self.rate_from_maxima(m)
     }
 
     /// [`Self::advective_rate`] from `max|u|`, `max|v|`, `max|w|` of the field.

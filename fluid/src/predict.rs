@@ -204,10 +204,11 @@ struct Coefficients {
 /// the 7-point Laplacian of `f` with the wall closure of its staggering (`u`, `w`: image
 /// ghost `2 f_wall - f` at the walls; `v`: `v = 0` on the wall faces), the pressure gradient
 /// in the component's direction, and `dt [b1 H + b0 H_old - grad p / rho + force (+ nu L f)]`
-/// into `d`; with explicit viscosity `nu L f` is added to `h` first. The same arithmetic as
-/// the point operators of `Stencil` (tested against them), at a fraction of their cost.
+/// into `d`; with explicit viscosity `nu L f` is added to `h` first, for the rows of z-plane
+/// `k` (`hp`, `dp`: that plane of `h` and `d`). The same arithmetic as the point operators
+/// of `Stencil` (tested against them), at a fraction of their cost.
 #[allow(clippy::too_many_arguments)] // one component's arrays, borrowed apart
-fn viscous_rows(
+fn viscous_plane(
     st: &Stencil,
     comp: Component,
     f: &[f64],
@@ -215,112 +216,106 @@ fn viscous_rows(
     wall: [f64; 2],
     force: f64,
     h_old: &[f64],
-    h: &mut [f64],
-    d: &mut [f64],
+    (hp, dp): (&mut [f64], &mut [f64]),
+    k: usize,
     c: &Coefficients,
 ) {
     let [nx, ny, _] = st.n;
-    let plane = nx * ny;
     let [ix2, iy2, iz2] = st.inv_h2;
     let walls = st.walls;
-    h.par_chunks_mut(plane)
-        .zip(d.par_chunks_mut(plane))
-        .enumerate()
-        .for_each(|(k, (hp, dp))| {
-            let (kp, km) = (st.kp[k], st.km[k]);
-            for j in 0..ny {
-                let o = j * nx;
-                let (hr, dr) = (&mut hp[o..o + nx], &mut dp[o..o + nx]);
-                if comp == Component::V && walls && j == 0 {
-                    // Wall face: v = 0 for all time.
-                    hr.fill(0.0);
-                    dr.fill(0.0);
-                    continue;
-                }
-                let row = |jj: usize, kk: usize| {
-                    let b = st.id(0, jj, kk);
-                    &f[b..b + nx]
-                };
-                let prow = |jj: usize, kk: usize| {
-                    let b = st.id(0, jj, kk);
-                    &p[b..b + nx]
-                };
-                let fc = row(j, k);
-                let ft = row(j, kp);
-                let fb = row(j, km);
-                let top = walls && j + 1 == ny;
-                let bottom = walls && j == 0;
-                // North and south neighbours in y, or the wall closure.
-                let fno = (!top).then(|| row(st.jp[j], k));
-                let fso = (!bottom).then(|| row(st.jm[j], k));
-                let hold = &h_old[st.id(0, j, k)..st.id(0, j, k) + nx];
-                let pc = prow(j, k);
-                let pg: Option<&[f64]> = match comp {
-                    Component::U | Component::P => None,
-                    Component::V => Some(prow(st.jm[j], k)),
-                    Component::W => Some(prow(j, km)),
-                };
-                let ginv = match comp {
-                    Component::U | Component::P => st.inv_h[0],
-                    Component::V => st.inv_h[1],
-                    Component::W => st.inv_h[2],
-                };
-                // The Laplacian and the pressure gradient at point i, any row (the wall
-                // closure where a y neighbour is missing, the periodic wrap at the ends).
-                let lap_grad = |i: usize| {
-                    let (ip, im) = if i == 0 || i + 1 == nx {
-                        (st.ip[i], st.im[i])
-                    } else {
-                        (i + 1, i - 1)
-                    };
-                    let x = fc[i];
-                    let n_ = match fno {
-                        Some(r) => r[i],
-                        None if comp == Component::V => 0.0,
-                        None => 2.0 * wall[1] - x,
-                    };
-                    let s_ = match fso {
-                        Some(r) => r[i],
-                        None => 2.0 * wall[0] - x,
-                    };
-                    let lap = (fc[ip] - 2.0 * x + fc[im]) * ix2
-                        + (n_ - 2.0 * x + s_) * iy2
-                        + (ft[i] - 2.0 * x + fb[i]) * iz2;
-                    let grad = match pg {
-                        None => (pc[i] - pc[im]) * ginv,
-                        Some(q) => (pc[i] - q[i]) * ginv,
-                    };
-                    (lap, grad)
-                };
-                // Rows away from the walls (all rows when periodic): both y neighbours are
-                // rows of the field, so the points 1 .. nx-1 need no branch at all and
-                // vectorise; the same arithmetic, in the same order, as `lap_grad`.
-                if let (Some(fno), Some(fso)) = (fno, fso)
-                    && nx >= 3
-                {
-                    let row = Row {
-                        fc,
-                        ft,
-                        fb,
-                        fno,
-                        fso,
-                        hold,
-                        pc,
-                        pg,
-                    };
-                    interior_points(&row, hr, dr, [ix2, iy2, iz2], ginv, force, c);
-                    for i in [0, nx - 1] {
-                        let (lap, grad) = lap_grad(i);
-                        assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
-                    }
-                    continue;
-                }
-                for i in 0..nx {
-                    let (lap, grad) = lap_grad(i);
-                    assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
-                }
+    let (kp, km) = (st.kp[k], st.km[k]);
+    for j in 0..ny {
+        let o = j * nx;
+        let (hr, dr) = (&mut hp[o..o + nx], &mut dp[o..o + nx]);
+        if comp == Component::V && walls && j == 0 {
+            // Wall face: v = 0 for all time.
+            hr.fill(0.0);
+            dr.fill(0.0);
+            continue;
+        }
+        let row = |jj: usize, kk: usize| {
+            let b = st.id(0, jj, kk);
+            &f[b..b + nx]
+        };
+        let prow = |jj: usize, kk: usize| {
+            let b = st.id(0, jj, kk);
+            &p[b..b + nx]
+        };
+        let fc = row(j, k);
+        let ft = row(j, kp);
+        let fb = row(j, km);
+        let top = walls && j + 1 == ny;
+        let bottom = walls && j == 0;
+        // North and south neighbours in y, or the wall closure.
+        let fno = (!top).then(|| row(st.jp[j], k));
+        let fso = (!bottom).then(|| row(st.jm[j], k));
+        let hold = &h_old[st.id(0, j, k)..st.id(0, j, k) + nx];
+        let pc = prow(j, k);
+        let pg: Option<&[f64]> = match comp {
+            Component::U | Component::P => None,
+            Component::V => Some(prow(st.jm[j], k)),
+            Component::W => Some(prow(j, km)),
+        };
+        let ginv = match comp {
+            Component::U | Component::P => st.inv_h[0],
+            Component::V => st.inv_h[1],
+            Component::W => st.inv_h[2],
+        };
+        // The Laplacian and the pressure gradient at point i, any row (the wall
+        // closure where a y neighbour is missing, the periodic wrap at the ends).
+        let lap_grad = |i: usize| {
+            let (ip, im) = if i == 0 || i + 1 == nx {
+                (st.ip[i], st.im[i])
+            } else {
+                (i + 1, i - 1)
+            };
+            let x = fc[i];
+            let n_ = match fno {
+                Some(r) => r[i],
+                None if comp == Component::V => 0.0,
+                None => 2.0 * wall[1] - x,
+            };
+            let s_ = match fso {
+                Some(r) => r[i],
+                None => 2.0 * wall[0] - x,
+            };
+            let lap = (fc[ip] - 2.0 * x + fc[im]) * ix2
+                + (n_ - 2.0 * x + s_) * iy2
+                + (ft[i] - 2.0 * x + fb[i]) * iz2;
+            let grad = match pg {
+                None => (pc[i] - pc[im]) * ginv,
+                Some(q) => (pc[i] - q[i]) * ginv,
+            };
+            (lap, grad)
+        };
+        // Rows away from the walls (all rows when periodic): both y neighbours are
+        // rows of the field, so the points 1 .. nx-1 need no branch at all and
+        // vectorise; the same arithmetic, in the same order, as `lap_grad`.
+        if let (Some(fno), Some(fso)) = (fno, fso)
+            && nx >= 3
+        {
+            let row = Row {
+                fc,
+                ft,
+                fb,
+                fno,
+                fso,
+                hold,
+                pc,
+                pg,
+            };
+            interior_points(&row, hr, dr, [ix2, iy2, iz2], ginv, force, c);
+            for i in [0, nx - 1] {
+                let (lap, grad) = lap_grad(i);
+                assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
             }
-        });
+            continue;
+        }
+        for i in 0..nx {
+            let (lap, grad) = lap_grad(i);
+            assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
+        }
+    }
 }
 
 /// The neighbouring rows of one row of a velocity component, all of length `nx`.
@@ -337,7 +332,7 @@ struct Row<'a> {
 }
 
 /// The predictor increment at one point from its Laplacian and pressure gradient (see
-/// [`viscous_rows`]).
+/// [`viscous_plane`]).
 #[inline(always)]
 fn assemble(
     h: &mut f64,
@@ -356,7 +351,7 @@ fn assemble(
     }
 }
 
-/// [`viscous_rows`] at the points `1 .. nx - 1` of a row whose y neighbours are field rows:
+/// [`viscous_plane`] at the points `1 .. nx - 1` of a row whose y neighbours are field rows:
 /// straight-line code over equal-length slices (no wrap, no wall closure), so the bounds
 /// checks go and the loop vectorises.
 #[inline(always)]
@@ -444,9 +439,19 @@ impl FluidSolver {
             inv_rho,
             implicit,
         };
-        viscous_rows(st, Component::U, u, p, wall_u, f[0], ou, hu, du, &c);
-        viscous_rows(st, Component::V, v, p, [0.0; 2], f[1], ov, hv, dv, &c);
-        viscous_rows(st, Component::W, w, p, [0.0; 2], f[2], ow, hw, dw, &c);
+        // The three components plane by plane in one parallel loop (one fork and join per
+        // step instead of three; the pressure rows are read while in cache).
+        let plane = st.n[0] * st.n[1];
+        hu.par_chunks_mut(plane)
+            .zip(du.par_chunks_mut(plane))
+            .zip(hv.par_chunks_mut(plane).zip(dv.par_chunks_mut(plane)))
+            .zip(hw.par_chunks_mut(plane).zip(dw.par_chunks_mut(plane)))
+            .enumerate()
+            .for_each(|(k, ((pu, pv), pw))| {
+                viscous_plane(st, Component::U, u, p, wall_u, f[0], ou, pu, k, &c);
+                viscous_plane(st, Component::V, v, p, [0.0; 2], f[1], ov, pv, k, &c);
+                viscous_plane(st, Component::W, w, p, [0.0; 2], f[2], ow, pw, k, &c);
+            });
     }
 
     /// Viscous term and predictor, second half: solves the Crank-Nicolson Helmholtz
@@ -463,14 +468,19 @@ impl FluidSolver {
             self.spectral.solve(&self.op_v, dv);
         }
         let plane = self.stencil.n[0] * self.stencil.n[1];
-        for (f, d) in [&mut self.u, &mut self.v, &mut self.w]
-            .into_iter()
-            .zip(&self.du)
-        {
-            f.par_chunks_mut(plane)
-                .zip(d.par_chunks(plane))
-                .for_each(|(f, d)| f.iter_mut().zip(d).for_each(|(x, y)| *x += y));
-        }
+        let add = |f: &mut [f64], d: &[f64]| f.iter_mut().zip(d).for_each(|(x, y)| *x += y);
+        let [du, dv, dw] = &self.du;
+        self.u
+            .par_chunks_mut(plane)
+            .zip(self.v.par_chunks_mut(plane))
+            .zip(self.w.par_chunks_mut(plane))
+            .zip(du.par_chunks(plane))
+            .zip(dv.par_chunks(plane).zip(dw.par_chunks(plane)))
+            .for_each(|((((u, v), w), du), (dv, dw))| {
+                add(u, du);
+                add(v, dv);
+                add(w, dw);
+            });
     }
 }
 
