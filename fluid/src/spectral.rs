@@ -345,60 +345,49 @@ impl SpectralSolver {
 
     /// Solves `op` in place for two real fields at once (packed as `a + i b`).
     pub fn solve_pair(&mut self, op: &YOperator, a: &mut [f64], b: &mut [f64]) {
-        self.load(a, Some(b));
-        self.transform_solve(op);
-        self.store(a, Some(b), op.kind == YKind::Periodic);
-    }
-
-    fn load(&mut self, re: &[f64], im: Option<&[f64]>) {
-        let plane = self.n[0] * self.n[1];
-        self.buf_a
-            .par_chunks_mut(plane)
-            .enumerate()
-            .for_each(|(k, dst)| {
-                let r = &re[k * plane..(k + 1) * plane];
-                match im {
-                    Some(im) => {
-                        let m = &im[k * plane..(k + 1) * plane];
-                        for q in 0..plane {
-                            dst[q] = Complex64::new(r[q], m[q]);
-                        }
-                    }
-                    None => {
-                        for q in 0..plane {
-                            dst[q] = Complex64::new(r[q], 0.0);
-                        }
-                    }
-                }
-            });
-    }
-
-    fn store(&mut self, re: &mut [f64], im: Option<&mut [f64]>, periodic_y: bool) {
         let [nx, ny, nz] = self.n;
         let plane = nx * ny;
-        // rustfft's transforms are unnormalised: divide by the number of transformed points.
-        let points = if periodic_y { nx * ny * nz } else { nx * nz };
-        let scale = 1.0 / points as f64;
-        let src = &self.buf_a;
-        match im {
-            Some(im) => re
-                .par_chunks_mut(plane)
-                .zip(im.par_chunks_mut(plane))
-                .enumerate()
-                .for_each(|(k, (r, m))| {
-                    let s = &src[k * plane..(k + 1) * plane];
-                    for q in 0..plane {
-                        r[q] = s[q].re * scale;
-                        m[q] = s[q].im * scale;
-                    }
-                }),
-            None => re.par_chunks_mut(plane).enumerate().for_each(|(k, r)| {
-                let s = &src[k * plane..(k + 1) * plane];
+        let sa = self.scratch_a_len;
+        // Load `a + i b` and transform in x, each k-plane while it is in cache: ny
+        // contiguous rows of length nx.
+        let fx = &self.fft_x[0];
+        self.buf_a
+            .par_chunks_mut(plane)
+            .zip(self.scratch_a.par_chunks_mut(sa))
+            .enumerate()
+            .for_each(|(k, (dst, scr))| {
+                let (ra, rb) = (
+                    &a[k * plane..(k + 1) * plane],
+                    &b[k * plane..(k + 1) * plane],
+                );
                 for q in 0..plane {
-                    r[q] = s[q].re * scale;
+                    dst[q] = Complex64::new(ra[q], rb[q]);
                 }
-            }),
-        }
+                fx.process_with_scratch(dst, scr);
+            });
+        transpose_a_to_b(&self.buf_a, &mut self.buf_b, self.n);
+        self.solve_planes(op, nx);
+        transpose_b_to_a(&self.buf_b, &mut self.buf_a, self.n);
+        // Inverse x transform and store, per k-plane. rustfft's transforms are
+        // unnormalised: divide by the number of transformed points.
+        let points = if op.kind == YKind::Periodic {
+            nx * ny * nz
+        } else {
+            nx * nz
+        };
+        let scale = 1.0 / points as f64;
+        let ix = &self.fft_x[1];
+        a.par_chunks_mut(plane)
+            .zip(b.par_chunks_mut(plane))
+            .zip(self.buf_a.par_chunks_mut(plane))
+            .zip(self.scratch_a.par_chunks_mut(sa))
+            .for_each(|(((ra, rb), src), scr)| {
+                ix.process_with_scratch(src, scr);
+                for q in 0..plane {
+                    ra[q] = src[q].re * scale;
+                    rb[q] = src[q].im * scale;
+                }
+            });
     }
 
     /// The i-plane stage on the first `planes` x modes of `buf_b` (`[i][j][k]`): FFT in z,
@@ -438,31 +427,6 @@ impl SpectralSolver {
                 }
                 iz.process_with_scratch(p, s);
             });
-    }
-
-    /// FFT x, transpose, FFT z, solve in y, and back; data in and out of `buf_a`.
-    fn transform_solve(&mut self, op: &YOperator) {
-        let [nx, ny, _] = self.n;
-        let plane_a = nx * ny;
-
-        // Forward FFT in x: each k-plane holds ny contiguous rows of length nx.
-        {
-            let f = &self.fft_x[0];
-            self.buf_a
-                .par_chunks_mut(plane_a)
-                .zip(self.scratch_a.par_chunks_mut(self.scratch_a_len))
-                .for_each(|(p, s)| f.process_with_scratch(p, s));
-        }
-        transpose_a_to_b(&self.buf_a, &mut self.buf_b, self.n);
-        self.solve_planes(op, nx);
-        transpose_b_to_a(&self.buf_b, &mut self.buf_a, self.n);
-        {
-            let f = &self.fft_x[1];
-            self.buf_a
-                .par_chunks_mut(plane_a)
-                .zip(self.scratch_a.par_chunks_mut(self.scratch_a_len))
-                .for_each(|(p, s)| f.process_with_scratch(p, s));
-        }
     }
 }
 
