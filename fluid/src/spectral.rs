@@ -21,9 +21,10 @@
 //! field `[k][j][i]` -> FFT x (rows contiguous) -> transpose to `[i][j][k]` -> FFT z ->
 //! tridiagonal solve (or FFT) in y -> inverse FFT z -> transpose back -> inverse FFT x.
 //! Every stage is parallel over planes (`k` planes before the transpose, `i` planes after).
-//! The real path saves two passes over the spectrum: the separation of the packed pairs is
-//! done while transposing, and the inverse transpose while packing the rows for the inverse
-//! x transform (each k-plane gathers its modes).
+//! The transpose back is a gather: each k-plane reads its modes from the `[i][j][k]`
+//! spectrum while it fills the rows of its inverse x transform. The real path also
+//! separates its packed row pairs while transposing forward, and each k-plane is loaded
+//! (or packed) and transformed in one pass, and transformed back and stored in one.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -367,9 +368,9 @@ impl SpectralSolver {
             });
         transpose_a_to_b(&self.buf_a, &mut self.buf_b, self.n);
         self.solve_planes(op, nx);
-        transpose_b_to_a(&self.buf_b, &mut self.buf_a, self.n);
-        // Inverse x transform and store, per k-plane. rustfft's transforms are
-        // unnormalised: divide by the number of transformed points.
+        // Per k-plane: gather its modes from `buf_b` (the inverse transpose), transform back
+        // in x and store. rustfft's transforms are unnormalised: divide by the number of
+        // transformed points.
         let points = if op.kind == YKind::Periodic {
             nx * ny * nz
         } else {
@@ -377,11 +378,19 @@ impl SpectralSolver {
         };
         let scale = 1.0 / points as f64;
         let ix = &self.fft_x[1];
+        let spec = &self.buf_b;
+        let plane_b = ny * nz;
         a.par_chunks_mut(plane)
             .zip(b.par_chunks_mut(plane))
             .zip(self.buf_a.par_chunks_mut(plane))
             .zip(self.scratch_a.par_chunks_mut(sa))
-            .for_each(|(((ra, rb), src), scr)| {
+            .enumerate()
+            .for_each(|(k, (((ra, rb), src), scr))| {
+                for j in 0..ny {
+                    for (m, x) in src[j * nx..(j + 1) * nx].iter_mut().enumerate() {
+                        *x = spec[m * plane_b + j * nz + k];
+                    }
+                }
                 ix.process_with_scratch(src, scr);
                 for q in 0..plane {
                     ra[q] = src[q].re * scale;
@@ -522,27 +531,6 @@ fn transpose_a_to_b(a: &[Complex64], b: &mut [Complex64], n: [usize; 3]) {
                     let src = &a[(k * ny + j) * nx + m0..(k * ny + j) * nx + m0 + w];
                     for (dm, v) in src.iter().enumerate() {
                         p[dm * plane + j * nz + k] = *v;
-                    }
-                }
-            }
-        });
-}
-
-/// Inverse of [`transpose_a_to_b`], in blocks of [`BLOCK`] k-planes of `a`.
-fn transpose_b_to_a(b: &[Complex64], a: &mut [Complex64], n: [usize; 3]) {
-    let [nx, ny, nz] = n;
-    let plane = nx * ny;
-    a[..nz * plane]
-        .par_chunks_mut(BLOCK * plane)
-        .enumerate()
-        .for_each(|(blk, p)| {
-            let k0 = blk * BLOCK;
-            let w = p.len() / plane;
-            for m in 0..nx {
-                for j in 0..ny {
-                    let src = &b[(m * ny + j) * nz + k0..(m * ny + j) * nz + k0 + w];
-                    for (dk, v) in src.iter().enumerate() {
-                        p[dk * plane + j * nx + m] = *v;
                     }
                 }
             }
