@@ -135,6 +135,10 @@ fn time_s(f: impl FnOnce()) -> f64 {
 /// right-hand side is the same non-trivial field every time (solved in place, a field
 /// decays to zeros, which the criterion rows above do not mind but a median should not see).
 fn targets(_c: &mut Criterion) {
+    // Not when criterion only lists or smoke-tests the benches.
+    if std::env::args().any(|a| a == "--list" || a == "--test") {
+        return;
+    }
     let threads = rayon::current_num_threads();
     let reps = 300;
     let mut s = couette([40, 40, 40], ViscousScheme::AdamsBashforth2);
@@ -166,6 +170,10 @@ fn targets(_c: &mut Criterion) {
             time_s(|| sol.solve(&op, black_box(&mut f)))
         });
         let fft = median_s(reps, || {
+            // Unnormalised transforms grow the data 40x a pair: start each from the same
+            // values (inf or NaN would not slow them, but keep the data ordinary).
+            xrows.fill(Complex64::new(1.0, 0.5));
+            zrows.fill(Complex64::new(1.0, 0.5));
             time_s(|| {
                 fwd.process_with_scratch(black_box(&mut xrows), &mut scratch);
                 fwd.process_with_scratch(&mut zrows, &mut scratch);

@@ -138,6 +138,7 @@ impl FluidSolver {
         umax * ih[0] + vmax * ih[1] + wmax * ih[2]
     }
 
+    /// `nu (1/dx^2 + 1/dy^2 + 1/dz^2)`, 1/s.
     pub(crate) fn diffusion_rate(&self) -> f64 {
         self.nu * self.stencil.inv_h2.iter().sum::<f64>()
     }
@@ -426,7 +427,9 @@ impl FluidSolver {
     /// |divergence|) are taken in one parallel pass over the z-planes, each plane's into
     /// `plane_sums`, then reduced in plane order: the same values as
     /// [`Self::max_divergence`], [`Self::advective_rate`] and [`Self::kinetic_energy`] (pinned
-    /// by `fused_diagnostics_match_the_separate_sums`), at one read of the velocity field.
+    /// by `fused_diagnostics_match_the_separate_sums`), each plane read from memory once
+    /// (its three scans run while it is in cache). The next step's `check_dt` scans the
+    /// maxima again: caching them would need every writer of `u` to invalidate the cache.
     pub(crate) fn diagnostics(&mut self, dt: f64) -> StepDiagnostics {
         use rayon::prelude::*;
         let st = &self.stencil;

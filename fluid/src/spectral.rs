@@ -15,7 +15,9 @@
 //! ([`SpectralSolver::solve`]): two x rows per complex transform, and only the `nx/2 + 1`
 //! non-negative x modes transposed, transformed in z and solved in y. Plans, modified
 //! wavenumbers, the per-mode Thomas factors and all buffers are made once; a solve does not
-//! allocate. The transposes move blocks of 4 planes so each cache line is read once.
+//! allocate. The forward transposes move blocks of 4 planes so each cache line is read
+//! once; the gathers back rely on a k-plane's lines (~54 KB at 40³) staying in L2 for the
+//! next k-planes (a grid with much larger x-y planes would want them blocked too).
 //!
 //! Data path (`i`, `j`, `k` = x, y, z indices):
 //! field `[k][j][i]` -> FFT x (rows contiguous) -> transpose to `[i][j][k]` -> FFT z ->
@@ -98,7 +100,8 @@ pub struct SpectralSolver {
     scratch_a_len: usize,
     scratch_b: Vec<Complex64>,
     scratch_b_len: usize,
-    /// One x row per k-plane for the real path's packing of two rows into one transform.
+    /// The real path's packed row pairs, `ny/2` (rounded up) x rows per k-plane: the input of
+    /// the forward x transform, and its spectrum until it is separated and transposed.
     rows: Vec<Complex64>,
     /// The real path's inverse: the `nx/2 + 1` modes of two rows, gathered per k-plane.
     gather: Vec<Complex64>,
