@@ -206,10 +206,9 @@ pub struct DemSide {
     force: Vec<[f64; 3]>,
     torque: Vec<[f64; 3]>,
     out: Option<H5Writer>,
-    /// The time series of a solo run (`dem run`); a coupled run's is the coupler's.
-    series: Series,
-    /// Whether this is a solo run, which records `series`.
-    solo: bool,
+    /// The time series of a solo run (`dem run`); `None` in a coupled run, whose series
+    /// the coupler records.
+    series: Option<Series>,
 }
 
 /// The particle time series written by a solo run.
@@ -229,8 +228,7 @@ impl DemSide {
             force: Vec::new(),
             torque: Vec::new(),
             out: None,
-            series: Series::default(),
-            solo: false,
+            series: None,
         }
     }
 
@@ -398,10 +396,10 @@ impl SolverSide for DemSide {
                 command.step, command.time, d.max_overlap
             ));
         }
-        if self.solo {
-            self.series.time.push(command.time);
-            self.series.kinetic_energy.push(d.kinetic_energy_particles);
-            self.series.coordination.push(d.mean_coordination_number);
+        if let Some(series) = &mut self.series {
+            series.time.push(command.time);
+            series.kinetic_energy.push(d.kinetic_energy_particles);
+            series.coordination.push(d.mean_coordination_number);
         }
         Ok((d, stages))
     }
@@ -457,7 +455,7 @@ pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<Stri
     let plan = Plan::new(config).map_err(|e| e.to_string())?;
     let h5 = create_solo_run(out, &config.to_toml(), "dem").map_err(|e| e.to_string())?;
     let mut side = DemSide::new();
-    side.solo = true;
+    side.series = Some(Series::default());
     side.setup(config, plan.wall_velocity, plan.dt_particle, true, h5)?;
     let scene = plan.scene(
         config,
@@ -489,7 +487,7 @@ pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<Stri
             side.snapshot(step, command.time)?;
         }
     }
-    let s = &side.series;
+    let s = side.series.take().ok_or("no time series")?;
     let h5 = side.out.take().ok_or("no output file")?;
     finish_solo_run(
         h5,

@@ -75,17 +75,16 @@ pub struct FluidSide {
     ids: Vec<u64>,
     fields: bool,
     out: Option<H5Writer>,
-    /// The time series of a solo run (`fluid run`); a coupled run's is the coupler's.
-    series: Series,
-    /// Whether this is a solo run, which records `series`.
-    solo: bool,
+    /// The time series of a solo run (`fluid run`); `None` in a coupled run, whose series
+    /// the coupler records.
+    series: Option<Series>,
     /// Strain rate below which a cell counts as immobile (section 4.4), 1/s.
     immobile_rate: f64,
     /// The apparent solid fraction is evaluated every this many steps (the coupler's
     /// time-series cadence).
     sample_every: u64,
     /// Scratch of the apparent solid fraction: a flag and a centre velocity per cell.
-    mask: crate::ApparentScratch,
+    apparent_scratch: crate::ApparentScratch,
     /// A fault to inject (tests of the failure handling).
     fault: Fault,
 }
@@ -143,11 +142,10 @@ impl FluidSide {
             ids: Vec::new(),
             fields: true,
             out: None,
-            series: Series::default(),
-            solo: false,
+            series: None,
             immobile_rate: 0.0,
             sample_every: 1,
-            mask: crate::ApparentScratch::default(),
+            apparent_scratch: crate::ApparentScratch::default(),
             fault: Fault::default(),
         }
     }
@@ -216,15 +214,15 @@ impl FluidSide {
         ];
         let tau = 0.5 * (d.wall_shear_stress[0] + d.wall_shear_stress[1]);
         let rate = solver.params().mean_shear_rate();
-        if self.solo {
-            self.series.time.push(time);
-            self.series.tau.push(tau);
-            self.series.eta_r.push(if rate > 0.0 {
+        if let Some(series) = &mut self.series {
+            series.time.push(time);
+            series.tau.push(tau);
+            series.eta_r.push(if rate > 0.0 {
                 tau / (rate * solver.params().viscosity)
             } else {
                 f64::NAN
             });
-            self.series.energy.push(d.kinetic_energy);
+            series.energy.push(d.kinetic_energy);
         }
         // The second route to the suspension stress: the particles' stresslets.
         let volume: f64 = solver.params().size.iter().product();
@@ -241,7 +239,11 @@ impl FluidSide {
                 // Only on sampled steps: the rest are not recorded.
                 apparent_solid_fraction: if step.is_multiple_of(self.sample_every) {
                     let spheres = self.ibm.as_ref().map_or(&[][..], |ibm| ibm.spheres());
-                    solver.apparent_solid_fraction(self.immobile_rate, spheres, &mut self.mask)
+                    solver.apparent_solid_fraction(
+                        self.immobile_rate,
+                        spheres,
+                        &mut self.apparent_scratch,
+                    )
                 } else {
                     f64::NAN
                 },
@@ -417,7 +419,7 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
     let plan = Plan::new(config).map_err(|e| e.to_string())?;
     let h5 = create_solo_run(out, &config.to_toml(), "fluid").map_err(|e| e.to_string())?;
     let mut side = FluidSide::new();
-    side.solo = true;
+    side.series = Some(Series::default());
     side.setup(config, plan.wall_velocity, 0, Some(h5))?;
     let started = std::time::Instant::now();
     for step in 1..=plan.macro_steps {
@@ -427,7 +429,7 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
             side.snapshot(step, time)?;
         }
     }
-    let s = &side.series;
+    let s = side.series.take().ok_or("no time series")?;
     let h5 = side.out.take().ok_or("no output file")?;
     finish_solo_run(
         h5,

@@ -46,10 +46,9 @@ pub struct LbmSide {
     loads: Vec<Load>,
     fields: bool,
     out: Option<H5Writer>,
-    /// The time series of a solo run (`fluid-lbm run`); a coupled run's is the coupler's.
-    series: Series,
-    /// Whether this is a solo run, which records `series`.
-    solo: bool,
+    /// The time series of a solo run (`fluid-lbm run`); `None` in a coupled run, whose series
+    /// the coupler records.
+    series: Option<Series>,
     /// The particles of the step (scratch).
     particles: Vec<Particle>,
 }
@@ -120,15 +119,15 @@ impl LbmSide {
         } else {
             0.0
         };
-        if self.solo {
-            self.series.time.push(time);
-            self.series.tau.push(mean);
-            self.series.eta_r.push(if rate > 0.0 {
+        if let Some(series) = &mut self.series {
+            series.time.push(time);
+            series.tau.push(mean);
+            series.eta_r.push(if rate > 0.0 {
                 mean / (rate * p.viscosity)
             } else {
                 f64::NAN
             });
-            self.series.energy.push(energy);
+            series.energy.push(energy);
         }
         Ok(Diagnostics {
             wall_shear_stress: tau,
@@ -342,7 +341,7 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
     };
     let h5 = create_solo_run(out, &config.to_toml(), "fluid-lbm").map_err(|e| e.to_string())?;
     let mut side = LbmSide::new();
-    side.solo = true;
+    side.series = Some(Series::default());
     side.setup(params, plan.dt_fluid, 0)?;
     side.fields = config.output.fields;
     side.out = Some(h5);
@@ -354,7 +353,7 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
             side.snapshot(step, time)?;
         }
     }
-    let s = &side.series;
+    let s = side.series.take().ok_or("no time series")?;
     let h5 = side.out.take().ok_or("no output file")?;
     finish_solo_run(
         h5,
