@@ -786,17 +786,25 @@ fn start_solvers<S: Service>(
     } else {
         policy
     };
-    let start_dem_thread = || -> Result<Solver, LinkError> {
+    // A solver role served by a thread of this process.
+    let thread = |name: &str,
+                  serve: Box<dyn FnOnce() -> Result<(), String> + Send>|
+     -> Result<Solver, LinkError> {
+        let handle = std::thread::Builder::new()
+            .name(name.into())
+            .spawn(serve)
+            .map_err(|e| LinkError::Usage(format!("cannot start the {name} thread: {e}")))?;
+        Ok(Solver::Thread(Some(handle)))
+    };
+    let start_dem_thread = || {
         let r = run.clone();
-        let policy = thread_policy;
-        let dem = std::thread::Builder::new()
-            .name("dem".into())
-            .spawn(move || {
-                dem::process::connect_and_serve::<S>(&r, policy, connect_timeout)
+        thread(
+            "dem",
+            Box::new(move || {
+                dem::process::connect_and_serve::<S>(&r, thread_policy, connect_timeout)
                     .map_err(|e| e.to_string())
-            })
-            .map_err(|e| LinkError::Usage(format!("cannot start the dem thread: {e}")))?;
-        Ok(Solver::Thread(Some(dem)))
+            }),
+        )
     };
     let (dem, fluid) = match programs {
         Some((dem_prog, fluid_prog)) => {
@@ -819,16 +827,16 @@ fn start_solvers<S: Service>(
             (dem, start(SolverRole::Fluid, &fluid_prog, "fluid.log")?)
         }
         None => {
-            let r2 = run.clone();
             let dem = start_dem_thread()?;
-            let fluid = std::thread::Builder::new()
-                .name("fluid".into())
-                .spawn(move || {
-                    fluid::process::connect_and_serve::<S>(&r2, policy, connect_timeout)
+            let r = run.clone();
+            let fluid = thread(
+                "fluid",
+                Box::new(move || {
+                    fluid::process::connect_and_serve::<S>(&r, policy, connect_timeout)
                         .map_err(|e| e.to_string())
-                })
-                .map_err(|e| LinkError::Usage(format!("cannot start the fluid thread: {e}")))?;
-            (dem, Solver::Thread(Some(fluid)))
+                }),
+            )?;
+            (dem, fluid)
         }
     };
     Ok(Solvers {
