@@ -37,6 +37,7 @@ mod params;
 mod poisson;
 mod predict;
 pub mod process;
+pub mod scenes;
 pub mod solid_fraction;
 mod solver;
 pub mod spectral;

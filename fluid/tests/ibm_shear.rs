@@ -2,7 +2,8 @@
 //! torque against `-4 pi mu a^3 gamma_dot` (about z; the fluid turns at `-gamma_dot / 2`),
 //! stresslet `S_xy` against `(10/3) pi mu a^3 gamma_dot` (Batchelor 1970).
 
-use fluid::{FluidParams, FluidSolver, IbmParams, Kajishima2001Ibm, ViscousScheme, YBoundary};
+use fluid::ViscousScheme;
+use fluid::scenes::sphere_in_unit_couette;
 use std::f64::consts::PI;
 
 /// Explicit viscous term (AB2) at nu dt / h^2 = 0.08.
@@ -26,24 +27,8 @@ fn shear_case(scheme: ViscousScheme, diffusion: f64) {
     let n = 24;
     let h = 1.0 / n as f64;
     let gamma = 1e-2; // 1/s: Re = gamma a^2 / nu ~ 3e-4
-    let p = FluidParams {
-        size: [1.0; 3],
-        cells: [n; 3],
-        y_boundary: YBoundary::Walls,
-        wall_velocity: [-0.5 * gamma, 0.5 * gamma],
-        density: 1.0,
-        viscosity: 1.0,
-        body_force: [0.0; 3],
-        viscous: scheme,
-        advection: true,
-    };
     let a = 4.0 * h; // d/h = 8
-    let mut s = FluidSolver::new(&p).unwrap();
-    s.set_linear_shear_profile();
-    let mut ibm = Kajishima2001Ibm::new(&p, 1, a, IbmParams::default()).unwrap();
-    // Off the grid's symmetry points in x and z, on the centre plane in y.
-    ibm.spheres_mut()[0].position = [0.5 + 0.31 * h, 0.5, 0.5 - 0.17 * h];
-    ibm.spheres_mut()[0].radius = a;
+    let (mut s, mut ibm) = sphere_in_unit_couette(n, gamma, a, scheme).unwrap();
     let dt = diffusion * h * h;
     // Slowest decay, in steps: the channel's viscous mode, or with Crank-Nicolson the
     // stiffest mode inside the sphere (`1 + 6 nu dt / h^2`, see tests/ibm_zick_homsy.rs).

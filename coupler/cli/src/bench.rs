@@ -178,26 +178,12 @@ fn drag_array(n: usize) -> Row {
 /// little, part of the error). The sphere's radius is a sixth of the gap; `n` cells.
 fn free_sphere(n: usize) -> Row {
     let gamma = 1e-2; // 1/s: Re = gamma a^2 / nu ~ 3e-4
-    let p = FluidParams {
-        size: [1.0; 3],
-        cells: [n; 3],
-        y_boundary: YBoundary::Walls,
-        wall_velocity: [-0.5 * gamma, 0.5 * gamma],
-        density: 1.0,
-        viscosity: 1.0,
-        body_force: [0.0; 3],
-        viscous: ViscousScheme::CrankNicolson,
-        advection: true,
-    };
     let h = 1.0 / n as f64;
     let a = 1.0 / 6.0;
     let t0 = Instant::now();
-    let mut s = FluidSolver::new(&p).expect("valid parameters");
-    s.set_linear_shear_profile();
-    let mut ibm = Kajishima2001Ibm::new(&p, 1, a, IbmParams::default()).expect("valid IBM");
-    // Off the grid's symmetry points in x and z, on the centre plane in y (where u = 0).
-    ibm.spheres_mut()[0].position = [0.5 + 0.31 * h, 0.5, 0.5 - 0.17 * h];
-    ibm.spheres_mut()[0].radius = a;
+    let (mut s, mut ibm) =
+        fluid::scenes::sphere_in_unit_couette(n, gamma, a, ViscousScheme::CrankNicolson)
+            .expect("valid scene");
     // Density 10: the rotational relaxation time rho_p a^2 / (15 mu) = 0.019 is several
     // steps, so the explicit update of omega is stable; the steady rate does not depend on it.
     let inertia = 0.4 * 10.0 * 4.0 / 3.0 * PI * a.powi(5);
