@@ -19,11 +19,11 @@
 
 use crate::config::{Advection, Arrangement, Config, DragClosure, Motion, YBoundary};
 
-/// Particle Reynolds number `ρ γ̇ a² / μ` below which `fluid.advection = "auto"` drops the
-/// advective term.
+/// Particle Reynolds number `ρ (γ̇ a + |v| + |ω| a) a / μ` ([`scene_reynolds`]) below which
+/// `fluid.advection = "auto"` drops the advective term.
 ///
 /// The first inertial correction to the viscosity of a dilute suspension in shear is
-/// `1.34 φ Re^(3/2)` with this `Re` (Lin, Peery & Schowalter 1970, J. Fluid Mech. 44, 1):
+/// `1.34 φ Re^(3/2)` with `Re = ρ γ̇ a² / μ` (Lin, Peery & Schowalter 1970, J. Fluid Mech. 44, 1):
 /// at `Re = 1e-3` it is `4.2e-5 φ`, far below the error bar of a run.
 pub const STOKES_REYNOLDS: f64 = 1e-3;
 
@@ -77,9 +77,8 @@ impl Decision {
 
 /// The Reynolds numbers of a scene with particles: of the particles, `ρ (γ̇ a + |v|) a / μ`
 /// (|v| the largest initial surface speed `|v| + |ω| a` of a `"list"` arrangement), and of
-/// the gap, `ρ γ̇ (Ly/2)²
-/// / μ`; or why they are not known before the run (a body force drives a flow of unknown
-/// speed).
+/// the gap, `ρ γ̇ (Ly/2)² / μ`; or why they are not known before the run (a body force
+/// drives a flow of unknown speed).
 pub fn scene_reynolds(config: &Config) -> Result<(f64, f64), String> {
     if config.fluid.body_force.iter().any(|&g| g != 0.0) {
         return Err("a body force drives the flow: its speed is not known before the run".into());
@@ -153,7 +152,7 @@ pub fn advection(config: &Config) -> Decision {
         );
     }
     let numbers = format!(
-        "particle Reynolds number rho gamma_dot a^2 / mu = {re_p:.2e} (limit {STOKES_REYNOLDS:e}), \
+        "particle Reynolds number rho (gamma_dot a + |v|) a / mu = {re_p:.2e} (limit {STOKES_REYNOLDS:e}), \
          gap Reynolds number rho gamma_dot (Ly/2)^2 / mu = {re_gap:.2e} (limit {STOKES_GAP_REYNOLDS:e})"
     );
     if re_p < STOKES_REYNOLDS && re_gap < STOKES_GAP_REYNOLDS {
