@@ -376,3 +376,25 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
         s.tau.last().copied().unwrap_or(f64::NAN)
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use coupler::config::Advection;
+
+    /// `fluid-lbm run` refuses Stokes mode before it writes anything; "auto" and "on" pass.
+    #[test]
+    fn stokes_mode_is_refused() {
+        let mut c = Config::default();
+        c.fluid.advection = Advection::Off;
+        let out = std::env::temp_dir().join(format!("lbm-refuses-stokes-{}", std::process::id()));
+        let e = run_alone(&c, Path::new("scene.toml"), &out).unwrap_err();
+        assert!(e.contains("fluid.advection = \"off\""), "{e}");
+        assert!(!out.exists(), "the refusal wrote {}", out.display());
+        for a in [Advection::Auto, Advection::On] {
+            c.fluid.advection = a;
+            assert!(refuse_stokes_mode(Some(&c)).is_ok());
+        }
+        assert!(refuse_stokes_mode(None).is_ok());
+    }
+}

@@ -66,6 +66,16 @@ snapshot_every_strain = 0.02
 /// `slurry run CONFIG --out OUT --transport TRANSPORT --set ...`, which must succeed and
 /// leave no shared memory behind; returns its `summary.json`.
 pub fn run_ok(config: &Path, out: &Path, transport: &str, sets: &[&str]) -> serde_json::Value {
+    run_ok_logged(config, out, transport, sets).0
+}
+
+/// [`run_ok`], also returning what the run printed on stderr.
+pub fn run_ok_logged(
+    config: &Path,
+    out: &Path,
+    transport: &str,
+    sets: &[&str],
+) -> (serde_json::Value, String) {
     let mut args = vec![
         "run",
         config.to_str().unwrap(),
@@ -87,7 +97,7 @@ pub fn run_ok(config: &Path, out: &Path, transport: &str, sets: &[&str]) -> serd
         "left behind: {:?}",
         leftovers(&run_id)
     );
-    s
+    (s, stderr.into_owned())
 }
 
 /// Runs a built program (`slurry`, `dem`, `fluid`) with `args`.

@@ -216,7 +216,16 @@ fn coupled_run_writes_summary_and_h5() {
 /// Without particles the coupled run is exact plane Couette flow: η_r = 1.
 #[test]
 fn coupled_run_without_particles_is_plane_couette() {
-    let (out, s) = run_tiny_with("couette", "shm", &["particles.count=0"]);
+    let dir = scratch("couette");
+    let config = tiny_config(&dir, 0.05, "");
+    let out = dir.join("out");
+    let (s, stderr) = run_ok_logged(&config, &out, "shm", &["particles.count=0"]);
+    // The run's first line names what the scene analysis skipped.
+    let first = stderr.lines().next().unwrap_or_default();
+    assert!(
+        first.contains("; not needed, skipped: particle process, advection, contact search ("),
+        "{first}"
+    );
     assert_eq!(s["status"], "ok");
     assert_eq!(s["particle_count"], 0);
     let eta = s["relative_viscosity"].as_f64().unwrap();
