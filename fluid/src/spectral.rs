@@ -58,12 +58,12 @@ pub struct YOperator {
     kind: YKind,
     sigma: f64,
     beta: f64,
-    /// Sub-diagonal of row `j` (walls), or unused.
-    sub: Vec<f64>,
-    /// Thomas `c'_j` per mode, layout `[i][j][k]` (walls), or empty.
-    cprime: Vec<f64>,
+    /// The off-diagonals `beta / dy^2` of the tridiagonal rows (walls), 1/m^0.
+    off: f64,
     /// Thomas `1 / den_j` per mode (walls) or `1 / eigenvalue` per mode (periodic),
-    /// layout `[i][j][k]`; 0 where the equation is replaced by `phi = 0`.
+    /// layout `[i][j][k]`; 0 where the equation is replaced by `phi = 0`. (The other
+    /// Thomas factor, `c'_j = off / den_j`, is taken as `off * inv` when solving rather
+    /// than stored: one array fewer to read, and the working set of a 40³ solve fits L2.)
     inv: Vec<f64>,
 }
 
@@ -103,8 +103,6 @@ pub struct SpectralSolver {
     /// The real path's packed row pairs, `ny/2` (rounded up) x rows per k-plane: the input of
     /// the forward x transform, and its spectrum until it is separated and transposed.
     rows: Vec<Complex64>,
-    /// The real path's inverse: the `nx/2 + 1` modes of two rows, gathered per k-plane.
-    gather: Vec<Complex64>,
 }
 
 impl std::fmt::Debug for SpectralSolver {
@@ -165,7 +163,6 @@ impl SpectralSolver {
             scratch_b: vec![Complex64::default(); scratch_b_len * n[0]],
             scratch_b_len,
             rows: vec![Complex64::default(); n[0] * n[1].div_ceil(2) * n[2]],
-            gather: vec![Complex64::default(); 2 * (n[0] / 2 + 1) * n[2]],
         }
     }
 
@@ -176,12 +173,7 @@ impl SpectralSolver {
             kind,
             sigma: f64::NAN,
             beta: f64::NAN,
-            sub: vec![0.0; self.n[1]],
-            cprime: if kind == YKind::Periodic {
-                Vec::new()
-            } else {
-                vec![0.0; len]
-            },
+            off: 0.0,
             inv: vec![0.0; len],
         };
         self.refactor(&mut op, sigma, beta);
@@ -198,6 +190,7 @@ impl SpectralSolver {
         op.beta = beta;
         let [nx, ny, nz] = self.n;
         let c = beta * self.inv_h2[1];
+        op.off = c;
         if op.kind == YKind::Periodic {
             for i in 0..nx {
                 for j in 0..ny {
@@ -216,9 +209,6 @@ impl SpectralSolver {
             YKind::CentreDirichlet => -3.0 * c,
             YKind::FaceDirichlet | YKind::Periodic => -2.0 * c,
         };
-        for j in 0..ny {
-            op.sub[j] = if j == 0 { 0.0 } else { c };
-        }
         for i in 0..nx {
             for k in 0..nz {
                 let diag0 = sigma - beta * (self.lam_x[i] + self.lam_z[k]);
@@ -232,7 +222,6 @@ impl SpectralSolver {
                     let id = (i * ny + j) * nz + k;
                     if j == 0 && pin_row0 {
                         op.inv[id] = 0.0;
-                        op.cprime[id] = 0.0;
                         cprev = 0.0;
                         continue;
                     }
@@ -241,11 +230,11 @@ impl SpectralSolver {
                     } else {
                         -2.0 * c
                     };
+                    let sub = if j == 0 { 0.0 } else { c };
                     let sup = if j + 1 < ny { c } else { 0.0 };
-                    let den = diag0 + ydiag - op.sub[j] * cprev;
+                    let den = diag0 + ydiag - sub * cprev;
                     op.inv[id] = 1.0 / den;
                     cprev = sup / den;
-                    op.cprime[id] = cprev;
                 }
             }
         }
@@ -273,17 +262,16 @@ impl SpectralSolver {
             .enumerate()
             .for_each(|(k, (z, scr))| {
                 let src = &field[k * nx * ny..(k + 1) * nx * ny];
-                for (q, zq) in z.chunks_exact_mut(nx).enumerate() {
-                    let (j, two) = (2 * q, 2 * q + 1 < ny);
-                    let ra = &src[j * nx..(j + 1) * nx];
-                    if two {
-                        let rb = &src[(j + 1) * nx..(j + 2) * nx];
-                        for i in 0..nx {
-                            zq[i] = Complex64::new(ra[i], rb[i]);
+                // Rows 2q and 2q + 1 packed as row q (the last pair of an odd ny has one row).
+                for (zq, pair) in z.chunks_exact_mut(nx).zip(src.chunks(2 * nx)) {
+                    let (ra, rb) = pair.split_at(nx);
+                    if rb.is_empty() {
+                        for (x, &a) in zq.iter_mut().zip(ra) {
+                            *x = Complex64::new(a, 0.0);
                         }
                     } else {
-                        for i in 0..nx {
-                            zq[i] = Complex64::new(ra[i], 0.0);
+                        for ((x, &a), &b) in zq.iter_mut().zip(ra).zip(rb) {
+                            *x = Complex64::new(a, b);
                         }
                     }
                 }
@@ -292,55 +280,65 @@ impl SpectralSolver {
         // The pairs separated and transposed to `[m][j][k]` in one pass over `rows`.
         unpack_transpose(&self.rows, &mut self.buf_b, self.n);
         self.solve_planes(op, nxh);
-        // Inverse: each k-plane gathers its modes from `buf_b` (the inverse transpose),
-        // rebuilds the full spectra of its pairs, transforms and unpacks.
+        // Inverse, per block of BLOCK k-planes: gather their modes from `buf_b` (the inverse
+        // transpose; the BLOCK values of k next to each other share a cache line, read once),
+        // rebuild the full spectra of the packed pairs, transform and unpack each plane.
         let periodic_y = op.kind == YKind::Periodic;
         let points = if periodic_y { nx * ny * nz } else { nx * nz };
         let scale = 1.0 / points as f64;
         let ix = &self.fft_x[1];
         let spec = &self.buf_b;
         let plane_b = ny * nz;
+        let zplane = pairs * nx;
         field
-            .par_chunks_mut(nx * ny)
-            .zip(self.rows.par_chunks_mut(pairs * nx))
+            .par_chunks_mut(BLOCK * nx * ny)
+            .zip(self.rows.par_chunks_mut(BLOCK * zplane))
             .zip(self.scratch_a.par_chunks_mut(sa))
-            .zip(self.gather.par_chunks_mut(2 * nxh))
             .enumerate()
-            .for_each(|(k, (((out, z), scr), ab))| {
-                let (a, b) = ab.split_at_mut(nxh);
-                for (q, zq) in z.chunks_exact_mut(nx).enumerate() {
+            .for_each(|(blk, ((out, z), scr))| {
+                let k0 = blk * BLOCK;
+                for q in 0..pairs {
                     let (j, two) = (2 * q, 2 * q + 1 < ny);
-                    for m in 0..nxh {
-                        a[m] = spec[m * plane_b + j * nz + k];
-                    }
-                    if two {
-                        for m in 0..nxh {
-                            b[m] = spec[m * plane_b + (j + 1) * nz + k];
-                        }
-                        // Z = A + iB over the full spectrum, A(n-m) = conj A(m).
-                        for m in 0..nxh {
-                            zq[m] = Complex64::new(a[m].re - b[m].im, a[m].im + b[m].re);
-                        }
-                        for m in nxh..nx {
-                            let (am, bm) = (a[nx - m], b[nx - m]);
-                            zq[m] = Complex64::new(am.re + bm.im, bm.re - am.im);
-                        }
-                    } else {
-                        zq[..nxh].copy_from_slice(a);
-                        for m in nxh..nx {
-                            zq[m] = a[nx - m].conj();
+                    for (dk, zk) in z.chunks_exact_mut(zplane).enumerate() {
+                        let k = k0 + dk;
+                        let (ia, ib) = (j * nz + k, (j + 1) * nz + k);
+                        let (lo, hi) = zk[q * nx..(q + 1) * nx].split_at_mut(nxh);
+                        // The modes nx - 1, nx - 2, .., nxh: the mirrors of m = 1, 2, ...
+                        let mut mirrors = hi.iter_mut().rev();
+                        let cols = spec.chunks_exact(plane_b);
+                        for (m, (x, col)) in lo.iter_mut().zip(cols).enumerate() {
+                            let a = col[ia];
+                            if two {
+                                // Z = A + iB over the full spectrum, A(n-m) = conj A(m).
+                                let b = col[ib];
+                                *x = Complex64::new(a.re - b.im, a.im + b.re);
+                                if m > 0
+                                    && let Some(y) = mirrors.next()
+                                {
+                                    *y = Complex64::new(a.re + b.im, b.re - a.im);
+                                }
+                            } else {
+                                *x = a;
+                                if m > 0
+                                    && let Some(y) = mirrors.next()
+                                {
+                                    *y = a.conj();
+                                }
+                            }
                         }
                     }
                 }
-                ix.process_with_scratch(z, scr);
-                for (q, zq) in z.chunks_exact(nx).enumerate() {
-                    let (j, two) = (2 * q, 2 * q + 1 < ny);
-                    for i in 0..nx {
-                        out[j * nx + i] = zq[i].re * scale;
-                    }
-                    if two {
-                        for i in 0..nx {
-                            out[(j + 1) * nx + i] = zq[i].im * scale;
+                for (zk, ok) in z.chunks_exact_mut(zplane).zip(out.chunks_mut(nx * ny)) {
+                    ix.process_with_scratch(zk, scr);
+                    // Rows 2q and 2q + 1 are the real and imaginary parts of packed row q
+                    // (the last pair of an odd ny has one row).
+                    for (zq, pair) in zk.chunks_exact(nx).zip(ok.chunks_mut(2 * nx)) {
+                        let (ra, rb) = pair.split_at_mut(nx);
+                        for (o, x) in ra.iter_mut().zip(zq) {
+                            *o = x.re * scale;
+                        }
+                        for (o, x) in rb.iter_mut().zip(zq) {
+                            *o = x.im * scale;
                         }
                     }
                 }
@@ -435,7 +433,7 @@ impl SpectralSolver {
                         }
                     }
                 } else {
-                    thomas_plane(p, &op.sub, &op.cprime[base..base + plane_b], inv, ny, nz);
+                    thomas_plane(p, op.off, inv, ny, nz);
                 }
                 iz.process_with_scratch(p, s);
             });
@@ -443,35 +441,35 @@ impl SpectralSolver {
 }
 
 /// Thomas algorithm for one `i`-plane (`[j][k]`, all `nz` modes at once, vectorised over k)
-/// with the precomputed factors: forward `d'_j = (r_j - sub_j d'_{j-1}) / den_j`, backward
-/// `x_j = d'_j - c'_j x_{j+1}`.
-fn thomas_plane(
-    p: &mut [Complex64],
-    sub: &[f64],
-    cprime: &[f64],
-    inv: &[f64],
-    ny: usize,
-    nz: usize,
-) {
-    for k in 0..nz {
-        p[k] *= inv[k];
+/// with the precomputed pivots `inv_j = 1 / den_j` and the off-diagonals `off` of rows
+/// `1 ..` (sub) and `.. ny - 1` (super): forward `d'_j = (r_j - off d'_{j-1}) inv_j`,
+/// backward `x_j = d'_j - c'_j x_{j+1}` with `c'_j = off inv_j`.
+///
+/// The rows are walked with zipped iterators, not indices: `prev[k]` and `inv_j[k]` are
+/// slices whose length the compiler cannot tie to `nz`, so indexing kept a bounds check
+/// per point and the loops scalar (65 against 40 µs for the 21 planes of a 40³ pressure
+/// solve). Each part is multiplied by the real factor alone.
+fn thomas_plane(p: &mut [Complex64], off: f64, inv: &[f64], ny: usize, nz: usize) {
+    for (x, &f) in p[..nz].iter_mut().zip(&inv[..nz]) {
+        *x = Complex64::new(x.re * f, x.im * f);
     }
     for j in 1..ny {
         let (lo, hi) = p.split_at_mut(j * nz);
         let prev = &lo[(j - 1) * nz..];
         let cur = &mut hi[..nz];
         let inv_j = &inv[j * nz..(j + 1) * nz];
-        for k in 0..nz {
-            cur[k] = (cur[k] - prev[k] * sub[j]) * inv_j[k];
+        for ((x, y), &f) in cur.iter_mut().zip(prev).zip(inv_j) {
+            *x = Complex64::new((x.re - y.re * off) * f, (x.im - y.im * off) * f);
         }
     }
     for j in (0..ny - 1).rev() {
         let (lo, hi) = p.split_at_mut((j + 1) * nz);
         let cur = &mut lo[j * nz..];
         let next = &hi[..nz];
-        let c_j = &cprime[j * nz..(j + 1) * nz];
-        for k in 0..nz {
-            cur[k] -= next[k] * c_j[k];
+        let inv_j = &inv[j * nz..(j + 1) * nz];
+        for ((x, y), &f) in cur.iter_mut().zip(next).zip(inv_j) {
+            let c = off * f;
+            *x = Complex64::new(x.re - y.re * c, x.im - y.im * c);
         }
     }
 }
@@ -495,23 +493,28 @@ fn unpack_transpose(rows: &[Complex64], b: &mut [Complex64], n: [usize; 3]) {
         .enumerate()
         .for_each(|(blk, p)| {
             let m0 = blk * BLOCK;
-            let w = p.len() / plane;
-            for k in 0..nz {
-                for q in 0..pairs {
-                    let zq = &rows[(k * pairs + q) * nx..(k * pairs + q + 1) * nx];
-                    let (j, two) = (2 * q, 2 * q + 1 < ny);
-                    for dm in 0..w {
-                        let m = m0 + dm;
-                        let zm = zq[m];
-                        if !two {
-                            p[dm * plane + j * nz + k] = zm;
-                            continue;
+            // Per packed row q, the block's planes in turn: the rows of q (one per k) are
+            // read for every plane of the block while in L1, the output rows are written
+            // contiguously.
+            for q in 0..pairs {
+                let j = 2 * q;
+                for (dm, pm) in p.chunks_exact_mut(plane).enumerate() {
+                    let m = m0 + dm;
+                    let mc = (nx - m) % nx;
+                    let src = rows.chunks_exact(nx).skip(q).step_by(pairs);
+                    if j + 1 < ny {
+                        let (pa, pb) = pm[j * nz..(j + 2) * nz].split_at_mut(nz);
+                        for ((xa, xb), zq) in pa.iter_mut().zip(pb.iter_mut()).zip(src) {
+                            let (zm, zc) = (zq[m], zq[mc].conj());
+                            *xa = 0.5 * (zm + zc);
+                            // (zm - zc) / 2i
+                            let d = 0.5 * (zm - zc);
+                            *xb = Complex64::new(d.im, -d.re);
                         }
-                        let zc = zq[if m == 0 { 0 } else { nx - m }].conj();
-                        p[dm * plane + j * nz + k] = 0.5 * (zm + zc);
-                        // (zm - zc) / 2i
-                        let d = 0.5 * (zm - zc);
-                        p[dm * plane + (j + 1) * nz + k] = Complex64::new(d.im, -d.re);
+                    } else {
+                        for (xa, zq) in pm[j * nz..(j + 1) * nz].iter_mut().zip(src) {
+                            *xa = zq[m];
+                        }
                     }
                 }
             }
@@ -672,6 +675,6 @@ mod tests {
         assert_eq!(ptr, op.inv.as_ptr());
         let fresh = sol.operator(YKind::CentreDirichlet, 1.0, -0.02);
         assert_eq!(op.inv, fresh.inv);
-        assert_eq!(op.cprime, fresh.cprime);
+        assert_eq!(op.off, fresh.off);
     }
 }
