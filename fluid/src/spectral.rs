@@ -15,16 +15,15 @@
 //! ([`SpectralSolver::solve`]): two x rows per complex transform, and only the `nx/2 + 1`
 //! non-negative x modes transposed, transformed in z and solved in y. Plans, modified
 //! wavenumbers, the per-mode Thomas factors and all buffers are made once; a solve does not
-//! allocate. The forward transposes move blocks of 4 planes so each cache line is read
-//! once; the gathers back rely on a k-plane's lines (~54 KB at 40³) staying in L2 for the
-//! next k-planes (a grid with much larger x-y planes would want them blocked too).
+//! allocate. The transposes, forward and back, move blocks of 4 planes so that each cache
+//! line of the strided side is read once per block.
 //!
 //! Data path (`i`, `j`, `k` = x, y, z indices):
 //! field `[k][j][i]` -> FFT x (rows contiguous) -> transpose to `[i][j][k]` -> FFT z ->
 //! tridiagonal solve (or FFT) in y -> inverse FFT z -> transpose back -> inverse FFT x.
 //! Every stage is parallel over planes (`k` planes before the transpose, `i` planes after).
-//! The transpose back is a gather: each k-plane reads its modes from the `[i][j][k]`
-//! spectrum while it fills the rows of its inverse x transform. The real path also
+//! The transpose back is a gather: each block of 4 k-planes reads its modes from the
+//! `[i][j][k]` spectrum while it fills the rows of its inverse x transforms. The real path also
 //! separates its packed row pairs while transposing forward, and each k-plane is loaded
 //! (or packed) and transformed in one pass, and transformed back and stored in one.
 
@@ -362,8 +361,8 @@ impl SpectralSolver {
                     &a[k * plane..(k + 1) * plane],
                     &b[k * plane..(k + 1) * plane],
                 );
-                for q in 0..plane {
-                    dst[q] = Complex64::new(ra[q], rb[q]);
+                for ((x, &re), &im) in dst.iter_mut().zip(ra).zip(rb) {
+                    *x = Complex64::new(re, im);
                 }
                 fx.process_with_scratch(dst, scr);
             });
@@ -381,21 +380,30 @@ impl SpectralSolver {
         let ix = &self.fft_x[1];
         let spec = &self.buf_b;
         let plane_b = ny * nz;
-        a.par_chunks_mut(plane)
-            .zip(b.par_chunks_mut(plane))
-            .zip(self.buf_a.par_chunks_mut(plane))
+        a.par_chunks_mut(BLOCK * plane)
+            .zip(b.par_chunks_mut(BLOCK * plane))
+            .zip(self.buf_a.par_chunks_mut(BLOCK * plane))
             .zip(self.scratch_a.par_chunks_mut(sa))
             .enumerate()
-            .for_each(|(k, (((ra, rb), src), scr))| {
+            .for_each(|(blk, (((ra, rb), src), scr))| {
+                // Blocks of BLOCK k-planes, as in the real path's gather.
+                let k0 = blk * BLOCK;
                 for j in 0..ny {
-                    for (m, x) in src[j * nx..(j + 1) * nx].iter_mut().enumerate() {
-                        *x = spec[m * plane_b + j * nz + k];
+                    for (dk, sk) in src.chunks_exact_mut(plane).enumerate() {
+                        let at = j * nz + k0 + dk;
+                        let row = &mut sk[j * nx..(j + 1) * nx];
+                        for (x, col) in row.iter_mut().zip(spec.chunks_exact(plane_b)) {
+                            *x = col[at];
+                        }
                     }
                 }
-                ix.process_with_scratch(src, scr);
-                for q in 0..plane {
-                    ra[q] = src[q].re * scale;
-                    rb[q] = src[q].im * scale;
+                let planes = src.chunks_exact_mut(plane).zip(ra.chunks_mut(plane));
+                for ((sk, ak), bk) in planes.zip(rb.chunks_mut(plane)) {
+                    ix.process_with_scratch(sk, scr);
+                    for ((x, oa), ob) in sk.iter().zip(ak).zip(bk) {
+                        *oa = x.re * scale;
+                        *ob = x.im * scale;
+                    }
                 }
             });
     }
@@ -531,12 +539,13 @@ fn transpose_a_to_b(a: &[Complex64], b: &mut [Complex64], n: [usize; 3]) {
         .enumerate()
         .for_each(|(blk, p)| {
             let m0 = blk * BLOCK;
-            let w = p.len() / plane;
-            for k in 0..nz {
-                for j in 0..ny {
-                    let src = &a[(k * ny + j) * nx + m0..(k * ny + j) * nx + m0 + w];
-                    for (dm, v) in src.iter().enumerate() {
-                        p[dm * plane + j * nz + k] = *v;
+            // Per y row j, the block's planes in turn (the source rows of j, one per k, stay
+            // in L1 for the whole block), each output row written contiguously.
+            for j in 0..ny {
+                for (dm, pm) in p.chunks_exact_mut(plane).enumerate() {
+                    let src = a.chunks_exact(nx).skip(j).step_by(ny);
+                    for (x, row) in pm[j * nz..(j + 1) * nz].iter_mut().zip(src) {
+                        *x = row[m0 + dm];
                     }
                 }
             }
