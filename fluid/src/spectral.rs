@@ -57,7 +57,8 @@ pub struct YOperator {
     kind: YKind,
     sigma: f64,
     beta: f64,
-    /// The off-diagonals `beta / dy^2` of the tridiagonal rows (walls), 1/m^0.
+    /// The off-diagonals `beta / dy^2` of the tridiagonal rows (walls), in the units of
+    /// `sigma`.
     off: f64,
     /// Thomas `1 / den_j` per mode (walls) or `1 / eigenvalue` per mode (periodic),
     /// layout `[i][j][k]`; 0 where the equation is replaced by `phi = 0`. (The other
@@ -455,7 +456,7 @@ impl SpectralSolver {
 ///
 /// The rows are walked with zipped iterators, not indices: `prev[k]` and `inv_j[k]` are
 /// slices whose length the compiler cannot tie to `nz`, so indexing kept a bounds check
-/// per point and the loops scalar (65 against 40 µs for the 21 planes of a 40³ pressure
+/// per point and the loops scalar (65 against 53 µs for the 21 planes of a 40³ pressure
 /// solve). Each part is multiplied by the real factor alone.
 fn thomas_plane(p: &mut [Complex64], off: f64, inv: &[f64], ny: usize, nz: usize) {
     for (x, &f) in p[..nz].iter_mut().zip(&inv[..nz]) {
