@@ -5,11 +5,12 @@
 //! At the end it prints issue 3's two ratio targets, measured side by side ([`targets`]).
 #![allow(missing_docs)] // criterion_group!/criterion_main! generate undocumented items
 use criterion::{Criterion, criterion_group, criterion_main};
-use fluid::spectral::{SpectralSolver, YKind};
+use fluid::spectral::{SpectralSolver, YKind, YOperator};
 use fluid::{FluidParams, FluidSolver, Grid, ViscousScheme};
-use rustfft::FftPlanner;
 use rustfft::num_complex::Complex64;
+use rustfft::{Fft, FftPlanner};
 use std::hint::black_box;
+use std::sync::Arc;
 
 fn couette(cells: [usize; 3], viscous: ViscousScheme) -> FluidSolver {
     let size = [
@@ -28,6 +29,65 @@ fn couette(cells: [usize; 3], viscous: ViscousScheme) -> FluidSolver {
     let mut s = FluidSolver::new(&p).unwrap();
     s.set_linear_shear_profile();
     s
+}
+
+/// The 40^3 pressure problem of the benches: the solver, its operator (walls, Neumann) and a
+/// non-trivial right-hand side.
+fn poisson_40() -> (SpectralSolver, YOperator, Vec<f64>) {
+    let g = Grid::new([5e-6; 3], [40, 40, 40]);
+    let sol = SpectralSolver::new(&g);
+    let op = sol.operator(YKind::CentreNeumann, 0.0, 1.0);
+    let rhs = (0..g.len())
+        .map(|q| ((q * 7919) % 1000) as f64 * 1e-3)
+        .collect();
+    (sol, op, rhs)
+}
+
+/// The FFT work a real 40^3 Poisson solve cannot avoid: 40 x 20 packed x rows and 21 x 40
+/// z rows per plane of modes, forward and inverse, for all 40 values of y (here as
+/// contiguous batches, without the transposes).
+struct RealFftPair {
+    fwd: Arc<dyn Fft<f64>>,
+    inv: Arc<dyn Fft<f64>>,
+    xrows: Vec<Complex64>,
+    zrows: Vec<Complex64>,
+    scratch: Vec<Complex64>,
+}
+
+impl RealFftPair {
+    fn new() -> Self {
+        let mut planner = FftPlanner::<f64>::new();
+        let (fwd, inv) = (planner.plan_fft_forward(40), planner.plan_fft_inverse(40));
+        let scratch_len = fwd
+            .get_inplace_scratch_len()
+            .max(inv.get_inplace_scratch_len());
+        let mut pair = Self {
+            fwd,
+            inv,
+            xrows: vec![Complex64::default(); 40 * 20 * 40],
+            zrows: vec![Complex64::default(); 21 * 40 * 40],
+            scratch: vec![Complex64::default(); scratch_len],
+        };
+        pair.reset();
+        pair
+    }
+
+    /// Ordinary data again (unnormalised transforms grow it 40x a pair; inf or NaN would
+    /// not slow them, but a median should see ordinary data).
+    fn reset(&mut self) {
+        self.xrows.fill(Complex64::new(1.0, 0.5));
+        self.zrows.fill(Complex64::new(1.0, 0.5));
+    }
+
+    /// Forward x and z, then inverse z and x.
+    fn run(&mut self) {
+        let scr = &mut self.scratch;
+        self.fwd
+            .process_with_scratch(black_box(&mut self.xrows), scr);
+        self.fwd.process_with_scratch(&mut self.zrows, scr);
+        self.inv.process_with_scratch(&mut self.zrows, scr);
+        self.inv.process_with_scratch(&mut self.xrows, scr);
+    }
 }
 
 fn benches(c: &mut Criterion) {
@@ -70,12 +130,7 @@ fn benches(c: &mut Criterion) {
             ms(t.diagnostics)
         );
     }
-    let g = Grid::new([5e-6; 3], [40, 40, 40]);
-    let mut sol = SpectralSolver::new(&g);
-    let op = sol.operator(YKind::CentreNeumann, 0.0, 1.0);
-    let mut f: Vec<f64> = (0..g.len())
-        .map(|q| ((q * 7919) % 1000) as f64 * 1e-3)
-        .collect();
+    let (mut sol, op, mut f) = poisson_40();
     c.bench_function(
         &format!("poisson solve 40^3 walls (threads {threads})"),
         |b| b.iter(|| sol.solve(&op, black_box(&mut f))),
@@ -84,34 +139,18 @@ fn benches(c: &mut Criterion) {
         &format!("poisson solve 40^3 walls (threads {threads}) in a rayon worker"),
         |b| rayon::scope(|_| b.iter(|| sol.solve(&op, black_box(&mut f)))),
     );
-    let mut planner = FftPlanner::<f64>::new();
-    let (fwd, inv) = (planner.plan_fft_forward(40), planner.plan_fft_inverse(40));
-    let mut buf = vec![Complex64::new(1.0, 0.5); g.len()];
-    let mut scratch = vec![
-        Complex64::default();
-        fwd.get_inplace_scratch_len()
-            .max(inv.get_inplace_scratch_len())
-    ];
+    let mut pair = RealFftPair::new();
+    let mut buf = vec![Complex64::new(1.0, 0.5); f.len()];
     c.bench_function("fft pair 40^3 rows of 40 (serial)", |b| {
         b.iter(|| {
-            fwd.process_with_scratch(black_box(&mut buf), &mut scratch);
-            inv.process_with_scratch(&mut buf, &mut scratch);
+            pair.fwd
+                .process_with_scratch(black_box(&mut buf), &mut pair.scratch);
+            pair.inv.process_with_scratch(&mut buf, &mut pair.scratch);
         })
     });
-    // The real pair over the grid: 40 x 20 packed x rows and 21 x 40 z rows per plane of
-    // modes, forward and inverse, for all 40 values of y (here as contiguous batches).
-    let mut xrows = vec![Complex64::new(1.0, 0.5); 40 * 20 * 40];
-    let mut zrows = vec![Complex64::new(1.0, 0.5); 21 * 40 * 40];
     c.bench_function(
         "real fft pair 40^3 over x and z (serial, no transposes)",
-        |b| {
-            b.iter(|| {
-                fwd.process_with_scratch(black_box(&mut xrows), &mut scratch);
-                fwd.process_with_scratch(&mut zrows, &mut scratch);
-                inv.process_with_scratch(&mut zrows, &mut scratch);
-                inv.process_with_scratch(&mut xrows, &mut scratch);
-            })
-        },
+        |b| b.iter(|| pair.run()),
     );
 }
 
@@ -143,22 +182,9 @@ fn targets(_c: &mut Criterion) {
     let reps = 300;
     let mut s = couette([40, 40, 40], ViscousScheme::AdamsBashforth2);
     let dt = 0.5 * s.stable_dt().viscous_explicit;
-    let g = Grid::new([5e-6; 3], [40, 40, 40]);
-    let mut sol = SpectralSolver::new(&g);
-    let op = sol.operator(YKind::CentreNeumann, 0.0, 1.0);
-    let rhs: Vec<f64> = (0..g.len())
-        .map(|q| ((q * 7919) % 1000) as f64 * 1e-3)
-        .collect();
+    let (mut sol, op, rhs) = poisson_40();
     let mut f = rhs.clone();
-    let mut planner = FftPlanner::<f64>::new();
-    let (fwd, inv) = (planner.plan_fft_forward(40), planner.plan_fft_inverse(40));
-    let mut xrows = vec![Complex64::new(1.0, 0.5); 40 * 20 * 40];
-    let mut zrows = vec![Complex64::new(1.0, 0.5); 21 * 40 * 40];
-    let mut scratch = vec![
-        Complex64::default();
-        fwd.get_inplace_scratch_len()
-            .max(inv.get_inplace_scratch_len())
-    ];
+    let mut pair = RealFftPair::new();
     let (step, poisson, fft) = rayon::scope(|_| {
         let step = median_s(reps, || {
             time_s(|| {
@@ -170,16 +196,8 @@ fn targets(_c: &mut Criterion) {
             time_s(|| sol.solve(&op, black_box(&mut f)))
         });
         let fft = median_s(reps, || {
-            // Unnormalised transforms grow the data 40x a pair: start each from the same
-            // values (inf or NaN would not slow them, but keep the data ordinary).
-            xrows.fill(Complex64::new(1.0, 0.5));
-            zrows.fill(Complex64::new(1.0, 0.5));
-            time_s(|| {
-                fwd.process_with_scratch(black_box(&mut xrows), &mut scratch);
-                fwd.process_with_scratch(&mut zrows, &mut scratch);
-                inv.process_with_scratch(&mut zrows, &mut scratch);
-                inv.process_with_scratch(&mut xrows, &mut scratch);
-            })
+            pair.reset();
+            time_s(|| pair.run())
         });
         (step, poisson, fft)
     });
