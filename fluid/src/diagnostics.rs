@@ -1,6 +1,7 @@
 //! Diagnostics of the flow state: divergence, kinetic energy, wall shear stress, mean profile,
 //! CFL and diffusion numbers, and the stability limits of the time step.
 
+use crate::operators::Stencil;
 use crate::params::{ViscousScheme, YBoundary};
 use crate::solver::FluidSolver;
 
@@ -91,6 +92,18 @@ fn sum_of_squares(f: &[f64]) -> f64 {
     (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
+/// The largest |divergence| of the cells of z-plane `k`, 1/s: each row's divergence into
+/// `row` (length nx), then its |max| in lanes (a running scalar max would chain every point
+/// on the one before).
+fn plane_max_divergence(st: &Stencil, fields: [&[f64]; 3], k: usize, row: &mut [f64]) -> f64 {
+    let mut m = 0.0f64;
+    for j in 0..st.n[1] {
+        st.div_row(fields, j, k, row);
+        m = m.max(abs_max(row));
+    }
+    m
+}
+
 /// The per-step field sums of one z-plane (see [`FluidSolver::diagnostics`]).
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct PlaneSums {
@@ -172,19 +185,11 @@ impl FluidSolver {
         // on the time loop (the per-step diagnostics reuse their own rows), so each plane
         // may allocate its row.
         let st = &self.stencil;
-        let [nx, ny, nz] = st.n;
+        let [nx, _, nz] = st.n;
         let fields = [&self.u[..], &self.v[..], &self.w[..]];
         (0..nz)
             .into_par_iter()
-            .map(|k| {
-                let mut row = vec![0.0; nx];
-                let mut m = 0.0f64;
-                for j in 0..ny {
-                    st.div_row(fields, j, k, &mut row);
-                    m = m.max(abs_max(&row));
-                }
-                m
-            })
+            .map(|k| plane_max_divergence(st, fields, k, &mut vec![0.0; nx]))
             .reduce(|| 0.0, f64::max)
     }
 
@@ -446,14 +451,7 @@ impl FluidSolver {
                     ps.amax[c] = abs_max(f);
                     ps.squares[c] = sum_of_squares(f);
                 }
-                // Each row's divergence stored, then its |max| in lanes (a running scalar
-                // max would chain every point on the one before).
-                let mut m = 0.0f64;
-                for j in 0..ny {
-                    st.div_row(fields, j, k, row);
-                    m = m.max(abs_max(row));
-                }
-                ps.max_div = m;
+                ps.max_div = plane_max_divergence(st, fields, k, row);
             });
         let (mut amax, mut squares, mut max_div) = ([0.0f64; 3], [0.0f64; 3], 0.0f64);
         for ps in &self.plane_sums {
