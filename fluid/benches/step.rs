@@ -186,6 +186,7 @@ fn targets(_c: &mut Criterion) {
     let mut f = rhs.clone();
     let mut pair = RealFftPair::new();
     let (step, poisson, fft) = rayon::scope(|_| {
+        s.reset_timers();
         let step = median_s(reps, || {
             time_s(|| {
                 black_box(s.step(dt).unwrap());
@@ -210,6 +211,17 @@ fn targets(_c: &mut Criterion) {
         poisson * 1e3,
         poisson / fft,
         fft * 1e3
+    );
+    let t = s.timers();
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3 / t.steps as f64;
+    println!(
+        "  its stages (ms/step, means of the {reps}): advection {:.3}, viscous {:.3}, \
+         poisson (divergence + solve) {:.3}, correct {:.3}, diagnostics {:.3}",
+        ms(t.advection),
+        ms(t.viscous),
+        ms(t.poisson),
+        ms(t.correct),
+        ms(t.diagnostics)
     );
 }
 
