@@ -2,10 +2,10 @@
 //! ones, so that a restored solver continues bitwise as if never stopped.
 //!
 //! Carried from step to step are the velocity and pressure (SMAC updates `p` incrementally),
-//! the AB2 history (the tendency of the last step, `h_old` after the end-of-step swap, and
-//! its `dt`) and the time. Everything else is rebuilt: the Helmholtz factors are a pure
-//! function of `dt` (refactored on the first step), and `h_new`, `du`, `div`, `phi` are
-//! overwritten before they are read.
+//! the AB2 history (the tendency of the last step, `h`, and its `dt`) and the time.
+//! Everything else is rebuilt: the Helmholtz factors are a pure function of `dt`
+//! (refactored on the first step), and `du`, `div`, `phi` are overwritten before they are
+//! read.
 
 use coupler::checkpoint::{CheckpointError, StateReader, StateWriter};
 
@@ -20,7 +20,7 @@ impl FluidSolver {
         w.f64s("v", &self.v)?;
         w.f64s("w", &self.w)?;
         w.f64s("p", &self.p)?;
-        for (name, h) in ["h_old_u", "h_old_v", "h_old_w"].iter().zip(&self.h_old) {
+        for (name, h) in ["h_old_u", "h_old_v", "h_old_w"].iter().zip(&self.h) {
             w.f64s(name, h)?;
         }
         w.f64("time", self.time)?;
@@ -42,15 +42,13 @@ impl FluidSolver {
         self.v = r.f64s("v", n)?;
         self.w = r.f64s("w", n)?;
         self.p = r.f64s("p", n)?;
-        for (name, h) in ["h_old_u", "h_old_v", "h_old_w"]
-            .iter()
-            .zip(&mut self.h_old)
-        {
+        for (name, h) in ["h_old_u", "h_old_v", "h_old_w"].iter().zip(&mut self.h) {
             *h = r.f64s(name, n)?;
         }
         self.time = r.f64("time")?;
         let dt_old = r.f64("dt_old")?;
         self.dt_old = dt_old.is_finite().then_some(dt_old);
+        self.maxima = None;
         Ok(())
     }
 }

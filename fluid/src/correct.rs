@@ -4,7 +4,9 @@
 
 use rayon::prelude::*;
 
+use crate::operators::Stencil;
 use crate::params::ViscousScheme;
+use crate::simd::multiversion;
 use crate::solver::FluidSolver;
 
 impl FluidSolver {
@@ -15,11 +17,8 @@ impl FluidSolver {
     /// them (`correct_rows_match_point_operators`).
     pub(crate) fn correct(&mut self, dt: f64) {
         let st = &self.stencil;
-        let [nx, ny, _] = st.n;
-        let plane = nx * ny;
+        let plane = st.n[0] * st.n[1];
         let phi = &self.phi[..];
-        let walls = st.walls;
-        let [idx, idy, idz] = st.inv_h;
         let rho = self.params.density;
         let half_nu = match self.params.viscous {
             ViscousScheme::CrankNicolson => 0.5 * self.nu,
@@ -27,46 +26,102 @@ impl FluidSolver {
         };
         let div = &self.div[..];
         let (u, v, w) = (&mut self.u, &mut self.v, &mut self.w);
+        let c = Correction {
+            st,
+            phi,
+            div,
+            dt,
+            rho,
+            half_nu,
+        };
         // Velocity and pressure of each z-plane in one parallel loop.
         u.par_chunks_mut(plane)
             .zip(v.par_chunks_mut(plane))
             .zip(w.par_chunks_mut(plane))
             .zip(self.p.par_chunks_mut(plane))
             .enumerate()
-            .for_each(|(k, (((pu, pv), pw), pp))| {
-                let km = st.km[k];
-                for j in 0..ny {
-                    let o = j * nx;
-                    let c = &phi[k * plane + o..k * plane + o + nx];
-                    // u: the x neighbour, wrapped at i = 0.
-                    let ru = &mut pu[o..o + nx];
-                    ru[0] -= dt * ((c[0] - c[st.im[0]]) * idx);
-                    for i in 1..nx {
-                        ru[i] -= dt * ((c[i] - c[i - 1]) * idx);
-                    }
-                    // v: the row below (none on the wall face j = 0, where v stays 0).
-                    if !(walls && j == 0) {
-                        let b = st.id(0, st.jm[j], k);
-                        let s = &phi[b..b + nx];
-                        for (x, (pc, ps)) in pv[o..o + nx].iter_mut().zip(c.iter().zip(s)) {
-                            *x -= dt * ((pc - ps) * idy);
-                        }
-                    }
-                    // w: the row behind.
-                    let b = st.id(0, j, km);
-                    let s = &phi[b..b + nx];
-                    for (x, (pc, ps)) in pw[o..o + nx].iter_mut().zip(c.iter().zip(s)) {
-                        *x -= dt * ((pc - ps) * idz);
-                    }
-                }
-                let (f, d) = (
-                    &phi[k * plane..(k + 1) * plane],
-                    &div[k * plane..(k + 1) * plane],
-                );
-                for (x, (f, d)) in pp.iter_mut().zip(f.iter().zip(d)) {
-                    *x += rho * (f - half_nu * d);
-                }
-            });
+            .for_each(|(k, (((pu, pv), pw), pp))| correct_plane(&c, pu, pv, pw, pp, k));
+    }
+}
+
+/// What the correction of a plane reads: the stencil, `phi` (m^2/s^2) and `div(u*)` (1/s,
+/// read only with Crank-Nicolson), `dt` (s), `rho` (kg/m^3), `nu / 2` (m^2/s, 0 with AB2).
+struct Correction<'a> {
+    st: &'a Stencil,
+    phi: &'a [f64],
+    div: &'a [f64],
+    dt: f64,
+    rho: f64,
+    half_nu: f64,
+}
+
+multiversion! {
+    /// The correction of z-plane `k` ([`correct_plane_body`]; AVX2 where the CPU has it,
+    /// [`crate::simd`]).
+    fn correct_plane(
+        c: &Correction<'_>,
+        pu: &mut [f64],
+        pv: &mut [f64],
+        pw: &mut [f64],
+        pp: &mut [f64],
+        k: usize,
+    ) => correct_plane_body;
+}
+
+/// `u -= dt grad phi` for the three components of z-plane `k` (`pu`, `pv`, `pw`, `pp`: that
+/// plane of u, v, w, p), row by row, and the pressure update.
+#[inline(always)]
+fn correct_plane_body(
+    c: &Correction<'_>,
+    pu: &mut [f64],
+    pv: &mut [f64],
+    pw: &mut [f64],
+    pp: &mut [f64],
+    k: usize,
+) {
+    let (st, phi, dt) = (c.st, c.phi, c.dt);
+    let [nx, ny, _] = st.n;
+    let plane = nx * ny;
+    let [idx, idy, idz] = st.inv_h;
+    let km = st.km[k];
+    for j in 0..ny {
+        let o = j * nx;
+        let cr = &phi[k * plane + o..k * plane + o + nx];
+        // u: the x neighbour, wrapped at i = 0.
+        let ru = &mut pu[o..o + nx];
+        ru[0] -= dt * ((cr[0] - cr[st.im[0]]) * idx);
+        for i in 1..nx {
+            ru[i] -= dt * ((cr[i] - cr[i - 1]) * idx);
+        }
+        // v: the row below (none on the wall face j = 0, where v stays 0).
+        if !(st.walls && j == 0) {
+            let b = st.id(0, st.jm[j], k);
+            let s = &phi[b..b + nx];
+            for (x, (pc, ps)) in pv[o..o + nx].iter_mut().zip(cr.iter().zip(s)) {
+                *x -= dt * ((pc - ps) * idy);
+            }
+        }
+        // w: the row behind.
+        let b = st.id(0, j, km);
+        let s = &phi[b..b + nx];
+        for (x, (pc, ps)) in pw[o..o + nx].iter_mut().zip(cr.iter().zip(s)) {
+            *x -= dt * ((pc - ps) * idz);
+        }
+    }
+    let (f, d) = (
+        &phi[k * plane..(k + 1) * plane],
+        &c.div[k * plane..(k + 1) * plane],
+    );
+    let rho = c.rho;
+    if c.half_nu == 0.0 {
+        // AB2: `f - 0 d` is `f` (the divergence is not kept then, `poisson`).
+        for (x, f) in pp.iter_mut().zip(f) {
+            *x += rho * f;
+        }
+    } else {
+        for (x, (f, d)) in pp.iter_mut().zip(f.iter().zip(d)) {
+            *x += rho * (f - c.half_nu * d);
+        }
     }
 }
 

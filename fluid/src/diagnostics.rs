@@ -3,6 +3,7 @@
 
 use crate::operators::Stencil;
 use crate::params::{ViscousScheme, YBoundary};
+use crate::simd::multiversion;
 use crate::solver::FluidSolver;
 
 /// Largest advective CFL number `dt (max|u|/dx + max|v|/dy + max|w|/dz)` a step accepts.
@@ -55,53 +56,116 @@ pub struct StepDiagnostics {
     pub wall_shear_stress: [f64; 2],
 }
 
-/// `max |x|` over `f` (0 if empty), in four independent lanes so that the comparisons
+/// How many independent lanes the reductions below keep: a vector add or max waits ~4 cycles
+/// for the one before it in the same lane, so 16 lanes (four AVX2 registers, eight SSE2
+/// ones) keep the adder busy where 4 lanes left it waiting most of the time.
+const LANES: usize = 16;
+
+/// `max |x|` over `f` (0 if empty), in [`LANES`] independent lanes so that the comparisons
 /// overlap; the maximum does not depend on the order, so the result is exact.
+#[inline(always)]
 fn abs_max(f: &[f64]) -> f64 {
-    let mut m = [0.0f64; 4];
-    let mut chunks = f.chunks_exact(4);
+    let mut m = [0.0f64; LANES];
+    abs_max_into(&mut m, f);
+    max_of_lanes(&m)
+}
+
+/// Folds `|x|` of every `x` of `f` into the lane maxima `m` (the tail into the first lanes),
+/// so that the maximum of many short rows is finished only once ([`max_of_lanes`]). A
+/// comparison, not `f64::max`: the same value (a NaN is skipped by both), but it compiles to
+/// one vector max per lane group instead of a NaN-handling sequence.
+#[inline(always)]
+fn abs_max_into(m: &mut [f64; LANES], f: &[f64]) {
+    let mut chunks = f.chunks_exact(LANES);
     for c in &mut chunks {
-        for l in 0..4 {
-            // A comparison, not `f64::max`: the same value (a NaN is skipped by both), but it
-            // compiles to one vector max per lane group instead of a NaN-handling sequence.
+        for l in 0..LANES {
             let a = c[l].abs();
             if a > m[l] {
                 m[l] = a;
             }
         }
     }
-    let tail = chunks
-        .remainder()
-        .iter()
-        .fold(0.0f64, |a, x| a.max(x.abs()));
-    m[0].max(m[1]).max(m[2].max(m[3])).max(tail)
+    for (l, x) in chunks.remainder().iter().enumerate() {
+        let a = x.abs();
+        if a > m[l] {
+            m[l] = a;
+        }
+    }
 }
 
-/// `sum x²` over `f` in four independent lanes (so that the additions overlap), the lanes
-/// added at the end. The grouping is fixed, so the result is the same on any number of
-/// threads (the determinism tests rely on that).
+/// The largest of the lane maxima of [`abs_max_into`].
+#[inline(always)]
+fn max_of_lanes(m: &[f64; LANES]) -> f64 {
+    m.iter().fold(0.0, |a, &x| if x > a { x } else { a })
+}
+
+/// `sum x²` over `f` in [`LANES`] independent lanes (so that the additions overlap), the
+/// lanes then added pairwise (lane `l` with `l + 8`, then `l + 4`, ...) and the tail last. The
+/// grouping is fixed, so the result is the same on any number of threads and with either
+/// instruction set (the determinism tests rely on that).
+#[inline(always)]
 fn sum_of_squares(f: &[f64]) -> f64 {
-    let mut s = [0.0f64; 4];
-    let mut chunks = f.chunks_exact(4);
+    let mut s = [0.0f64; LANES];
+    let mut chunks = f.chunks_exact(LANES);
     for c in &mut chunks {
-        for l in 0..4 {
+        for l in 0..LANES {
             s[l] += c[l] * c[l];
         }
     }
     let tail: f64 = chunks.remainder().iter().map(|x| x * x).sum();
-    (s[0] + s[1]) + (s[2] + s[3]) + tail
+    let mut half = LANES / 2;
+    while half > 0 {
+        for l in 0..half {
+            s[l] += s[l + half];
+        }
+        half /= 2;
+    }
+    s[0] + tail
 }
 
 /// The largest |divergence| of the cells of z-plane `k`, 1/s: each row's divergence into
-/// `row` (length nx), then its |max| in lanes (a running scalar max would chain every point
-/// on the one before).
+/// `row` (length nx), folded into lane maxima (a running scalar max would chain every point
+/// on the one before), finished once for the plane.
+#[inline(always)]
 fn plane_max_divergence(st: &Stencil, fields: [&[f64]; 3], k: usize, row: &mut [f64]) -> f64 {
-    let mut m = 0.0f64;
+    let mut m = [0.0f64; LANES];
     for j in 0..st.n[1] {
         st.div_row(fields, j, k, row);
-        m = m.max(abs_max(row));
+        abs_max_into(&mut m, row);
     }
-    m
+    max_of_lanes(&m)
+}
+
+multiversion! {
+    /// The per-step sums of z-plane `k` ([`plane_sums_body`]; AVX2 where the CPU has it,
+    /// [`crate::simd`]).
+    fn plane_sums(
+        st: &Stencil,
+        fields: [&[f64]; 3],
+        plane: usize,
+        k: usize,
+        row: &mut [f64],
+    ) -> PlaneSums => plane_sums_body;
+}
+
+/// The maxima, sums of squares and largest |divergence| of z-plane `k` of the velocity
+/// `fields` (`plane` points per plane; `row`: scratch of one x row).
+#[inline(always)]
+fn plane_sums_body(
+    st: &Stencil,
+    fields: [&[f64]; 3],
+    plane: usize,
+    k: usize,
+    row: &mut [f64],
+) -> PlaneSums {
+    let mut ps = PlaneSums::default();
+    for (c, f) in fields.iter().enumerate() {
+        let f = &f[k * plane..(k + 1) * plane];
+        ps.amax[c] = abs_max(f);
+        ps.squares[c] = sum_of_squares(f);
+    }
+    ps.max_div = plane_max_divergence(st, fields, k, row);
+    ps
 }
 
 /// The per-step field sums of one z-plane (see [`FluidSolver::diagnostics`]).
@@ -124,8 +188,18 @@ pub struct ApparentScratch {
 }
 
 impl FluidSolver {
-    /// `max|u|/dx + max|v|/dy + max|w|/dz` including the wall velocities, 1/s.
+    /// `max|u|/dx + max|v|/dy + max|w|/dz` including the wall velocities, 1/s: from the
+    /// maxima the last step's diagnostics took of this very velocity (the same values), else
+    /// a pass over the fields.
     pub(crate) fn advective_rate(&self) -> f64 {
+        match self.maxima {
+            Some(m) => self.rate_from_maxima(m),
+            None => self.scanned_advective_rate(),
+        }
+    }
+
+    /// [`Self::advective_rate`] from a pass over the fields.
+    fn scanned_advective_rate(&self) -> f64 {
         use rayon::prelude::*;
         let plane = self.stencil.n[0] * self.stencil.n[1];
         // Maxima, so the planes may be reduced in any order; the three fields in one loop.
@@ -196,7 +270,7 @@ impl FluidSolver {
     /// Kinetic energy `rho/2 sum (u^2 + v^2 + w^2) dV`, J, each component summed over its own
     /// staggered points (the discrete energy the advection scheme conserves).
     ///
-    /// Each sum of squares is taken per z-plane (four lanes) and the planes are added in
+    /// Each sum of squares is taken per z-plane (in lanes, `sum_of_squares`) and the planes are added in
     /// order: the grouping of the per-step diagnostics, which sum the planes in parallel.
     pub fn kinetic_energy(&self) -> f64 {
         let plane = self.stencil.n[0] * self.stencil.n[1];
@@ -433,8 +507,8 @@ impl FluidSolver {
     /// `plane_sums`, then reduced in plane order: the same values as
     /// [`Self::max_divergence`], [`Self::advective_rate`] and [`Self::kinetic_energy`] (pinned
     /// by `fused_diagnostics_match_the_separate_sums`), each plane read from memory once
-    /// (its three scans run while it is in cache). The next step's `check_dt` scans the
-    /// maxima again: caching them would need every writer of `u` to invalidate the cache.
+    /// (its three scans run while it is in cache). The maxima are kept for the next step's
+    /// `check_dt` (`maxima`; every other writer of the velocity drops them).
     pub(crate) fn diagnostics(&mut self, dt: f64) -> StepDiagnostics {
         use rayon::prelude::*;
         let st = &self.stencil;
@@ -445,14 +519,7 @@ impl FluidSolver {
             .par_iter_mut()
             .zip(self.div_rows.par_chunks_mut(nx))
             .enumerate()
-            .for_each(|(k, (ps, row))| {
-                for (c, f) in fields.iter().enumerate() {
-                    let f = &f[k * plane..(k + 1) * plane];
-                    ps.amax[c] = abs_max(f);
-                    ps.squares[c] = sum_of_squares(f);
-                }
-                ps.max_div = plane_max_divergence(st, fields, k, row);
-            });
+            .for_each(|(k, (ps, row))| *ps = plane_sums(st, fields, plane, k, row));
         let (mut amax, mut squares, mut max_div) = ([0.0f64; 3], [0.0f64; 3], 0.0f64);
         for ps in &self.plane_sums {
             for c in 0..3 {
@@ -461,6 +528,7 @@ impl FluidSolver {
             }
             max_div = max_div.max(ps.max_div);
         }
+        self.maxima = Some(amax);
         StepDiagnostics {
             time: self.time,
             dt,
@@ -508,8 +576,10 @@ mod tests {
         s.v = noise(len, 4);
         s.w = noise(len, 5);
         let dt = 1e-9;
+        assert_eq!(s.maxima, None);
         let d = s.diagnostics(dt);
         assert_eq!(d.max_divergence, s.max_divergence());
+        assert_eq!(d.cfl, dt * s.scanned_advective_rate());
         assert_eq!(d.cfl, dt * s.advective_rate());
         assert_eq!(d.kinetic_energy, s.kinetic_energy());
         // Against a plain serial sum (another grouping): equal to round-off.

@@ -38,6 +38,7 @@ mod poisson;
 mod predict;
 pub mod process;
 pub mod scenes;
+pub mod simd;
 pub mod solid_fraction;
 mod solver;
 pub mod spectral;

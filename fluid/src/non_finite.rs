@@ -2,7 +2,7 @@
 //! holds a NaN or an infinity, and the first such cell.
 //!
 //! The stages' outputs survive the step, so this costs nothing until a step fails: the
-//! advective tendency (`h_old` after the end-of-step swap), the predictor increment after
+//! explicit tendency (the AB2 history `h`), the predictor increment after
 //! the forcing and the viscous solve (`du`), the pressure correction potential (`phi`),
 //! then the corrected velocity and the pressure.
 
@@ -25,7 +25,7 @@ impl FluidSolver {
     /// The first non-finite value of the last step, searched stage by stage (None if all
     /// finite).
     pub(crate) fn locate_non_finite(&self) -> Option<NonFinite> {
-        let [hu, hv, hw] = &self.h_old;
+        let [hu, hv, hw] = &self.h;
         let [du, dv, dw] = &self.du;
         let stages: [(&'static str, &'static str, &[f64]); 11] = [
             ("advection (AB2 tendency)", "h_u", hu),

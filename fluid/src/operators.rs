@@ -229,7 +229,7 @@ impl Stencil {
     /// [`Self::div`] at every point of the x row `(j, k)` into `out` (length `nx`): the same
     /// arithmetic, with the rows as equal-length slices and the top wall told apart outside
     /// the loop, so that the points vectorise.
-    #[inline]
+    #[inline(always)]
     pub fn div_row(&self, [u, v, w]: [&[f64]; 3], j: usize, k: usize, out: &mut [f64]) {
         let nx = self.n[0];
         assert_eq!(out.len(), nx, "div_row needs a row of nx values");

@@ -8,70 +8,136 @@
 //! `(1 - nu dt/2 L) (u* - u^n) = dt [b1 H^n + b0 H^(n-1) - grad p^n / rho + f + nu L u^n]`,
 //! whose wall conditions are homogeneous because the wall velocities are constant.
 
+use std::cell::RefCell;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
 use rayon::prelude::*;
 
 use crate::grid::Component;
 use crate::operators::Stencil;
 use crate::params::ViscousScheme;
+use crate::simd::multiversion;
 use crate::solver::FluidSolver;
 
-/// The advective tendencies `-d(u_j u_i)/dx_j` of the three components, row by row: the
-/// energy-conserving divergence form of `Stencil::adv_u`, `adv_v`, `adv_w` (tested against
-/// them) with the neighbouring rows as slices and the x neighbours wrapped only at the ends.
-/// The wall rows are told apart at compile time ([`AdvRows::point`]), so the points of a
-/// row away from the ends run without a branch.
+multiversion! {
+    /// The advective tendencies of z-plane `k` ([`advection_plane_body`]; AVX2 where the
+    /// CPU has it, [`crate::simd`]).
+    fn advection_plane(
+        st: &Stencil,
+        u: &[f64],
+        v: &[f64],
+        w: &[f64],
+        pu: &mut [f64],
+        pv: &mut [f64],
+        pw: &mut [f64],
+        k: usize,
+    ) => advection_plane_body;
+}
+
+/// The advective tendencies `-d(u_j u_i)/dx_j` of the three components at the points of
+/// z-plane `k` (`pu`, `pv`, `pw`: that plane of the tendencies): the energy-conserving
+/// divergence form of `Stencil::adv_u`, `adv_v`, `adv_w` (tested against them), with the
+/// neighbouring rows as slices.
+///
+/// The rows `1 .. ny - 1` have both y neighbours in the plane and no wall face term: they run
+/// as one straight loop over their points, taking the x neighbours `i +- 1` across the row
+/// ends (x rows are contiguous, so those rows are one slice of the plane); each row's two end
+/// points are then computed again with the periodic wrap. The rows next to the walls, or that
+/// wrap in y, go row by row; the wall rows are told apart at compile time
+/// ([`AdvRows::point`]), so no point runs a branch.
 #[allow(clippy::too_many_arguments)] // three fields in, three tendencies out
-fn advection_rows(
+#[inline(always)]
+fn advection_plane_body(
     st: &Stencil,
     u: &[f64],
     v: &[f64],
     w: &[f64],
-    hu: &mut [f64],
-    hv: &mut [f64],
-    hw: &mut [f64],
+    pu: &mut [f64],
+    pv: &mut [f64],
+    pw: &mut [f64],
+    k: usize,
 ) {
     let [nx, ny, _] = st.n;
-    let plane = nx * ny;
     let walls = st.walls;
-    hu.par_chunks_mut(plane)
-        .zip(hv.par_chunks_mut(plane))
-        .zip(hw.par_chunks_mut(plane))
-        .enumerate()
-        .for_each(|(k, ((pu, pv), pw))| {
-            let (kp, km) = (st.kp[k], st.km[k]);
-            let r = |f, j, kk| row_at(f, st.id(0, j, kk), nx);
-            for j in 0..ny {
-                let (jp, jm) = (st.jp[j], st.jm[j]);
-                let o = j * nx;
-                let rows = AdvRows {
-                    inv_h: st.inv_h,
-                    u0: r(u, j, k),
-                    v0: r(v, j, k),
-                    w0: r(w, j, k),
-                    u_jp: r(u, jp, k),
-                    u_jm: r(u, jm, k),
-                    u_kp: r(u, j, kp),
-                    u_km: r(u, j, km),
-                    v_jp: r(v, jp, k),
-                    v_jm: r(v, jm, k),
-                    v_kp: r(v, j, kp),
-                    v_km: r(v, j, km),
-                    v_jp_km: r(v, jp, km),
-                    w_jp: r(w, jp, k),
-                    w_jm: r(w, jm, k),
-                    w_kp: r(w, j, kp),
-                    w_km: r(w, j, km),
-                    w_jm_kp: r(w, jm, kp),
-                };
-                let out = (&mut pu[o..o + nx], &mut pv[o..o + nx], &mut pw[o..o + nx]);
-                match (walls && j + 1 == ny, walls && j == 0) {
-                    (false, false) => rows.row::<false, false>(st, out),
-                    (true, false) => rows.row::<true, false>(st, out),
-                    (false, true) => rows.row::<false, true>(st, out),
-                    (true, true) => rows.row::<true, true>(st, out),
-                }
-            }
-        });
+    let (kp, km) = (st.kp[k], st.km[k]);
+    // The `len` points from (0, j, kk) on.
+    let at = |f, j, kk, len| row_at(f, st.id(0, j, kk), len);
+    let long = if nx >= 3 && ny >= 3 { 1..ny - 1 } else { 0..0 };
+    for j in (0..ny).filter(|j| !long.contains(j)) {
+        let (jp, jm) = (st.jp[j], st.jm[j]);
+        let r = |f, j, kk| at(f, j, kk, nx);
+        let o = j * nx;
+        let rows = AdvRows {
+            inv_h: st.inv_h,
+            u0: r(u, j, k),
+            v0: r(v, j, k),
+            w0: r(w, j, k),
+            u_jp: r(u, jp, k),
+            u_jm: r(u, jm, k),
+            u_kp: r(u, j, kp),
+            u_km: r(u, j, km),
+            v_jp: r(v, jp, k),
+            v_jm: r(v, jm, k),
+            v_kp: r(v, j, kp),
+            v_km: r(v, j, km),
+            v_jp_km: r(v, jp, km),
+            w_jp: r(w, jp, k),
+            w_jm: r(w, jm, k),
+            w_kp: r(w, j, kp),
+            w_km: r(w, j, km),
+            w_jm_kp: r(w, jm, kp),
+        };
+        let out = (&mut pu[o..o + nx], &mut pv[o..o + nx], &mut pw[o..o + nx]);
+        match (walls && j + 1 == ny, walls && j == 0) {
+            (false, false) => rows.row::<false, false>(st, out),
+            (true, false) => rows.row::<true, false>(st, out),
+            (false, true) => rows.row::<false, true>(st, out),
+            (true, true) => rows.row::<true, true>(st, out),
+        }
+    }
+    if long.is_empty() {
+        return;
+    }
+    // Rows `long` as one run of points: the neighbour "rows" are runs of the same length.
+    let (j0, len) = (long.start, long.len() * nx);
+    let r = |f, j, kk| at(f, j, kk, len);
+    let rows = AdvRows {
+        inv_h: st.inv_h,
+        u0: r(u, j0, k),
+        v0: r(v, j0, k),
+        w0: r(w, j0, k),
+        u_jp: r(u, j0 + 1, k),
+        u_jm: r(u, j0 - 1, k),
+        u_kp: r(u, j0, kp),
+        u_km: r(u, j0, km),
+        v_jp: r(v, j0 + 1, k),
+        v_jm: r(v, j0 - 1, k),
+        v_kp: r(v, j0, kp),
+        v_km: r(v, j0, km),
+        v_jp_km: r(v, j0 + 1, km),
+        w_jp: r(w, j0 + 1, k),
+        w_jm: r(w, j0 - 1, k),
+        w_kp: r(w, j0, kp),
+        w_km: r(w, j0, km),
+        w_jm_kp: r(w, j0 - 1, kp),
+    };
+    let o = j0 * nx;
+    let (ou, ov, ow) = (
+        &mut pu[o..o + len],
+        &mut pv[o..o + len],
+        &mut pw[o..o + len],
+    );
+    for i in 1..len - 1 {
+        (ou[i], ov[i], ow[i]) = rows.point::<false, false>(i, i + 1, i - 1);
+    }
+    // The row ends again, with the x neighbour across the periodic boundary.
+    for r0 in (0..len).step_by(nx) {
+        let last = r0 + nx - 1;
+        for (i, ip, im) in [(r0, r0 + 1, last), (last, r0, last - 1)] {
+            (ou[i], ov[i], ow[i]) = rows.point::<false, false>(i, ip, im);
+        }
+    }
 }
 
 /// The rows around one x row of the three components that its advective tendencies read.
@@ -200,223 +266,444 @@ struct Coefficients {
     implicit: bool,
 }
 
-/// The predictor increment of one velocity component, row by row (x rows are contiguous):
-/// the 7-point Laplacian of `f` with the wall closure of its staggering (`u`, `w`: image
-/// ghost `2 f_wall - f` at the walls; `v`: `v = 0` on the wall faces), the pressure gradient
-/// in the component's direction, and `dt [b1 H + b0 H_old - grad p / rho + force (+ nu L f)]`
-/// into `d`; with explicit viscosity `nu L f` is added to `h` first, for the rows of z-plane
-/// `k` (`hp`, `dp`: that plane of `h` and `d`). The same arithmetic as the point operators
-/// of `Stencil` (tested against them), at a fraction of their cost.
+/// How many rows the long loop of [`viscous_plane_body`] takes at a time: the rows' end
+/// values of `H_old` wait on the stack meanwhile (2 per row), and 16 rows of 40 are a loop
+/// long enough for wide vectors.
+const ROW_BLOCK: usize = 16;
+
+multiversion! {
+    /// The predictor increment of one velocity component for the rows of z-plane `k`
+    /// ([`viscous_plane_body`]; AVX2 where the CPU has it, [`crate::simd`]).
+    fn viscous_plane(
+        st: &Stencil,
+        comp: Component,
+        f: &[f64],
+        p: &[f64],
+        wall: [f64; 2],
+        force: f64,
+        hn: &[f64],
+        hb: &mut [f64],
+        dp: &mut [f64],
+        k: usize,
+        c: &Coefficients,
+    ) => viscous_plane_body;
+}
+
+/// The predictor increment of one velocity component at the points of z-plane `k`: the
+/// 7-point Laplacian of `f` with the wall closure of its staggering (`u`, `w`: image ghost
+/// `2 f_wall - f` at the walls; `v`: `v = 0` on the wall faces), the pressure gradient in the
+/// component's direction, and `dt [b1 H + b0 H_old - grad p / rho + force (+ nu L f)]` into
+/// `dp`, that plane of `d`. `hn` is the plane's advective tendency `H^n`; `hb`, that plane of
+/// the AB2 history, holds `H_old` on entry and `H` on return, `H = H^n` (`+ nu L f` with
+/// explicit viscosity). The same arithmetic as the point operators of `Stencil` (tested
+/// against them), at a fraction of their cost.
+///
+/// Every loop is over equal-length slices, so that it vectorises:
+/// - the rows `1 .. ny - 1` have both y neighbours in the plane (walls or not): they run in
+///   blocks of [`ROW_BLOCK`] rows as one loop over the block's points, taking the x
+///   neighbours `i +- 1` across the row ends (x rows are contiguous, so a block of rows is
+///   one slice). Each row's two end points, computed there with the wrong x neighbour, are
+///   then computed again with the periodic wrap (`H_old` restored first);
+/// - the rows `0` and `ny - 1` go one by one, with the wall closure as a ghost row where a y
+///   neighbour is missing, and their end points after them.
+///
+/// Grids under 3 cells in x go point by point ([`lap_grad`]).
 #[allow(clippy::too_many_arguments)] // one component's arrays, borrowed apart
-fn viscous_plane(
+#[inline(always)]
+fn viscous_plane_body(
     st: &Stencil,
     comp: Component,
     f: &[f64],
     p: &[f64],
     wall: [f64; 2],
     force: f64,
-    h_old: &[f64],
-    (hp, dp): (&mut [f64], &mut [f64]),
+    hn: &[f64],
+    hb: &mut [f64],
+    dp: &mut [f64],
     k: usize,
     c: &Coefficients,
 ) {
     let [nx, ny, _] = st.n;
-    let [ix2, iy2, iz2] = st.inv_h2;
-    let walls = st.walls;
-    let (kp, km) = (st.kp[k], st.km[k]);
-    for j in 0..ny {
-        let o = j * nx;
-        let (hr, dr) = (&mut hp[o..o + nx], &mut dp[o..o + nx]);
-        if comp == Component::V && walls && j == 0 {
-            // Wall face: v = 0 for all time.
-            hr.fill(0.0);
-            dr.fill(0.0);
-            continue;
+    if nx < 3 {
+        for j in 0..ny {
+            let o = j * nx;
+            if comp == Component::V && st.walls && j == 0 {
+                hb[..nx].fill(0.0);
+                dp[..nx].fill(0.0);
+                continue;
+            }
+            for i in 0..nx {
+                let (lap, grad) = lap_grad(st, comp, f, p, wall, i, j, k);
+                (hb[o + i], dp[o + i]) = assemble(hn[o + i], hb[o + i], lap, grad, force, c);
+            }
         }
-        let row = |jj: usize, kk: usize| {
-            let b = st.id(0, jj, kk);
-            &f[b..b + nx]
-        };
-        let prow = |jj: usize, kk: usize| {
-            let b = st.id(0, jj, kk);
-            &p[b..b + nx]
-        };
-        let fc = row(j, k);
-        let ft = row(j, kp);
-        let fb = row(j, km);
-        let top = walls && j + 1 == ny;
-        let bottom = walls && j == 0;
-        // North and south neighbours in y, or the wall closure.
-        let fno = (!top).then(|| row(st.jp[j], k));
-        let fso = (!bottom).then(|| row(st.jm[j], k));
-        let hold = &h_old[st.id(0, j, k)..st.id(0, j, k) + nx];
-        let pc = prow(j, k);
-        let pg: Option<&[f64]> = match comp {
-            Component::U | Component::P => None,
-            Component::V => Some(prow(st.jm[j], k)),
-            Component::W => Some(prow(j, km)),
-        };
-        let ginv = match comp {
+        return;
+    }
+    let plane = nx * ny;
+    let (kp, km) = (st.kp[k], st.km[k]);
+    let pl = PlaneRows {
+        fc: plane_of(f, k, plane),
+        ft: plane_of(f, kp, plane),
+        fb: plane_of(f, km, plane),
+        pc: plane_of(p, k, plane),
+        pkm: plane_of(p, km, plane),
+        comp,
+        nx,
+        inv_h2: st.inv_h2,
+        ginv: match comp {
             Component::U | Component::P => st.inv_h[0],
             Component::V => st.inv_h[1],
             Component::W => st.inv_h[2],
-        };
-        // The Laplacian and the pressure gradient at point i, any row (the wall
-        // closure where a y neighbour is missing, the periodic wrap at the ends).
-        let lap_grad = |i: usize| {
-            let (ip, im) = if i == 0 || i + 1 == nx {
-                (st.ip[i], st.im[i])
-            } else {
-                (i + 1, i - 1)
-            };
-            let x = fc[i];
-            let n_ = match fno {
-                Some(r) => r[i],
-                None if comp == Component::V => 0.0,
-                None => 2.0 * wall[1] - x,
-            };
-            let s_ = match fso {
-                Some(r) => r[i],
-                None => 2.0 * wall[0] - x,
-            };
-            let lap = (fc[ip] - 2.0 * x + fc[im]) * ix2
-                + (n_ - 2.0 * x + s_) * iy2
-                + (ft[i] - 2.0 * x + fb[i]) * iz2;
-            let grad = match pg {
-                None => (pc[i] - pc[im]) * ginv,
-                Some(q) => (pc[i] - q[i]) * ginv,
-            };
-            (lap, grad)
-        };
-        // Rows away from the walls (all rows when periodic): both y neighbours are
-        // rows of the field, so the points 1 .. nx-1 need no branch at all and
-        // vectorise; the same arithmetic, in the same order, as `lap_grad`.
-        if let (Some(fno), Some(fso)) = (fno, fso)
-            && nx >= 3
-        {
-            let row = Row {
-                fc,
-                ft,
-                fb,
-                fno,
-                fso,
-                hold,
-                pc,
-                pg,
-            };
-            interior_points(&row, hr, dr, [ix2, iy2, iz2], ginv, force, c);
-            for i in [0, nx - 1] {
-                let (lap, grad) = lap_grad(i);
-                assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
-            }
+        },
+    };
+    let long = if ny >= 3 { 1..ny - 1 } else { 0..0 };
+    for j in (0..ny).filter(|j| !long.contains(j)) {
+        let o = j * nx;
+        if comp == Component::V && st.walls && j == 0 {
+            // Wall face: v = 0 for all time.
+            hb[o..o + nx].fill(0.0);
+            dp[o..o + nx].fill(0.0);
             continue;
         }
-        for i in 0..nx {
-            let (lap, grad) = lap_grad(i);
-            assemble(&mut hr[i], &mut dr[i], hold[i], lap, grad, force, c);
+        // The y neighbours: rows of the plane, or the wall closure (`2 f_wall - f`, or 0
+        // for v, whose top wall face is not stored).
+        let top = st.walls && j + 1 == ny;
+        let bottom = st.walls && j == 0;
+        let north = if top {
+            Ghost::Wall((comp != Component::V).then_some(wall[1]))
+        } else {
+            Ghost::Row(st.jp[j] * nx)
+        };
+        let south = if bottom {
+            Ghost::Wall(Some(wall[0]))
+        } else {
+            Ghost::Row(st.jm[j] * nx)
+        };
+        pl.edge_row(o, north, south, st.jm[j] * nx, hn, hb, dp, force, c);
+    }
+    for ja in long.clone().step_by(ROW_BLOCK) {
+        let jb = (ja + ROW_BLOCK).min(long.end);
+        let (a, b) = (ja * nx, jb * nx);
+        let mut ends = [[0.0; 2]; ROW_BLOCK];
+        for (e, j) in ends.iter_mut().zip(ja..jb) {
+            *e = [hb[j * nx], hb[j * nx + nx - 1]];
+        }
+        let y = (&pl.fc[a + nx..b + nx], &pl.fc[a - nx..b - nx]);
+        let pts = pl.run((a, b), y, a - nx, hn);
+        points(&pts, &mut hb[a..b], &mut dp[a..b], force, c);
+        for (e, j) in ends.iter().zip(ja..jb) {
+            let o = j * nx;
+            for (i, h_old) in [(o, e[0]), (o + nx - 1, e[1])] {
+                let y = [pl.fc[i + nx], pl.fc[i - nx]];
+                let (lap, grad) = pl.end_point(i, o, y, o - nx);
+                (hb[i], dp[i]) = assemble(hn[i], h_old, lap, grad, force, c);
+            }
         }
     }
 }
 
-/// The neighbouring rows of one row of a velocity component, all of length `nx`.
-struct Row<'a> {
+/// The y neighbours of a row next to the walls or across the periodic boundary: the row
+/// from an offset of the plane on, or the wall closure, `2 f_wall - f` (`Some(f_wall)`) or
+/// 0 (`None`).
+#[derive(Clone, Copy)]
+enum Ghost {
+    Row(usize),
+    Wall(Option<f64>),
+}
+
+impl Ghost {
+    /// The neighbour of the point at offset `i` of its row, whose value is `x`.
+    #[inline(always)]
+    fn value(self, plane: &[f64], i: usize, x: f64) -> f64 {
+        match self {
+            Ghost::Row(o) => plane[o + i],
+            Ghost::Wall(Some(fw)) => 2.0 * fw - x,
+            Ghost::Wall(None) => 0.0,
+        }
+    }
+}
+
+/// One velocity component's planes around z-plane `k` and the constants of its stencil.
+struct PlaneRows<'a> {
+    /// The component in planes `k`, `k + 1`, `k - 1`.
     fc: &'a [f64],
     ft: &'a [f64],
     fb: &'a [f64],
-    fno: &'a [f64],
-    fso: &'a [f64],
-    hold: &'a [f64],
+    /// The pressure in planes `k` and `k - 1`.
     pc: &'a [f64],
-    /// The pressure row the gradient differences against (`None`: the x neighbour in `pc`).
-    pg: Option<&'a [f64]>,
+    pkm: &'a [f64],
+    comp: Component,
+    nx: usize,
+    inv_h2: [f64; 3],
+    /// `1 / h` in the component's direction, 1/m.
+    ginv: f64,
 }
 
-/// The predictor increment at one point from its Laplacian and pressure gradient (see
-/// [`viscous_plane`]).
-#[inline(always)]
-fn assemble(
-    h: &mut f64,
-    d: &mut f64,
-    hold: f64,
-    lap: f64,
-    grad: f64,
-    force: f64,
-    c: &Coefficients,
-) {
-    if c.implicit {
-        *d = c.dt * (c.b1 * *h + c.b0 * hold - grad * c.inv_rho + force + c.nu * lap);
-    } else {
-        *h += c.nu * lap;
-        *d = c.dt * (c.b1 * *h + c.b0 * hold - grad * c.inv_rho + force);
+impl<'a> PlaneRows<'a> {
+    /// The neighbours of the points `a .. b` of the plane, with their y neighbours `no`
+    /// and `so` and the pressure row below from `pv` on (the gradient of v).
+    #[inline(always)]
+    fn run<'r>(
+        &self,
+        (a, b): (usize, usize),
+        (no, so): (&'r [f64], &'r [f64]),
+        pv: usize,
+        hn: &'r [f64],
+    ) -> Points<'r>
+    where
+        'a: 'r,
+    {
+        let n = b - a;
+        Points {
+            x: &self.fc[a..b],
+            e: &self.fc[a + 1..b + 1],
+            w: &self.fc[a - 1..b - 1],
+            no,
+            so,
+            t: &self.ft[a..b],
+            b: &self.fb[a..b],
+            pc: &self.pc[a..b],
+            // The point the gradient subtracts: the west neighbour for u, the row below (v)
+            // or the plane behind (w) otherwise.
+            pq: match self.comp {
+                Component::U | Component::P => &self.pc[a - 1..b - 1],
+                Component::V => &self.pc[pv..pv + n],
+                Component::W => &self.pkm[a..b],
+            },
+            hn: &hn[a..b],
+            inv_h2: self.inv_h2,
+            ginv: self.ginv,
+        }
+    }
+
+    /// The y neighbours on one side of the points `a .. b` (offsets `c0 ..` of their row):
+    /// a row of the plane, or the wall closure, written into `buf`.
+    #[inline(always)]
+    fn neighbours<'b>(
+        &'b self,
+        ghost: Ghost,
+        (a, b): (usize, usize),
+        c0: usize,
+        buf: &'b mut [f64; EDGE_CHUNK],
+    ) -> &'b [f64] {
+        match ghost {
+            Ghost::Row(r) => &self.fc[r + c0..r + c0 + (b - a)],
+            Ghost::Wall(_) => {
+                for (g, &x) in buf.iter_mut().zip(&self.fc[a..b]) {
+                    *g = ghost.value(self.fc, 0, x);
+                }
+                &buf[..b - a]
+            }
+        }
+    }
+
+    /// The Laplacian and the pressure gradient at the end point `i` of the row from `o` on
+    /// (`i == o` or `o + nx - 1`: the x neighbour across the periodic boundary), with its y
+    /// neighbours' values `[north, south]` and the pressure row below from `pv` on.
+    #[inline(always)]
+    fn end_point(&self, i: usize, o: usize, [n, s]: [f64; 2], pv: usize) -> (f64, f64) {
+        let last = o + self.nx - 1;
+        let (e, w) = if i == o { (i + 1, last) } else { (o, i - 1) };
+        let pq = match self.comp {
+            Component::U | Component::P => self.pc[w],
+            Component::V => self.pc[pv + (i - o)],
+            Component::W => self.pkm[i],
+        };
+        let f = self.fc;
+        let v = [
+            f[i], f[e], f[w], n, s, self.ft[i], self.fb[i], self.pc[i], pq,
+        ];
+        lap_grad_of(v, self.inv_h2, self.ginv)
+    }
+
+    /// [`viscous_plane_body`] on the row from `o` on that has y neighbours `north` and
+    /// `south` (rows or the wall closure) and the pressure row below from `pv` on: its
+    /// points `1 .. nx - 1` in chunks of [`EDGE_CHUNK`] (the ghost rows live on the stack),
+    /// then its two end points.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn edge_row(
+        &self,
+        o: usize,
+        north: Ghost,
+        south: Ghost,
+        pv: usize,
+        hn: &[f64],
+        hb: &mut [f64],
+        dp: &mut [f64],
+        force: f64,
+        c: &Coefficients,
+    ) {
+        let nx = self.nx;
+        let (mut gn, mut gs) = ([0.0; EDGE_CHUNK], [0.0; EDGE_CHUNK]);
+        for c0 in (1..nx - 1).step_by(EDGE_CHUNK) {
+            let c1 = (c0 + EDGE_CHUNK).min(nx - 1);
+            let (a, b) = (o + c0, o + c1);
+            let y = (
+                self.neighbours(north, (a, b), c0, &mut gn),
+                self.neighbours(south, (a, b), c0, &mut gs),
+            );
+            let pts = self.run((a, b), y, pv + c0, hn);
+            points(&pts, &mut hb[a..b], &mut dp[a..b], force, c);
+        }
+        for i in [o, o + nx - 1] {
+            let x = self.fc[i];
+            let y = [
+                north.value(self.fc, i - o, x),
+                south.value(self.fc, i - o, x),
+            ];
+            let (lap, grad) = self.end_point(i, o, y, pv);
+            (hb[i], dp[i]) = assemble(hn[i], hb[i], lap, grad, force, c);
+        }
     }
 }
 
-/// [`viscous_plane`] at the points `1 .. nx - 1` of a row whose y neighbours are field rows:
-/// straight-line code over equal-length slices (no wrap, no wall closure), so the bounds
-/// checks go and the loop vectorises.
+/// How many points of a wall row [`PlaneRows::edge_row`] takes at a time (the size of its
+/// ghost rows on the stack).
+const EDGE_CHUNK: usize = 64;
+
+/// The Laplacian and the pressure gradient from the values `[x, east, west, north, south,
+/// top, bottom, p, p_behind]` of a point, its neighbours and the two pressures its gradient
+/// differences: the one formula of every path.
 #[inline(always)]
-fn interior_points(
-    r: &Row<'_>,
-    h: &mut [f64],
-    d: &mut [f64],
+fn lap_grad_of(
+    [x, e, w, n, s, t, b, pc, pq]: [f64; 9],
     [ix2, iy2, iz2]: [f64; 3],
     ginv: f64,
-    force: f64,
-    c: &Coefficients,
-) {
-    let n = r.fc.len() - 2;
-    let (w, x, e) = (&r.fc[..n], &r.fc[1..n + 1], &r.fc[2..n + 2]);
-    let (no, so) = (&r.fno[1..n + 1], &r.fso[1..n + 1]);
-    let (t, b) = (&r.ft[1..n + 1], &r.fb[1..n + 1]);
-    let hold = &r.hold[1..n + 1];
-    let (h, d) = (&mut h[1..n + 1], &mut d[1..n + 1]);
-    let pc = &r.pc[1..n + 1];
-    // The pressure the gradient subtracts: the west neighbour for u, the row below (v) or
-    // behind (w) otherwise.
-    let pq = match r.pg {
-        None => &r.pc[..n],
-        Some(q) => &q[1..n + 1],
-    };
-    let lap = |i: usize| {
-        let xi = x[i];
-        (e[i] - 2.0 * xi + w[i]) * ix2
-            + (no[i] - 2.0 * xi + so[i]) * iy2
-            + (t[i] - 2.0 * xi + b[i]) * iz2
-    };
-    // The scheme chosen outside the loop, so that each loop is branch-free.
-    if c.implicit {
-        for i in 0..n {
-            let grad = (pc[i] - pq[i]) * ginv;
-            d[i] = c.dt * (c.b1 * h[i] + c.b0 * hold[i] - grad * c.inv_rho + force + c.nu * lap(i));
+) -> (f64, f64) {
+    let lap = (e - 2.0 * x + w) * ix2 + (n - 2.0 * x + s) * iy2 + (t - 2.0 * x + b) * iz2;
+    (lap, (pc - pq) * ginv)
+}
+
+/// Plane `k` of field `g` (`plane` points per plane).
+#[inline(always)]
+fn plane_of(g: &[f64], k: usize, plane: usize) -> &[f64] {
+    &g[k * plane..(k + 1) * plane]
+}
+
+/// The Laplacian and the pressure gradient of component `comp` at point `(i, j, k)`, any
+/// point: the wall closure where a y neighbour is missing (not for `v` on a wall face), the
+/// periodic wrap otherwise; the arithmetic of [`points`], in the same order.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn lap_grad(
+    st: &Stencil,
+    comp: Component,
+    f: &[f64],
+    p: &[f64],
+    wall: [f64; 2],
+    i: usize,
+    j: usize,
+    k: usize,
+) -> (f64, f64) {
+    let [_, ny, _] = st.n;
+    let [ix2, iy2, iz2] = st.inv_h2;
+    let at = |g: &[f64], ii: usize, jj: usize, kk: usize| g[st.id(ii, jj, kk)];
+    let x = at(f, i, j, k);
+    let n_ = if st.walls && j + 1 == ny {
+        if comp == Component::V {
+            0.0
+        } else {
+            2.0 * wall[1] - x
         }
     } else {
-        for i in 0..n {
-            let grad = (pc[i] - pq[i]) * ginv;
-            h[i] += c.nu * lap(i);
-            d[i] = c.dt * (c.b1 * h[i] + c.b0 * hold[i] - grad * c.inv_rho + force);
-        }
+        at(f, i, st.jp[j], k)
+    };
+    let s_ = if st.walls && j == 0 {
+        2.0 * wall[0] - x
+    } else {
+        at(f, i, st.jm[j], k)
+    };
+    let lap = (at(f, st.ip[i], j, k) - 2.0 * x + at(f, st.im[i], j, k)) * ix2
+        + (n_ - 2.0 * x + s_) * iy2
+        + (at(f, i, j, st.kp[k]) - 2.0 * x + at(f, i, j, st.km[k])) * iz2;
+    let pc = at(p, i, j, k);
+    let grad = match comp {
+        Component::U | Component::P => (pc - at(p, st.im[i], j, k)) * st.inv_h[0],
+        Component::V => (pc - at(p, i, st.jm[j], k)) * st.inv_h[1],
+        Component::W => (pc - at(p, i, j, st.km[k])) * st.inv_h[2],
+    };
+    (lap, grad)
+}
+
+/// The neighbours of a run of points of one velocity component, all slices of one length:
+/// the point, its x (east, west), y (north, south) and z (top, bottom) neighbours, the two
+/// pressures its gradient differences, and its advective tendency `H^n`; with the inverse
+/// squared spacings (1/m^2) and the gradient's inverse spacing (1/m).
+struct Points<'a> {
+    x: &'a [f64],
+    e: &'a [f64],
+    w: &'a [f64],
+    no: &'a [f64],
+    so: &'a [f64],
+    t: &'a [f64],
+    b: &'a [f64],
+    pc: &'a [f64],
+    pq: &'a [f64],
+    hn: &'a [f64],
+    inv_h2: [f64; 3],
+    ginv: f64,
+}
+
+/// The new AB2 history `H` and the predictor increment at one point, from its advective
+/// tendency `hn`, old history `h_old`, Laplacian and pressure gradient (see
+/// [`viscous_plane_body`]).
+#[inline(always)]
+fn assemble(hn: f64, h_old: f64, lap: f64, grad: f64, force: f64, c: &Coefficients) -> (f64, f64) {
+    if c.implicit {
+        let d = c.dt * (c.b1 * hn + c.b0 * h_old - grad * c.inv_rho + force + c.nu * lap);
+        (hn, d)
+    } else {
+        let h = hn + c.nu * lap;
+        (
+            h,
+            c.dt * (c.b1 * h + c.b0 * h_old - grad * c.inv_rho + force),
+        )
     }
+}
+
+/// [`viscous_plane_body`] at a run of points whose neighbours are all given (`hb`: `H_old`
+/// in, `H` out): straight-line code over equal-length slices (no wrap, no wall closure), so
+/// the bounds checks go and the loop vectorises.
+#[inline(always)]
+fn points(r: &Points<'_>, hb: &mut [f64], d: &mut [f64], force: f64, c: &Coefficients) {
+    let n = r.x.len();
+    let (x, e, w, no, so) = (&r.x[..n], &r.e[..n], &r.w[..n], &r.no[..n], &r.so[..n]);
+    let (t, b, pc, pq, hn) = (&r.t[..n], &r.b[..n], &r.pc[..n], &r.pq[..n], &r.hn[..n]);
+    let (hb, d) = (&mut hb[..n], &mut d[..n]);
+    for i in 0..n {
+        let v = [x[i], e[i], w[i], no[i], so[i], t[i], b[i], pc[i], pq[i]];
+        let (lap, grad) = lap_grad_of(v, r.inv_h2, r.ginv);
+        (hb[i], d[i]) = assemble(hn[i], hb[i], lap, grad, force, c);
+    }
+}
+
+thread_local! {
+    /// Each worker's advective tendencies of one z-plane (three components), reused from
+    /// plane to plane and step to step, so that they stay in its cache between the
+    /// advection and the viscous assembly.
+    static PLANE_H: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
 
 impl FluidSolver {
-    /// Advective tendency `H^n = -d(u_j u_i)/dx_j` of every component into `h_new`.
-    pub(crate) fn advection(&mut self) {
-        let st = &self.stencil;
-        let (u, v, w) = (&self.u[..], &self.v[..], &self.w[..]);
-        let [hu, hv, hw] = &mut self.h_new;
-        advection_rows(st, u, v, w, hu, hv, hw);
-    }
-
-    /// Viscous term and predictor, first half: assembles the explicit increments
+    /// Predictor, first half: the advective tendencies `H^n` (unless `params.advection` is
+    /// off: Stokes mode, `H^n = 0`) and the explicit increments
     /// `du = dt [b1 H^n + b0 H^(n-1) - grad p^n / rho + f + nu L u^n]` (the right-hand side
-    /// of the Crank-Nicolson solve; with AB2 the whole predictor increment). `u^n + du` is
-    /// the explicit predictor a forcing stage acts on.
-    pub(crate) fn viscous_rhs(&mut self, dt: f64) {
+    /// of the Crank-Nicolson solve; with AB2 the whole predictor increment, and `nu L u^n`
+    /// is part of `H`). `u^n + du` is the explicit predictor a forcing stage acts on.
+    ///
+    /// One pass over the z-planes, parallel: each plane's `H^n` goes into a worker's
+    /// scratch plane, which stays in its cache for the viscous assembly, and replaces
+    /// `H^(n-1)` in `h` as that is read; so `H^n` never makes a round trip through memory.
+    /// Returns the fraction of the pass's thread time spent on the advection, by which the
+    /// step splits the pass's wall time between the `advection` and `viscous` timers.
+    pub(crate) fn explicit_increment(&mut self, dt: f64) -> f64 {
         let (b1, b0) = match self.dt_old {
             Some(dt_old) => (1.0 + 0.5 * dt / dt_old, -0.5 * dt / dt_old),
             None => (1.0, 0.0),
         };
         let implicit = self.params.viscous == ViscousScheme::CrankNicolson;
+        let advection = self.params.advection;
         let nu = self.nu;
         let inv_rho = 1.0 / self.params.density;
         let f = self.params.body_force;
@@ -428,8 +715,7 @@ impl FluidSolver {
         };
         let st = &self.stencil;
         let (u, v, w, p) = (&self.u[..], &self.v[..], &self.w[..], &self.p[..]);
-        let [hu, hv, hw] = &mut self.h_new;
-        let [ou, ov, ow] = &self.h_old;
+        let [hu, hv, hw] = &mut self.h;
         let [du, dv, dw] = &mut self.du;
         let c = Coefficients {
             dt,
@@ -439,19 +725,39 @@ impl FluidSolver {
             inv_rho,
             implicit,
         };
-        // The three components plane by plane in one parallel loop (one fork and join per
-        // step instead of three; the pressure rows are read while in cache).
         let plane = st.n[0] * st.n[1];
+        let (adv_ns, visc_ns) = (AtomicU64::new(0), AtomicU64::new(0));
+        let ns = |a: Instant, b: Instant| (b - a).as_nanos() as u64;
         hu.par_chunks_mut(plane)
             .zip(du.par_chunks_mut(plane))
             .zip(hv.par_chunks_mut(plane).zip(dv.par_chunks_mut(plane)))
             .zip(hw.par_chunks_mut(plane).zip(dw.par_chunks_mut(plane)))
             .enumerate()
-            .for_each(|(k, ((pu, pv), pw))| {
-                viscous_plane(st, Component::U, u, p, wall_u, f[0], ou, pu, k, &c);
-                viscous_plane(st, Component::V, v, p, [0.0; 2], f[1], ov, pv, k, &c);
-                viscous_plane(st, Component::W, w, p, [0.0; 2], f[2], ow, pw, k, &c);
+            .for_each(|(k, (((hu, du), (hv, dv)), (hw, dw)))| {
+                PLANE_H.with_borrow_mut(|scratch| {
+                    // Sized on a worker's first plane; a no-op from then on.
+                    scratch.resize(3 * plane, 0.0);
+                    let (su, rest) = scratch.split_at_mut(plane);
+                    let (sv, sw) = rest.split_at_mut(plane);
+                    let t0 = Instant::now();
+                    if advection {
+                        advection_plane(st, u, v, w, su, sv, sw, k);
+                    } else {
+                        scratch.fill(0.0);
+                    }
+                    let t1 = Instant::now();
+                    let (su, rest) = scratch.split_at(plane);
+                    let (sv, sw) = rest.split_at(plane);
+                    viscous_plane(st, Component::U, u, p, wall_u, f[0], su, hu, du, k, &c);
+                    viscous_plane(st, Component::V, v, p, [0.0; 2], f[1], sv, hv, dv, k, &c);
+                    viscous_plane(st, Component::W, w, p, [0.0; 2], f[2], sw, hw, dw, k, &c);
+                    let t2 = Instant::now();
+                    adv_ns.fetch_add(ns(t0, t1), Ordering::Relaxed);
+                    visc_ns.fetch_add(ns(t1, t2), Ordering::Relaxed);
+                });
             });
+        let (a, v) = (adv_ns.into_inner() as f64, visc_ns.into_inner() as f64);
+        if a + v > 0.0 { a / (a + v) } else { 0.0 }
     }
 
     /// Viscous term and predictor, second half: solves the Crank-Nicolson Helmholtz
@@ -490,37 +796,61 @@ mod tests {
     use crate::params::{FluidParams, YBoundary};
     use crate::testing::noise;
 
-    /// The advection rows equal the point operators `adv_u`, `adv_v`, `adv_w` to round-off.
+    /// Odd sizes, and one with more rows than a block of the viscous pass ([`ROW_BLOCK`]).
+    const SIZES: [[usize; 3]; 3] = [[5, 7, 6], [3, 3, 3], [6, 21, 4]];
+
+    /// The advection planes equal the point operators `adv_u`, `adv_v`, `adv_w` to
+    /// round-off, with both instruction sets, bit for bit the same between them.
     #[test]
-    fn advection_rows_match_the_point_operators() {
-        for y_boundary in [YBoundary::Walls, YBoundary::Periodic] {
+    fn advection_planes_match_the_point_operators() {
+        for (cells, y_boundary) in SIZES
+            .into_iter()
+            .flat_map(|c| [YBoundary::Walls, YBoundary::Periodic].map(|y| (c, y)))
+        {
             let params = FluidParams {
-                cells: [5, 7, 6],
+                cells,
                 y_boundary,
                 ..FluidParams::default()
             };
-            let mut s = FluidSolver::new(&params).unwrap();
+            let s = FluidSolver::new(&params).unwrap();
             let n = s.grid.len();
-            s.u = noise(n, 1);
-            s.v = noise(n, 2);
-            s.w = noise(n, 3);
-            s.advection();
+            let (u, v, w) = (noise(n, 1), noise(n, 2), noise(n, 3));
             let st = &s.stencil;
             let [nx, ny, nz] = st.n;
+            let plane = nx * ny;
+            let run = || {
+                let mut h = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+                let [hu, hv, hw] = &mut h;
+                for k in 0..nz {
+                    let r = k * plane..(k + 1) * plane;
+                    let (pu, pv) = (&mut hu[r.clone()], &mut hv[r.clone()]);
+                    advection_plane(st, &u, &v, &w, pu, pv, &mut hw[r], k);
+                }
+                h
+            };
+            crate::simd::set_wide(false);
+            let narrow = run();
+            crate::simd::set_wide(true);
+            let h = run();
+            assert_eq!(
+                h, narrow,
+                "{cells:?} {y_boundary:?}: the two instruction sets differ"
+            );
             for k in 0..nz {
                 for j in 0..ny {
                     for i in 0..nx {
                         let id = st.id(i, j, k);
                         let want = [
-                            st.adv_u(&s.u, &s.v, &s.w, i, j, k),
-                            st.adv_v(&s.u, &s.v, &s.w, i, j, k),
-                            st.adv_w(&s.u, &s.v, &s.w, i, j, k),
+                            st.adv_u(&u, &v, &w, i, j, k),
+                            st.adv_v(&u, &v, &w, i, j, k),
+                            st.adv_w(&u, &v, &w, i, j, k),
                         ];
                         for c in 0..3 {
-                            let got = s.h_new[c][id];
+                            let got = h[c][id];
                             assert!(
                                 (got - want[c]).abs() <= 1e-12 * want[c].abs().max(1.0),
-                                "{y_boundary:?} component {c} at ({i},{j},{k}): {got} vs {}",
+                                "{cells:?} {y_boundary:?} component {c} at ({i},{j},{k}): \
+                                 {got} vs {}",
                                 want[c]
                             );
                         }
@@ -530,89 +860,117 @@ mod tests {
         }
     }
 
-    /// The row kernels give the same increments as the point operators of `Stencil`
-    /// (`lap_centre_y`, `lap_face_y`, `grad_*`), to round-off, for walls and periodic y,
-    /// both viscous schemes, on odd sizes with random fields.
+    /// The explicit increment and the new AB2 history equal those of the point operators of
+    /// `Stencil` (`adv_*`, `lap_centre_y`, `lap_face_y`, `grad_*`), to round-off, for walls
+    /// and periodic y, both viscous schemes, advection on and off, on odd sizes with random
+    /// fields; bit for bit the same with either instruction set.
     #[test]
-    fn rows_match_the_point_operators() {
-        for y_boundary in [YBoundary::Walls, YBoundary::Periodic] {
-            for viscous in [ViscousScheme::CrankNicolson, ViscousScheme::AdamsBashforth2] {
-                let params = FluidParams {
-                    cells: [5, 7, 6],
-                    y_boundary,
-                    viscous,
-                    wall_velocity: [-0.3, 0.4],
-                    body_force: [1.0, -2.0, 0.5],
-                    ..FluidParams::default()
-                };
-                let mut s = FluidSolver::new(&params).unwrap();
-                let n = s.grid.len();
-                s.u = noise(n, 1);
-                s.v = noise(n, 2);
-                s.w = noise(n, 3);
-                s.p = noise(n, 4);
-                for c in 0..3 {
-                    s.h_new[c] = noise(n, 10 + c as u64);
-                    s.h_old[c] = noise(n, 20 + c as u64);
-                }
-                s.dt_old = Some(2e-9);
-                let h_before = s.h_new.clone();
-                let dt = 3e-9;
-                s.viscous_rhs(dt);
-                let (b1, b0) = (1.0 + 0.5 * dt / 2e-9, -0.5 * dt / 2e-9);
-                let st = &s.stencil;
-                let walls = y_boundary == YBoundary::Walls;
-                let wall_u = if walls {
-                    params.wall_velocity
-                } else {
-                    [0.0; 2]
-                };
-                let implicit = viscous == ViscousScheme::CrankNicolson;
-                let (nu, inv_rho) = (s.nu, 1.0 / params.density);
-                let [nx, ny, nz] = st.n;
-                let mut worst = 0.0f64;
-                for k in 0..nz {
-                    for j in 0..ny {
-                        for i in 0..nx {
-                            let id = st.id(i, j, k);
-                            for c in 0..3 {
-                                let (lap, grad) = match c {
-                                    0 => (
-                                        st.lap_centre_y(&s.u, wall_u, i, j, k),
-                                        st.grad_x(&s.p, i, j, k),
-                                    ),
-                                    1 => (st.lap_face_y(&s.v, i, j, k), st.grad_y(&s.p, i, j, k)),
-                                    _ => (
-                                        st.lap_centre_y(&s.w, [0.0; 2], i, j, k),
-                                        st.grad_z(&s.p, i, j, k),
-                                    ),
-                                };
-                                let (mut h, ho) = (h_before[c][id], s.h_old[c][id]);
-                                let f = params.body_force[c];
-                                let d = if c == 1 && walls && j == 0 {
-                                    h = 0.0;
-                                    0.0
-                                } else if implicit {
-                                    dt * (b1 * h + b0 * ho - grad * inv_rho + f + nu * lap)
-                                } else {
-                                    h += nu * lap;
-                                    dt * (b1 * h + b0 * ho - grad * inv_rho + f)
-                                };
-                                let scale = d.abs().max(1e-30);
-                                worst = worst.max((s.du[c][id] - d).abs() / scale.max(1e-6));
-                                assert!(
-                                    (s.h_new[c][id] - h).abs() <= 1e-12 * h.abs().max(1.0),
-                                    "h of component {c} at ({i},{j},{k})"
-                                );
-                            }
-                        }
+    fn explicit_increment_matches_the_point_operators() {
+        for cells in SIZES {
+            for y_boundary in [YBoundary::Walls, YBoundary::Periodic] {
+                for viscous in [ViscousScheme::CrankNicolson, ViscousScheme::AdamsBashforth2] {
+                    for advection in [true, false] {
+                        let params = FluidParams {
+                            cells,
+                            y_boundary,
+                            viscous,
+                            advection,
+                            wall_velocity: [-0.3, 0.4],
+                            body_force: [1.0, -2.0, 0.5],
+                            ..FluidParams::default()
+                        };
+                        check_explicit_increment(&params);
                     }
                 }
-                assert!(
-                    worst < 1e-12,
-                    "{y_boundary:?} {viscous:?}: worst relative {worst:e}"
-                );
             }
         }
+    }
+
+    fn check_explicit_increment(params: &FluidParams) {
+        let mut s = FluidSolver::new(params).unwrap();
+        let n = s.grid.len();
+        s.u = noise(n, 1);
+        s.v = noise(n, 2);
+        s.w = noise(n, 3);
+        s.p = noise(n, 4);
+        for c in 0..3 {
+            s.h[c] = noise(n, 20 + c as u64);
+        }
+        s.dt_old = Some(2e-9);
+        let h_old = s.h.clone();
+        let dt = 3e-9;
+        crate::simd::set_wide(false);
+        s.explicit_increment(dt);
+        let narrow = (s.h.clone(), s.du.clone());
+        s.h = h_old.clone();
+        crate::simd::set_wide(true);
+        s.explicit_increment(dt);
+        let what = format!(
+            "{:?} {:?} {:?}",
+            params.cells, params.y_boundary, params.viscous
+        );
+        assert!(
+            narrow == (s.h.clone(), s.du.clone()),
+            "{what}: the two instruction sets differ"
+        );
+        let (b1, b0) = (1.0 + 0.5 * dt / 2e-9, -0.5 * dt / 2e-9);
+        let st = &s.stencil;
+        let walls = params.y_boundary == YBoundary::Walls;
+        let wall_u = if walls {
+            params.wall_velocity
+        } else {
+            [0.0; 2]
+        };
+        let implicit = params.viscous == ViscousScheme::CrankNicolson;
+        let (nu, inv_rho) = (s.nu, 1.0 / params.density);
+        let (u, v, w) = (&s.u, &s.v, &s.w);
+        let [nx, ny, nz] = st.n;
+        let mut worst = 0.0f64;
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let id = st.id(i, j, k);
+                    for c in 0..3 {
+                        let (lap, grad, adv) = match c {
+                            0 => (
+                                st.lap_centre_y(u, wall_u, i, j, k),
+                                st.grad_x(&s.p, i, j, k),
+                                st.adv_u(u, v, w, i, j, k),
+                            ),
+                            1 => (
+                                st.lap_face_y(v, i, j, k),
+                                st.grad_y(&s.p, i, j, k),
+                                st.adv_v(u, v, w, i, j, k),
+                            ),
+                            _ => (
+                                st.lap_centre_y(w, [0.0; 2], i, j, k),
+                                st.grad_z(&s.p, i, j, k),
+                                st.adv_w(u, v, w, i, j, k),
+                            ),
+                        };
+                        let mut h = if params.advection { adv } else { 0.0 };
+                        let ho = h_old[c][id];
+                        let f = params.body_force[c];
+                        let d = if c == 1 && walls && j == 0 {
+                            h = 0.0;
+                            0.0
+                        } else if implicit {
+                            dt * (b1 * h + b0 * ho - grad * inv_rho + f + nu * lap)
+                        } else {
+                            h += nu * lap;
+                            dt * (b1 * h + b0 * ho - grad * inv_rho + f)
+                        };
+                        let scale = d.abs().max(1e-30);
+                        worst = worst.max((s.du[c][id] - d).abs() / scale.max(1e-6));
+                        assert!(
+                            (s.h[c][id] - h).abs() <= 1e-12 * h.abs().max(1.0),
+                            "{what}: h of component {c} at ({i},{j},{k}): {} vs {h}",
+                            s.h[c][id]
+                        );
+                    }
+                }
+            }
+        }
+        assert!(worst < 1e-12, "{what}: worst relative {worst:e}");
     }
 }

@@ -22,9 +22,9 @@ pub struct FluidSolver {
     pub(crate) v: Vec<f64>,
     pub(crate) w: Vec<f64>,
     pub(crate) p: Vec<f64>,
-    /// Explicit tendency `H` of this step and of the previous step, m/s^2.
-    pub(crate) h_new: [Vec<f64>; 3],
-    pub(crate) h_old: [Vec<f64>; 3],
+    /// AB2 history: the explicit tendency `H` of the last step (advection, plus `nu L u`
+    /// with AB2 viscosity), m/s^2; the predictor replaces it by this step's as it reads it.
+    pub(crate) h: [Vec<f64>; 3],
     /// Predictor increments `u* - u^n`, m/s.
     pub(crate) du: [Vec<f64>; 3],
     /// Divergence of `u*`, 1/s.
@@ -39,6 +39,10 @@ pub struct FluidSolver {
     /// Previous time step (None before the first step: AB2 starts with Euler).
     pub(crate) dt_old: Option<f64>,
     pub(crate) timers: StageTimers,
+    /// `max|u|`, `max|v|`, `max|w|` of the velocity as the last step left it (its
+    /// diagnostics), m/s, for the next step's stability check; `None` once anything else
+    /// may have changed the velocity.
+    pub(crate) maxima: Option<[f64; 3]>,
     /// The per-step diagnostics' sums, one entry per z-plane (no allocation in the loop).
     pub(crate) plane_sums: Vec<PlaneSums>,
     /// One x row of divergences per z-plane, for the same pass.
@@ -87,8 +91,7 @@ impl FluidSolver {
             v: z(),
             w: z(),
             p: z(),
-            h_new: [z(), z(), z()],
-            h_old: [z(), z(), z()],
+            h: [z(), z(), z()],
             du: [z(), z(), z()],
             div: z(),
             phi: z(),
@@ -99,6 +102,7 @@ impl FluidSolver {
             time: 0.0,
             dt_old: None,
             timers: StageTimers::default(),
+            maxima: None,
             plane_sums: vec![PlaneSums::default(); params.cells[2]],
             div_rows: vec![0.0; params.cells[0] * params.cells[2]],
         })
@@ -126,6 +130,7 @@ impl FluidSolver {
         self.w.fill(0.0);
         self.p.fill(0.0);
         self.dt_old = None;
+        self.maxima = None;
     }
 
     /// Sets the velocity from functions of the position (m) of each staggered point, m/s,
@@ -152,12 +157,14 @@ impl FluidSolver {
         self.p.fill(0.0);
         self.boundary();
         self.dt_old = None;
+        self.maxima = None;
     }
 
     /// Mutable access to the velocity for initial conditions or coupling (m/s, layout of
     /// [`Grid`]); restarts the AB2 history. The caller keeps `v = 0` on the wall face.
     pub fn velocity_mut(&mut self) -> crate::forcing::VelocityMut<'_> {
         self.dt_old = None;
+        self.maxima = None;
         crate::forcing::VelocityMut {
             u: &mut self.u,
             v: &mut self.v,
@@ -168,6 +175,7 @@ impl FluidSolver {
     /// Projects the current velocity onto the discretely divergence-free fields
     /// (`u <- u - grad phi`, `L phi = div u`), leaving `p` unchanged. For initial conditions.
     pub fn project(&mut self) {
+        self.maxima = None;
         self.boundary();
         // poisson(1) solves L phi = div(u) / 1; correct-like update with dt = 1.
         self.poisson(1.0);

@@ -71,17 +71,13 @@ impl FluidSolver {
     ) -> Result<StepDiagnostics, FluidError> {
         let t0 = Instant::now();
         // 1. Predictor, eq. (4): u* = u^n + dt [AB2(-div(uu)) + viscous - grad p^n / rho + f].
-        //    Explicit increment du = dt [AB2(-div(uu)) + nu L u^n - grad p^n / rho + f].
-        if self.params.advection {
-            self.advection();
-        } else {
-            // Stokes mode: no advective tendency (h_new also collects the explicit
-            // viscous term, so it is cleared rather than left from the last step).
-            self.h_new.iter_mut().for_each(|h| h.fill(0.0));
-        }
-        let t = lap(&mut self.timers.advection, t0);
-        self.viscous_rhs(dt);
-        let mut t = lap(&mut self.timers.viscous, t);
+        //    Explicit increment du = dt [AB2(-div(uu)) + nu L u^n - grad p^n / rho + f]:
+        //    the advection (none in Stokes mode) and the viscous assembly in one pass, whose
+        //    wall time is split between their timers by the time each took in it.
+        let advection_share = self.explicit_increment(dt);
+        let mut t = Instant::now();
+        self.timers.advection += (t - t0).mul_f64(advection_share);
+        self.timers.viscous += (t - t0).mul_f64(1.0 - advection_share);
         // 2. Optional forcing stage on the explicit predictor u~ = u^n + du (immersed
         //    boundary): du += dt f, so that the implicit viscous solve sees the forcing.
         if let Some(f) = forcing {
@@ -113,8 +109,7 @@ impl FluidSolver {
         self.correct(dt);
         self.boundary();
         let t = lap(&mut self.timers.correct, t);
-        // 6. Bookkeeping: AB2 history, time, diagnostics.
-        std::mem::swap(&mut self.h_new, &mut self.h_old);
+        // 6. Bookkeeping: time, diagnostics (the AB2 history `h` was renewed in step 1).
         self.dt_old = Some(dt);
         self.time += dt;
         let d = self.diagnostics(dt);
