@@ -796,6 +796,23 @@ mod tests {
     use crate::params::{FluidParams, YBoundary};
     use crate::testing::noise;
 
+    /// `run()` with each instruction set the CPU has ([`crate::simd`]): its result, the same
+    /// bit for bit with each.
+    fn each_level<T: PartialEq>(mut run: impl FnMut() -> T, what: &str) -> T {
+        use crate::simd::{Level, set_level};
+        let want = (set_level(Level::Baseline), run());
+        for level in Level::ALL {
+            let got = (set_level(level), run());
+            assert!(
+                got.1 == want.1,
+                "{what}: {:?} differs from {:?}",
+                got.0,
+                want.0
+            );
+        }
+        want.1
+    }
+
     /// Odd sizes, and one with more rows than a block of the viscous pass ([`ROW_BLOCK`]).
     const SIZES: [[usize; 3]; 3] = [[5, 7, 6], [3, 3, 3], [6, 21, 4]];
 
@@ -828,14 +845,7 @@ mod tests {
                 }
                 h
             };
-            crate::simd::set_wide(false);
-            let narrow = run();
-            crate::simd::set_wide(true);
-            let h = run();
-            assert_eq!(
-                h, narrow,
-                "{cells:?} {y_boundary:?}: the two instruction sets differ"
-            );
+            let h = each_level(run, &format!("{cells:?} {y_boundary:?}"));
             for k in 0..nz {
                 for j in 0..ny {
                     for i in 0..nx {
@@ -899,19 +909,17 @@ mod tests {
         s.dt_old = Some(2e-9);
         let h_old = s.h.clone();
         let dt = 3e-9;
-        crate::simd::set_wide(false);
-        s.explicit_increment(dt);
-        let narrow = (s.h.clone(), s.du.clone());
-        s.h = h_old.clone();
-        crate::simd::set_wide(true);
-        s.explicit_increment(dt);
         let what = format!(
             "{:?} {:?} {:?}",
             params.cells, params.y_boundary, params.viscous
         );
-        assert!(
-            narrow == (s.h.clone(), s.du.clone()),
-            "{what}: the two instruction sets differ"
+        (s.h, s.du) = each_level(
+            || {
+                s.h = h_old.clone();
+                s.explicit_increment(dt);
+                (s.h.clone(), s.du.clone())
+            },
+            &what,
         );
         let (b1, b0) = (1.0 + 0.5 * dt / 2e-9, -0.5 * dt / 2e-9);
         let st = &s.stencil;

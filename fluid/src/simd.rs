@@ -1,54 +1,94 @@
 //! Run-time choice of the instruction set for the stencil kernels.
 //!
-//! The kernels are written once, as plain loops over equal-length slices, and compiled twice:
-//! for the baseline x86-64 target (SSE2, two `f64` per instruction) and with AVX2 enabled
-//! (four per instruction); [`multiversion!`] makes the wrapper that picks one at run time, as
-//! rustfft does for its FFTs. Both versions do the same IEEE operations in the same order
-//! per point (no fused multiply-add: Rust never contracts `a * b + c`, and no reduction is
-//! reordered), so the results are bit for bit the same whichever runs; tests check it
-//! ([`set_wide`]).
+//! The kernels are written once, as plain loops over equal-length slices, and compiled three
+//! times: for the baseline x86-64 target (SSE2, two `f64` per instruction), with AVX2 (four)
+//! and with AVX-512 (eight); [`multiversion!`] makes the wrapper that picks the widest the CPU
+//! has, at run time, as rustfft does for its FFTs. All versions do the same IEEE operations
+//! in the same order per point (no fused multiply-add: Rust never contracts `a * b + c`, and
+//! no reduction is reordered), so the results are bit for bit the same whichever runs; tests
+//! check it ([`set_level`]). What each level gains is in `docs/performance.md`.
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
-/// 0: not decided yet; 1: baseline; 2: AVX2.
-static WIDE: AtomicU8 = AtomicU8::new(0);
+/// An instruction set the kernels are compiled for, narrowest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Level {
+    /// The target's baseline (SSE2 on x86-64).
+    Baseline = 1,
+    /// AVX2.
+    Avx2 = 2,
+    /// AVX-512 (foundation).
+    Avx512 = 3,
+}
 
-/// Whether the AVX2 versions of the kernels run: the CPU has AVX2 and neither
-/// [`set_wide`]`(false)` nor the environment variable `SLURRY_SIMD=baseline` said otherwise.
-#[inline]
-pub fn wide() -> bool {
-    match WIDE.load(Ordering::Relaxed) {
-        0 => {
-            let on = detect() && std::env::var("SLURRY_SIMD").map_or(true, |v| v != "baseline");
-            WIDE.store(if on { 2 } else { 1 }, Ordering::Relaxed);
-            on
+impl Level {
+    /// Every level, narrowest first.
+    pub const ALL: [Level; 3] = [Level::Baseline, Level::Avx2, Level::Avx512];
+
+    /// The level's name, as `SLURRY_SIMD` takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Level::Baseline => "baseline",
+            Level::Avx2 => "avx2",
+            Level::Avx512 => "avx512",
         }
-        w => w == 2,
+    }
+
+    fn from_u8(x: u8) -> Self {
+        match x {
+            3 => Level::Avx512,
+            2 => Level::Avx2,
+            _ => Level::Baseline,
+        }
     }
 }
 
-/// Chooses the AVX2 kernels (`true`, if the CPU has AVX2) or the baseline ones (`false`),
-/// for the whole process. The results are the same either way; this is for tests and for
-/// timing one against the other.
-pub fn set_wide(on: bool) {
-    WIDE.store(if on && detect() { 2 } else { 1 }, Ordering::Relaxed);
+/// 0: not decided yet; else the `Level` in use.
+static LEVEL: AtomicU8 = AtomicU8::new(0);
+
+/// The instruction set the kernels run with: the widest the CPU has, capped by
+/// [`set_level`] or, before any call of it, by the environment variable `SLURRY_SIMD`
+/// (`baseline`, `avx2` or `avx512`; another value is ignored).
+#[inline]
+pub fn level() -> Level {
+    match LEVEL.load(Ordering::Relaxed) {
+        0 => {
+            let cap = std::env::var("SLURRY_SIMD")
+                .ok()
+                .and_then(|v| Level::ALL.into_iter().find(|l| l.name() == v))
+                .unwrap_or(Level::Avx512);
+            set_level(cap)
+        }
+        x => Level::from_u8(x),
+    }
 }
 
-fn detect() -> bool {
+/// Runs the kernels with `cap`, or the widest level below it that the CPU has, for the
+/// whole process; returns the level chosen. The results are the same either way; this is for
+/// tests and for timing one level against another.
+pub fn set_level(cap: Level) -> Level {
+    let l = cap.min(detect());
+    LEVEL.store(l as u8, Ordering::Relaxed);
+    l
+}
+
+/// The widest level the CPU has.
+fn detect() -> Level {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx2")
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return Level::Avx512;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Level::Avx2;
+        }
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    Level::Baseline
 }
 
 /// `multiversion!(fn name(a: A, b: B) -> R => body);` defines `fn name(a: A, b: B) -> R`
-/// that calls `body(a, b)` compiled with AVX2 when [`wide`] says so, and the baseline `body`
-/// otherwise (`-> R` optional). `body` must be `#[inline(always)]`, so that it is compiled
-/// into each version.
+/// that calls `body(a, b)` compiled for the [`level`] in use (`-> R` optional). `body` must be
+/// `#[inline(always)]`, so that it is compiled into each version.
 macro_rules! multiversion {
     ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?
         => $body:path;) => {
@@ -62,9 +102,18 @@ macro_rules! multiversion {
                 fn avx2($($arg: $ty),*) $(-> $ret)? {
                     $body($($arg),*)
                 }
-                if $crate::simd::wide() {
-                    // SAFETY: `wide()` is true only on a CPU with AVX2 (checked at run time).
-                    return unsafe { avx2($($arg),*) };
+                #[target_feature(enable = "avx2,avx512f")]
+                #[allow(clippy::too_many_arguments)]
+                fn avx512($($arg: $ty),*) $(-> $ret)? {
+                    $body($($arg),*)
+                }
+                match $crate::simd::level() {
+                    // SAFETY: `level()` is at most the widest level the CPU has (checked at
+                    // run time).
+                    $crate::simd::Level::Avx512 => return unsafe { avx512($($arg),*) },
+                    // SAFETY: as above.
+                    $crate::simd::Level::Avx2 => return unsafe { avx2($($arg),*) },
+                    $crate::simd::Level::Baseline => {}
                 }
             }
             $body($($arg),*)
@@ -72,3 +121,43 @@ macro_rules! multiversion {
     };
 }
 pub(crate) use multiversion;
+
+#[cfg(test)]
+mod tests {
+    use super::{Level, set_level};
+    use crate::ViscousScheme;
+    use crate::testing::{couette, noise};
+
+    /// Whole steps (every kernel built by [`multiversion!`]: advection, viscous assembly,
+    /// divergence, correction, diagnostics) leave the same fields and diagnostics, bit for
+    /// bit, with each instruction set the CPU has; both viscous schemes, a disturbed
+    /// Couette flow on a grid with wall rows, odd sizes and more rows than a viscous block.
+    #[test]
+    fn every_level_steps_the_same() {
+        for viscous in [ViscousScheme::AdamsBashforth2, ViscousScheme::CrankNicolson] {
+            let run = || {
+                let mut s = couette([9, 19, 6], viscous);
+                let n = s.grid.len();
+                let du = noise(n, 7);
+                let vel = s.velocity_mut();
+                for (x, d) in vel.u.iter_mut().zip(&du) {
+                    *x += 0.01 * d;
+                }
+                s.project();
+                let dt = 0.5 * s.stable_dt().max_dt.min(s.stable_dt().viscous_explicit);
+                let d: Vec<_> = (0..3).map(|_| s.step(dt).unwrap()).collect();
+                (d, s.u.clone(), s.v.clone(), s.w.clone(), s.p.clone())
+            };
+            let want = (set_level(Level::Baseline), run());
+            for level in Level::ALL {
+                let got = (set_level(level), run());
+                assert!(
+                    got.1 == want.1,
+                    "{viscous:?}: {:?} differs from {:?}",
+                    got.0,
+                    want.0
+                );
+            }
+        }
+    }
+}

@@ -35,6 +35,7 @@ use rustfft::num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
 
 use crate::grid::Grid;
+use crate::simd::multiversion;
 
 /// Where the unknown lives in y, which fixes the wall rows of the y-operator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -449,6 +450,12 @@ impl SpectralSolver {
     }
 }
 
+multiversion! {
+    /// [`thomas_plane_body`] (AVX2 or AVX-512 where the CPU has it, [`crate::simd`]).
+    fn thomas_plane(p: &mut [Complex64], off: f64, inv: &[f64], ny: usize, nz: usize)
+        => thomas_plane_body;
+}
+
 /// Thomas algorithm for one `i`-plane (`[j][k]`, all `nz` modes at once, vectorised over k)
 /// with the precomputed pivots `inv_j = 1 / den_j` and the off-diagonals `off` of rows
 /// `1 ..` (sub) and `.. ny - 1` (super): forward `d'_j = (r_j - off d'_{j-1}) inv_j`,
@@ -458,7 +465,8 @@ impl SpectralSolver {
 /// slices whose length the compiler cannot tie to `nz`, so indexing kept a bounds check
 /// per point and the loops scalar (65 against 53 µs for the 21 planes of a 40³ pressure
 /// solve). Each part is multiplied by the real factor alone.
-fn thomas_plane(p: &mut [Complex64], off: f64, inv: &[f64], ny: usize, nz: usize) {
+#[inline(always)]
+fn thomas_plane_body(p: &mut [Complex64], off: f64, inv: &[f64], ny: usize, nz: usize) {
     for (x, &f) in p[..nz].iter_mut().zip(&inv[..nz]) {
         *x = Complex64::new(x.re * f, x.im * f);
     }
