@@ -2,11 +2,12 @@
 //!
 //! The kernels are written once, as plain loops over equal-length slices, and compiled three
 //! times: for the baseline x86-64 target (SSE2, two `f64` per instruction), with AVX2 (four)
-//! and with AVX-512 (eight); [`multiversion!`] makes the wrapper that picks the widest the CPU
-//! has, at run time, as rustfft does for its FFTs. All versions do the same IEEE operations
-//! in the same order per point (no fused multiply-add: Rust never contracts `a * b + c`, and
-//! no reduction is reordered), so the results are bit for bit the same whichever runs; tests
-//! check it ([`set_level`]). What each level gains is in `docs/performance.md`.
+//! and with AVX-512 (eight). The crate-private macro `multiversion!` makes the wrapper that
+//! picks the widest the CPU has, at run time, as rustfft does for its FFTs. All versions do
+//! the same IEEE operations in the same order per point (no fused multiply-add: Rust never
+//! contracts `a * b + c`, and no reduction is reordered), so the results are bit for bit the
+//! same whichever runs; tests check it ([`set_level`]). What each level gains is in
+//! `docs/performance.md`.
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
