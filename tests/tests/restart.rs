@@ -287,14 +287,22 @@ fn twenty_kills_and_resumes_end_bitwise_where_the_uninterrupted_run_ends() {
 }
 
 /// The same config and seed give the same bits with 1 and 3 threads in the fluid as with
-/// the default (one per core).
+/// the default (one per core), and with the fluid's kernels on the baseline instruction set
+/// as with the widest the CPU has.
 #[test]
 fn same_config_same_bits_across_runs_and_thread_counts() {
     let dir = scratch("determinism");
     let config = tiny_config(&dir, 0.08, "");
     let mut outs = Vec::new();
-    for threads in ["default", "1", "3"] {
-        let out = dir.join(format!("threads_{threads}"));
+    // The thread count, and the instruction set of the fluid's kernels (the widest the
+    // CPU has, or the baseline; `fluid::simd`).
+    for (threads, simd) in [
+        ("default", "default"),
+        ("1", "default"),
+        ("3", "default"),
+        ("default", "baseline"),
+    ] {
+        let out = dir.join(format!("threads_{threads}_simd_{simd}"));
         let mut cmd = Command::new(bin("slurry"));
         cmd.args([
             "run",
@@ -304,6 +312,9 @@ fn same_config_same_bits_across_runs_and_thread_counts() {
         ]);
         if threads != "default" {
             cmd.env("RAYON_NUM_THREADS", threads);
+        }
+        if simd != "default" {
+            cmd.env("SLURRY_SIMD", simd);
         }
         let o = cmd.output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
