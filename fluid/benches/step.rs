@@ -223,6 +223,14 @@ fn targets(_c: &mut Criterion) {
         ms(t.correct),
         ms(t.diagnostics)
     );
+    // The same ratio with the Poisson stage as it runs inside the step (the divergence
+    // formed, the caches as the other stages leave them), means over the same steps.
+    println!(
+        "  inside the step: the step {:.3} ms = {:.2}x its Poisson stage {:.3} ms",
+        ms(t.total()),
+        t.total().as_secs_f64() / t.poisson.as_secs_f64(),
+        ms(t.poisson)
+    );
 }
 
 criterion_group!(name = step; config = Criterion::default().sample_size(20); targets = benches, targets);
