@@ -38,6 +38,8 @@ impl FluidSolver {
             )));
         }
         let n = self.grid.len();
+        // First: a read that fails below leaves the velocity partly replaced.
+        self.maxima = None;
         self.u = r.f64s("u", n)?;
         self.v = r.f64s("v", n)?;
         self.w = r.f64s("w", n)?;
@@ -48,7 +50,6 @@ impl FluidSolver {
         self.time = r.f64("time")?;
         let dt_old = r.f64("dt_old")?;
         self.dt_old = dt_old.is_finite().then_some(dt_old);
-        self.maxima = None;
         Ok(())
     }
 }

@@ -56,8 +56,8 @@ struct Correction<'a> {
 }
 
 multiversion! {
-    /// The correction of z-plane `k` ([`correct_plane_body`]; AVX2 where the CPU has it,
-    /// [`crate::simd`]).
+    /// The correction of z-plane `k` ([`correct_plane_body`]; AVX2 or AVX-512 where the CPU
+    /// has it, [`crate::simd`]).
     fn correct_plane(
         c: &Correction<'_>,
         pu: &mut [f64],

@@ -137,8 +137,8 @@ fn plane_max_divergence(st: &Stencil, fields: [&[f64]; 3], k: usize, row: &mut [
 }
 
 multiversion! {
-    /// The per-step sums of z-plane `k` ([`plane_sums_body`]; AVX2 where the CPU has it,
-    /// [`crate::simd`]).
+    /// The per-step sums of z-plane `k` ([`plane_sums_body`]; AVX2 or AVX-512 where the CPU
+    /// has it, [`crate::simd`]).
     fn plane_sums(
         st: &Stencil,
         fields: [&[f64]; 3],
@@ -594,5 +594,31 @@ mod tests {
             "{} vs {ke}",
             d.kinetic_energy
         );
+    }
+
+    /// The maxima a step keeps for the next stability check are those of the velocity as
+    /// it is, and every writer of the velocity outside the step drops them: a stale maximum
+    /// would let an unstable dt through (or refuse a stable one).
+    #[test]
+    fn kept_maxima_are_dropped_by_every_other_writer_of_the_velocity() {
+        let mut s = couette([7, 5, 6], ViscousScheme::AdamsBashforth2);
+        let dt = 0.5 * s.stable_dt().max_dt;
+        let kept = |s: &mut crate::FluidSolver| {
+            s.step(dt).unwrap();
+            assert!(s.maxima.is_some());
+            assert_eq!(s.advective_rate(), s.scanned_advective_rate());
+        };
+        kept(&mut s);
+        s.velocity_mut().u[3] = 7.0;
+        assert_eq!(s.maxima, None, "velocity_mut");
+        kept(&mut s);
+        s.project();
+        assert_eq!(s.maxima, None, "project");
+        kept(&mut s);
+        s.set_velocity(|_| 0.1, |_| 0.0, |_| 0.0);
+        assert_eq!(s.maxima, None, "set_velocity");
+        kept(&mut s);
+        s.set_linear_shear_profile();
+        assert_eq!(s.maxima, None, "set_linear_shear_profile");
     }
 }

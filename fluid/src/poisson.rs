@@ -29,8 +29,8 @@ impl FluidSolver {
 }
 
 multiversion! {
-    /// The right-hand side of z-plane `k` ([`right_hand_side_body`]; AVX2 where the CPU has
-    /// it, [`crate::simd`]).
+    /// The right-hand side of z-plane `k` ([`right_hand_side_body`]; AVX2 or AVX-512 where
+    /// the CPU has it, [`crate::simd`]).
     fn right_hand_side(
         st: &Stencil,
         fields: [&[f64]; 3],

@@ -21,8 +21,8 @@ use crate::simd::multiversion;
 use crate::solver::FluidSolver;
 
 multiversion! {
-    /// The advective tendencies of z-plane `k` ([`advection_plane_body`]; AVX2 where the
-    /// CPU has it, [`crate::simd`]).
+    /// The advective tendencies of z-plane `k` ([`advection_plane_body`]; AVX2 or AVX-512
+    /// where the CPU has it, [`crate::simd`]).
     fn advection_plane(
         st: &Stencil,
         u: &[f64],
@@ -273,7 +273,7 @@ const ROW_BLOCK: usize = 16;
 
 multiversion! {
     /// The predictor increment of one velocity component for the rows of z-plane `k`
-    /// ([`viscous_plane_body`]; AVX2 where the CPU has it, [`crate::simd`]).
+    /// ([`viscous_plane_body`]; AVX2 or AVX-512 where the CPU has it, [`crate::simd`]).
     fn viscous_plane(
         st: &Stencil,
         comp: Component,
@@ -735,7 +735,8 @@ impl FluidSolver {
             .enumerate()
             .for_each(|(k, (((hu, du), (hv, dv)), (hw, dw)))| {
                 PLANE_H.with_borrow_mut(|scratch| {
-                    // Sized on a worker's first plane; a no-op from then on.
+                    // Sized on a worker's first plane (again only if a solver with larger
+                    // planes shares the worker); a no-op from then on.
                     scratch.resize(3 * plane, 0.0);
                     let (su, rest) = scratch.split_at_mut(plane);
                     let (sv, sw) = rest.split_at_mut(plane);
@@ -799,7 +800,8 @@ mod tests {
     /// `run()` with each instruction set the CPU has ([`crate::simd`]): its result, the same
     /// bit for bit with each.
     fn each_level<T: PartialEq>(mut run: impl FnMut() -> T, what: &str) -> T {
-        use crate::simd::{Level, set_level};
+        use crate::simd::{LEVEL_SWITCH, Level, set_level};
+        let _switch = LEVEL_SWITCH.lock().unwrap_or_else(|e| e.into_inner());
         let want = (set_level(Level::Baseline), run());
         for level in Level::ALL {
             let got = (set_level(level), run());
@@ -813,8 +815,17 @@ mod tests {
         want.1
     }
 
-    /// Odd sizes, and one with more rows than a block of the viscous pass ([`ROW_BLOCK`]).
-    const SIZES: [[usize; 3]; 3] = [[5, 7, 6], [3, 3, 3], [6, 21, 4]];
+    /// Odd sizes; more rows than a block of the viscous pass ([`ROW_BLOCK`]) and exactly one
+    /// block's worth; rows longer than the ghost chunk of the wall rows ([`EDGE_CHUNK`]);
+    /// under 3 cells in x and y (the point-by-point path, rows that are both wall rows).
+    const SIZES: [[usize; 3]; 6] = [
+        [5, 7, 6],
+        [3, 3, 3],
+        [6, 21, 4],
+        [5, 18, 3],
+        [70, 4, 3],
+        [2, 2, 3],
+    ];
 
     /// The advection planes equal the point operators `adv_u`, `adv_v`, `adv_w` to
     /// round-off, with both instruction sets, bit for bit the same between them.

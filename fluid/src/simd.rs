@@ -7,7 +7,8 @@
 //! the same IEEE operations in the same order per point (no fused multiply-add: Rust never
 //! contracts `a * b + c`, and no reduction is reordered), so the results are bit for bit the
 //! same whichever runs; tests check it ([`set_level`]). What each level gains is in
-//! `docs/performance.md`.
+//! `docs/performance.md`. The FFTs are not covered: rustfft chooses its own code from the
+//! CPU (with fused multiply-adds where it has AVX and FMA), whatever the level here.
 
 use std::sync::atomic::{AtomicU8, Ordering};
 
@@ -47,6 +48,11 @@ impl Level {
 /// 0: not decided yet; else the `Level` in use.
 static LEVEL: AtomicU8 = AtomicU8::new(0);
 
+/// Held by the tests that switch the level, so that one of them does not switch it under
+/// another's comparison (the tests of a binary run in parallel).
+#[cfg(test)]
+pub(crate) static LEVEL_SWITCH: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// The instruction set the kernels run with: the widest the CPU has, capped by
 /// [`set_level`] or, before any call of it, by the environment variable `SLURRY_SIMD`
 /// (`baseline`, `avx2` or `avx512`; another value is ignored).
@@ -77,7 +83,11 @@ pub fn set_level(cap: Level) -> Level {
 fn detect() -> Level {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
+        // The AVX-512 version is compiled with AVX2 too: a (virtual) CPU could report one
+        // without the other.
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx2")
+        {
             return Level::Avx512;
         }
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -125,19 +135,40 @@ pub(crate) use multiversion;
 
 #[cfg(test)]
 mod tests {
-    use super::{Level, set_level};
-    use crate::ViscousScheme;
+    use super::{LEVEL_SWITCH, Level, set_level};
     use crate::testing::{couette, noise};
+    use crate::{FluidSolver, ViscousScheme, YBoundary};
 
     /// Whole steps (every kernel built by [`multiversion!`]: advection, viscous assembly,
-    /// divergence, correction, diagnostics) leave the same fields and diagnostics, bit for
-    /// bit, with each instruction set the CPU has; both viscous schemes, a disturbed
-    /// Couette flow on a grid with wall rows, odd sizes and more rows than a viscous block.
+    /// divergence, correction, diagnostics, the Thomas sweeps) leave the same fields and
+    /// diagnostics, bit for bit, with each instruction set the CPU has: both viscous
+    /// schemes, with and without advection, a disturbed Couette flow (walls; odd sizes, more
+    /// rows than a viscous block, rows longer than the 16 lanes of the diagnostics) and a
+    /// fully periodic box.
     #[test]
     fn every_level_steps_the_same() {
-        for viscous in [ViscousScheme::AdamsBashforth2, ViscousScheme::CrankNicolson] {
+        let _switch = LEVEL_SWITCH.lock().unwrap_or_else(|e| e.into_inner());
+        let cases = [ViscousScheme::AdamsBashforth2, ViscousScheme::CrankNicolson]
+            .into_iter()
+            .flat_map(|v| [YBoundary::Walls, YBoundary::Periodic].map(|y| (v, y)))
+            .flat_map(|(v, y)| [true, false].map(|a| (v, y, a)));
+        for (viscous, y_boundary, advection) in cases {
             let run = || {
-                let mut s = couette([9, 19, 6], viscous);
+                let mut s = couette([19, 19, 6], viscous);
+                if y_boundary == YBoundary::Periodic || !advection {
+                    let params = crate::FluidParams {
+                        y_boundary,
+                        advection,
+                        wall_velocity: if y_boundary == YBoundary::Periodic {
+                            [0.0; 2]
+                        } else {
+                            s.params.wall_velocity
+                        },
+                        ..s.params.clone()
+                    };
+                    s = FluidSolver::new(&params).unwrap();
+                    s.set_linear_shear_profile();
+                }
                 let n = s.grid.len();
                 let du = noise(n, 7);
                 let vel = s.velocity_mut();
@@ -154,7 +185,7 @@ mod tests {
                 let got = (set_level(level), run());
                 assert!(
                     got.1 == want.1,
-                    "{viscous:?}: {:?} differs from {:?}",
+                    "{viscous:?} {y_boundary:?} advection {advection}: {:?} differs from {:?}",
                     got.0,
                     want.0
                 );

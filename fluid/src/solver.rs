@@ -27,7 +27,8 @@ pub struct FluidSolver {
     pub(crate) h: [Vec<f64>; 3],
     /// Predictor increments `u* - u^n`, m/s.
     pub(crate) du: [Vec<f64>; 3],
-    /// Divergence of `u*`, 1/s.
+    /// Divergence of `u*`, 1/s (written only with Crank-Nicolson, whose pressure update
+    /// reads it).
     pub(crate) div: Vec<f64>,
     /// Pressure-correction potential, m^2/s^2.
     pub(crate) phi: Vec<f64>,

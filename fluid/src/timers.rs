@@ -6,10 +6,12 @@ use std::time::{Duration, Instant};
 /// since construction or the last [`crate::FluidSolver::reset_timers`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StageTimers {
-    /// Advective tendency (AB2 right-hand side), eq. (4).
+    /// Advective tendency (AB2 right-hand side), eq. (4). It shares one pass over the planes
+    /// with the viscous assembly: that pass's wall time is split between the two by the
+    /// thread time each took inside it.
     pub advection: Duration,
-    /// Viscous term: explicit Laplacian and predictor assembly, plus the Crank-Nicolson
-    /// Helmholtz solves when implicit.
+    /// Viscous term: explicit Laplacian and predictor assembly (its share of the pass it
+    /// shares with the advection), plus the Crank-Nicolson Helmholtz solves when implicit.
     pub viscous: Duration,
     /// External forcing hook (immersed boundary), if any.
     pub forcing: Duration,
