@@ -250,7 +250,8 @@ impl AdvRows<'_> {
     }
 }
 
-/// The row `&f[b..b + n]` (a function, so the slice borrows the field, not a closure).
+/// The `n` points `&f[b..b + n]`, a row or a plane (a function, so the slice borrows the
+/// field, not a closure).
 #[inline(always)]
 fn row_at(f: &[f64], b: usize, n: usize) -> &[f64] {
     &f[b..b + n]
@@ -342,11 +343,11 @@ fn viscous_plane_body(
     let plane = nx * ny;
     let (kp, km) = (st.kp[k], st.km[k]);
     let pl = PlaneRows {
-        fc: plane_of(f, k, plane),
-        ft: plane_of(f, kp, plane),
-        fb: plane_of(f, km, plane),
-        pc: plane_of(p, k, plane),
-        pkm: plane_of(p, km, plane),
+        fc: row_at(f, k * plane, plane),
+        ft: row_at(f, kp * plane, plane),
+        fb: row_at(f, km * plane, plane),
+        pc: row_at(p, k * plane, plane),
+        pkm: row_at(p, km * plane, plane),
         comp,
         nx,
         inv_h2: st.inv_h2,
@@ -575,12 +576,6 @@ fn lap_grad_of(
     (lap, (pc - pq) * ginv)
 }
 
-/// Plane `k` of field `g` (`plane` points per plane).
-#[inline(always)]
-fn plane_of(g: &[f64], k: usize, plane: usize) -> &[f64] {
-    &g[k * plane..(k + 1) * plane]
-}
-
 /// The Laplacian and the pressure gradient of component `comp` at point `(i, j, k)`, any
 /// point: the wall closure where a y neighbour is missing (not for `v` on a wall face), the
 /// periodic wrap otherwise; the arithmetic of [`points`], in the same order.
@@ -795,25 +790,8 @@ impl FluidSolver {
 mod tests {
     use super::*;
     use crate::params::{FluidParams, YBoundary};
+    use crate::simd::each_level;
     use crate::testing::noise;
-
-    /// `run()` with each instruction set the CPU has ([`crate::simd`]): its result, the same
-    /// bit for bit with each.
-    fn each_level<T: PartialEq>(mut run: impl FnMut() -> T, what: &str) -> T {
-        use crate::simd::{LEVEL_SWITCH, Level, set_level};
-        let _switch = LEVEL_SWITCH.lock().unwrap_or_else(|e| e.into_inner());
-        let want = (set_level(Level::Baseline), run());
-        for level in Level::ALL {
-            let got = (set_level(level), run());
-            assert!(
-                got.1 == want.1,
-                "{what}: {:?} differs from {:?}",
-                got.0,
-                want.0
-            );
-        }
-        want.1
-    }
 
     /// Odd sizes; more rows than a block of the viscous pass ([`ROW_BLOCK`]) and exactly one
     /// block's worth; rows longer than the ghost chunk of the wall rows ([`EDGE_CHUNK`]);

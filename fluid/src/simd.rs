@@ -48,10 +48,28 @@ impl Level {
 /// 0: not decided yet; else the `Level` in use.
 static LEVEL: AtomicU8 = AtomicU8::new(0);
 
-/// Held by the tests that switch the level, so that one of them does not switch it under
-/// another's comparison (the tests of a binary run in parallel).
+/// Held while a test switches the level ([`each_level`]), so that one test does not switch
+/// it under another's comparison (the tests of a binary run in parallel).
 #[cfg(test)]
-pub(crate) static LEVEL_SWITCH: std::sync::Mutex<()> = std::sync::Mutex::new(());
+static LEVEL_SWITCH: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// `run()` with each instruction set the CPU has: its result, asserted the same bit for bit
+/// with each (`what` names the case in the message).
+#[cfg(test)]
+pub(crate) fn each_level<T: PartialEq>(mut run: impl FnMut() -> T, what: &str) -> T {
+    let _switch = LEVEL_SWITCH.lock().unwrap_or_else(|e| e.into_inner());
+    let want = (set_level(Level::Baseline), run());
+    for level in Level::ALL {
+        let got = (set_level(level), run());
+        assert!(
+            got.1 == want.1,
+            "{what}: {:?} differs from {:?}",
+            got.0,
+            want.0
+        );
+    }
+    want.1
+}
 
 /// The instruction set the kernels run with: the widest the CPU has, capped by
 /// [`set_level`] or, before any call of it, by the environment variable `SLURRY_SIMD`
@@ -135,7 +153,7 @@ pub(crate) use multiversion;
 
 #[cfg(test)]
 mod tests {
-    use super::{LEVEL_SWITCH, Level, set_level};
+    use super::each_level;
     use crate::testing::{couette, noise};
     use crate::{FluidSolver, ViscousScheme, YBoundary};
 
@@ -147,7 +165,6 @@ mod tests {
     /// fully periodic box.
     #[test]
     fn every_level_steps_the_same() {
-        let _switch = LEVEL_SWITCH.lock().unwrap_or_else(|e| e.into_inner());
         let cases = [ViscousScheme::AdamsBashforth2, ViscousScheme::CrankNicolson]
             .into_iter()
             .flat_map(|v| [YBoundary::Walls, YBoundary::Periodic].map(|y| (v, y)))
@@ -180,16 +197,10 @@ mod tests {
                 let d: Vec<_> = (0..3).map(|_| s.step(dt).unwrap()).collect();
                 (d, s.u.clone(), s.v.clone(), s.w.clone(), s.p.clone())
             };
-            let want = (set_level(Level::Baseline), run());
-            for level in Level::ALL {
-                let got = (set_level(level), run());
-                assert!(
-                    got.1 == want.1,
-                    "{viscous:?} {y_boundary:?} advection {advection}: {:?} differs from {:?}",
-                    got.0,
-                    want.0
-                );
-            }
+            each_level(
+                run,
+                &format!("{viscous:?} {y_boundary:?} advection {advection}"),
+            );
         }
     }
 }
