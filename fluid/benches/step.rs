@@ -119,16 +119,7 @@ fn benches(c: &mut Criterion) {
                 s.step(dt).unwrap();
             }
         });
-        let t = s.timers();
-        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3 / t.steps as f64;
-        println!(
-            "  stages (ms/step, in a rayon worker): advection {:.3}, viscous {:.3}, poisson {:.3}, correct {:.3}, diagnostics {:.3}",
-            ms(t.advection),
-            ms(t.viscous),
-            ms(t.poisson),
-            ms(t.correct),
-            ms(t.diagnostics)
-        );
+        print_stages("stages (ms/step, in a rayon worker)", s.timers());
     }
     let (mut sol, op, mut f) = poisson_40();
     c.bench_function(
@@ -151,6 +142,20 @@ fn benches(c: &mut Criterion) {
     c.bench_function(
         "real fft pair 40^3 over x and z (serial, no transposes)",
         |b| b.iter(|| pair.run()),
+    );
+}
+
+/// Prints the mean time per step of each stage in `t` (ms), after `label`.
+fn print_stages(label: &str, t: &fluid::StageTimers) {
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3 / t.steps as f64;
+    println!(
+        "  {label}: advection {:.3}, viscous {:.3}, poisson (divergence + solve) {:.3}, \
+         correct {:.3}, diagnostics {:.3}",
+        ms(t.advection),
+        ms(t.viscous),
+        ms(t.poisson),
+        ms(t.correct),
+        ms(t.diagnostics)
     );
 }
 
@@ -213,16 +218,8 @@ fn targets(_c: &mut Criterion) {
         fft * 1e3
     );
     let t = s.timers();
+    print_stages(&format!("its stages (ms/step, means of the {reps})"), t);
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3 / t.steps as f64;
-    println!(
-        "  its stages (ms/step, means of the {reps}): advection {:.3}, viscous {:.3}, \
-         poisson (divergence + solve) {:.3}, correct {:.3}, diagnostics {:.3}",
-        ms(t.advection),
-        ms(t.viscous),
-        ms(t.poisson),
-        ms(t.correct),
-        ms(t.diagnostics)
-    );
     // The same ratio with the Poisson stage as it runs inside the step (the divergence
     // formed, the caches as the other stages leave them), means over the same steps.
     println!(
