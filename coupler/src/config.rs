@@ -430,7 +430,9 @@ impl Default for Time {
 pub enum Scheme {
     /// Fluid step, then the particle sub-steps with that load (staggered).
     Serial,
-    /// Both at once with a one-step-lagged load: refused (unstable with this IBM; issue 7).
+    /// Both at once, the particles with the load of the previous fluid step, corrected over
+    /// the sub-steps by a linear drag toward the velocities it was computed from
+    /// ([`Coupling::lag_drag_factor`]).
     Parallel,
 }
 
@@ -464,6 +466,12 @@ pub struct Coupling {
     pub connect_timeout_s: f64,
     /// How long one step may take before a solver counts as hung, s. Default 600.
     pub step_timeout_s: f64,
+    /// Parallel scheme: the particle solver applies the lagged load `F` as
+    /// `F - beta (v - v_ref)` (torque `T - beta_r (w - w_ref)`), `v_ref` the velocity the
+    /// load was computed from, `beta = lag_drag_factor * 6 pi mu a`,
+    /// `beta_r = lag_drag_factor * 8 pi mu a^3`. Default 3 (measured stable on the paper's
+    /// scenes at 1.5 ..= 5; 0 is the uncorrected lag, unstable; docs/performance.md).
+    pub lag_drag_factor: f64,
 }
 
 impl Default for Coupling {
@@ -476,6 +484,7 @@ impl Default for Coupling {
             spin_us: 50,
             connect_timeout_s: 30.0,
             step_timeout_s: 600.0,
+            lag_drag_factor: 3.0,
         }
     }
 }
@@ -870,15 +879,6 @@ impl Config {
                 "must name a program",
             ));
         }
-        if cpl.scheme == Scheme::Parallel {
-            return Err(ConfigError::new(
-                "coupling.scheme",
-                "\"parallel\" is not available: advancing both solvers at once with the load \
-                 lagged one fluid step is unstable with this immersed boundary coupling \
-                 (measured: configs/quickstart.toml blows up within strain 0.2 even at \
-                 dt_fluid = 0.16 tau_p; docs/performance.md); allowed: \"serial\"",
-            ));
-        }
         if cpl.spin_us > 1_000_000 {
             return Err(ConfigError::new(
                 "coupling.spin_us",
@@ -898,6 +898,13 @@ impl Config {
             0.1,
             86400.0,
             "s",
+        )?;
+        in_range(
+            "coupling.lag_drag_factor",
+            cpl.lag_drag_factor,
+            0.0,
+            100.0,
+            "(multiples of the Stokes drag 6 pi mu a)",
         )?;
         let o = &self.output;
         match (o.snapshot_every_strain, o.snapshot_every) {

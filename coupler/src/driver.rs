@@ -1,10 +1,16 @@
-//! The coupler's time loop: handshake, the serial sub-cycled scheme, stop.
+//! The coupler's time loop: handshake, the sub-cycled serial or parallel scheme, stop.
 //!
-//! Per macro step k (DESIGN.md §2, serial scheme):
+//! Per macro step k (DESIGN.md §2), serial scheme:
 //! 1. fluid: advance one fluid step dt_f with the particles' kinematics of
 //!    step k-1; publish the hydrodynamic load of step k;
 //! 2. dem: advance n = dt_f / dt_p sub-steps with that load held; publish the
 //!    kinematics of step k.
+//!
+//! Parallel scheme (`coupling.scheme = "parallel"`): both Advance commands at once, the
+//! fluid with the kinematics of step k-1 as above, the particles with the load of step k-1
+//! (lagged one fluid step), which the particle solver corrects by a linear drag toward the
+//! velocities it was computed from (`dem::integrator::LagCorrection`; uncorrected the lag is
+//! unstable). The two solvers then compute at the same time, on both cores.
 //!
 //! The coupler owns the clock; the data go straight between the solvers.
 //!
@@ -142,6 +148,8 @@ pub struct Drive<'a> {
     pub sample_every: u64,
     /// How long to wait for each solver to attach.
     pub connect_timeout: Duration,
+    /// The parallel scheme: both solvers at once, the particles with the lagged load.
+    pub parallel: bool,
     /// Checkpoint every this many steps (0: only on a termination request).
     pub checkpoint_every: u64,
     /// Resume: the checkpoint's step and folder (the record passed to [`drive`] must be
@@ -342,14 +350,30 @@ fn drive_inner<S: Service>(
             input_step,
             ..Command::default()
         };
-        // 1. fluid step with the kinematics of step - 1
-        wire.send(Role::Fluid, advance(plan.dt_fluid, 1, step - 1))?;
-        let fluid = wire.recv(Role::Fluid, &mut check, record)?;
-        expect(Role::Fluid, &fluid, StatusKind::StepDone, step)?;
-        // 2. n particle sub-steps with the load of this step held
-        wire.send(Role::Dem, advance(plan.dt_particle, plan.subcycles, step))?;
-        let dem = wire.recv(Role::Dem, &mut check, record)?;
-        expect(Role::Dem, &dem, StatusKind::StepDone, step)?;
+        let (fluid, dem) = if run.parallel {
+            // Both at once: the fluid with the kinematics of step - 1, the particles with
+            // the load of step - 1.
+            wire.send(Role::Fluid, advance(plan.dt_fluid, 1, step - 1))?;
+            wire.send(
+                Role::Dem,
+                advance(plan.dt_particle, plan.subcycles, step - 1),
+            )?;
+            let fluid = wire.recv(Role::Fluid, &mut check, record)?;
+            expect(Role::Fluid, &fluid, StatusKind::StepDone, step)?;
+            let dem = wire.recv(Role::Dem, &mut check, record)?;
+            expect(Role::Dem, &dem, StatusKind::StepDone, step)?;
+            (fluid, dem)
+        } else {
+            // 1. fluid step with the kinematics of step - 1
+            wire.send(Role::Fluid, advance(plan.dt_fluid, 1, step - 1))?;
+            let fluid = wire.recv(Role::Fluid, &mut check, record)?;
+            expect(Role::Fluid, &fluid, StatusKind::StepDone, step)?;
+            // 2. n particle sub-steps with the load of this step held
+            wire.send(Role::Dem, advance(plan.dt_particle, plan.subcycles, step))?;
+            let dem = wire.recv(Role::Dem, &mut check, record)?;
+            expect(Role::Dem, &dem, StatusKind::StepDone, step)?;
+            (fluid, dem)
+        };
         accumulate(record, 0, &fluid.timings);
         accumulate(record, 1, &dem.timings);
         record.steps_done = step;

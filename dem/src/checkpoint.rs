@@ -6,7 +6,8 @@
 //! replaces it by difference, [`DemSolver::set_external_load`]), the neighbour list with
 //! its tangential contact history and the positions of its last build (which decide the
 //! next rebuild), the wall contact history, force and impulse, the pair-virial sums, and
-//! the step count (time = steps × dt). The rest (inverse masses, the contact law, the DLVO
+//! the step count (time = steps × dt), and with the parallel scheme the lagged load's
+//! reference velocities ([`crate::integrator::LagCorrection`]). The rest (inverse masses, the contact law, the DLVO
 //! tables, scratch) follows from the parameters.
 
 use coupler::checkpoint::{CheckpointError, StateReader, StateWriter};
@@ -44,6 +45,17 @@ impl DemSolver {
         w.f64("pair_virial_xy", self.pair_virial_xy)?;
         w.u64("virial_samples", self.virial_samples)?;
         w.u64("steps", self.steps)?;
+        if let Some(l) = &self.lag {
+            // The parallel scheme's references: the next load's (the velocities at the start
+            // of the last macro step) and the one in use (its fix-up of the stored force).
+            w.rows("lag_v_ref", &l.v_ref)?;
+            w.rows("lag_w_ref", &l.w_ref)?;
+            w.u64("lag_started", u64::from(l.start.is_some()))?;
+            if let Some((v, w_)) = &l.start {
+                w.rows("lag_v_start", v)?;
+                w.rows("lag_w_start", w_)?;
+            }
+        }
         w.f64("time", self.time)
     }
 
@@ -95,6 +107,19 @@ impl DemSolver {
         self.virial_samples = r.u64("virial_samples")?;
         self.steps = r.u64("steps")?;
         self.time = r.f64("time")?;
+        if let Some(l) = &mut self.lag {
+            l.v_ref = r.rows("lag_v_ref", Some(n))?;
+            l.w_ref = r.rows("lag_w_ref", Some(n))?;
+            // A checkpoint before the first macro step has no start velocities yet.
+            l.start = if r.u64("lag_started")? == 1 {
+                Some((
+                    r.rows("lag_v_start", Some(n))?,
+                    r.rows("lag_w_start", Some(n))?,
+                ))
+            } else {
+                None
+            };
+        }
         Ok(())
     }
 }

@@ -59,6 +59,32 @@ pub struct DemSolver {
     pub(crate) steps: u64,
     timers: StageTimers,
     timing: bool,
+    /// The lagged load's linear correction (the parallel coupling scheme), if on.
+    pub(crate) lag: Option<LagCorrection>,
+}
+
+/// Velocities and angular velocities of every particle, m/s and rad/s.
+pub(crate) type Velocities = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+
+/// Linear correction of an external load computed from older kinematics (the parallel
+/// coupling scheme, where the load of fluid step k-1 drives the particle sub-steps of step
+/// k). Over the sub-steps the load acts as `F_ext - beta_f (v* - v_ref)` and
+/// `T_ext - beta_t (w* - w_ref)`, with `v_ref`, `w_ref` the velocities the load was
+/// computed from (those at the start of the previous macro step) and `v*`, `w*` the
+/// predicted full-step velocities: the drag's response to the velocity change since then,
+/// which the lagged load lacks, integrated implicitly over the sub-steps.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LagCorrection {
+    /// Force per unit velocity, N s/m, per particle.
+    pub(crate) beta_f: Vec<f64>,
+    /// Torque per unit angular velocity, N m s, per particle.
+    pub(crate) beta_t: Vec<f64>,
+    /// The velocities the load in use was computed from, m/s and rad/s.
+    pub(crate) v_ref: Vec<[f64; 3]>,
+    pub(crate) w_ref: Vec<[f64; 3]>,
+    /// The velocities at the start of the current macro step (the next load's reference);
+    /// `None` before the first.
+    pub(crate) start: Option<Velocities>,
 }
 
 impl DemSolver {
@@ -122,6 +148,7 @@ impl DemSolver {
             steps: 0,
             timers: StageTimers::default(),
             timing: true,
+            lag: None,
         };
         let rep = s.stability();
         if s.params.dt > rep.recommended_max_dt {
@@ -169,6 +196,49 @@ impl DemSolver {
         self.ext_torque.copy_from_slice(torque);
         let zero = |a: &[[f64; 3]]| a.iter().flatten().all(|c| c.to_bits() == 0);
         self.ext_zero = zero(force) && zero(torque);
+    }
+
+    /// Switches the lagged-load correction on ([`LagCorrection`]): per particle of radius
+    /// `a`, `beta_f = factor 6 pi mu a` and `beta_t = factor 8 pi mu a^3` (the Stokes drag
+    /// and rotational drag coefficients times `factor`; `mu` the fluid viscosity, Pa s).
+    /// From then on [`Self::set_lagged_load`] sets the load.
+    pub fn enable_lag_correction(&mut self, factor: f64, mu: f64) {
+        let pi = std::f64::consts::PI;
+        let r = &self.particles.radius;
+        self.lag = Some(LagCorrection {
+            beta_f: r.iter().map(|a| factor * 6.0 * pi * mu * a).collect(),
+            beta_t: r
+                .iter()
+                .map(|a| factor * 8.0 * pi * mu * a * a * a)
+                .collect(),
+            v_ref: self.particles.velocity.clone(),
+            w_ref: self.particles.angular_velocity.clone(),
+            start: None,
+        });
+    }
+
+    /// Sets the load of the previous macro step (parallel scheme), called once before each
+    /// macro step's sub-steps: the correction's reference becomes the velocities at the start
+    /// of the previous macro step (those the load was computed from; at the first, the
+    /// present ones), and the stored force takes the correction's change, as
+    /// [`Self::set_external_load`] does for the load. Without [`Self::enable_lag_correction`]
+    /// it is `set_external_load`.
+    pub fn set_lagged_load(&mut self, force: &[[f64; 3]], torque: &[[f64; 3]]) {
+        if let Some(l) = &mut self.lag {
+            let now = (
+                self.particles.velocity.clone(),
+                self.particles.angular_velocity.clone(),
+            );
+            let (v_ref, w_ref) = l.start.replace(now.clone()).unwrap_or(now);
+            for i in 0..v_ref.len() {
+                for k in 0..3 {
+                    self.force[i][k] += l.beta_f[i] * (v_ref[i][k] - l.v_ref[i][k]);
+                    self.torque[i][k] += l.beta_t[i] * (w_ref[i][k] - l.w_ref[i][k]);
+                }
+            }
+            (l.v_ref, l.w_ref) = (v_ref, w_ref);
+        }
+        self.set_external_load(force, torque);
     }
 
     /// Advances one particle step dt_p.
@@ -429,6 +499,14 @@ impl DemSolver {
             }
         }
         self.timers.dlvo += clock.lap();
+        if let Some(l) = &self.lag {
+            for i in 0..s.x.len() {
+                for k in 0..3 {
+                    self.force[i][k] -= l.beta_f[i] * (s.vp[i][k] - l.v_ref[i][k]);
+                    self.torque[i][k] -= l.beta_t[i] * (s.wp[i][k] - l.w_ref[i][k]);
+                }
+            }
+        }
         if let Some(d) = &self.params.stokes_drag {
             stokes_drag(
                 d,

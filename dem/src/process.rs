@@ -6,7 +6,9 @@ use std::path::Path;
 use std::time::Duration;
 
 use coupler::checkpoint::{StateReader, StateWriter};
-use coupler::config::{Arrangement as ArrangementKind, Config, DragClosure, Motion, YBoundary};
+use coupler::config::{
+    Arrangement as ArrangementKind, Config, DragClosure, Motion, Scheme, YBoundary,
+};
 use coupler::link::{DemLink, Role};
 use coupler::output::{H5Writer, ParticleSnapshot, create_solo_run, finish_solo_run};
 use coupler::plan::Plan;
@@ -209,6 +211,8 @@ pub struct DemSide {
     /// The time series of a solo run (`dem run`); `None` in a coupled run, whose series
     /// the coupler records.
     series: Option<Series>,
+    /// The parallel scheme: the load is of the previous fluid step.
+    lagged: bool,
 }
 
 /// The particle time series written by a solo run.
@@ -229,6 +233,7 @@ impl DemSide {
             torque: Vec::new(),
             out: None,
             series: None,
+            lagged: false,
         }
     }
 
@@ -261,6 +266,12 @@ impl DemSide {
         self.fixed = config.particles.motion == Motion::Fixed;
         self.force = vec![[0.0; 3]; n];
         self.torque = vec![[0.0; 3]; n];
+        let mut solver = solver;
+        // A solo run (`dem run`) has no fluid, so no lagged load.
+        self.lagged = !alone && config.coupling.scheme == Scheme::Parallel;
+        if self.lagged {
+            solver.enable_lag_correction(config.coupling.lag_drag_factor, config.fluid.viscosity);
+        }
         self.solver = Some(solver);
         self.out = Some(out);
         Ok(())
@@ -356,7 +367,11 @@ impl SolverSide for DemSide {
             self.force[i] = load.force;
             self.torque[i] = load.torque;
         }
-        solver.set_external_load(&self.force, &self.torque);
+        if self.lagged {
+            solver.set_lagged_load(&self.force, &self.torque);
+        } else {
+            solver.set_external_load(&self.force, &self.torque);
+        }
         solver.reset_timers();
         if !self.fixed {
             solver.advance(command.substeps as usize);

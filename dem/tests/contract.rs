@@ -115,39 +115,60 @@ fn non_finite_state_is_located() {
     );
 }
 
-/// Macro steps of 10 sub-steps with a new external load each (as in a coupled run).
-fn macro_steps(s: &mut DemSolver, from: usize, count: usize) {
+/// Macro steps of 10 sub-steps with a new external load each (as in a coupled run;
+/// through [`DemSolver::set_lagged_load`] when the lag correction is on).
+fn macro_steps(s: &mut DemSolver, from: usize, count: usize, lagged: bool) {
     let n = s.particles().len();
     for m in from..from + count {
         let f: Vec<[f64; 3]> = (0..n)
             .map(|i| [1e-12 * ((i + m) % 7) as f64, -1e-12, 0.0])
             .collect();
         let t = vec![[0.0, 0.0, 1e-19 * m as f64]; n];
-        s.set_external_load(&f, &t);
+        if lagged {
+            s.set_lagged_load(&f, &t);
+        } else {
+            s.set_external_load(&f, &t);
+        }
         s.advance(10);
     }
 }
 
+/// A dense sheared slurry, with the parallel scheme's lag correction on if `lagged`.
+fn solver(lagged: bool) -> DemSolver {
+    let mut s = sheared(5);
+    if lagged {
+        s.enable_lag_correction(3.0, 21e-3);
+    }
+    s
+}
+
 /// Stopping after 30 macro steps, saving, restoring into a fresh solver and going on gives
 /// bitwise the state of the uninterrupted solver: a dense sheared slurry with DLVO, so
-/// contacts with tangential history, list rebuilds and wall contacts are all carried.
+/// contacts with tangential history, list rebuilds and wall contacts are all carried; and
+/// with the lag correction on, its reference velocities.
 #[test]
 fn restored_solver_continues_bitwise() {
+    for lagged in [false, true] {
+        restored_solver_continues_bitwise_with(lagged);
+    }
+}
+
+fn restored_solver_continues_bitwise_with(lagged: bool) {
     use coupler::checkpoint::{StateReader, StateWriter};
-    let mut a = sheared(5);
-    macro_steps(&mut a, 0, 60);
-    let mut b = sheared(5);
-    macro_steps(&mut b, 0, 30);
-    let dir = std::env::temp_dir().join(format!("dem-ckpt-{}", std::process::id()));
+    let mut a = solver(lagged);
+    macro_steps(&mut a, 0, 60, lagged);
+    let mut b = solver(lagged);
+    macro_steps(&mut b, 0, 30, lagged);
+    let dir = std::env::temp_dir().join(format!("dem-ckpt-{}-{lagged}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let w = StateWriter::create(&dir, "dem", 30).unwrap();
     b.save_state(&w).unwrap();
     w.commit().unwrap();
-    let mut c = sheared(5);
+    let mut c = solver(lagged);
     c.restore_state(&StateReader::open(&dir, "dem", 30).unwrap())
         .unwrap();
     let _ = std::fs::remove_dir_all(&dir);
-    macro_steps(&mut c, 30, 30);
+    macro_steps(&mut c, 30, 30, lagged);
     assert!(a.neighbour_list().builds() > 2, "the list was rebuilt");
     assert!(a.diagnostics().contact_count > 0, "there are contacts");
     // Bitwise: PartialEq on f64 would also accept -0.0 == 0.0.

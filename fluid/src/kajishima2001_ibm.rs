@@ -211,6 +211,12 @@ impl Kajishima2001Ibm {
         &self.loads
     }
 
+    /// The loads, to restore the published force and torque from a checkpoint (the parallel
+    /// coupling scheme reads the load of the checkpoint's step after a resume).
+    pub fn loads_mut(&mut self) -> &mut [HydroLoad] {
+        &mut self.loads
+    }
+
     /// The solid fraction of the current positions (updated by [`Self::step`] or
     /// [`Self::update_fraction`]).
     pub fn fraction(&self) -> &SolidFraction {

@@ -289,6 +289,16 @@ impl SolverSide for FluidSide {
                 .as_mut()
                 .expect("set up above")
                 .restore_state(&state)?;
+            if let Some(ibm) = self.ibm.as_mut() {
+                // The load of the checkpoint's step, published again below (docs/protocol.md:
+                // a resumed solver publishes the data of step K).
+                let n = ibm.loads().len();
+                let force = state.rows::<3>("load_force", Some(n))?;
+                let torque = state.rows::<3>("load_torque", Some(n))?;
+                for ((l, f), t) in ibm.loads_mut().iter_mut().zip(force).zip(torque) {
+                    (l.force, l.torque) = (f, t);
+                }
+            }
         }
         self.fault = Fault::from_env();
         Ok(())
@@ -297,6 +307,12 @@ impl SolverSide for FluidSide {
     fn checkpoint(&mut self, dir: &Path, step: u64, _time: f64) -> Result<(), String> {
         let w = StateWriter::create(dir, "fluid", step)?;
         self.solver().save_state(&w)?;
+        if let Some(ibm) = &self.ibm {
+            let force: Vec<[f64; 3]> = ibm.loads().iter().map(|l| l.force).collect();
+            let torque: Vec<[f64; 3]> = ibm.loads().iter().map(|l| l.torque).collect();
+            w.rows("load_force", &force)?;
+            w.rows("load_torque", &torque)?;
+        }
         w.commit()?;
         Ok(())
     }

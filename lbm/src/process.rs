@@ -189,6 +189,15 @@ impl SolverSide for LbmSide {
             let f = state.f64s("f", n)?;
             let steps = state.u64("lattice_steps")?;
             self.solver.as_mut().expect("set up").restore(f, steps)?;
+            // The load of the checkpoint's step, published again (the parallel scheme reads it).
+            let n = self.loads.len();
+            if n > 0 {
+                let force = state.rows::<3>("load_force", Some(n))?;
+                let torque = state.rows::<3>("load_torque", Some(n))?;
+                for ((l, f), t) in self.loads.iter_mut().zip(force).zip(torque) {
+                    (l.force, l.torque) = (f, t);
+                }
+            }
         }
         Ok(())
     }
@@ -256,6 +265,12 @@ impl SolverSide for LbmSide {
         w.text("solver", STATE_NAME)?;
         w.f64s("f", f)?;
         w.u64("lattice_steps", steps)?;
+        if !self.loads.is_empty() {
+            let force: Vec<[f64; 3]> = self.loads.iter().map(|l| l.force).collect();
+            let torque: Vec<[f64; 3]> = self.loads.iter().map(|l| l.torque).collect();
+            w.rows("load_force", &force)?;
+            w.rows("load_torque", &torque)?;
+        }
         w.commit()?;
         Ok(())
     }

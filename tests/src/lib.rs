@@ -63,6 +63,42 @@ snapshot_every_strain = 0.02
     path
 }
 
+/// A small dense scene in water (Table 1's "Aggregation" fluid): 2 µm box, 16³ cells,
+/// φ = 0.25 (24 particles of 0.54 µm) at 1e4 1/s, default DLVO. The particle response time
+/// sets n = 227 sub-steps per fluid step of 2.27e-8 s; the particles' coupling to the flow
+/// is stiff enough that the parallel scheme's uncorrected lag blows up. `extra` is appended
+/// to the `[output]` table.
+pub fn water_config(dir: &Path, duration_strain: f64, extra: &str) -> PathBuf {
+    let text = format!(
+        r#"[domain]
+size = [2e-6, 2e-6, 2e-6]
+cells = [16, 16, 16]
+
+[fluid]
+density = 997.0
+viscosity = 0.89e-3
+
+[shear]
+rate = 1e4
+
+[particles]
+diameter = 0.54e-6
+volume_fraction = 0.25
+seed = 1
+
+[time]
+duration_strain = {duration_strain}
+average_from_strain = 0.02
+
+[output]
+{extra}
+"#
+    );
+    let path = dir.join("water.toml");
+    std::fs::write(&path, text).expect("write config");
+    path
+}
+
 /// `slurry run CONFIG --out OUT --transport TRANSPORT --set ...`, which must succeed and
 /// leave no shared memory behind; returns its `summary.json`.
 pub fn run_ok(config: &Path, out: &Path, transport: &str, sets: &[&str]) -> serde_json::Value {

@@ -23,6 +23,7 @@ fn bench_measures_every_case_against_its_reference() {
         "free_sphere_shear",
         "dilute_viscosity",
         "transport",
+        "scheme",
     ] {
         assert!(
             csv.lines().any(|l| l.starts_with(case)),
@@ -61,6 +62,9 @@ fn bench_measures_every_case_against_its_reference() {
     assert!((-0.15..0.0).contains(&free), "free sphere: {free:+e}");
     assert!(error("dilute_viscosity", "16^3").abs() < 0.03);
     assert_eq!(error("transport", "local"), 0.0);
+    // The parallel scheme on the Fig. 6 water scene to strain 0.1 agrees with the serial one
+    // within 1 % (measured -0.17 %, one error bar of so short a run; uncorrected it fails).
+    assert!(error("scheme", "parallel").abs() < 0.01);
     let png = std::fs::metadata(dir.join("bench.png")).unwrap();
     assert!(png.len() > 10_000);
     let md = std::fs::read_to_string(dir.join("bench.md")).unwrap();

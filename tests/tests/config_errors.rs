@@ -49,9 +49,9 @@ const CASES: &[(&str, &str, &str)] = &[
         "time.dt_particle",
     ),
     (
-        "parallel scheme (unstable with this IBM)",
-        "[coupling]\nscheme = \"parallel\"\n",
-        "coupling.scheme",
+        "negative lag correction",
+        "[coupling]\nscheme = \"parallel\"\nlag_drag_factor = -1.0\n",
+        "coupling.lag_drag_factor",
     ),
     (
         "empty aggregates",

@@ -509,8 +509,21 @@ fn lattice_boltzmann_run_resumes_bitwise() {
     let phi = r["volume_fraction"].as_f64().unwrap();
     let excess = (r["relative_viscosity"].as_f64().unwrap() - 1.0) / (2.5 * phi);
     assert!((0.6..1.1).contains(&excess), "(η_r - 1) / 2.5 φ = {excess}");
+    stop_after_first_checkpoint_and_resume(&config, &dir, &reference, &r, "fluid-lbm");
+}
+
+/// Runs `config` into `dir/out`, stops it with SIGTERM after its first checkpoint, resumes
+/// it, and checks that it ends bitwise where the uninterrupted run (`reference`, its
+/// summary `r`) ended.
+fn stop_after_first_checkpoint_and_resume(
+    config: &Path,
+    dir: &Path,
+    reference: &Path,
+    r: &serde_json::Value,
+    what: &str,
+) {
     let out = dir.join("out");
-    let (mut child, run_id, pids) = start_run(&config, &out);
+    let (mut child, run_id, pids) = start_run(config, &out);
     let t0 = Instant::now();
     while latest_checkpoint(&out).is_none() {
         assert!(t0.elapsed() < Duration::from_secs(30), "no checkpoint");
@@ -533,6 +546,24 @@ fn lattice_boltzmann_run_resumes_bitwise() {
         resumed["checkpoint"]["resumed_from_step"].as_u64(),
         Some(stopped)
     );
-    assert_same_physics(&r, &resumed, "fluid-lbm SIGTERM + resume");
-    assert_same_datasets(&reference, &out, "fluid-lbm SIGTERM + resume", false);
+    let what = format!("{what} SIGTERM + resume");
+    assert_same_physics(r, &resumed, &what);
+    assert_same_datasets(reference, &out, &what, false);
+}
+
+/// The parallel scheme resumes bitwise: its state across a checkpoint includes the fluid's
+/// load of the checkpoint's step (which the particles read next) and the lag correction's
+/// reference velocities. A SIGTERM after the first checkpoint, then `--resume`, ends where
+/// the uninterrupted parallel run ends.
+#[test]
+fn parallel_scheme_run_resumes_bitwise() {
+    let dir = scratch("restart_parallel");
+    let config = water_config(
+        &dir,
+        0.3,
+        "checkpoint_every = 100\n\n[coupling]\nscheme = \"parallel\"\n",
+    );
+    let reference = dir.join("reference");
+    let r = run_ok(&config, &reference, "shm", &[]);
+    stop_after_first_checkpoint_and_resume(&config, &dir, &reference, &r, "parallel scheme");
 }

@@ -680,3 +680,66 @@ fn dlvo_cutoff_tolerance_sets_the_pair_reach() {
     let (_, s) = run_tiny_with("dlvo_reach_ok", "shm", &sets);
     assert_eq!(s["status"], "ok");
 }
+
+/// The parallel scheme (both solvers at once, the particles with the previous fluid step's
+/// load and the lag correction) on a dense water scene: η_r agrees with the serial scheme's
+/// within a third of its error bar (measured: 1.965901 against 1.965242 ± 3.0e-3), while
+/// the same scene with the correction off (`lag_drag_factor = 0`) breaks the fluid's CFL
+/// bound as the particle velocities oscillate (the instability the correction removes).
+/// `slurry check` and `summary.json` name the scheme, and a caveat says it is not bitwise
+/// the serial one.
+#[test]
+fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
+    let dir = scratch("scheme_parallel");
+    let config = water_config(&dir, 0.1, "");
+    let serial = run_ok(&config, &dir.join("serial"), "shm", &[]);
+    let parallel = run_ok(
+        &config,
+        &dir.join("parallel"),
+        "shm",
+        &["coupling.scheme=\"parallel\""],
+    );
+    let (a, b) = (
+        serial["relative_viscosity"].as_f64().unwrap(),
+        parallel["relative_viscosity"].as_f64().unwrap(),
+    );
+    let err = serial["relative_viscosity_stderr"].as_f64().unwrap();
+    assert!(
+        (a - b).abs() < err / 3.0,
+        "serial {a} parallel {b} (stderr {err})"
+    );
+    assert_eq!(serial["subcycles"], 227);
+    assert_eq!(parallel["config"]["coupling"]["scheme"], "parallel");
+    let scheme = parallel["physics"]["coupling_scheme"].as_str().unwrap();
+    assert!(scheme.starts_with("parallel"), "{scheme}");
+    assert!(
+        parallel["physics"]["caveats"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c.as_str().unwrap().contains("parallel coupling scheme")),
+        "{}",
+        parallel["physics"]["caveats"]
+    );
+    let o = slurry(&[
+        "check",
+        config.to_str().unwrap(),
+        "--set",
+        "coupling.scheme=\"parallel\"",
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("coupling    parallel"), "{stdout}");
+    let o = slurry(&[
+        "run",
+        config.to_str().unwrap(),
+        "--out",
+        dir.join("uncorrected").to_str().unwrap(),
+        "--set",
+        "coupling.scheme=\"parallel\"",
+        "--set",
+        "coupling.lag_drag_factor=0",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "the uncorrected lag ran: {stderr}");
+    assert!(stderr.contains("advective CFL"), "{stderr}");
+}

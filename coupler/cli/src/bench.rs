@@ -15,6 +15,8 @@
 //!   against Einstein's 1 + 2.5 φ;
 //! - `transport`: the same coupled run over `--transport local` (threads), for the cost of
 //!   the process split;
+//! - `scheme`: the Fig. 6 water scene (`configs/fig6_dispersed.toml`) with the serial and
+//!   the parallel coupling scheme: wall time, and η_r against the serial scheme's;
 //! - `skip_*`: each skip of the scene analysis (`coupler::analysis`) against the same run
 //!   computing everything: the time saved, and how far the answer moves (against its error
 //!   bar for the approximations, bitwise for the exact skips).
@@ -227,9 +229,14 @@ const STAGE_DLVO: usize = 6 + 2;
 
 /// A coupled run of the dilute scene, or why it failed.
 fn coupled(dir: &Path, name: &str, sets: &[String]) -> Result<Coupled, String> {
+    coupled_scene(dir, "dilute.toml", name, sets)
+}
+
+/// A coupled run of the scene `dir/scene`, or why it failed.
+fn coupled_scene(dir: &Path, scene: &str, name: &str, sets: &[String]) -> Result<Coupled, String> {
     let out = dir.join(name);
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("slurry"));
-    let config = dir.join("dilute.toml");
+    let config = dir.join(scene);
     let t0 = Instant::now();
     let mut cmd = Command::new(exe);
     cmd.arg("run").arg(&config).arg("--out").arg(&out);
@@ -392,9 +399,70 @@ checkpoint_every = 0
 "#;
 
 /// Runs the bench into `dir`; `tolerance` is the relative error a setting must meet.
+/// The scene of the scheme comparison: the paper's Fig. 6 water scene as shipped.
+const WATER: &str = include_str!("../../../configs/fig6_dispersed.toml");
+
+/// The serial and the parallel scheme on the Fig. 6 water scene (n = 227 sub-steps: the
+/// particles are a third of the compute there): two rows and the target's line.
+fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
+    let strain = if quick { "0.1" } else { "0.5" };
+    let sets = |scheme: &str| {
+        vec![
+            format!("coupling.scheme=\"{scheme}\""),
+            format!("time.duration_strain={strain}"),
+            "time.average_from_strain=0.02".to_owned(),
+        ]
+    };
+    let (serial, parallel) = match (
+        coupled_scene(dir, "water.toml", "scheme_serial", &sets("serial")),
+        coupled_scene(dir, "water.toml", "scheme_parallel", &sets("parallel")),
+    ) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err(e), _) | (_, Err(e)) => {
+            return (Vec::new(), format!("the scheme comparison failed: {e}"));
+        }
+    };
+    let setting =
+        |scheme: &str| format!("fig6_dispersed (82 particles, n = 227), strain {strain}, {scheme}");
+    let rows = vec![
+        Row {
+            case: "scheme",
+            setting: setting("serial"),
+            wall_s: serial.wall,
+            error: 0.0,
+            reference: "the serial scheme",
+        },
+        Row {
+            case: "scheme",
+            setting: setting("parallel"),
+            wall_s: parallel.wall,
+            error: parallel.eta / serial.eta - 1.0,
+            reference: "the serial scheme",
+        },
+    ];
+    // Amdahl: overlapping the particles with the fluid saves at most the shorter.
+    let [f, d] = serial.compute;
+    let line = format!(
+        "serial {:.2} s against parallel {:.2} s: {:.2}x (target >= 1.7); eta_r {:.4} +- {:.1e} against {:.4} +- {:.1e}, {:.2} error bars apart; on this scene the particles take {:.0} % of the serial compute ({d:.2} s of {:.2} s), so overlapping them with the fluid gains at most {:.2}x before the cores' contention",
+        serial.wall,
+        parallel.wall,
+        serial.wall / parallel.wall,
+        serial.eta,
+        serial.stderr,
+        parallel.eta,
+        parallel.stderr,
+        (parallel.eta - serial.eta).abs() / serial.stderr.max(parallel.stderr),
+        100.0 * d / (f + d),
+        f + d,
+        (f + d) / f.max(d),
+    );
+    (rows, line)
+}
+
 pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
-    if let Err(e) =
-        std::fs::create_dir_all(dir).and_then(|()| std::fs::write(dir.join("dilute.toml"), DILUTE))
+    if let Err(e) = std::fs::create_dir_all(dir)
+        .and_then(|()| std::fs::write(dir.join("dilute.toml"), DILUTE))
+        .and_then(|()| std::fs::write(dir.join("water.toml"), WATER))
     {
         eprintln!("slurry: cannot write into {}: {e}", dir.display());
         return crate::EXIT_CONFIG;
@@ -441,23 +509,15 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
         ));
     }
     let mut shm_wall = f64::NAN;
-    let mut compute = [f64::NAN; 2];
     let mut shm_eta = f64::NAN;
     let mut dilute_ok: Option<(f64, f64)> = None;
     for (i, (name, sets)) in settings.iter().enumerate() {
         match coupled(dir, &format!("dilute_{i}"), sets) {
-            Ok(Coupled {
-                eta,
-                phi,
-                wall,
-                compute: c,
-                ..
-            }) => {
+            Ok(Coupled { eta, phi, wall, .. }) => {
                 let einstein = 1.0 + 2.5 * phi;
                 let err = eta / einstein - 1.0;
                 if i == 0 {
                     (shm_wall, shm_eta) = (wall, eta);
-                    compute = c;
                 }
                 if err.abs() <= 0.03 && wall < 60.0 && dilute_ok.is_none() {
                     dilute_ok = Some((err, wall));
@@ -497,6 +557,10 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
         }
         Err(e) => format!("the local-transport run failed: {e}"),
     };
+    let (scheme_rows, scheme_line) = schemes(dir, quick);
+    for r in scheme_rows {
+        say(r, &mut rows);
+    }
     // The skips of the scene analysis, each against the same run computing everything.
     let mut skip_lines = Vec::new();
     if !quick {
@@ -590,21 +654,11 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
         }
     }
     md.push_str(&format!(
-        "\nTargets (issue 7):\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: not measurable (the parallel scheme is refused: unstable with this coupling, docs/performance.md); {}\n",
+        "\nTargets (issue 7):\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: {scheme_line}\n",
         match dilute_ok {
             Some((e, w)) => format!("met ({:+.2} % in {w:.1} s)", 100.0 * e),
             None => "not met".into(),
         },
-        {
-            // Amdahl: overlapping the particles with the fluid saves at most the shorter.
-            let [f, d] = compute;
-            format!(
-                "and bounded on this scene: the particles take {:.1} % of the compute ({d:.2} s of {:.2} s), so overlapping them with the fluid gains at most {:.3}x",
-                100.0 * d / (f + d),
-                f + d,
-                (f + d) / f.max(d)
-            )
-        }
     ));
     if !skip_lines.is_empty() {
         md.push_str(
@@ -616,7 +670,7 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
     }
     let points: Vec<(String, Vec<(f64, f64)>)> = cases
         .iter()
-        .filter(|c| **c != "transport" && !c.starts_with("skip_"))
+        .filter(|c| !["transport", "scheme"].contains(*c) && !c.starts_with("skip_"))
         .map(|c| {
             (
                 c.to_string(),

@@ -83,6 +83,7 @@ pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> 
             "none (no particles)"
         }
     );
+    let _ = writeln!(s, "coupling    {}", scheme_line(c));
     let _ = writeln!(
         s,
         "analysis    what the scene needs (analysis.skip_unneeded = {}):",
@@ -229,5 +230,19 @@ pub(crate) fn output_size(config: &Config, plan: &Plan) -> OutputSize {
         snapshots,
         checkpoint,
         total: snapshots as f64 * per_snapshot + 2.0 * checkpoint + series,
+    }
+}
+
+/// The coupling scheme, as `slurry check` and `slurry run` name it.
+pub fn scheme_line(c: &Config) -> String {
+    match c.coupling.scheme {
+        coupler::config::Scheme::Serial => {
+            "serial: the fluid step, then the particle sub-steps with its load".into()
+        }
+        coupler::config::Scheme::Parallel => format!(
+            "parallel: both solvers at once, the particles with the previous fluid step's load \
+             corrected by -{f} x 6 pi mu a (v - v_ref) (coupling.lag_drag_factor = {f})",
+            f = c.coupling.lag_drag_factor
+        ),
     }
 }

@@ -406,6 +406,9 @@ fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, resume: bool)
             None => String::new(),
         }
     );
+    if config.coupling.scheme == coupler::config::Scheme::Parallel && plan.particle_count > 0 {
+        eprintln!("slurry: coupling {}", check::scheme_line(&config));
+    }
     let start = resumed.map(|r| ((r.step, r.dir), r.record));
     let outcome = match transport {
         Transport::Shm => run_with::<ipc::Service>(
@@ -715,6 +718,7 @@ fn run_with<S: Service + 'static>(
         viscosity: config.fluid.viscosity,
         sample_every: config.output.timeseries_every,
         connect_timeout: Duration::from_secs_f64(config.coupling.connect_timeout_s),
+        parallel: config.coupling.scheme == coupler::config::Scheme::Parallel,
         checkpoint_every: config.output.checkpoint_every,
         resume: start.as_ref().map(|(at, _)| at.clone()),
     };

@@ -56,6 +56,12 @@ fn caveats(
             ));
         }
     }
+    if plan.particle_count > 0 && config.coupling.scheme == coupler::config::Scheme::Parallel {
+        c.push(format!(
+            "parallel coupling scheme: the particles move with the previous fluid step's load, corrected by a linear drag (coupling.lag_drag_factor = {}); it agrees with the serial scheme within the error bar on the paper's scenes (docs/performance.md), not bit for bit",
+            config.coupling.lag_drag_factor
+        ));
+    }
     let d_over_dx = config.particles.diameter / plan.dx;
     if plan.particle_count > 0 && d_over_dx < 6.0 {
         c.push(format!(
@@ -265,6 +271,7 @@ impl Summary {
                         "reason": d.reason,
                     }))
                     .collect::<Vec<_>>(),
+                "coupling_scheme": crate::check::scheme_line(config),
                 "viscous_diffusion_number": num(config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)),
                 "caveats": caveats(config, plan, &window, &decisions),
             },
