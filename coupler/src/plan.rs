@@ -51,6 +51,12 @@ pub struct Plan {
 /// (forward Euler on dv/dt = -v/τ_p is stable below 2 τ_p).
 const RESPONSE_TIME_FRACTION: f64 = 0.5;
 
+/// The parallel scheme's smallest particle-to-fluid density ratio: below it the lagged
+/// load's inertial part (the fluid inside and around a particle, fed back one fluid step
+/// late) outweighs the particle's own inertia. Measured on the stress suite's base scene
+/// with the lag correction at its default: unstable at 1.12, stable at 1.17 (and at 1.17
+/// with φ = 0.25); 1.25 keeps a margin.
+const PARALLEL_MIN_DENSITY_RATIO: f64 = 1.25;
 /// Advective CFL number allowed for the fluid step.
 const CFL_MAX: f64 = 0.5;
 /// Fraction of the explicit viscous limit dx²/(6ν) used with AB2 viscous terms.
@@ -177,6 +183,21 @@ impl Plan {
                      period {contact_period:e} s); allowed dt_particle <= {dt_contact:e} s",
                     config.contact.normal_stiffness,
                     mass / 2.0
+                ),
+            });
+        }
+        let density_ratio = p.density / f.density;
+        if particle_count > 0
+            && config.coupling.scheme == crate::config::Scheme::Parallel
+            && density_ratio < PARALLEL_MIN_DENSITY_RATIO
+        {
+            return Err(crate::config::ConfigError {
+                key: "coupling.scheme".into(),
+                message: format!(
+                    "\"parallel\" needs particles at least {PARALLEL_MIN_DENSITY_RATIO} times \
+                     denser than the fluid; here rho_p / rho_f = {density_ratio:.3}: the fluid's \
+                     inertia, fed back one fluid step late, outweighs the particles' (measured \
+                     unstable at 1.12, stable at 1.17; docs/performance.md); use \"serial\""
                 ),
             });
         }

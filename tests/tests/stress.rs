@@ -2,14 +2,34 @@
 //! scenes (φ = 0.45, strong attraction, shear at the CFL bound, n at its bound, particles
 //! touching the walls, density ratio 1.03, particles small and large for the grid, and the
 //! scenes just beyond those limits); each must run stably or be refused up front, with the
-//! key to change named.
+//! key to change named. Once with the serial coupling scheme, once with the parallel one.
 
 use slurry_tests::*;
 
 #[test]
 fn every_stress_scene_runs_stably_or_is_refused_up_front() {
-    let dir = scratch("stress");
-    let o = slurry(&["stress", "--out", dir.to_str().unwrap()]);
+    every_scene_stable_or_refused("stress", &[], ("density_ratio_near_1", "stable"));
+}
+
+/// The same suite with the parallel coupling scheme (its lag correction at the default):
+/// the same outcomes, except that particles 1.03 times as dense as the fluid are refused up
+/// front (the lagged load is unstable below a density ratio of about 1.15).
+#[test]
+fn with_the_parallel_scheme_too() {
+    every_scene_stable_or_refused(
+        "stress_parallel",
+        &["--set", "coupling.scheme=\"parallel\""],
+        ("density_ratio_near_1", "refused"),
+    );
+}
+
+/// Runs the suite with `extra` arguments; `differs` is the one scene whose outcome depends
+/// on the scheme.
+fn every_scene_stable_or_refused(name: &str, extra: &[&str], differs: (&str, &str)) {
+    let dir = scratch(name);
+    let mut args = vec!["stress", "--out", dir.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let o = slurry(&args);
     let out = String::from_utf8_lossy(&o.stdout);
     assert_eq!(
         o.status.code(),
@@ -23,7 +43,7 @@ fn every_stress_scene_runs_stably_or_is_refused_up_front() {
     let stable = rows.iter().filter(|r| r.contains("| stable |")).count();
     let refused: Vec<&&str> = rows.iter().filter(|r| r.contains("| refused |")).collect();
     assert_eq!(stable + refused.len(), 14, "{table}");
-    assert!(stable >= 8, "{table}");
+    assert!(stable >= 7, "{table}");
     for r in refused {
         assert!(
             r.contains("config error at '"),
@@ -38,6 +58,7 @@ fn every_stress_scene_runs_stably_or_is_refused_up_front() {
         ("n_at_bound", "stable"),
         ("n_above_bound", "refused"),
         ("attraction_reach_beyond_box", "refused"),
+        differs,
     ] {
         let row = rows
             .iter()

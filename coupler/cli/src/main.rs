@@ -136,6 +136,10 @@ enum Cmd {
         /// Output folder (created).
         #[arg(long, default_value = "out/stress")]
         out: PathBuf,
+        /// Change a config key in every scene: KEY=VALUE (dotted path), repeatable (e.g.
+        /// coupling.scheme="parallel": the suite with the parallel scheme).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
     },
     /// Validate a config and print the scene as it will run.
     Check {
@@ -162,7 +166,7 @@ fn main() -> ExitCode {
             tolerance,
             quick,
         } => ExitCode::from(bench::bench(&out, tolerance, quick)),
-        Cmd::Stress { out } => ExitCode::from(stress::stress(&out)),
+        Cmd::Stress { out, sets } => ExitCode::from(stress::stress(&out, &sets)),
         Cmd::Check { config, sets } => match load(&config, &sets) {
             Ok((c, plan, dem)) => {
                 print!("{}", check::describe(&c, &plan, dem.as_ref()));

@@ -1,4 +1,4 @@
-//! `slurry stress [--out DIR]`: the stability stress suite. Every scene either runs stably
+//! `slurry stress [--out DIR] [--set KEY=VALUE ...]`: the stability stress suite. Every scene either runs stably
 //! or is refused up front with the reason; a scene that starts and then fails, or runs but
 //! breaks a stability criterion, fails the suite.
 //!
@@ -207,11 +207,13 @@ fn judge(out: &Path, config: &Config, plan: &Plan) -> Result<String, String> {
     ))
 }
 
-fn run_scene(scene: &Scene, base: &Path, dir: &Path) -> Outcome {
+/// Runs one scene: the base scene with `extra` (every scene's) and then the scene's keys.
+fn run_scene(scene: &Scene, base: &Path, dir: &Path, extra: &[String]) -> Outcome {
     let out = dir.join(scene.name);
     let _ = std::fs::remove_dir_all(&out);
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("slurry"));
-    let mut sets: Vec<String> = scene.sets.iter().map(|s| s.to_string()).collect();
+    let mut sets: Vec<String> = extra.to_vec();
+    sets.extend(scene.sets.iter().map(|s| s.to_string()));
     let listed = sets.iter().any(|s| s.contains("\"list\""));
     if !listed
         && !sets
@@ -253,9 +255,10 @@ fn run_scene(scene: &Scene, base: &Path, dir: &Path) -> Outcome {
     }
 }
 
-/// Runs every scene into `dir`; writes `dir/stress.md` (the table) and `dir/stress.csv`.
+/// Runs every scene into `dir`, each with the keys `extra` changed too (e.g.
+/// `coupling.scheme="parallel"`); writes `dir/stress.md` (the table) and `dir/stress.csv`.
 /// Exit 0 when every scene ran stably or was refused up front.
-pub fn stress(dir: &Path) -> u8 {
+pub fn stress(dir: &Path, extra: &[String]) -> u8 {
     if let Err(e) = std::fs::create_dir_all(dir) {
         eprintln!("slurry: cannot create {}: {e}", dir.display());
         return crate::EXIT_CONFIG;
@@ -272,7 +275,7 @@ pub fn stress(dir: &Path) -> u8 {
     let mut failed = 0;
     for scene in SCENES {
         let t0 = Instant::now();
-        let outcome = run_scene(scene, &base, dir);
+        let outcome = run_scene(scene, &base, dir, extra);
         let secs = t0.elapsed().as_secs_f64();
         let (word, detail) = match &outcome {
             Outcome::Stable(d) => ("stable", d.clone()),
