@@ -198,6 +198,7 @@ impl Band {
         };
         let walls = !periodic[1];
         let half_diag = 0.5 * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+        let per_length = 1.0 / ((samples * samples) as f64 * h[0]);
         // Unwrapped index range of the points within a + h/2 of the centre.
         let lo = |d: usize| ((c[d] - a - 0.5 * h[d] - o[d]) / h[d]).ceil() as i64;
         let hi = |d: usize| ((c[d] + a + 0.5 * h[d] - o[d]) / h[d]).floor() as i64;
@@ -230,7 +231,7 @@ impl Band {
                                 line_chords(ry, rz, a, h, samples, &mut chords);
                                 row_chords = true;
                             }
-                            fraction_from_chords(&chords, r[0], h, samples)
+                            fraction_from_chords(&chords, r[0], h, per_length)
                         }
                     };
                     if alpha > 0.0 {
@@ -282,31 +283,43 @@ fn line_chords(ry: f64, rz: f64, a: f64, h: [f64; 3], n: usize, out: &mut [f64])
     }
 }
 
+/// Independent partial sums of [`fraction_from_chords`]: the additions of one cell are
+/// LANES chains (of n^2 / LANES links), not one, so they overlap in the pipeline.
+const LANES: usize = 16;
+
 /// The fraction of the box at x-offset `rx` (m) inside the sphere, from the chords of its
-/// row: the mean covered length of the lines over h_x.
-fn fraction_from_chords(chords: &[f64], rx: f64, h: [f64; 3], n: usize) -> f64 {
+/// row: the mean covered length of the lines over h_x (`per_length = 1 / (n^2 h_x)`, 1/m:
+/// one multiplication per cell instead of two dependent divisions).
+fn fraction_from_chords(chords: &[f64], rx: f64, h: [f64; 3], per_length: f64) -> f64 {
     let (x0, x1) = (rx - 0.5 * h[0], rx + 0.5 * h[0]);
     // A missed line (c = -1 m, far beyond any cell) and a line that does not reach this
     // cell both give a negative length, clamped to +0.
-    // Four lanes, added at the end, so that the lines overlap (the order of the additions
-    // is fixed: the result does not depend on anything but the chords). The chords are
-    // never NaN, so the comparisons are plain selects, which vectorise.
+    // LANES partial sums, added pairwise at the end, so that the lines overlap (the order
+    // of the additions is fixed: the result depends on nothing but the chords). The chords
+    // are never NaN, so the comparisons are plain selects, which vectorise.
     let covered = |c: f64| {
         let hi = if x1 < c { x1 } else { c };
         let lo = if x0 > -c { x0 } else { -c };
         let len = hi - lo;
         if len > 0.0 { len } else { 0.0 }
     };
-    let mut lanes = [0.0f64; 4];
-    let mut quads = chords.chunks_exact(4);
-    for q in &mut quads {
-        for l in 0..4 {
+    let mut lanes = [0.0f64; LANES];
+    let mut blocks = chords.chunks_exact(LANES);
+    for q in &mut blocks {
+        for l in 0..LANES {
             lanes[l] += covered(q[l]);
         }
     }
-    let tail: f64 = quads.remainder().iter().map(|&c| covered(c)).sum();
-    let sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail;
-    (sum / (n * n) as f64 / h[0]).min(1.0)
+    let tail: f64 = blocks.remainder().iter().map(|&c| covered(c)).sum();
+    let mut width = LANES;
+    while width > 1 {
+        width /= 2;
+        for l in 0..width {
+            lanes[l] += lanes[l + width];
+        }
+    }
+    let sum = lanes[0] + tail;
+    (sum * per_length).min(1.0)
 }
 
 /// Fraction of the box `r + [-h/2, h/2]^3` (m) inside the sphere of radius `a` (m) centred
@@ -317,5 +330,5 @@ pub fn cell_fraction(r: [f64; 3], a: f64, h: [f64; 3], half_diag: f64, n: usize)
     }
     let mut chords = vec![0.0; n * n];
     line_chords(r[1], r[2], a, h, n, &mut chords);
-    fraction_from_chords(&chords, r[0], h, n)
+    fraction_from_chords(&chords, r[0], h, 1.0 / ((n * n) as f64 * h[0]))
 }
