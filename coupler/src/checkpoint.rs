@@ -359,6 +359,12 @@ impl StateReader {
             .collect())
     }
 
+    /// Whether the file holds a dataset `name` (for datasets added after a format's first
+    /// version, read only where present).
+    pub fn has(&self, name: &str) -> bool {
+        self.file.link_exists(name)
+    }
+
     /// Rows of vectors; `rows` if given, else as many as stored.
     pub fn rows<const W: usize>(
         &self,
@@ -405,6 +411,38 @@ impl StateReader {
         })
     }
 }
+
+/// Writes a fluid solver's published loads (force, N, and torque, N m, per particle) into
+/// its checkpoint, as `load_force` and `load_torque`: a resumed fluid publishes the same
+/// loads of the checkpoint's step, which the parallel scheme's particle step reads next
+/// (docs/protocol.md, Hello). Nothing is written without particles.
+pub fn write_loads(
+    w: &StateWriter,
+    force: &[[f64; 3]],
+    torque: &[[f64; 3]],
+) -> Result<(), CheckpointError> {
+    if force.is_empty() {
+        return Ok(());
+    }
+    w.rows("load_force", force)?;
+    w.rows("load_torque", torque)
+}
+
+/// The loads written by [`write_loads`] for `n` particles; `None` in a checkpoint without
+/// them (no particles, or written before they were kept: a serial run, which does not read
+/// them).
+pub fn read_loads(r: &StateReader, n: usize) -> Result<Option<Loads>, CheckpointError> {
+    if n == 0 || !r.has("load_force") {
+        return Ok(None);
+    }
+    Ok(Some((
+        r.rows("load_force", Some(n))?,
+        r.rows("load_torque", Some(n))?,
+    )))
+}
+
+/// Force (N) and torque (N m) per particle.
+pub type Loads = (Vec<[f64; 3]>, Vec<[f64; 3]>);
 
 #[cfg(test)]
 mod tests {

@@ -469,8 +469,10 @@ pub struct Coupling {
     /// Parallel scheme: the particle solver applies the lagged load `F` as
     /// `F - beta (v - v_ref)` (torque `T - beta_r (w - w_ref)`), `v_ref` the velocity the
     /// load was computed from, `beta = lag_drag_factor * 6 pi mu a`,
-    /// `beta_r = lag_drag_factor * 8 pi mu a^3`. Default 3 (measured stable on the paper's
-    /// scenes at 1.5 ..= 5; 0 is the uncorrected lag, unstable; docs/performance.md).
+    /// `beta_r = lag_drag_factor * 8 pi mu a^3`. Default 5. Too small a factor leaves the
+    /// lag unstable (0 is the uncorrected lag; measured: 1 fails at φ = 0.25, 2 at φ =
+    /// 0.34); large ones are stable but damp the particles' response (30 moves η_r of the
+    /// quickstart by 3 error bars; docs/performance.md).
     pub lag_drag_factor: f64,
 }
 
@@ -484,7 +486,7 @@ impl Default for Coupling {
             spin_us: 50,
             connect_timeout_s: 30.0,
             step_timeout_s: 600.0,
-            lag_drag_factor: 3.0,
+            lag_drag_factor: 5.0,
         }
     }
 }

@@ -45,7 +45,8 @@ pub struct ParticleSnapshot<'a> {
     pub velocity: &'a [[f64; 3]],
     /// Angular velocities, rad/s.
     pub angular_velocity: &'a [[f64; 3]],
-    /// Hydrodynamic forces, N.
+    /// Hydrodynamic forces, N: the load the particles received for the step (with the
+    /// parallel scheme the fluid's load of the step before, without its lag correction).
     pub force_hydro: &'a [[f64; 3]],
     /// Hydrodynamic torques, N m.
     pub torque_hydro: &'a [[f64; 3]],

@@ -189,6 +189,7 @@ impl Plan {
         let density_ratio = p.density / f.density;
         if particle_count > 0
             && config.coupling.scheme == crate::config::Scheme::Parallel
+            && p.motion == crate::config::Motion::Free
             && density_ratio < PARALLEL_MIN_DENSITY_RATIO
         {
             return Err(crate::config::ConfigError {

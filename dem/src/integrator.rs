@@ -68,11 +68,11 @@ pub(crate) type Velocities = (Vec<[f64; 3]>, Vec<[f64; 3]>);
 
 /// Linear correction of an external load computed from older kinematics (the parallel
 /// coupling scheme, where the load of fluid step k-1 drives the particle sub-steps of step
-/// k). Over the sub-steps the load acts as `F_ext - beta_f (v* - v_ref)` and
-/// `T_ext - beta_t (w* - w_ref)`, with `v_ref`, `w_ref` the velocities the load was
-/// computed from (those at the start of the previous macro step) and `v*`, `w*` the
-/// predicted full-step velocities: the drag's response to the velocity change since then,
-/// which the lagged load lacks, integrated implicitly over the sub-steps.
+/// k). Over the sub-steps the load acts as `F_ext - beta_f (v - v_ref)` and
+/// `T_ext - beta_t (w - w_ref)`, with `v_ref`, `w_ref` the velocities the load was
+/// computed from (those at the start of the previous macro step): the drag's response to
+/// the velocity change since then, which the lagged load lacks, taken at the new velocity
+/// of each sub-step (implicit, stable for any coefficient; `DemSolver::half_kick_lagged`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LagCorrection {
     /// Force per unit velocity, N s/m, per particle.
@@ -410,6 +410,9 @@ impl DemSolver {
 
     fn half_kick(&mut self, dt: f64) {
         let h = 0.5 * dt;
+        if self.lag.is_some() {
+            return self.half_kick_lagged(h);
+        }
         let p = &mut self.particles;
         let rotation = self.params.rotation;
         for i in 0..p.len() {
@@ -425,6 +428,34 @@ impl DemSolver {
                 w[0] += b * t[0];
                 w[1] += b * t[1];
                 w[2] += b * t[2];
+            }
+        }
+    }
+
+    /// The second half kick with the lag correction `-beta (v - v_ref)` taken at the new
+    /// velocity (implicit): `v' = (v + h/m (F + beta v_ref)) / (1 + h beta / m)`, then the
+    /// stored force becomes `F - beta (v' - v_ref)` for the next first half kick (explicit).
+    /// Over a step the correction alone then decays by `(1 - x) / (1 + x)`, `x = h beta / m`:
+    /// stable for any beta (the explicit form needs `2 x < 1`, which the rotational
+    /// coefficient breaks at `lag_drag_factor > 0.3 tau_p / dt_p`). `h = dt / 2`.
+    fn half_kick_lagged(&mut self, h: f64) {
+        let l = self.lag.as_ref().expect("called with the correction on");
+        let p = &mut self.particles;
+        let rotation = self.params.rotation;
+        for i in 0..p.len() {
+            let (a, bf) = (h * self.inv_mass[i], l.beta_f[i]);
+            let (f, v, v_ref) = (&mut self.force[i], &mut p.velocity[i], l.v_ref[i]);
+            for k in 0..3 {
+                v[k] = (v[k] + a * (f[k] + bf * v_ref[k])) / (1.0 + a * bf);
+                f[k] -= bf * (v[k] - v_ref[k]);
+            }
+            if rotation {
+                let (b, bt) = (h * self.inv_inertia[i], l.beta_t[i]);
+                let (t, w, w_ref) = (&mut self.torque[i], &mut p.angular_velocity[i], l.w_ref[i]);
+                for k in 0..3 {
+                    w[k] = (w[k] + b * (t[k] + bt * w_ref[k])) / (1.0 + b * bt);
+                    t[k] -= bt * (w[k] - w_ref[k]);
+                }
             }
         }
     }
@@ -499,14 +530,6 @@ impl DemSolver {
             }
         }
         self.timers.dlvo += clock.lap();
-        if let Some(l) = &self.lag {
-            for i in 0..s.x.len() {
-                for k in 0..3 {
-                    self.force[i][k] -= l.beta_f[i] * (s.vp[i][k] - l.v_ref[i][k]);
-                    self.torque[i][k] -= l.beta_t[i] * (s.wp[i][k] - l.w_ref[i][k]);
-                }
-            }
-        }
         if let Some(d) = &self.params.stokes_drag {
             stokes_drag(
                 d,

@@ -88,3 +88,45 @@ fn the_corrected_lag_relaxes_to_the_terminal_velocity() {
         assert!(e < tol, "factor {factor}: relative error {e:e}");
     }
 }
+
+/// The correction is taken at the new velocity of each sub-step (implicit), so a large
+/// coefficient does not go unstable within the sub-steps: here the rotational one is
+/// `beta_r dt_p / (2 I) = 12.5` (factor 50, dt_p = 0.15 tau_p), where the explicit form
+/// would multiply the spin's deviation by 1 - 2 x = -24 per sub-step. A sphere spun up by
+/// one macro step's torque, then left without load: the correction pulls the spin back
+/// toward the reference, and the deviation stays below the kick.
+#[test]
+fn a_large_coefficient_is_stable_within_the_sub_steps() {
+    let mut p = Particles::default();
+    p.push(A, 2500.0, [2.5e-6; 3]);
+    let (m, inertia) = (p.mass(0), p.inertia(0));
+    let tau = m / (6.0 * std::f64::consts::PI * MU * A);
+    let dt = 0.15 * tau;
+    let params = DemParams {
+        dt,
+        dlvo: None,
+        ..DemParams::default()
+    };
+    let mut s = DemSolver::new(params, p).unwrap();
+    s.enable_lag_correction(50.0, MU);
+    // One macro step of 10 sub-steps with a torque that would add 1e5 rad/s, and a force
+    // that would add 0.01 m/s; then none.
+    let kick = (
+        [[0.01 * m / (10.0 * dt), 0.0, 0.0]],
+        [[0.0, 0.0, 1e5 * inertia / (10.0 * dt)]],
+    );
+    let none = [[0.0; 3]];
+    s.set_lagged_load(&kick.0, &kick.1);
+    s.advance(10);
+    let (mut v_max, mut w_max) = (0.0f64, 0.0f64);
+    for _ in 0..20 {
+        s.set_lagged_load(&none, &none);
+        s.advance(10);
+        let (v, w) = (s.particles().velocity[0], s.particles().angular_velocity[0]);
+        assert!(v[0].is_finite() && w[2].is_finite(), "{v:?} {w:?}");
+        (v_max, w_max) = (v_max.max(v[0].abs()), w_max.max(w[2].abs()));
+    }
+    println!("largest |v| {v_max:e} m/s, |w| {w_max:e} rad/s over 20 macro steps");
+    assert!(v_max <= 0.01 && w_max <= 1e5, "v {v_max:e}, w {w_max:e}");
+    assert!(w_max > 0.0, "the kick moved nothing");
+}

@@ -10,7 +10,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use coupler::checkpoint::{StateReader, StateWriter};
+use coupler::checkpoint::{StateReader, StateWriter, read_loads, write_loads};
 use coupler::config::{Config, Viscous, YBoundary as CfgY};
 use coupler::link::{FluidLink, Role};
 use coupler::output::{Field, H5Writer, create_solo_run, finish_solo_run};
@@ -290,13 +290,12 @@ impl SolverSide for FluidSide {
                 .expect("set up above")
                 .restore_state(&state)?;
             if let Some(ibm) = self.ibm.as_mut() {
-                // The load of the checkpoint's step, published again below (docs/protocol.md:
-                // a resumed solver publishes the data of step K).
-                let n = ibm.loads().len();
-                let force = state.rows::<3>("load_force", Some(n))?;
-                let torque = state.rows::<3>("load_torque", Some(n))?;
-                for ((l, f), t) in ibm.loads_mut().iter_mut().zip(force).zip(torque) {
-                    (l.force, l.torque) = (f, t);
+                // The load of the checkpoint's step, published again (docs/protocol.md: a
+                // resumed solver publishes the data of step K).
+                if let Some((force, torque)) = read_loads(&state, ibm.loads().len())? {
+                    for ((l, f), t) in ibm.loads_mut().iter_mut().zip(force).zip(torque) {
+                        (l.force, l.torque) = (f, t);
+                    }
                 }
             }
         }
@@ -310,8 +309,7 @@ impl SolverSide for FluidSide {
         if let Some(ibm) = &self.ibm {
             let force: Vec<[f64; 3]> = ibm.loads().iter().map(|l| l.force).collect();
             let torque: Vec<[f64; 3]> = ibm.loads().iter().map(|l| l.torque).collect();
-            w.rows("load_force", &force)?;
-            w.rows("load_torque", &torque)?;
+            write_loads(&w, &force, &torque)?;
         }
         w.commit()?;
         Ok(())

@@ -9,7 +9,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use coupler::checkpoint::{StateReader, StateWriter};
+use coupler::checkpoint::{StateReader, StateWriter, read_loads, write_loads};
 use coupler::config::{Config, YBoundary};
 use coupler::link::{FluidLink, Role};
 use coupler::output::{Field, H5Writer, create_solo_run, finish_solo_run};
@@ -190,10 +190,7 @@ impl SolverSide for LbmSide {
             let steps = state.u64("lattice_steps")?;
             self.solver.as_mut().expect("set up").restore(f, steps)?;
             // The load of the checkpoint's step, published again (the parallel scheme reads it).
-            let n = self.loads.len();
-            if n > 0 {
-                let force = state.rows::<3>("load_force", Some(n))?;
-                let torque = state.rows::<3>("load_torque", Some(n))?;
+            if let Some((force, torque)) = read_loads(&state, self.loads.len())? {
                 for ((l, f), t) in self.loads.iter_mut().zip(force).zip(torque) {
                     (l.force, l.torque) = (f, t);
                 }
@@ -265,12 +262,9 @@ impl SolverSide for LbmSide {
         w.text("solver", STATE_NAME)?;
         w.f64s("f", f)?;
         w.u64("lattice_steps", steps)?;
-        if !self.loads.is_empty() {
-            let force: Vec<[f64; 3]> = self.loads.iter().map(|l| l.force).collect();
-            let torque: Vec<[f64; 3]> = self.loads.iter().map(|l| l.torque).collect();
-            w.rows("load_force", &force)?;
-            w.rows("load_torque", &torque)?;
-        }
+        let force: Vec<[f64; 3]> = self.loads.iter().map(|l| l.force).collect();
+        let torque: Vec<[f64; 3]> = self.loads.iter().map(|l| l.torque).collect();
+        write_loads(&w, &force, &torque)?;
         w.commit()?;
         Ok(())
     }

@@ -8,7 +8,7 @@ use slurry_tests::*;
 
 #[test]
 fn every_stress_scene_runs_stably_or_is_refused_up_front() {
-    every_scene_stable_or_refused("stress", &[], ("density_ratio_near_1", "stable"));
+    every_scene_stable_or_refused("stress", &[], 8, ("density_ratio_near_1", "stable"));
 }
 
 /// The same suite with the parallel coupling scheme (its lag correction at the default):
@@ -19,13 +19,24 @@ fn with_the_parallel_scheme_too() {
     every_scene_stable_or_refused(
         "stress_parallel",
         &["--set", "coupling.scheme=\"parallel\""],
+        7,
         ("density_ratio_near_1", "refused"),
     );
+    // A bad key is refused up front, not counted as 14 refused scenes.
+    let o = slurry(&[
+        "stress",
+        "--out",
+        scratch("stress_bad_set").to_str().unwrap(),
+        "--set",
+        "coupling.scheme=\"sideways\"",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("coupling.scheme"));
 }
 
-/// Runs the suite with `extra` arguments; `differs` is the one scene whose outcome depends
-/// on the scheme.
-fn every_scene_stable_or_refused(name: &str, extra: &[&str], differs: (&str, &str)) {
+/// Runs the suite with `extra` arguments: `stable` scenes run stably, the rest are refused;
+/// `differs` is the one scene whose outcome depends on the scheme.
+fn every_scene_stable_or_refused(name: &str, extra: &[&str], stable: usize, differs: (&str, &str)) {
     let dir = scratch(name);
     let mut args = vec!["stress", "--out", dir.to_str().unwrap()];
     args.extend_from_slice(extra);
@@ -40,10 +51,10 @@ fn every_scene_stable_or_refused(name: &str, extra: &[&str], differs: (&str, &st
     let table = std::fs::read_to_string(dir.join("stress.md")).unwrap();
     let rows: Vec<&str> = table.lines().skip(2).collect();
     assert_eq!(rows.len(), 14, "{table}");
-    let stable = rows.iter().filter(|r| r.contains("| stable |")).count();
+    let ran = rows.iter().filter(|r| r.contains("| stable |")).count();
     let refused: Vec<&&str> = rows.iter().filter(|r| r.contains("| refused |")).collect();
-    assert_eq!(stable + refused.len(), 14, "{table}");
-    assert!(stable >= 7, "{table}");
+    assert_eq!(ran + refused.len(), 14, "{table}");
+    assert_eq!(ran, stable, "{table}");
     for r in refused {
         assert!(
             r.contains("config error at '"),

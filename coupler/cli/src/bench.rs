@@ -398,7 +398,6 @@ fields = false
 checkpoint_every = 0
 "#;
 
-/// Runs the bench into `dir`; `tolerance` is the relative error a setting must meet.
 /// The scene of the scheme comparison: the paper's Fig. 6 water scene as shipped.
 const WATER: &str = include_str!("../../../configs/fig6_dispersed.toml");
 
@@ -459,6 +458,7 @@ fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
     (rows, line)
 }
 
+/// Runs the bench into `dir`; `tolerance` is the relative error a setting must meet.
 pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
     if let Err(e) = std::fs::create_dir_all(dir)
         .and_then(|()| std::fs::write(dir.join("dilute.toml"), DILUTE))

@@ -268,6 +268,11 @@ pub fn stress(dir: &Path, extra: &[String]) -> u8 {
         eprintln!("slurry: cannot write {}: {e}", base.display());
         return crate::EXIT_CONFIG;
     }
+    // A bad --set would make every scene a refusal, which the suite counts as a pass.
+    if let Err(e) = Config::load(&base, extra) {
+        eprintln!("slurry: {e}");
+        return crate::EXIT_CONFIG;
+    }
     let mut md = String::from(
         "| scene | stresses | outcome | detail | wall time |\n|---|---|---|---|---|\n",
     );

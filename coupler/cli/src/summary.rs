@@ -58,7 +58,7 @@ fn caveats(
     }
     if plan.particle_count > 0 && config.coupling.scheme == coupler::config::Scheme::Parallel {
         c.push(format!(
-            "parallel coupling scheme: the particles move with the previous fluid step's load, corrected by a linear drag (coupling.lag_drag_factor = {}); it agrees with the serial scheme within the error bar on the paper's scenes (docs/performance.md), not bit for bit",
+            "parallel coupling scheme: the particles move with the previous fluid step's load, corrected by a linear drag (coupling.lag_drag_factor = {}); it agrees with the serial scheme within the error bar on dispersed scenes, and on aggregating ones within the spread that any perturbation of the trajectory gives (docs/performance.md), not bit for bit",
             config.coupling.lag_drag_factor
         ));
     }
