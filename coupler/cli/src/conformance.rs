@@ -19,7 +19,10 @@
 //!    along), and is symmetric: |F_y|, |F_z| below 1e-3 F_x, the torque below 1e-3 F_x a;
 //! 5. stop: Stop answered Stopped(k), and the program exits 0;
 //! 6. bad input: kinematics of the wrong length are answered Error (no crash, no hang), and
-//!    the program exits non-zero.
+//!    the program exits non-zero;
+//! 7. checkpoint and resume: a Checkpoint after step 5 of the stream scene, Stop, and a new
+//!    process resumed from it (Hello with the folder) publishes the loads of step 5 again
+//!    and gives the loads of step 10 of the uninterrupted run, bit for bit.
 
 use std::path::Path;
 use std::process::ExitStatus;
@@ -162,20 +165,46 @@ impl Session {
 
     /// Hello (with `kinematics` published first, as the particle solver does) and Connect.
     fn handshake(&mut self, kinematics: &[ParticleKinematics]) -> Result<(), String> {
+        self.hello(kinematics, 0, None).map(|_| ())
+    }
+
+    /// Resuming Hello (step `k`, the checkpoint folder `path`) and Connect; returns the loads
+    /// the program publishes for step k.
+    fn handshake_resume(
+        &mut self,
+        kinematics: &[ParticleKinematics],
+        k: u64,
+        path: &Path,
+    ) -> Result<Vec<ParticleLoad>, String> {
+        self.hello(kinematics, k, Some(path))
+    }
+
+    /// Publishes `kinematics` as those of step `k`, sends Hello (at `k`, resuming from
+    /// `path` if given) and Connect, and returns the loads the program published for `k`.
+    fn hello(
+        &mut self,
+        kinematics: &[ParticleKinematics],
+        k: u64,
+        path: Option<&Path>,
+    ) -> Result<Vec<ParticleLoad>, String> {
+        let time = k as f64 * self.scene.dt_fluid;
         self.dem
             .prepare_output(kinematics.len())
             .map_err(|e| e.to_string())?;
         self.dem
-            .publish(0, 0.0, kinematics.len(), |i| kinematics[i])
+            .publish(k, time, kinematics.len(), |i| kinematics[i])
             .map_err(|e| e.to_string())?;
         self.command(
             Command {
                 kind: CommandKind::Hello as u32,
+                step: k,
+                time,
                 scene: self.scene,
+                path: path.map_or_else(Text::default, |p| Text::new(&p.display().to_string())),
                 ..Command::default()
             },
             StatusKind::Ready,
-            0,
+            k,
         )?;
         self.dem.connect_input().map_err(|e| e.to_string())?;
         self.command(
@@ -184,7 +213,31 @@ impl Session {
                 ..Command::default()
             },
             StatusKind::Ready,
-            0,
+            k,
+        )?;
+        let (header, loads) = self.dem.input(k).map_err(|e| e.to_string())?;
+        if header.step != k {
+            return Err(format!(
+                "at the start (step {k}) it published the loads of step {}",
+                header.step
+            ));
+        }
+        Ok(loads.to_vec())
+    }
+
+    /// Checkpoint at step `k` into `path` (created).
+    fn checkpoint(&mut self, k: u64, path: &Path) -> Result<(), String> {
+        std::fs::create_dir_all(path).map_err(|e| e.to_string())?;
+        self.command(
+            Command {
+                kind: CommandKind::Checkpoint as u32,
+                step: k,
+                time: k as f64 * self.scene.dt_fluid,
+                path: Text::new(&path.display().to_string()),
+                ..Command::default()
+            },
+            StatusKind::CheckpointDone,
+            k,
         )
         .map(|_| ())
     }
@@ -434,11 +487,76 @@ fn check_bad_input(program: &Path, dir: &Path, run: &RunId) -> Result<String, St
     }
 }
 
+/// The bits of a load's force and torque, for bitwise comparison.
+fn load_bits(loads: &[ParticleLoad]) -> Vec<u64> {
+    loads
+        .iter()
+        .flat_map(|l| l.force.iter().chain(&l.torque).map(|x| x.to_bits()))
+        .collect()
+}
+
+/// Checkpoint after step 5 of the stream scene, stop, resume a new process from it: the
+/// resumed program publishes the loads of step 5 again (the parallel scheme's particles read
+/// them next) and steps 6-10 give the loads of the uninterrupted run, bit for bit.
+fn check_resume(program: &Path, dir: &Path, run: &RunId) -> Result<String, String> {
+    let u = 0.01;
+    let toml = scene_toml(
+        "periodic",
+        0.0,
+        &format!(
+            "arrangement = \"list\"\npositions = [[1e-6, 1e-6, 1e-6]]\nvelocities = [[{:?}, 0.0, 0.0]]",
+            -u
+        ),
+    );
+    let p = [particle([1e-6; 3], [-u, 0.0, 0.0])];
+    let (at, end) = (5, 10);
+    let path = dir.join("resume").join("checkpoint");
+    let mut s = Session::start(program, dir, run, "resume", &toml)?;
+    s.handshake(&p)?;
+    let mut loads = Vec::new();
+    for k in 1..=end {
+        loads.push(s.step(k, &p)?.1);
+        if k == at {
+            s.checkpoint(k, &path)?;
+        }
+    }
+    s.stop(end)?;
+    // The resumed program in a session of its own (a new run, as `slurry run --resume`).
+    let second = RunId::generate();
+    let resumed = (|| {
+        let mut s = Session::start(program, dir, &second, "resume", &toml)?;
+        let again = s.handshake_resume(&p, at, &path)?;
+        if load_bits(&again) != load_bits(&loads[at as usize - 1]) {
+            return Err(format!(
+                "resumed at step {at}, it published {again:?}, not the loads of step {at} {:?}",
+                loads[at as usize - 1]
+            ));
+        }
+        let mut last = Vec::new();
+        for k in at + 1..=end {
+            last = s.step(k, &p)?.1;
+        }
+        s.stop(end)?;
+        Ok(last)
+    })();
+    second.remove_leftovers();
+    let last = resumed?;
+    if load_bits(&last) != load_bits(&loads[end as usize - 1]) {
+        return Err(format!(
+            "after the resume, step {end} gave {last:?}, the uninterrupted run {:?}",
+            loads[end as usize - 1]
+        ));
+    }
+    Ok(format!(
+        "checkpoint at step {at}, new process resumed: the loads of step {at} published again and those of step {end} equal to the uninterrupted run's, bit for bit"
+    ))
+}
+
 /// Runs every check against `program`; prints a line per check. Exit 0 if all pass.
 pub fn conformance(program: &Path) -> u8 {
     let dir = std::env::temp_dir().join(format!("slurry-conformance-{}", std::process::id()));
     type Check = fn(&Path, &Path, &RunId) -> Result<String, String>;
-    let checks: [(&str, Check); 6] = [
+    let checks: [(&str, Check); 7] = [
         ("handshake", check_handshake),
         ("zero particles: plane Couette", check_couette),
         ("particle at rest, fluid at rest: zero load", check_at_rest),
@@ -448,6 +566,10 @@ pub fn conformance(program: &Path) -> u8 {
         ),
         ("stop", check_handshake_then_stop),
         ("bad input: wrong record count", check_bad_input),
+        (
+            "checkpoint and resume: loads republished, bitwise",
+            check_resume,
+        ),
     ];
     let mut failed = 0;
     for (name, check) in checks {
@@ -468,8 +590,8 @@ pub fn conformance(program: &Path) -> u8 {
     }
     println!(
         "{} of {} checks passed (logs in {})",
-        6 - failed,
-        6,
+        checks.len() - failed,
+        checks.len(),
         dir.display()
     );
     if failed == 0 {
