@@ -406,7 +406,9 @@ fn check_at_rest(program: &Path, dir: &Path, run: &RunId) -> Result<String, Stri
     ))
 }
 
-fn check_stream(program: &Path, dir: &Path, run: &RunId) -> Result<String, String> {
+/// The stream scene: one particle moving at U = 0.01 m/s along -x through fluid at rest in
+/// a periodic box; returns U and the config text.
+fn stream_scene() -> (f64, String) {
     let u = 0.01;
     let toml = scene_toml(
         "periodic",
@@ -416,6 +418,11 @@ fn check_stream(program: &Path, dir: &Path, run: &RunId) -> Result<String, Strin
             -u
         ),
     );
+    (u, toml)
+}
+
+fn check_stream(program: &Path, dir: &Path, run: &RunId) -> Result<String, String> {
+    let (u, toml) = stream_scene();
     let mut s = Session::start(program, dir, run, "stream", &toml)?;
     let p = [particle([1e-6; 3], [-u, 0.0, 0.0])];
     s.handshake(&p)?;
@@ -499,15 +506,7 @@ fn load_bits(loads: &[ParticleLoad]) -> Vec<u64> {
 /// resumed program publishes the loads of step 5 again (the parallel scheme's particles read
 /// them next) and steps 6-10 give the loads of the uninterrupted run, bit for bit.
 fn check_resume(program: &Path, dir: &Path, run: &RunId) -> Result<String, String> {
-    let u = 0.01;
-    let toml = scene_toml(
-        "periodic",
-        0.0,
-        &format!(
-            "arrangement = \"list\"\npositions = [[1e-6, 1e-6, 1e-6]]\nvelocities = [[{:?}, 0.0, 0.0]]",
-            -u
-        ),
-    );
+    let (u, toml) = stream_scene();
     let p = [particle([1e-6; 3], [-u, 0.0, 0.0])];
     let (at, end) = (5, 10);
     let path = dir.join("resume").join("checkpoint");
