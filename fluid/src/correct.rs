@@ -56,8 +56,11 @@ struct Correction<'a> {
 }
 
 multiversion! {
-    /// The correction of z-plane `k` ([`correct_plane_body`]; AVX2 or AVX-512 where the CPU
-    /// has it, [`crate::simd`]).
+    /// `u -= dt grad phi` for the three components of z-plane `k` (`pu`, `pv`, `pw`, `pp`: that
+    /// plane of u, v, w, p), row by row, and the pressure update.
+    ///
+    /// Compiled for the baseline, AVX2 and AVX-512 ([`crate::simd`]); the widest the CPU
+    /// has runs.
     fn correct_plane(
         c: &Correction<'_>,
         pu: &mut [f64],
@@ -65,62 +68,50 @@ multiversion! {
         pw: &mut [f64],
         pp: &mut [f64],
         k: usize,
-    ) => correct_plane_body;
-}
-
-/// `u -= dt grad phi` for the three components of z-plane `k` (`pu`, `pv`, `pw`, `pp`: that
-/// plane of u, v, w, p), row by row, and the pressure update.
-#[inline(always)]
-fn correct_plane_body(
-    c: &Correction<'_>,
-    pu: &mut [f64],
-    pv: &mut [f64],
-    pw: &mut [f64],
-    pp: &mut [f64],
-    k: usize,
-) {
-    let (st, phi, dt) = (c.st, c.phi, c.dt);
-    let [nx, ny, _] = st.n;
-    let plane = nx * ny;
-    let [idx, idy, idz] = st.inv_h;
-    let km = st.km[k];
-    for j in 0..ny {
-        let o = j * nx;
-        let cr = &phi[k * plane + o..k * plane + o + nx];
-        // u: the x neighbour, wrapped at i = 0.
-        let ru = &mut pu[o..o + nx];
-        ru[0] -= dt * ((cr[0] - cr[st.im[0]]) * idx);
-        for i in 1..nx {
-            ru[i] -= dt * ((cr[i] - cr[i - 1]) * idx);
-        }
-        // v: the row below (none on the wall face j = 0, where v stays 0).
-        if !(st.walls && j == 0) {
-            let b = st.id(0, st.jm[j], k);
+    ) {
+        let (st, phi, dt) = (c.st, c.phi, c.dt);
+        let [nx, ny, _] = st.n;
+        let plane = nx * ny;
+        let [idx, idy, idz] = st.inv_h;
+        let km = st.km[k];
+        for j in 0..ny {
+            let o = j * nx;
+            let cr = &phi[k * plane + o..k * plane + o + nx];
+            // u: the x neighbour, wrapped at i = 0.
+            let ru = &mut pu[o..o + nx];
+            ru[0] -= dt * ((cr[0] - cr[st.im[0]]) * idx);
+            for i in 1..nx {
+                ru[i] -= dt * ((cr[i] - cr[i - 1]) * idx);
+            }
+            // v: the row below (none on the wall face j = 0, where v stays 0).
+            if !(st.walls && j == 0) {
+                let b = st.id(0, st.jm[j], k);
+                let s = &phi[b..b + nx];
+                for (x, (pc, ps)) in pv[o..o + nx].iter_mut().zip(cr.iter().zip(s)) {
+                    *x -= dt * ((pc - ps) * idy);
+                }
+            }
+            // w: the row behind.
+            let b = st.id(0, j, km);
             let s = &phi[b..b + nx];
-            for (x, (pc, ps)) in pv[o..o + nx].iter_mut().zip(cr.iter().zip(s)) {
-                *x -= dt * ((pc - ps) * idy);
+            for (x, (pc, ps)) in pw[o..o + nx].iter_mut().zip(cr.iter().zip(s)) {
+                *x -= dt * ((pc - ps) * idz);
             }
         }
-        // w: the row behind.
-        let b = st.id(0, j, km);
-        let s = &phi[b..b + nx];
-        for (x, (pc, ps)) in pw[o..o + nx].iter_mut().zip(cr.iter().zip(s)) {
-            *x -= dt * ((pc - ps) * idz);
-        }
-    }
-    let (f, d) = (
-        &phi[k * plane..(k + 1) * plane],
-        &c.div[k * plane..(k + 1) * plane],
-    );
-    let rho = c.rho;
-    if c.half_nu == 0.0 {
-        // AB2: `f - 0 d` is `f` (the divergence is not kept then, `poisson`).
-        for (x, f) in pp.iter_mut().zip(f) {
-            *x += rho * f;
-        }
-    } else {
-        for (x, (f, d)) in pp.iter_mut().zip(f.iter().zip(d)) {
-            *x += rho * (f - c.half_nu * d);
+        let (f, d) = (
+            &phi[k * plane..(k + 1) * plane],
+            &c.div[k * plane..(k + 1) * plane],
+        );
+        let rho = c.rho;
+        if c.half_nu == 0.0 {
+            // AB2: `f - 0 d` is `f` (the divergence is not kept then, `poisson`).
+            for (x, f) in pp.iter_mut().zip(f) {
+                *x += rho * f;
+            }
+        } else {
+            for (x, (f, d)) in pp.iter_mut().zip(f.iter().zip(d)) {
+                *x += rho * (f - c.half_nu * d);
+            }
         }
     }
 }

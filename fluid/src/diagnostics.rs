@@ -137,35 +137,27 @@ fn plane_max_divergence(st: &Stencil, fields: [&[f64]; 3], k: usize, row: &mut [
 }
 
 multiversion! {
-    /// The per-step sums of z-plane `k` ([`plane_sums_body`]; AVX2 or AVX-512 where the CPU
-    /// has it, [`crate::simd`]).
+    /// The maxima, sums of squares and largest |divergence| of z-plane `k` of the velocity
+    /// `fields` (`plane` points per plane; `row`: scratch of one x row).
+    ///
+    /// Compiled for the baseline, AVX2 and AVX-512 ([`crate::simd`]); the widest the CPU
+    /// has runs.
     fn plane_sums(
         st: &Stencil,
         fields: [&[f64]; 3],
         plane: usize,
         k: usize,
         row: &mut [f64],
-    ) -> PlaneSums => plane_sums_body;
-}
-
-/// The maxima, sums of squares and largest |divergence| of z-plane `k` of the velocity
-/// `fields` (`plane` points per plane; `row`: scratch of one x row).
-#[inline(always)]
-fn plane_sums_body(
-    st: &Stencil,
-    fields: [&[f64]; 3],
-    plane: usize,
-    k: usize,
-    row: &mut [f64],
-) -> PlaneSums {
-    let mut ps = PlaneSums::default();
-    for (c, f) in fields.iter().enumerate() {
-        let f = &f[k * plane..(k + 1) * plane];
-        ps.amax[c] = abs_max(f);
-        ps.squares[c] = sum_of_squares(f);
+    ) -> PlaneSums {
+        let mut ps = PlaneSums::default();
+        for (c, f) in fields.iter().enumerate() {
+            let f = &f[k * plane..(k + 1) * plane];
+            ps.amax[c] = abs_max(f);
+            ps.squares[c] = sum_of_squares(f);
+        }
+        ps.max_div = plane_max_divergence(st, fields, k, row);
+        ps
     }
-    ps.max_div = plane_max_divergence(st, fields, k, row);
-    ps
 }
 
 /// The per-step field sums of one z-plane (see [`FluidSolver::diagnostics`]).

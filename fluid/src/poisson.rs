@@ -29,8 +29,11 @@ impl FluidSolver {
 }
 
 multiversion! {
-    /// The right-hand side of z-plane `k` ([`right_hand_side_body`]; AVX2 or AVX-512 where
-    /// the CPU has it, [`crate::simd`]).
+    /// `div(u*) / dt` of z-plane `k` into `pp`, and `div(u*)` into `dp` if `keep`: row by row
+    /// (`Stencil::div_row`, the arithmetic of `Stencil::div`).
+    ///
+    /// Compiled for the baseline, AVX2 and AVX-512 ([`crate::simd`]); the widest the CPU
+    /// has runs.
     fn right_hand_side(
         st: &Stencil,
         fields: [&[f64]; 3],
@@ -39,32 +42,19 @@ multiversion! {
         dp: &mut [f64],
         pp: &mut [f64],
         k: usize,
-    ) => right_hand_side_body;
-}
-
-/// `div(u*) / dt` of z-plane `k` into `pp`, and `div(u*)` into `dp` if `keep`: row by row
-/// (`Stencil::div_row`, the arithmetic of `Stencil::div`).
-#[inline(always)]
-fn right_hand_side_body(
-    st: &Stencil,
-    fields: [&[f64]; 3],
-    inv_dt: f64,
-    keep: bool,
-    dp: &mut [f64],
-    pp: &mut [f64],
-    k: usize,
-) {
-    let nx = st.n[0];
-    for j in 0..st.n[1] {
-        let (dr, pr) = (&mut dp[j * nx..(j + 1) * nx], &mut pp[j * nx..(j + 1) * nx]);
-        if keep {
-            st.div_row(fields, j, k, dr);
-            for (p, d) in pr.iter_mut().zip(dr.iter()) {
-                *p = d * inv_dt;
+    ) {
+        let nx = st.n[0];
+        for j in 0..st.n[1] {
+            let (dr, pr) = (&mut dp[j * nx..(j + 1) * nx], &mut pp[j * nx..(j + 1) * nx]);
+            if keep {
+                st.div_row(fields, j, k, dr);
+                for (p, d) in pr.iter_mut().zip(dr.iter()) {
+                    *p = d * inv_dt;
+                }
+            } else {
+                st.div_row(fields, j, k, pr);
+                pr.iter_mut().for_each(|p| *p *= inv_dt);
             }
-        } else {
-            st.div_row(fields, j, k, pr);
-            pr.iter_mut().for_each(|p| *p *= inv_dt);
         }
     }
 }

@@ -21,8 +21,20 @@ use crate::simd::multiversion;
 use crate::solver::FluidSolver;
 
 multiversion! {
-    /// The advective tendencies of z-plane `k` ([`advection_plane_body`]; AVX2 or AVX-512
-    /// where the CPU has it, [`crate::simd`]).
+    /// The advective tendencies `-d(u_j u_i)/dx_j` of the three components at the points of
+    /// z-plane `k` (`pu`, `pv`, `pw`: that plane of the tendencies): the energy-conserving
+    /// divergence form of `Stencil::adv_u`, `adv_v`, `adv_w` (tested against them), with the
+    /// neighbouring rows as slices.
+    ///
+    /// The rows `1 .. ny - 1` have both y neighbours in the plane and no wall face term: they run
+    /// as one straight loop over their points, taking the x neighbours `i +- 1` across the row
+    /// ends (x rows are contiguous, so those rows are one slice of the plane); each row's two end
+    /// points are then computed again with the periodic wrap. The rows next to the walls, or that
+    /// wrap in y, go row by row; the wall rows are told apart at compile time
+    /// ([`AdvRows::point`]), so no point runs a branch.
+    ///
+    /// Compiled for the baseline, AVX2 and AVX-512 ([`crate::simd`]); the widest the CPU
+    /// has runs.
     fn advection_plane(
         st: &Stencil,
         u: &[f64],
@@ -32,110 +44,86 @@ multiversion! {
         pv: &mut [f64],
         pw: &mut [f64],
         k: usize,
-    ) => advection_plane_body;
-}
-
-/// The advective tendencies `-d(u_j u_i)/dx_j` of the three components at the points of
-/// z-plane `k` (`pu`, `pv`, `pw`: that plane of the tendencies): the energy-conserving
-/// divergence form of `Stencil::adv_u`, `adv_v`, `adv_w` (tested against them), with the
-/// neighbouring rows as slices.
-///
-/// The rows `1 .. ny - 1` have both y neighbours in the plane and no wall face term: they run
-/// as one straight loop over their points, taking the x neighbours `i +- 1` across the row
-/// ends (x rows are contiguous, so those rows are one slice of the plane); each row's two end
-/// points are then computed again with the periodic wrap. The rows next to the walls, or that
-/// wrap in y, go row by row; the wall rows are told apart at compile time
-/// ([`AdvRows::point`]), so no point runs a branch.
-#[allow(clippy::too_many_arguments)] // three fields in, three tendencies out
-#[inline(always)]
-fn advection_plane_body(
-    st: &Stencil,
-    u: &[f64],
-    v: &[f64],
-    w: &[f64],
-    pu: &mut [f64],
-    pv: &mut [f64],
-    pw: &mut [f64],
-    k: usize,
-) {
-    let [nx, ny, _] = st.n;
-    let walls = st.walls;
-    let (kp, km) = (st.kp[k], st.km[k]);
-    // The `len` points from (0, j, kk) on.
-    let at = |f, j, kk, len| row_at(f, st.id(0, j, kk), len);
-    let long = if nx >= 3 && ny >= 3 { 1..ny - 1 } else { 0..0 };
-    for j in (0..ny).filter(|j| !long.contains(j)) {
-        let (jp, jm) = (st.jp[j], st.jm[j]);
-        let r = |f, j, kk| at(f, j, kk, nx);
-        let o = j * nx;
+    ) {
+        let [nx, ny, _] = st.n;
+        let walls = st.walls;
+        let (kp, km) = (st.kp[k], st.km[k]);
+        // The `len` points from (0, j, kk) on.
+        let at = |f, j, kk, len| row_at(f, st.id(0, j, kk), len);
+        let long = if nx >= 3 && ny >= 3 { 1..ny - 1 } else { 0..0 };
+        for j in (0..ny).filter(|j| !long.contains(j)) {
+            let (jp, jm) = (st.jp[j], st.jm[j]);
+            let r = |f, j, kk| at(f, j, kk, nx);
+            let o = j * nx;
+            let rows = AdvRows {
+                inv_h: st.inv_h,
+                u0: r(u, j, k),
+                v0: r(v, j, k),
+                w0: r(w, j, k),
+                u_jp: r(u, jp, k),
+                u_jm: r(u, jm, k),
+                u_kp: r(u, j, kp),
+                u_km: r(u, j, km),
+                v_jp: r(v, jp, k),
+                v_jm: r(v, jm, k),
+                v_kp: r(v, j, kp),
+                v_km: r(v, j, km),
+                v_jp_km: r(v, jp, km),
+                w_jp: r(w, jp, k),
+                w_jm: r(w, jm, k),
+                w_kp: r(w, j, kp),
+                w_km: r(w, j, km),
+                w_jm_kp: r(w, jm, kp),
+            };
+            let out = (&mut pu[o..o + nx], &mut pv[o..o + nx], &mut pw[o..o + nx]);
+            match (walls && j + 1 == ny, walls && j == 0) {
+                (false, false) => rows.row::<false, false>(st, out),
+                (true, false) => rows.row::<true, false>(st, out),
+                (false, true) => rows.row::<false, true>(st, out),
+                (true, true) => rows.row::<true, true>(st, out),
+            }
+        }
+        if long.is_empty() {
+            return;
+        }
+        // Rows `long` as one run of points: the neighbour "rows" are runs of the same length.
+        let (j0, len) = (long.start, long.len() * nx);
+        let r = |f, j, kk| at(f, j, kk, len);
         let rows = AdvRows {
             inv_h: st.inv_h,
-            u0: r(u, j, k),
-            v0: r(v, j, k),
-            w0: r(w, j, k),
-            u_jp: r(u, jp, k),
-            u_jm: r(u, jm, k),
-            u_kp: r(u, j, kp),
-            u_km: r(u, j, km),
-            v_jp: r(v, jp, k),
-            v_jm: r(v, jm, k),
-            v_kp: r(v, j, kp),
-            v_km: r(v, j, km),
-            v_jp_km: r(v, jp, km),
-            w_jp: r(w, jp, k),
-            w_jm: r(w, jm, k),
-            w_kp: r(w, j, kp),
-            w_km: r(w, j, km),
-            w_jm_kp: r(w, jm, kp),
+            u0: r(u, j0, k),
+            v0: r(v, j0, k),
+            w0: r(w, j0, k),
+            u_jp: r(u, j0 + 1, k),
+            u_jm: r(u, j0 - 1, k),
+            u_kp: r(u, j0, kp),
+            u_km: r(u, j0, km),
+            v_jp: r(v, j0 + 1, k),
+            v_jm: r(v, j0 - 1, k),
+            v_kp: r(v, j0, kp),
+            v_km: r(v, j0, km),
+            v_jp_km: r(v, j0 + 1, km),
+            w_jp: r(w, j0 + 1, k),
+            w_jm: r(w, j0 - 1, k),
+            w_kp: r(w, j0, kp),
+            w_km: r(w, j0, km),
+            w_jm_kp: r(w, j0 - 1, kp),
         };
-        let out = (&mut pu[o..o + nx], &mut pv[o..o + nx], &mut pw[o..o + nx]);
-        match (walls && j + 1 == ny, walls && j == 0) {
-            (false, false) => rows.row::<false, false>(st, out),
-            (true, false) => rows.row::<true, false>(st, out),
-            (false, true) => rows.row::<false, true>(st, out),
-            (true, true) => rows.row::<true, true>(st, out),
+        let o = j0 * nx;
+        let (ou, ov, ow) = (
+            &mut pu[o..o + len],
+            &mut pv[o..o + len],
+            &mut pw[o..o + len],
+        );
+        for i in 1..len - 1 {
+            (ou[i], ov[i], ow[i]) = rows.point::<false, false>(i, i + 1, i - 1);
         }
-    }
-    if long.is_empty() {
-        return;
-    }
-    // Rows `long` as one run of points: the neighbour "rows" are runs of the same length.
-    let (j0, len) = (long.start, long.len() * nx);
-    let r = |f, j, kk| at(f, j, kk, len);
-    let rows = AdvRows {
-        inv_h: st.inv_h,
-        u0: r(u, j0, k),
-        v0: r(v, j0, k),
-        w0: r(w, j0, k),
-        u_jp: r(u, j0 + 1, k),
-        u_jm: r(u, j0 - 1, k),
-        u_kp: r(u, j0, kp),
-        u_km: r(u, j0, km),
-        v_jp: r(v, j0 + 1, k),
-        v_jm: r(v, j0 - 1, k),
-        v_kp: r(v, j0, kp),
-        v_km: r(v, j0, km),
-        v_jp_km: r(v, j0 + 1, km),
-        w_jp: r(w, j0 + 1, k),
-        w_jm: r(w, j0 - 1, k),
-        w_kp: r(w, j0, kp),
-        w_km: r(w, j0, km),
-        w_jm_kp: r(w, j0 - 1, kp),
-    };
-    let o = j0 * nx;
-    let (ou, ov, ow) = (
-        &mut pu[o..o + len],
-        &mut pv[o..o + len],
-        &mut pw[o..o + len],
-    );
-    for i in 1..len - 1 {
-        (ou[i], ov[i], ow[i]) = rows.point::<false, false>(i, i + 1, i - 1);
-    }
-    // The row ends again, with the x neighbour across the periodic boundary.
-    for r0 in (0..len).step_by(nx) {
-        let last = r0 + nx - 1;
-        for (i, ip, im) in [(r0, r0 + 1, last), (last, r0, last - 1)] {
-            (ou[i], ov[i], ow[i]) = rows.point::<false, false>(i, ip, im);
+        // The row ends again, with the x neighbour across the periodic boundary.
+        for r0 in (0..len).step_by(nx) {
+            let last = r0 + nx - 1;
+            for (i, ip, im) in [(r0, r0 + 1, last), (last, r0, last - 1)] {
+                (ou[i], ov[i], ow[i]) = rows.point::<false, false>(i, ip, im);
+            }
         }
     }
 }
@@ -267,14 +255,34 @@ struct Coefficients {
     implicit: bool,
 }
 
-/// How many rows the long loop of [`viscous_plane_body`] takes at a time: the rows' end
+/// How many rows the long loop of [`viscous_plane`] takes at a time: the rows' end
 /// values of `H_old` wait on the stack meanwhile (2 per row), and 16 rows of 40 are a loop
 /// long enough for wide vectors.
 const ROW_BLOCK: usize = 16;
 
 multiversion! {
-    /// The predictor increment of one velocity component for the rows of z-plane `k`
-    /// ([`viscous_plane_body`]; AVX2 or AVX-512 where the CPU has it, [`crate::simd`]).
+    /// The predictor increment of one velocity component at the points of z-plane `k`: the
+    /// 7-point Laplacian of `f` with the wall closure of its staggering (`u`, `w`: image ghost
+    /// `2 f_wall - f` at the walls; `v`: `v = 0` on the wall faces), the pressure gradient in the
+    /// component's direction, and `dt [b1 H + b0 H_old - grad p / rho + force (+ nu L f)]` into
+    /// `dp`, that plane of `d`. `hn` is the plane's advective tendency `H^n`; `hb`, that plane of
+    /// the AB2 history, holds `H_old` on entry and `H` on return, `H = H^n` (`+ nu L f` with
+    /// explicit viscosity). The same arithmetic as the point operators of `Stencil` (tested
+    /// against them), at a fraction of their cost.
+    ///
+    /// Every loop is over equal-length slices, so that it vectorises:
+    /// - the rows `1 .. ny - 1` have both y neighbours in the plane (walls or not): they run in
+    ///   blocks of [`ROW_BLOCK`] rows as one loop over the block's points, taking the x
+    ///   neighbours `i +- 1` across the row ends (x rows are contiguous, so a block of rows is
+    ///   one slice). Each row's two end points, computed there with the wrong x neighbour, are
+    ///   then computed again with the periodic wrap (`H_old` restored first);
+    /// - the rows `0` and `ny - 1` go one by one, with the wall closure as a ghost row where a y
+    ///   neighbour is missing, and their end points after them.
+    ///
+    /// Grids under 3 cells in x go point by point ([`lap_grad`]).
+    ///
+    /// Compiled for the baseline, AVX2 and AVX-512 ([`crate::simd`]); the widest the CPU
+    /// has runs.
     fn viscous_plane(
         st: &Stencil,
         comp: Component,
@@ -287,117 +295,82 @@ multiversion! {
         dp: &mut [f64],
         k: usize,
         c: &Coefficients,
-    ) => viscous_plane_body;
-}
-
-/// The predictor increment of one velocity component at the points of z-plane `k`: the
-/// 7-point Laplacian of `f` with the wall closure of its staggering (`u`, `w`: image ghost
-/// `2 f_wall - f` at the walls; `v`: `v = 0` on the wall faces), the pressure gradient in the
-/// component's direction, and `dt [b1 H + b0 H_old - grad p / rho + force (+ nu L f)]` into
-/// `dp`, that plane of `d`. `hn` is the plane's advective tendency `H^n`; `hb`, that plane of
-/// the AB2 history, holds `H_old` on entry and `H` on return, `H = H^n` (`+ nu L f` with
-/// explicit viscosity). The same arithmetic as the point operators of `Stencil` (tested
-/// against them), at a fraction of their cost.
-///
-/// Every loop is over equal-length slices, so that it vectorises:
-/// - the rows `1 .. ny - 1` have both y neighbours in the plane (walls or not): they run in
-///   blocks of [`ROW_BLOCK`] rows as one loop over the block's points, taking the x
-///   neighbours `i +- 1` across the row ends (x rows are contiguous, so a block of rows is
-///   one slice). Each row's two end points, computed there with the wrong x neighbour, are
-///   then computed again with the periodic wrap (`H_old` restored first);
-/// - the rows `0` and `ny - 1` go one by one, with the wall closure as a ghost row where a y
-///   neighbour is missing, and their end points after them.
-///
-/// Grids under 3 cells in x go point by point ([`lap_grad`]).
-#[allow(clippy::too_many_arguments)] // one component's arrays, borrowed apart
-#[inline(always)]
-fn viscous_plane_body(
-    st: &Stencil,
-    comp: Component,
-    f: &[f64],
-    p: &[f64],
-    wall: [f64; 2],
-    force: f64,
-    hn: &[f64],
-    hb: &mut [f64],
-    dp: &mut [f64],
-    k: usize,
-    c: &Coefficients,
-) {
-    let [nx, ny, _] = st.n;
-    if nx < 3 {
-        for j in 0..ny {
+    ) {
+        let [nx, ny, _] = st.n;
+        if nx < 3 {
+            for j in 0..ny {
+                let o = j * nx;
+                if comp == Component::V && st.walls && j == 0 {
+                    hb[..nx].fill(0.0);
+                    dp[..nx].fill(0.0);
+                    continue;
+                }
+                for i in 0..nx {
+                    let (lap, grad) = lap_grad(st, comp, f, p, wall, i, j, k);
+                    (hb[o + i], dp[o + i]) = assemble(hn[o + i], hb[o + i], lap, grad, force, c);
+                }
+            }
+            return;
+        }
+        let plane = nx * ny;
+        let (kp, km) = (st.kp[k], st.km[k]);
+        let pl = PlaneRows {
+            fc: row_at(f, k * plane, plane),
+            ft: row_at(f, kp * plane, plane),
+            fb: row_at(f, km * plane, plane),
+            pc: row_at(p, k * plane, plane),
+            pkm: row_at(p, km * plane, plane),
+            comp,
+            nx,
+            inv_h2: st.inv_h2,
+            ginv: match comp {
+                Component::U | Component::P => st.inv_h[0],
+                Component::V => st.inv_h[1],
+                Component::W => st.inv_h[2],
+            },
+        };
+        let long = if ny >= 3 { 1..ny - 1 } else { 0..0 };
+        for j in (0..ny).filter(|j| !long.contains(j)) {
             let o = j * nx;
             if comp == Component::V && st.walls && j == 0 {
-                hb[..nx].fill(0.0);
-                dp[..nx].fill(0.0);
+                // Wall face: v = 0 for all time.
+                hb[o..o + nx].fill(0.0);
+                dp[o..o + nx].fill(0.0);
                 continue;
             }
-            for i in 0..nx {
-                let (lap, grad) = lap_grad(st, comp, f, p, wall, i, j, k);
-                (hb[o + i], dp[o + i]) = assemble(hn[o + i], hb[o + i], lap, grad, force, c);
+            // The y neighbours: rows of the plane, or the wall closure (`2 f_wall - f`, or 0
+            // for v, whose top wall face is not stored).
+            let top = st.walls && j + 1 == ny;
+            let bottom = st.walls && j == 0;
+            let north = if top {
+                Ghost::Wall((comp != Component::V).then_some(wall[1]))
+            } else {
+                Ghost::Row(st.jp[j] * nx)
+            };
+            let south = if bottom {
+                Ghost::Wall(Some(wall[0]))
+            } else {
+                Ghost::Row(st.jm[j] * nx)
+            };
+            pl.edge_row(o, north, south, st.jm[j] * nx, hn, hb, dp, force, c);
+        }
+        for ja in long.clone().step_by(ROW_BLOCK) {
+            let jb = (ja + ROW_BLOCK).min(long.end);
+            let (a, b) = (ja * nx, jb * nx);
+            let mut ends = [[0.0; 2]; ROW_BLOCK];
+            for (e, j) in ends.iter_mut().zip(ja..jb) {
+                *e = [hb[j * nx], hb[j * nx + nx - 1]];
             }
-        }
-        return;
-    }
-    let plane = nx * ny;
-    let (kp, km) = (st.kp[k], st.km[k]);
-    let pl = PlaneRows {
-        fc: row_at(f, k * plane, plane),
-        ft: row_at(f, kp * plane, plane),
-        fb: row_at(f, km * plane, plane),
-        pc: row_at(p, k * plane, plane),
-        pkm: row_at(p, km * plane, plane),
-        comp,
-        nx,
-        inv_h2: st.inv_h2,
-        ginv: match comp {
-            Component::U | Component::P => st.inv_h[0],
-            Component::V => st.inv_h[1],
-            Component::W => st.inv_h[2],
-        },
-    };
-    let long = if ny >= 3 { 1..ny - 1 } else { 0..0 };
-    for j in (0..ny).filter(|j| !long.contains(j)) {
-        let o = j * nx;
-        if comp == Component::V && st.walls && j == 0 {
-            // Wall face: v = 0 for all time.
-            hb[o..o + nx].fill(0.0);
-            dp[o..o + nx].fill(0.0);
-            continue;
-        }
-        // The y neighbours: rows of the plane, or the wall closure (`2 f_wall - f`, or 0
-        // for v, whose top wall face is not stored).
-        let top = st.walls && j + 1 == ny;
-        let bottom = st.walls && j == 0;
-        let north = if top {
-            Ghost::Wall((comp != Component::V).then_some(wall[1]))
-        } else {
-            Ghost::Row(st.jp[j] * nx)
-        };
-        let south = if bottom {
-            Ghost::Wall(Some(wall[0]))
-        } else {
-            Ghost::Row(st.jm[j] * nx)
-        };
-        pl.edge_row(o, north, south, st.jm[j] * nx, hn, hb, dp, force, c);
-    }
-    for ja in long.clone().step_by(ROW_BLOCK) {
-        let jb = (ja + ROW_BLOCK).min(long.end);
-        let (a, b) = (ja * nx, jb * nx);
-        let mut ends = [[0.0; 2]; ROW_BLOCK];
-        for (e, j) in ends.iter_mut().zip(ja..jb) {
-            *e = [hb[j * nx], hb[j * nx + nx - 1]];
-        }
-        let y = (&pl.fc[a + nx..b + nx], &pl.fc[a - nx..b - nx]);
-        let pts = pl.run((a, b), y, a - nx, hn);
-        points(&pts, &mut hb[a..b], &mut dp[a..b], force, c);
-        for (e, j) in ends.iter().zip(ja..jb) {
-            let o = j * nx;
-            for (i, h_old) in [(o, e[0]), (o + nx - 1, e[1])] {
-                let y = [pl.fc[i + nx], pl.fc[i - nx]];
-                let (lap, grad) = pl.end_point(i, o, y, o - nx);
-                (hb[i], dp[i]) = assemble(hn[i], h_old, lap, grad, force, c);
+            let y = (&pl.fc[a + nx..b + nx], &pl.fc[a - nx..b - nx]);
+            let pts = pl.run((a, b), y, a - nx, hn);
+            points(&pts, &mut hb[a..b], &mut dp[a..b], force, c);
+            for (e, j) in ends.iter().zip(ja..jb) {
+                let o = j * nx;
+                for (i, h_old) in [(o, e[0]), (o + nx - 1, e[1])] {
+                    let y = [pl.fc[i + nx], pl.fc[i - nx]];
+                    let (lap, grad) = pl.end_point(i, o, y, o - nx);
+                    (hb[i], dp[i]) = assemble(hn[i], h_old, lap, grad, force, c);
+                }
             }
         }
     }
@@ -517,7 +490,7 @@ impl<'a> PlaneRows<'a> {
         lap_grad_of(v, self.inv_h2, self.ginv)
     }
 
-    /// [`viscous_plane_body`] on the row from `o` on that has y neighbours `north` and
+    /// [`viscous_plane`] on the row from `o` on that has y neighbours `north` and
     /// `south` (rows or the wall closure) and the pressure row below from `pv` on: its
     /// points `1 .. nx - 1` in chunks of [`EDGE_CHUNK`] (the ghost rows live on the stack),
     /// then its two end points.
@@ -642,7 +615,7 @@ struct Points<'a> {
 
 /// The new AB2 history `H` and the predictor increment at one point, from its advective
 /// tendency `hn`, old history `h_old`, Laplacian and pressure gradient (see
-/// [`viscous_plane_body`]).
+/// [`viscous_plane`]).
 #[inline(always)]
 fn assemble(hn: f64, h_old: f64, lap: f64, grad: f64, force: f64, c: &Coefficients) -> (f64, f64) {
     if c.implicit {
@@ -657,7 +630,7 @@ fn assemble(hn: f64, h_old: f64, lap: f64, grad: f64, force: f64, c: &Coefficien
     }
 }
 
-/// [`viscous_plane_body`] at a run of points whose neighbours are all given (`hb`: `H_old`
+/// [`viscous_plane`] at a run of points whose neighbours are all given (`hb`: `H_old`
 /// in, `H` out): straight-line code over equal-length slices (no wrap, no wall closure), so
 /// the bounds checks go and the loop vectorises.
 #[inline(always)]

@@ -115,26 +115,30 @@ fn detect() -> Level {
     Level::Baseline
 }
 
-/// `multiversion!(fn name(a: A, b: B) -> R => body);` defines `fn name(a: A, b: B) -> R`
-/// that calls `body(a, b)` compiled for the [`level`] in use (`-> R` optional). `body` must be
-/// `#[inline(always)]`, so that it is compiled into each version.
+/// `multiversion! { fn name(a: A, b: B) -> R { body } }` defines `fn name(a: A, b: B) -> R`
+/// whose body is compiled once per level (baseline, AVX2, AVX-512) and run at the [`level`]
+/// in use (`-> R` optional): the body goes into an `#[inline(always)]` inner function that
+/// each version calls, so that it is compiled into each.
 macro_rules! multiversion {
     ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)?
-        => $body:path;) => {
+        $body:block) => {
         $(#[$m])*
         #[allow(clippy::too_many_arguments)]
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn body($($arg: $ty),*) $(-> $ret)? $body
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2")]
                 #[allow(clippy::too_many_arguments)]
                 fn avx2($($arg: $ty),*) $(-> $ret)? {
-                    $body($($arg),*)
+                    body($($arg),*)
                 }
                 #[target_feature(enable = "avx2,avx512f")]
                 #[allow(clippy::too_many_arguments)]
                 fn avx512($($arg: $ty),*) $(-> $ret)? {
-                    $body($($arg),*)
+                    body($($arg),*)
                 }
                 match $crate::simd::level() {
                     // SAFETY: `level()` is at most the widest level the CPU has (checked at
@@ -145,7 +149,7 @@ macro_rules! multiversion {
                     $crate::simd::Level::Baseline => {}
                 }
             }
-            $body($($arg),*)
+            body($($arg),*)
         }
     };
 }

@@ -451,42 +451,40 @@ impl SpectralSolver {
 }
 
 multiversion! {
-    /// [`thomas_plane_body`] (AVX2 or AVX-512 where the CPU has it, [`crate::simd`]).
-    fn thomas_plane(p: &mut [Complex64], off: f64, inv: &[f64], ny: usize, nz: usize)
-        => thomas_plane_body;
-}
-
-/// Thomas algorithm for one `i`-plane (`[j][k]`, all `nz` modes at once, vectorised over k)
-/// with the precomputed pivots `inv_j = 1 / den_j` and the off-diagonals `off` of rows
-/// `1 ..` (sub) and `.. ny - 1` (super): forward `d'_j = (r_j - off d'_{j-1}) inv_j`,
-/// backward `x_j = d'_j - c'_j x_{j+1}` with `c'_j = off inv_j`.
-///
-/// The rows are walked with zipped iterators, not indices: `prev[k]` and `inv_j[k]` are
-/// slices whose length the compiler cannot tie to `nz`, so indexing kept a bounds check
-/// per point and the loops scalar (65 against 53 µs for the 21 planes of a 40³ pressure
-/// solve). Each part is multiplied by the real factor alone.
-#[inline(always)]
-fn thomas_plane_body(p: &mut [Complex64], off: f64, inv: &[f64], ny: usize, nz: usize) {
-    for (x, &f) in p[..nz].iter_mut().zip(&inv[..nz]) {
-        *x = Complex64::new(x.re * f, x.im * f);
-    }
-    for j in 1..ny {
-        let (lo, hi) = p.split_at_mut(j * nz);
-        let prev = &lo[(j - 1) * nz..];
-        let cur = &mut hi[..nz];
-        let inv_j = &inv[j * nz..(j + 1) * nz];
-        for ((x, y), &f) in cur.iter_mut().zip(prev).zip(inv_j) {
-            *x = Complex64::new((x.re - y.re * off) * f, (x.im - y.im * off) * f);
+    /// Thomas algorithm for one `i`-plane (`[j][k]`, all `nz` modes at once, vectorised over k)
+    /// with the precomputed pivots `inv_j = 1 / den_j` and the off-diagonals `off` of rows
+    /// `1 ..` (sub) and `.. ny - 1` (super): forward `d'_j = (r_j - off d'_{j-1}) inv_j`,
+    /// backward `x_j = d'_j - c'_j x_{j+1}` with `c'_j = off inv_j`.
+    ///
+    /// The rows are walked with zipped iterators, not indices: `prev[k]` and `inv_j[k]` are
+    /// slices whose length the compiler cannot tie to `nz`, so indexing kept a bounds check
+    /// per point and the loops scalar (65 against 53 µs for the 21 planes of a 40³ pressure
+    /// solve). Each part is multiplied by the real factor alone.
+    ///
+    /// Compiled for the baseline, AVX2 and AVX-512 ([`crate::simd`]); the widest the CPU
+    /// has runs.
+    fn thomas_plane(p: &mut [Complex64], off: f64, inv: &[f64], ny: usize, nz: usize) {
+        for (x, &f) in p[..nz].iter_mut().zip(&inv[..nz]) {
+            *x = Complex64::new(x.re * f, x.im * f);
         }
-    }
-    for j in (0..ny - 1).rev() {
-        let (lo, hi) = p.split_at_mut((j + 1) * nz);
-        let cur = &mut lo[j * nz..];
-        let next = &hi[..nz];
-        let inv_j = &inv[j * nz..(j + 1) * nz];
-        for ((x, y), &f) in cur.iter_mut().zip(next).zip(inv_j) {
-            let c = off * f;
-            *x = Complex64::new(x.re - y.re * c, x.im - y.im * c);
+        for j in 1..ny {
+            let (lo, hi) = p.split_at_mut(j * nz);
+            let prev = &lo[(j - 1) * nz..];
+            let cur = &mut hi[..nz];
+            let inv_j = &inv[j * nz..(j + 1) * nz];
+            for ((x, y), &f) in cur.iter_mut().zip(prev).zip(inv_j) {
+                *x = Complex64::new((x.re - y.re * off) * f, (x.im - y.im * off) * f);
+            }
+        }
+        for j in (0..ny - 1).rev() {
+            let (lo, hi) = p.split_at_mut((j + 1) * nz);
+            let cur = &mut lo[j * nz..];
+            let next = &hi[..nz];
+            let inv_j = &inv[j * nz..(j + 1) * nz];
+            for ((x, y), &f) in cur.iter_mut().zip(next).zip(inv_j) {
+                let c = off * f;
+                *x = Complex64::new(x.re - y.re * c, x.im - y.im * c);
+            }
         }
     }
 }
