@@ -485,6 +485,29 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// The fluid's loads round-trip; a checkpoint without them (no particles, or written
+    /// before they were kept) reads as `None`, and rows of another count are refused.
+    #[test]
+    fn loads_round_trip_and_are_optional() {
+        let dir = scratch("loads");
+        let (f, t) = ([[1.0, -2.0, 3e-12]], [[0.0, -0.0, 5e-19]]);
+        let w = StateWriter::create(&dir, "fluid", 3).unwrap();
+        write_loads(&w, &f, &t).unwrap();
+        w.commit().unwrap();
+        let r = StateReader::open(&dir, "fluid", 3).unwrap();
+        let (fb, tb) = read_loads(&r, 1).unwrap().expect("the loads were written");
+        let bits = |v: &[[f64; 3]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!((bits(&fb), bits(&tb)), (bits(&f), bits(&t)));
+        assert!(read_loads(&r, 2).is_err());
+        let old = scratch("loads_absent");
+        let w = StateWriter::create(&old, "fluid", 3).unwrap();
+        write_loads(&w, &[], &[]).unwrap();
+        w.commit().unwrap();
+        let r = StateReader::open(&old, "fluid", 3).unwrap();
+        assert!(!r.has("load_force"));
+        assert!(read_loads(&r, 1).unwrap().is_none());
+    }
+
     #[test]
     fn latest_names_only_complete_checkpoints() {
         let out = scratch("latest");

@@ -350,30 +350,21 @@ fn drive_inner<S: Service>(
             input_step,
             ..Command::default()
         };
-        let (fluid, dem) = if run.parallel {
-            // Both at once: the fluid with the kinematics of step - 1, the particles with
-            // the load of step - 1.
-            wire.send(Role::Fluid, advance(plan.dt_fluid, 1, step - 1))?;
-            wire.send(
-                Role::Dem,
-                advance(plan.dt_particle, plan.subcycles, step - 1),
-            )?;
-            let fluid = wire.recv(Role::Fluid, &mut check, record)?;
-            expect(Role::Fluid, &fluid, StatusKind::StepDone, step)?;
-            let dem = wire.recv(Role::Dem, &mut check, record)?;
-            expect(Role::Dem, &dem, StatusKind::StepDone, step)?;
-            (fluid, dem)
-        } else {
-            // 1. fluid step with the kinematics of step - 1
-            wire.send(Role::Fluid, advance(plan.dt_fluid, 1, step - 1))?;
-            let fluid = wire.recv(Role::Fluid, &mut check, record)?;
-            expect(Role::Fluid, &fluid, StatusKind::StepDone, step)?;
-            // 2. n particle sub-steps with the load of this step held
-            wire.send(Role::Dem, advance(plan.dt_particle, plan.subcycles, step))?;
-            let dem = wire.recv(Role::Dem, &mut check, record)?;
-            expect(Role::Dem, &dem, StatusKind::StepDone, step)?;
-            (fluid, dem)
-        };
+        // 1. fluid step with the kinematics of step - 1 (parallel scheme: the particles
+        //    start at once, with the load of step - 1)
+        let dem_step = |input_step| advance(plan.dt_particle, plan.subcycles, input_step);
+        wire.send(Role::Fluid, advance(plan.dt_fluid, 1, step - 1))?;
+        if run.parallel {
+            wire.send(Role::Dem, dem_step(step - 1))?;
+        }
+        let fluid = wire.recv(Role::Fluid, &mut check, record)?;
+        expect(Role::Fluid, &fluid, StatusKind::StepDone, step)?;
+        // 2. (serial scheme) n particle sub-steps with the load of this step held
+        if !run.parallel {
+            wire.send(Role::Dem, dem_step(step))?;
+        }
+        let dem = wire.recv(Role::Dem, &mut check, record)?;
+        expect(Role::Dem, &dem, StatusKind::StepDone, step)?;
         accumulate(record, 0, &fluid.timings);
         accumulate(record, 1, &dem.timings);
         record.steps_done = step;

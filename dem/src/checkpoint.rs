@@ -50,11 +50,8 @@ impl DemSolver {
             // of the last macro step) and the one in use (its fix-up of the stored force).
             w.rows("lag_v_ref", &l.v_ref)?;
             w.rows("lag_w_ref", &l.w_ref)?;
-            w.u64("lag_started", u64::from(l.start.is_some()))?;
-            if let Some((v, w_)) = &l.start {
-                w.rows("lag_v_start", v)?;
-                w.rows("lag_w_start", w_)?;
-            }
+            w.rows("lag_v_start", &l.v_start)?;
+            w.rows("lag_w_start", &l.w_start)?;
         }
         w.f64("time", self.time)
     }
@@ -110,15 +107,8 @@ impl DemSolver {
         if let Some(l) = &mut self.lag {
             l.v_ref = r.rows("lag_v_ref", Some(n))?;
             l.w_ref = r.rows("lag_w_ref", Some(n))?;
-            // A checkpoint before the first macro step has no start velocities yet.
-            l.start = if r.u64("lag_started")? == 1 {
-                Some((
-                    r.rows("lag_v_start", Some(n))?,
-                    r.rows("lag_w_start", Some(n))?,
-                ))
-            } else {
-                None
-            };
+            l.v_start = r.rows("lag_v_start", Some(n))?;
+            l.w_start = r.rows("lag_w_start", Some(n))?;
         }
         Ok(())
     }

@@ -63,9 +63,6 @@ pub struct DemSolver {
     pub(crate) lag: Option<LagCorrection>,
 }
 
-/// Velocities and angular velocities of every particle, m/s and rad/s.
-pub(crate) type Velocities = (Vec<[f64; 3]>, Vec<[f64; 3]>);
-
 /// Linear correction of an external load computed from older kinematics (the parallel
 /// coupling scheme, where the load of fluid step k-1 drives the particle sub-steps of step
 /// k). Over the sub-steps the load acts as `F_ext - beta_f (v - v_ref)` and
@@ -82,9 +79,10 @@ pub struct LagCorrection {
     /// The velocities the load in use was computed from, m/s and rad/s.
     pub(crate) v_ref: Vec<[f64; 3]>,
     pub(crate) w_ref: Vec<[f64; 3]>,
-    /// The velocities at the start of the current macro step (the next load's reference);
-    /// `None` before the first.
-    pub(crate) start: Option<Velocities>,
+    /// The velocities at the start of the current macro step (the next load's reference;
+    /// before the first, those the correction was switched on with), m/s and rad/s.
+    pub(crate) v_start: Vec<[f64; 3]>,
+    pub(crate) w_start: Vec<[f64; 3]>,
 }
 
 impl DemSolver {
@@ -213,7 +211,8 @@ impl DemSolver {
                 .collect(),
             v_ref: self.particles.velocity.clone(),
             w_ref: self.particles.angular_velocity.clone(),
-            start: None,
+            v_start: self.particles.velocity.clone(),
+            w_start: self.particles.angular_velocity.clone(),
         });
     }
 
@@ -225,18 +224,16 @@ impl DemSolver {
     /// it is `set_external_load`.
     pub fn set_lagged_load(&mut self, force: &[[f64; 3]], torque: &[[f64; 3]]) {
         if let Some(l) = &mut self.lag {
-            let now = (
-                self.particles.velocity.clone(),
-                self.particles.angular_velocity.clone(),
-            );
-            let (v_ref, w_ref) = l.start.replace(now.clone()).unwrap_or(now);
-            for i in 0..v_ref.len() {
+            for i in 0..l.v_ref.len() {
                 for k in 0..3 {
-                    self.force[i][k] += l.beta_f[i] * (v_ref[i][k] - l.v_ref[i][k]);
-                    self.torque[i][k] += l.beta_t[i] * (w_ref[i][k] - l.w_ref[i][k]);
+                    self.force[i][k] += l.beta_f[i] * (l.v_start[i][k] - l.v_ref[i][k]);
+                    self.torque[i][k] += l.beta_t[i] * (l.w_start[i][k] - l.w_ref[i][k]);
                 }
             }
-            (l.v_ref, l.w_ref) = (v_ref, w_ref);
+            l.v_ref.copy_from_slice(&l.v_start);
+            l.w_ref.copy_from_slice(&l.w_start);
+            l.v_start.copy_from_slice(&self.particles.velocity);
+            l.w_start.copy_from_slice(&self.particles.angular_velocity);
         }
         self.set_external_load(force, torque);
     }

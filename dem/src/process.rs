@@ -211,8 +211,6 @@ pub struct DemSide {
     /// The time series of a solo run (`dem run`); `None` in a coupled run, whose series
     /// the coupler records.
     series: Option<Series>,
-    /// The parallel scheme: the load is of the previous fluid step.
-    lagged: bool,
 }
 
 /// The particle time series written by a solo run.
@@ -233,7 +231,6 @@ impl DemSide {
             torque: Vec::new(),
             out: None,
             series: None,
-            lagged: false,
         }
     }
 
@@ -261,15 +258,13 @@ impl DemSide {
         alone: bool,
         out: H5Writer,
     ) -> Result<(), String> {
-        let solver = build(config, wall_velocity, dt, alone)?;
+        let mut solver = build(config, wall_velocity, dt, alone)?;
         let n = solver.particles().len();
         self.fixed = config.particles.motion == Motion::Fixed;
         self.force = vec![[0.0; 3]; n];
         self.torque = vec![[0.0; 3]; n];
-        let mut solver = solver;
         // A solo run (`dem run`) has no fluid, so no lagged load.
-        self.lagged = !alone && config.coupling.scheme == Scheme::Parallel;
-        if self.lagged {
+        if !alone && config.coupling.scheme == Scheme::Parallel {
             solver.enable_lag_correction(config.coupling.lag_drag_factor, config.fluid.viscosity);
         }
         self.solver = Some(solver);
@@ -367,11 +362,9 @@ impl SolverSide for DemSide {
             self.force[i] = load.force;
             self.torque[i] = load.torque;
         }
-        if self.lagged {
-            solver.set_lagged_load(&self.force, &self.torque);
-        } else {
-            solver.set_external_load(&self.force, &self.torque);
-        }
+        // The load as it came (serial) or with the lag correction's references moved on
+        // (parallel, where setup switched the correction on).
+        solver.set_lagged_load(&self.force, &self.torque);
         solver.reset_timers();
         if !self.fixed {
             solver.advance(command.substeps as usize);

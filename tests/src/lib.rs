@@ -58,9 +58,7 @@ snapshot_every_strain = 0.02
 {extra}
 "#
     );
-    let path = dir.join("scene.toml");
-    std::fs::write(&path, text).expect("write config");
-    path
+    write_config(dir, "scene.toml", &text)
 }
 
 /// A small dense scene in water (Table 1's "Aggregation" fluid): 2 µm box, 16³ cells,
@@ -94,7 +92,12 @@ average_from_strain = 0.02
 {extra}
 "#
     );
-    let path = dir.join("water.toml");
+    write_config(dir, "water.toml", &text)
+}
+
+/// Writes `text` to `dir/name` and returns the path.
+fn write_config(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
     std::fs::write(&path, text).expect("write config");
     path
 }

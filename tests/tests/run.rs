@@ -693,12 +693,13 @@ fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
     let dir = scratch("scheme_parallel");
     let config = water_config(&dir, 0.1, "");
     let serial = run_ok(&config, &dir.join("serial"), "shm", &[]);
-    let parallel = run_ok(
+    let (parallel, log) = run_ok_logged(
         &config,
         &dir.join("parallel"),
         "shm",
         &["coupling.scheme=\"parallel\""],
     );
+    assert!(log.contains("slurry: coupling parallel"), "{log}");
     let (a, b) = (
         serial["relative_viscosity"].as_f64().unwrap(),
         parallel["relative_viscosity"].as_f64().unwrap(),
