@@ -309,32 +309,34 @@ impl ForcingStage for Kajishima2001Ibm {
         for (p, s) in self.spheres.iter().enumerate() {
             let l = &mut self.loads[p];
             let w = s.angular_velocity;
-            for q in self.fraction.points(p) {
-                let r = q.r;
-                let comp = q.component as usize;
-                // Rigid-body velocity v + omega x r, component `comp`.
-                let target = s.velocity[comp]
-                    + match comp {
-                        0 => w[1] * r[2] - w[2] * r[1],
-                        1 => w[2] * r[0] - w[0] * r[2],
-                        _ => w[0] * r[1] - w[1] * r[0],
+            for comp in 0..3 {
+                // Rigid-body velocity v + omega x r, component `comp`: w_a r_b - w_b r_a.
+                let (a, b) = ((comp + 1) % 3, (comp + 2) % 3);
+                let (inc, vel) = (&mut *incs[comp], velocity[comp]);
+                let mut sums = ComponentSums::default();
+                for q in self.fraction.component_points(p, comp) {
+                    let r = q.r;
+                    let target = s.velocity[comp] + (w[a] * r[b] - w[b] * r[a]);
+                    let d = &mut inc[q.index];
+                    // The explicit predictor u~ (with the earlier spheres' forcing, if any).
+                    let u_tilde = vel[q.index] + *d;
+                    let alpha = if q.alpha < 1.0 {
+                        q.alpha * ratio / ((1.0 - q.alpha) + q.alpha * ratio)
+                    } else {
+                        1.0
                     };
-                let d = &mut incs[comp][q.index];
-                // The explicit predictor u~ (with the earlier spheres' forcing, if any).
-                let u_tilde = velocity[comp][q.index] + *d;
-                let alpha = if q.alpha < 1.0 {
-                    q.alpha * ratio / ((1.0 - q.alpha) + q.alpha * ratio)
-                } else {
-                    1.0
-                };
-                // dt f = alpha (u_p - u~).
-                let du = alpha * (target - u_tilde);
-                *d += du;
-                // Load on the particle at this point, along e_comp.
-                let fp = c * du;
-                l.forcing_force[comp] += fp;
-                add_cross(&mut l.forcing_torque, r, comp, fp);
-                add_sym(&mut l.stresslet, r, comp, fp);
+                    // dt f = alpha (u_p - u~).
+                    let du = alpha * (target - u_tilde);
+                    *d += du;
+                    // Load on the particle at this point, along e_comp.
+                    sums.add(r, c * du);
+                }
+                sums.fold(
+                    comp,
+                    &mut l.forcing_force,
+                    &mut l.forcing_torque,
+                    &mut l.stresslet,
+                );
             }
         }
     }
@@ -386,15 +388,48 @@ fn add_sym(s: &mut [[f64; 3]; 3], r: [f64; 3], c: usize, q: f64) {
     }
 }
 
+/// `sum q` and `sum r q` of loads `q e_c` at the points of one component `c`: all that the
+/// load's total, torque and first moment need (they are linear in `q`), four independent
+/// sums per point instead of ten updates of the totals.
+#[derive(Debug, Clone, Copy, Default)]
+struct ComponentSums {
+    q: f64,
+    rq: [f64; 3],
+}
+
+impl ComponentSums {
+    #[inline]
+    fn add(&mut self, r: [f64; 3], q: f64) {
+        self.q += q;
+        for d in 0..3 {
+            self.rq[d] += r[d] * q;
+        }
+    }
+
+    /// Adds `e_c sum q` to `total`, `sum r x (q e_c)` to `torque` and
+    /// `1/2 sum (r (q e_c)^T + (q e_c) r^T)` to `moment`.
+    fn fold(
+        &self,
+        c: usize,
+        total: &mut [f64; 3],
+        torque: &mut [f64; 3],
+        moment: &mut [[f64; 3]; 3],
+    ) {
+        total[c] += self.q;
+        add_cross(torque, self.rq, c, 1.0);
+        add_sym(moment, self.rq, c, 1.0);
+    }
+}
+
 /// Moments of `alpha u` (without `dV`) over sphere `p`'s points.
 fn moments(fr: &SolidFraction, p: usize, fields: [&[f64]; 3]) -> Moments {
     let mut m = Moments::default();
-    for q in fr.points(p) {
-        let c = q.component as usize;
-        let val = q.alpha * fields[c][q.index];
-        m.m[c] += val;
-        add_cross(&mut m.l, q.r, c, val);
-        add_sym(&mut m.s, q.r, c, val);
+    for (c, field) in fields.iter().enumerate() {
+        let mut sums = ComponentSums::default();
+        for q in fr.component_points(p, c) {
+            sums.add(q.r, q.alpha * field[q.index]);
+        }
+        sums.fold(c, &mut m.m, &mut m.l, &mut m.s);
     }
     m
 }

@@ -6,8 +6,15 @@
 //! sphere along x on each line: `alpha = (1 / (n^2 dx)) sum_lines |[x0, x1] ∩ [-c, c]|`,
 //! `c = sqrt(a^2 - y^2 - z^2)`. Summed over a band this is a composite midpoint rule of
 //! the area integral of the chord, so `sum alpha dV` approaches the sphere volume quickly
-//! (measured: `tests/ibm_solid_fraction.rs`). Points whose control volume is certainly
-//! inside (`|r| + h_diag/2 <= a`) get 1, certainly outside are skipped, without sampling.
+//! (measured: `tests/ibm_solid_fraction.rs`). Points whose control volume lies inside (its
+//! farthest corner within `a`) get 1, outside (its nearest point beyond `a`) are skipped,
+//! without sampling.
+//!
+//! The lines of the three staggered components lie on one lattice: the control volumes of
+//! `u`, `v` and `w` are offset by `h/2`, which is a whole number of line spacings `h/n` for
+//! even `n`. Each sphere's chords are computed once on that lattice ([`Lattice`]) and read
+//! by all three components: at d/h = 4.3 and `n` = 8, 2 700 square roots per sphere instead
+//! of 6 900 (for odd `n` the lattice has half the spacing, and saves little).
 //!
 //! Only the points within `a + h/2` of the centre in each direction are visited (the
 //! band), with indices wrapped in the periodic directions; `r` is the vector from the centre
@@ -52,8 +59,47 @@ pub struct SolidFraction {
 /// One sphere's band points and its scratch.
 #[derive(Debug, Clone)]
 struct Band {
+    /// The points of `u`, then those of `v`, then those of `w`.
     points: Vec<BandPoint>,
+    /// Where the points of each component end in `points`.
+    ends: [usize; 3],
+    /// The `samples²` chords of the row of cells being visited, copied from `lattice`.
     chords: Vec<f64>,
+    /// The half-chords on the sphere's line lattice ([`Lattice`]), `z` fastest; -1 for a
+    /// line that misses the sphere.
+    lattice: Vec<f64>,
+}
+
+/// Where the x-lines of a sphere's rows lie: line `l` (of `n`) of row `jj` of a component
+/// is at `y = m (h_y / 2n)` with the integer `m = 2 (jj n + l) + 1`, less `n` where the
+/// component's origin in y is a face (`v`); the same in z (`w`). The lattice holds the lines
+/// `m = m0 + t step`, `t = 0 .. len`; `step` is 2 for even `n` (all `m` odd), 1 for odd `n`.
+#[derive(Debug, Clone, Copy)]
+struct Lattice {
+    /// First `m` in y and z.
+    m0: [i64; 2],
+    /// Lines in y and z.
+    len: [usize; 2],
+    /// Difference of `m` between neighbouring lattice lines.
+    step: i64,
+}
+
+impl Lattice {
+    /// `m` of line `l` of row `jj` in direction `d` (1: y, 2: z) of component `comp`.
+    fn m(comp: Component, d: usize, n: i64, jj: i64, l: i64) -> i64 {
+        let face = matches!((comp, d), (Component::V, 1) | (Component::W, 2));
+        2 * (jj * n + l) + 1 - if face { n } else { 0 }
+    }
+
+    /// Lattice index of line `l` of row `jj` in direction `d` of `comp` (0-based `d - 1`).
+    fn index(&self, comp: Component, d: usize, n: i64, jj: i64, l: i64) -> usize {
+        ((Self::m(comp, d, n, jj, l) - self.m0[d - 1]) / self.step) as usize
+    }
+
+    /// Lattice indices between the lines `l` and `l + 1` of one row.
+    fn stride(&self) -> usize {
+        (2 / self.step) as usize
+    }
 }
 
 impl SolidFraction {
@@ -87,11 +133,22 @@ impl SolidFraction {
             per_component *= span.min(grid.cells[d]);
         }
         let per_sphere = 3 * per_component;
+        // Lattice lines per direction: the rows of the three components, which are offset
+        // by half a cell, span at most `span + 1` rows of `samples` lines (twice as many
+        // lattice lines for odd `samples`).
+        let lattice_len = |d: usize| {
+            (Self::span(grid, max_radius, d) + 2)
+                * samples
+                * if samples.is_multiple_of(2) { 1 } else { 2 }
+        };
+        let per_lattice = lattice_len(1) * lattice_len(2);
         // Each band built on its own: a clone of a Vec keeps its length, not its capacity.
         let bands = (0..count)
             .map(|_| Band {
                 points: Vec::with_capacity(per_sphere),
+                ends: [0; 3],
                 chords: vec![0.0; samples * samples],
+                lattice: Vec::with_capacity(per_lattice),
             })
             .collect();
         Ok(Self {
@@ -154,16 +211,32 @@ impl SolidFraction {
             .zip(&self.spheres)
             .for_each(|(band, &(centre, radius))| {
                 band.points.clear();
-                for comp in [Component::U, Component::V, Component::W] {
-                    band.add(grid, periodic, samples, comp, centre, radius);
+                let lattice = band.fill_lattice(grid, samples, centre, radius);
+                for (e, comp) in [Component::U, Component::V, Component::W]
+                    .into_iter()
+                    .enumerate()
+                {
+                    band.add(grid, periodic, samples, &lattice, comp, centre, radius);
+                    band.ends[e] = band.points.len();
                 }
             });
         Ok(())
     }
 
-    /// The band points of sphere `p`.
+    /// The band points of sphere `p`: those of `u`, then `v`, then `w`.
     pub fn points(&self, p: usize) -> &[BandPoint] {
         &self.bands[p].points
+    }
+
+    /// The band points of sphere `p` of one velocity component (0: `u`, 1: `v`, 2: `w`).
+    pub fn component_points(&self, p: usize, component: usize) -> &[BandPoint] {
+        let b = &self.bands[p];
+        let start = if component == 0 {
+            0
+        } else {
+            b.ends[component - 1]
+        };
+        &b.points[start..b.ends[component]]
     }
 
     /// `sum alpha dV` of sphere `p` over the points of `component` (0, 1, 2), m^3: the
@@ -178,13 +251,63 @@ impl SolidFraction {
     }
 }
 
+/// Unwrapped index range in direction `d` of the points of `comp` within `a + h/2` of the
+/// centre `c` (m) of a sphere of radius `a` (m).
+fn row_range(g: &Grid, comp: Component, c: [f64; 3], a: f64, d: usize) -> (i64, i64) {
+    let (h, o) = (g.spacing[d], g.origin(comp)[d]);
+    let lo = ((c[d] - a - 0.5 * h - o) / h).ceil() as i64;
+    let hi = ((c[d] + a + 0.5 * h - o) / h).floor() as i64;
+    (lo, hi)
+}
+
 impl Band {
-    /// Appends the points of `comp` covered by the sphere of radius `a` (m) at `c` (m).
+    /// Computes the half-chords of the sphere of radius `a` (m) at `c` (m) on the lattice
+    /// of the lines of all three components' rows ([`Lattice`]).
+    fn fill_lattice(&mut self, g: &Grid, samples: usize, c: [f64; 3], a: f64) -> Lattice {
+        let n = samples as i64;
+        let comps = [Component::U, Component::V, Component::W];
+        let step = if n % 2 == 0 { 2 } else { 1 };
+        let mut m0 = [i64::MAX; 2];
+        let mut m1 = [i64::MIN; 2];
+        for d in 1..3 {
+            for comp in comps {
+                let (lo, hi) = row_range(g, comp, c, a, d);
+                m0[d - 1] = m0[d - 1].min(Lattice::m(comp, d, n, lo, 0));
+                m1[d - 1] = m1[d - 1].max(Lattice::m(comp, d, n, hi, n - 1));
+            }
+        }
+        let len = [0, 1].map(|e| ((m1[e] - m0[e]).max(0) / step + 1) as usize);
+        let lattice = Lattice { m0, len, step };
+        // Line positions relative to the centre: m half line spacings, less the centre.
+        let half = [1, 2].map(|d| 0.5 * g.spacing[d] / samples as f64);
+        let at = |e: usize, t: usize| (m0[e] + t as i64 * step) as f64 * half[e] - c[e + 1];
+        let a2 = a * a;
+        self.lattice.clear();
+        for ty in 0..len[0] {
+            let y = at(0, ty);
+            let c2y = a2 - y * y;
+            self.lattice.extend((0..len[1]).map(|tz| {
+                let z = at(1, tz);
+                let c2 = c2y - z * z;
+                if c2y <= 0.0 || c2 <= 0.0 {
+                    -1.0
+                } else {
+                    c2.sqrt()
+                }
+            }));
+        }
+        lattice
+    }
+
+    /// Appends the points of `comp` covered by the sphere of radius `a` (m) at `c` (m), whose
+    /// chords `lattice` holds ([`Self::fill_lattice`]).
+    #[allow(clippy::too_many_arguments)] // the geometry of one sphere and one component
     fn add(
         &mut self,
         g: &Grid,
         periodic: [bool; 3],
         samples: usize,
+        lattice: &Lattice,
         comp: Component,
         c: [f64; 3],
         a: f64,
@@ -197,19 +320,20 @@ impl Band {
             _ => 2,
         };
         let walls = !periodic[1];
-        let half_diag = 0.5 * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt();
+        let a2 = a * a;
         let per_length = 1.0 / ((samples * samples) as f64 * h[0]);
-        // Unwrapped index range of the points within a + h/2 of the centre.
-        let lo = |d: usize| ((c[d] - a - 0.5 * h[d] - o[d]) / h[d]).ceil() as i64;
-        let hi = |d: usize| ((c[d] + a + 0.5 * h[d] - o[d]) / h[d]).floor() as i64;
+        let range = |d: usize| row_range(g, comp, c, a, d);
+        let (lo, hi) = ([0, 1, 2].map(|d| range(d).0), [0, 1, 2].map(|d| range(d).1));
         let n = g.cells.map(|x| x as i64);
-        // The chords depend on y and z only: computed once per row of cells along x, not
-        // once per cell (the same numbers, so the same fractions, bit for bit).
+        let ns = samples as i64;
+        let stride = lattice.stride();
+        // The chords depend on y and z only: copied from the lattice once per row of cells
+        // along x, for the rows that need them.
         let mut chords = std::mem::take(&mut self.chords);
-        for kk in lo(2)..=hi(2) {
+        for kk in lo[2]..=hi[2] {
             let k = kk.rem_euclid(n[2]) as usize;
             let rz = o[2] + kk as f64 * h[2] - c[2];
-            for jj in lo(1)..=hi(1) {
+            for jj in lo[1]..=hi[1] {
                 let j = if walls {
                     // Beyond the walls, or the wall face of v (always 0): not forced.
                     if jj < 0 || jj >= n[1] || (ci == 1 && jj == 0) {
@@ -221,14 +345,27 @@ impl Band {
                 };
                 let ry = o[1] + jj as f64 * h[1] - c[1];
                 let mut row_chords = false;
-                for ii in lo(0)..=hi(0) {
+                for ii in lo[0]..=hi[0] {
                     let i = ii.rem_euclid(n[0]) as usize;
                     let r = [o[0] + ii as f64 * h[0] - c[0], ry, rz];
-                    let alpha = match inside_or_outside(r, a, half_diag) {
+                    let alpha = match inside_or_outside(r, a2, h) {
                         Some(alpha) => alpha,
                         None => {
                             if !row_chords {
-                                line_chords(ry, rz, a, h, samples, &mut chords);
+                                let ty = lattice.index(comp, 1, ns, jj, 0);
+                                let tz = lattice.index(comp, 2, ns, kk, 0);
+                                for l in 0..samples {
+                                    let from = (ty + l * stride) * lattice.len[1] + tz;
+                                    let out = &mut chords[l * samples..(l + 1) * samples];
+                                    if stride == 1 {
+                                        out.copy_from_slice(&self.lattice[from..from + samples]);
+                                    } else {
+                                        let line = &self.lattice[from..];
+                                        for (m, o) in out.iter_mut().enumerate() {
+                                            *o = line[m * stride];
+                                        }
+                                    }
+                                }
                                 row_chords = true;
                             }
                             fraction_from_chords(&chords, r[0], h, per_length)
@@ -250,13 +387,21 @@ impl Band {
     }
 }
 
-/// 1 if the box around `r` lies inside the sphere, 0 if outside, None if the surface may
-/// cross it (its centre within half a diagonal of the surface).
-fn inside_or_outside(r: [f64; 3], a: f64, half_diag: f64) -> Option<f64> {
-    let d = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-    if d + half_diag <= a {
+/// 1 if the box `r + [-h/2, h/2]^3` (m) lies inside the sphere of squared radius `a2`
+/// (m²) centred at the origin (its farthest corner within), 0 if outside (its nearest point
+/// beyond), None if the surface crosses it.
+fn inside_or_outside(r: [f64; 3], a2: f64, h: [f64; 3]) -> Option<f64> {
+    let (mut far2, mut near2) = (0.0, 0.0);
+    for d in 0..3 {
+        let x = r[d].abs();
+        let far = x + 0.5 * h[d];
+        let near = (x - 0.5 * h[d]).max(0.0);
+        far2 += far * far;
+        near2 += near * near;
+    }
+    if far2 <= a2 {
         Some(1.0)
-    } else if d - half_diag >= a {
+    } else if near2 >= a2 {
         Some(0.0)
     } else {
         None
@@ -264,7 +409,8 @@ fn inside_or_outside(r: [f64; 3], a: f64, half_diag: f64) -> Option<f64> {
 }
 
 /// The half-chords `sqrt(a² - y² - z²)` of the `n x n` x-lines through the box of a cell
-/// row at offsets `ry`, `rz` (m) from the centre; -1 for a line that misses the sphere.
+/// row at offsets `ry`, `rz` (m) from the centre; -1 for a line that misses the sphere (the
+/// direct form of [`Band::fill_lattice`], for [`cell_fraction`]).
 fn line_chords(ry: f64, rz: f64, a: f64, h: [f64; 3], n: usize, out: &mut [f64]) {
     let (sy, sz) = (h[1] / n as f64, h[2] / n as f64);
     let a2 = a * a;
@@ -323,9 +469,10 @@ fn fraction_from_chords(chords: &[f64], rx: f64, h: [f64; 3], per_length: f64) -
 }
 
 /// Fraction of the box `r + [-h/2, h/2]^3` (m) inside the sphere of radius `a` (m) centred
-/// at the origin: `n x n` lines in y, z, exact chord in x (module docs).
-pub fn cell_fraction(r: [f64; 3], a: f64, h: [f64; 3], half_diag: f64, n: usize) -> f64 {
-    if let Some(alpha) = inside_or_outside(r, a, half_diag) {
+/// at the origin: `n x n` lines in y, z, exact chord in x (module docs). One cell at a time:
+/// the reference for the bands of [`SolidFraction`].
+pub fn cell_fraction(r: [f64; 3], a: f64, h: [f64; 3], n: usize) -> f64 {
+    if let Some(alpha) = inside_or_outside(r, a * a, h) {
         return alpha;
     }
     let mut chords = vec![0.0; n * n];

@@ -60,8 +60,73 @@ fn alpha_matches_brute_force_reference() {
     // The fast path agrees with sampling where it applies.
     let h = grid.spacing;
     let hd = 0.5 * (3.0f64).sqrt() * h[0];
-    assert_eq!(cell_fraction([0.0; 3], a, h, hd, 8), 1.0);
-    assert_eq!(cell_fraction([a + hd, 0.0, 0.0], a, h, hd, 8), 0.0);
+    assert_eq!(cell_fraction([0.0; 3], a, h, 8), 1.0);
+    assert_eq!(cell_fraction([a + hd, 0.0, 0.0], a, h, 8), 0.0);
+}
+
+/// The bands read their chords from one lattice shared by the three staggered components
+/// (`Lattice` in `solid_fraction.rs`); each point's `alpha` must be that of its own control
+/// volume's lines, computed cell by cell (`cell_fraction`), to rounding (the line positions
+/// are formed differently: measured max 1.8e-15), and every point with `alpha > 0` of the
+/// cell-by-cell reference must be in the band. For even and odd `n` (the lattice differs),
+/// with walls and periodic in y, for a sphere straddling the periodic boundary.
+#[test]
+fn bands_equal_the_cell_by_cell_fraction() {
+    let grid = Grid::new([1.0, 0.8, 1.2], [16, 14, 18]);
+    let h = grid.spacing;
+    let a = 0.19;
+    for samples in [8, 7, 1, 4] {
+        for periodic_y in [true, false] {
+            let c = [0.97, 0.4137, 0.0521];
+            let mut f = SolidFraction::new(&grid, periodic_y, 1, a, samples).unwrap();
+            f.update([(c, a)].into_iter()).unwrap();
+            let mut in_band = vec![false; 3 * grid.len()];
+            let mut worst: f64 = 0.0;
+            for q in f.points(0) {
+                let reference = cell_fraction(q.r, a, h, samples);
+                worst = worst.max((q.alpha - reference).abs());
+                in_band[q.component as usize * grid.len() + q.index] = true;
+            }
+            println!(
+                "n = {samples}, periodic y {periodic_y}: max |alpha - cell by cell| = {worst:.1e}"
+            );
+            assert!(worst < 1e-14, "n = {samples}: {worst:e}");
+            // Every point the reference covers is in the band (nearest image of each point).
+            let mut missing = 0;
+            for comp in 0..3 {
+                let o = [
+                    [0.0, 0.5 * h[1], 0.5 * h[2]],
+                    [0.5 * h[0], 0.0, 0.5 * h[2]],
+                    [0.5 * h[0], 0.5 * h[1], 0.0],
+                ][comp];
+                for k in 0..grid.cells[2] {
+                    for j in 0..grid.cells[1] {
+                        if !periodic_y && comp == 1 && j == 0 {
+                            continue; // the wall face of v: never forced
+                        }
+                        for i in 0..grid.cells[0] {
+                            let p = [i, j, k];
+                            let r = [0, 1, 2].map(|d| {
+                                let x = o[d] + p[d] as f64 * h[d] - c[d];
+                                if d == 1 && !periodic_y {
+                                    x
+                                } else {
+                                    x - grid.size[d] * (x / grid.size[d]).round()
+                                }
+                            });
+                            let index = i + grid.cells[0] * (j + grid.cells[1] * k);
+                            if cell_fraction(r, a, h, samples) > 0.0
+                                && !in_band[comp * grid.len() + index]
+                            {
+                                missing += 1;
+                            }
+                        }
+                    }
+                }
+            }
+            assert_eq!(missing, 0, "n = {samples}, periodic y {periodic_y}");
+        }
+    }
 }
 
 /// `sum alpha dV` of each component at 40 random positions, d/dx = 6 and 10, is the sphere
