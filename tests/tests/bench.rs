@@ -63,7 +63,8 @@ fn bench_measures_every_case_against_its_reference() {
     assert!(error("dilute_viscosity", "16^3").abs() < 0.03);
     assert_eq!(error("transport", "local"), 0.0);
     // The parallel scheme on the Fig. 6 water scene to strain 0.1 agrees with the serial one
-    // within 1 % (measured -0.17 %, one error bar of so short a run; uncorrected it fails).
+    // within 1 % (measured -0.61 %, 2.4 of the error bars of so short a run, whose block
+    // averages underestimate them; uncorrected it fails).
     assert!(error("scheme", "parallel").abs() < 0.01);
     let png = std::fs::metadata(dir.join("bench.png")).unwrap();
     assert!(png.len() > 10_000);
@@ -71,5 +72,18 @@ fn bench_measures_every_case_against_its_reference() {
     assert!(
         md.contains("Targets") && md.contains("fastest setting"),
         "{md}"
+    );
+    // The scheme target states the bound of the cores from the runs' CPU time: the serial
+    // run keeps more than one core busy on average (the fluid's threads) and fewer than
+    // two (measured 1.4-1.6 with the solvers waiting on each other in turn).
+    let busy: f64 = md
+        .split(" cores busy")
+        .next()
+        .and_then(|head| head.rsplit('(').next())
+        .and_then(|x| x.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no cores-busy figure in:\n{md}"));
+    assert!(
+        (1.0..2.05).contains(&busy),
+        "serial run: {busy} cores busy\n{md}"
     );
 }

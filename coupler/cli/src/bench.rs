@@ -218,6 +218,9 @@ struct Coupled {
     wall: f64,
     /// The solvers' compute time, s: fluid, particles.
     compute: [f64; 2],
+    /// CPU time of the run, s: user and system time of the `slurry run` process and of
+    /// every solver process and thread it ran.
+    cpu: f64,
     /// Seconds per stage (`summary.json` `timings_s`): the fluid's six, then the
     /// particles' five (the order of `docs/protocol.md`).
     stages: [f64; 11],
@@ -238,6 +241,7 @@ fn coupled_scene(dir: &Path, scene: &str, name: &str, sets: &[String]) -> Result
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("slurry"));
     let config = dir.join(scene);
     let t0 = Instant::now();
+    let cpu0 = children_cpu_seconds();
     let mut cmd = Command::new(exe);
     cmd.arg("run").arg(&config).arg("--out").arg(&out);
     for s in sets {
@@ -249,6 +253,7 @@ fn coupled_scene(dir: &Path, scene: &str, name: &str, sets: &[String]) -> Result
     }
     let o = cmd.output().map_err(|e| e.to_string())?;
     let wall = t0.elapsed().as_secs_f64();
+    let cpu = children_cpu_seconds() - cpu0;
     if !o.status.success() {
         return Err(String::from_utf8_lossy(&o.stderr)
             .lines()
@@ -283,7 +288,22 @@ fn coupled_scene(dir: &Path, scene: &str, name: &str, sets: &[String]) -> Result
         phi: f("volume_fraction"),
         wall,
         compute: [t("fluid_compute"), t("dem_compute")],
+        cpu,
     })
+}
+
+/// User and system time (s) of this process's children that have ended and been waited for,
+/// with their own waited-for children (`getrusage(RUSAGE_CHILDREN)`): a `slurry run` waits
+/// for its solvers, so their time is in its own.
+fn children_cpu_seconds() -> f64 {
+    // SAFETY: `getrusage` writes the struct it is given and nothing else.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: `u` is a valid, writable `rusage`.
+    if unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) } != 0 {
+        return f64::NAN;
+    }
+    let secs = |t: libc::timeval| t.tv_sec as f64 + 1e-6 * t.tv_usec as f64;
+    secs(u.ru_utime) + secs(u.ru_stime)
 }
 
 /// One skip of the scene analysis measured: the scene with the skip (`with`) against the
@@ -439,10 +459,13 @@ fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
             reference: "the serial scheme",
         },
     ];
-    // Amdahl: overlapping the particles with the fluid saves at most the shorter.
+    // The bound of the cores: no run finishes before its CPU time spread over all of them.
+    // The serial run already keeps more than one core busy (the fluid's threads), so a
+    // scheme that does the same work gains at most cores x serial wall / its CPU time.
     let [f, d] = serial.compute;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
     let line = format!(
-        "serial {:.2} s against parallel {:.2} s: {:.2}x (target >= 1.7); eta_r {:.4} +- {:.1e} against {:.4} +- {:.1e}, {:.2} error bars apart; on this scene the particles take {:.0} % of the serial compute ({d:.2} s of {:.2} s), so overlapping them with the fluid gains at most {:.2}x before the cores' contention",
+        "serial {:.2} s against parallel {:.2} s: {:.2}x (target >= 1.7); eta_r {:.4} +- {:.1e} against {:.4} +- {:.1e}, {:.2} error bars apart; the particles take {:.0} % of the serial compute ({d:.2} s of {:.2} s); the serial run used {:.2} CPU-s ({:.2} cores busy), the parallel one {:.2} CPU-s, so on {cores} cores it cannot finish in less than {:.2} s: at most {:.2}x with that work",
         serial.wall,
         parallel.wall,
         serial.wall / parallel.wall,
@@ -453,7 +476,11 @@ fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
         (parallel.eta - serial.eta).abs() / serial.stderr.max(parallel.stderr),
         100.0 * d / (f + d),
         f + d,
-        (f + d) / f.max(d),
+        serial.cpu,
+        serial.cpu / serial.wall,
+        parallel.cpu,
+        parallel.cpu / cores,
+        serial.wall * cores / parallel.cpu,
     );
     (rows, line)
 }
