@@ -12,7 +12,7 @@
 //!
 //! The lines of the three staggered components lie on one lattice: the control volumes of
 //! `u`, `v` and `w` are offset by `h/2`, which is a whole number of line spacings `h/n` for
-//! even `n`. Each sphere's chords are computed once on that lattice ([`Lattice`]) and read
+//! even `n`. Each sphere's chords are computed once on that lattice (`Lattice`) and read
 //! by all three components: at d/h = 4.3 and `n` = 8, 2 700 square roots per sphere instead
 //! of 6 900 (for odd `n` the lattice has half the spacing, and saves little).
 //!
