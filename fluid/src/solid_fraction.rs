@@ -13,8 +13,10 @@
 //! The lines of the three staggered components lie on one lattice: the control volumes of
 //! `u`, `v` and `w` are offset by `h/2`, which is a whole number of line spacings `h/n` for
 //! even `n`. Each sphere's chords are computed once on that lattice (`Lattice`) and read
-//! by all three components: at d/h = 4.3 and `n` = 8, 2 700 square roots per sphere instead
-//! of 6 900 (for odd `n` the lattice has half the spacing, and saves little).
+//! by all three components: at d/h = 4.3 and `n` = 8 about 2 200 lattice lines per sphere
+//! (~930 of them meet it and take a square root) instead of ~5 000 chords of the rows that
+//! needed them. For odd `n` the lattice has half the spacing and costs more than the rows
+//! did (`n` = 7: ~6 500 lines against ~3 800).
 //!
 //! Only the points within `a + h/2` of the centre in each direction are visited (the
 //! band), with indices wrapped in the periodic directions; `r` is the vector from the centre
@@ -49,8 +51,8 @@ pub struct SolidFraction {
     /// Sub-samples per direction (y and z) of a control volume.
     samples: usize,
     max_radius: f64,
-    /// Per sphere: its band points, and scratch for the x-chords of the `samples²` lines
-    /// of one row of cells ([`line_chords`]).
+    /// Per sphere: its band points, its chord lattice, and scratch for the chords of the
+    /// `samples²` lines of one row of cells.
     bands: Vec<Band>,
     /// The spheres of the last update: centre (m) and radius (m).
     spheres: Vec<([f64; 3], f64)>,

@@ -67,17 +67,22 @@ fn alpha_matches_brute_force_reference() {
 /// The bands read their chords from one lattice shared by the three staggered components
 /// (`Lattice` in `solid_fraction.rs`); each point's `alpha` must be that of its own control
 /// volume's lines, computed cell by cell (`cell_fraction`), to rounding (the line positions
-/// are formed differently: measured max 1.8e-15), and every point with `alpha > 0` of the
-/// cell-by-cell reference must be in the band. For even and odd `n` (the lattice differs),
-/// with walls and periodic in y, for a sphere straddling the periodic boundary.
+/// are formed differently: measured max 2.6e-15 here), no point twice, and every point with
+/// `alpha > 0` of the cell-by-cell reference must be in the band. For even and odd `n` (the
+/// lattice differs), with walls and periodic in y, for a sphere straddling the periodic
+/// boundary in x and z and one across the wall plane y = 0 (cut off by the wall, or wrapped).
 #[test]
 fn bands_equal_the_cell_by_cell_fraction() {
     let grid = Grid::new([1.0, 0.8, 1.2], [16, 14, 18]);
     let h = grid.spacing;
     let a = 0.19;
     for samples in [8, 7, 1, 4] {
-        for periodic_y in [true, false] {
-            let c = [0.97, 0.4137, 0.0521];
+        for (periodic_y, c) in [
+            (true, [0.97, 0.4137, 0.0521]),
+            (false, [0.97, 0.4137, 0.0521]),
+            (true, [0.31, 0.052, 0.66]),
+            (false, [0.31, 0.052, 0.66]),
+        ] {
             let mut f = SolidFraction::new(&grid, periodic_y, 1, a, samples).unwrap();
             f.update([(c, a)].into_iter()).unwrap();
             let mut in_band = vec![false; 3 * grid.len()];
@@ -85,7 +90,9 @@ fn bands_equal_the_cell_by_cell_fraction() {
             for q in f.points(0) {
                 let reference = cell_fraction(q.r, a, h, samples);
                 worst = worst.max((q.alpha - reference).abs());
-                in_band[q.component as usize * grid.len() + q.index] = true;
+                let key = q.component as usize * grid.len() + q.index;
+                assert!(!in_band[key], "n = {samples}: a point twice");
+                in_band[key] = true;
             }
             println!(
                 "n = {samples}, periodic y {periodic_y}: max |alpha - cell by cell| = {worst:.1e}"

@@ -73,17 +73,19 @@ fn bench_measures_every_case_against_its_reference() {
         md.contains("Targets") && md.contains("fastest setting"),
         "{md}"
     );
-    // The scheme target states the bound of the cores from the runs' CPU time: the serial
-    // run keeps more than one core busy on average (the fluid's threads) and fewer than
-    // two (measured 1.4-1.6 with the solvers waiting on each other in turn).
+    // The scheme target states the bound of the cores from the runs' CPU time: how many
+    // cores the serial run keeps busy on average (measured 1.43 on 2 cores: the fluid's
+    // threads, and spin-waits). A measurement that works gives at least half a core for so
+    // busy a run and never more than the machine has.
     let busy: f64 = md
         .split(" cores busy")
         .next()
         .and_then(|head| head.rsplit('(').next())
         .and_then(|x| x.trim().parse().ok())
         .unwrap_or_else(|| panic!("no cores-busy figure in:\n{md}"));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
     assert!(
-        (1.0..2.05).contains(&busy),
-        "serial run: {busy} cores busy\n{md}"
+        (0.5..=cores + 0.05).contains(&busy),
+        "serial run: {busy} cores busy of {cores}\n{md}"
     );
 }

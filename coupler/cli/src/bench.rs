@@ -465,7 +465,7 @@ fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
     let [f, d] = serial.compute;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
     let line = format!(
-        "serial {:.2} s against parallel {:.2} s: {:.2}x (target >= 1.7); eta_r {:.4} +- {:.1e} against {:.4} +- {:.1e}, {:.2} error bars apart; the particles take {:.0} % of the serial compute ({d:.2} s of {:.2} s); the serial run used {:.2} CPU-s ({:.2} cores busy), the parallel one {:.2} CPU-s, so on {cores} cores it cannot finish in less than {:.2} s: at most {:.2}x with that work",
+        "serial {:.2} s against parallel {:.2} s: {:.2}x (target >= 1.7); eta_r {:.4} +- {:.1e} against {:.4} +- {:.1e}, {:.2} error bars apart; the particles take {:.0} % of the serial compute ({d:.2} s of {:.2} s); the serial run used {:.2} CPU-s ({:.2} cores busy), the parallel one {:.2} CPU-s, so on {cores} cores it cannot finish in less than {:.2} s: at most {:.2}x with that work (its spin-waits included)",
         serial.wall,
         parallel.wall,
         serial.wall / parallel.wall,
