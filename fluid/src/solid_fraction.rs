@@ -15,8 +15,8 @@
 //! even `n`. Each sphere's chords are computed once on that lattice (`Lattice`) and read
 //! by all three components: at d/h = 4.3 and `n` = 8 about 2 200 lattice lines per sphere
 //! (~930 of them meet it and take a square root) instead of ~5 000 chords of the rows that
-//! needed them. For odd `n` the lattice has half the spacing and costs more than the rows
-//! did (`n` = 7: ~6 500 lines against ~3 800).
+//! needed them. For odd `n` the lines of `v` (in y) and `w` (in z) fall half-way between
+//! those of `u`, so each component gets a lattice of its own, as many lines as its rows.
 //!
 //! Only the points within `a + h/2` of the centre in each direction are visited (the
 //! band), with indices wrapped in the periodic directions; `r` is the vector from the centre
@@ -74,16 +74,15 @@ struct Band {
 
 /// Where the x-lines of a sphere's rows lie: line `l` (of `n`) of row `jj` of a component
 /// is at `y = m (h_y / 2n)` with the integer `m = 2 (jj n + l) + 1`, less `n` where the
-/// component's origin in y is a face (`v`); the same in z (`w`). The lattice holds the lines
-/// `m = m0 + t step`, `t = 0 .. len`; `step` is 2 for even `n` (all `m` odd), 1 for odd `n`.
+/// component's origin in y is a face (`v`); the same in z (`w`). Neighbouring lines differ
+/// by 2 in `m`; the components whose `m` have the same parity (all three for even `n`)
+/// share a lattice, which holds the lines `m = m0 + 2 t`, `t = 0 .. len`.
 #[derive(Debug, Clone, Copy)]
 struct Lattice {
     /// First `m` in y and z.
     m0: [i64; 2],
     /// Lines in y and z.
     len: [usize; 2],
-    /// Difference of `m` between neighbouring lattice lines.
-    step: i64,
 }
 
 impl Lattice {
@@ -93,14 +92,28 @@ impl Lattice {
         2 * (jj * n + l) + 1 - if face { n } else { 0 }
     }
 
-    /// Lattice index of line `l` of row `jj` in direction `d` of `comp` (0-based `d - 1`).
+    /// Lattice index of line `l` of row `jj` in direction `d` of `comp`.
     fn index(&self, comp: Component, d: usize, n: i64, jj: i64, l: i64) -> usize {
-        ((Self::m(comp, d, n, jj, l) - self.m0[d - 1]) / self.step) as usize
+        ((Self::m(comp, d, n, jj, l) - self.m0[d - 1]) / 2) as usize
     }
+}
 
-    /// Lattice indices between the lines `l` and `l + 1` of one row.
-    fn stride(&self) -> usize {
-        (2 / self.step) as usize
+/// The components that share a lattice: all three for even `samples`, each alone for odd.
+fn lattice_groups(samples: usize) -> &'static [&'static [Component]] {
+    const ALL: [Component; 3] = [Component::U, Component::V, Component::W];
+    if samples.is_multiple_of(2) {
+        &[&ALL]
+    } else {
+        &[&[Component::U], &[Component::V], &[Component::W]]
+    }
+}
+
+/// Index of a velocity component in a band's `ends`.
+fn slot(comp: Component) -> usize {
+    match comp {
+        Component::U => 0,
+        Component::V => 1,
+        _ => 2,
     }
 }
 
@@ -135,14 +148,9 @@ impl SolidFraction {
             per_component *= span.min(grid.cells[d]);
         }
         let per_sphere = 3 * per_component;
-        // Lattice lines per direction: the rows of the three components, which are offset
-        // by half a cell, span at most `span + 1` rows of `samples` lines (twice as many
-        // lattice lines for odd `samples`).
-        let lattice_len = |d: usize| {
-            (Self::span(grid, max_radius, d) + 2)
-                * samples
-                * if samples.is_multiple_of(2) { 1 } else { 2 }
-        };
+        // Lattice lines per direction: the rows of the components sharing it, which are
+        // offset by half a cell, span at most `span + 1` rows of `samples` lines.
+        let lattice_len = |d: usize| (Self::span(grid, max_radius, d) + 2) * samples;
         let per_lattice = lattice_len(1) * lattice_len(2);
         // Each band built on its own: a clone of a Vec keeps its length, not its capacity.
         let bands = (0..count)
@@ -213,13 +221,13 @@ impl SolidFraction {
             .zip(&self.spheres)
             .for_each(|(band, &(centre, radius))| {
                 band.points.clear();
-                let lattice = band.fill_lattice(grid, samples, centre, radius);
-                for (e, comp) in [Component::U, Component::V, Component::W]
-                    .into_iter()
-                    .enumerate()
-                {
-                    band.add(grid, periodic, samples, &lattice, comp, centre, radius);
-                    band.ends[e] = band.points.len();
+                // In the order u, v, w either way.
+                for group in lattice_groups(samples) {
+                    let lattice = band.fill_lattice(grid, samples, group, centre, radius);
+                    for &comp in *group {
+                        band.add(grid, periodic, samples, &lattice, comp, centre, radius);
+                        band.ends[slot(comp)] = band.points.len();
+                    }
                 }
             });
         Ok(())
@@ -264,25 +272,30 @@ fn row_range(g: &Grid, comp: Component, c: [f64; 3], a: f64, d: usize) -> (i64, 
 
 impl Band {
     /// Computes the half-chords of the sphere of radius `a` (m) at `c` (m) on the lattice
-    /// of the lines of all three components' rows ([`Lattice`]).
-    fn fill_lattice(&mut self, g: &Grid, samples: usize, c: [f64; 3], a: f64) -> Lattice {
+    /// of the lines of the rows of `comps` ([`Lattice`]; their `m` of one parity).
+    fn fill_lattice(
+        &mut self,
+        g: &Grid,
+        samples: usize,
+        comps: &[Component],
+        c: [f64; 3],
+        a: f64,
+    ) -> Lattice {
         let n = samples as i64;
-        let comps = [Component::U, Component::V, Component::W];
-        let step = if n % 2 == 0 { 2 } else { 1 };
         let mut m0 = [i64::MAX; 2];
         let mut m1 = [i64::MIN; 2];
         for d in 1..3 {
-            for comp in comps {
+            for &comp in comps {
                 let (lo, hi) = row_range(g, comp, c, a, d);
                 m0[d - 1] = m0[d - 1].min(Lattice::m(comp, d, n, lo, 0));
                 m1[d - 1] = m1[d - 1].max(Lattice::m(comp, d, n, hi, n - 1));
             }
         }
-        let len = [0, 1].map(|e| ((m1[e] - m0[e]).max(0) / step + 1) as usize);
-        let lattice = Lattice { m0, len, step };
+        let len = [0, 1].map(|e| ((m1[e] - m0[e]).max(0) / 2 + 1) as usize);
+        let lattice = Lattice { m0, len };
         // Line positions relative to the centre: m half line spacings, less the centre.
         let half = [1, 2].map(|d| 0.5 * g.spacing[d] / samples as f64);
-        let at = |e: usize, t: usize| (m0[e] + t as i64 * step) as f64 * half[e] - c[e + 1];
+        let at = |e: usize, t: usize| (m0[e] + 2 * t as i64) as f64 * half[e] - c[e + 1];
         let a2 = a * a;
         self.lattice.clear();
         for ty in 0..len[0] {
@@ -328,7 +341,6 @@ impl Band {
         let (lo, hi) = ([0, 1, 2].map(|d| range(d).0), [0, 1, 2].map(|d| range(d).1));
         let n = g.cells.map(|x| x as i64);
         let ns = samples as i64;
-        let stride = lattice.stride();
         // The chords depend on y and z only: copied from the lattice once per row of cells
         // along x, for the rows that need them.
         let mut chords = std::mem::take(&mut self.chords);
@@ -357,16 +369,9 @@ impl Band {
                                 let ty = lattice.index(comp, 1, ns, jj, 0);
                                 let tz = lattice.index(comp, 2, ns, kk, 0);
                                 for l in 0..samples {
-                                    let from = (ty + l * stride) * lattice.len[1] + tz;
-                                    let out = &mut chords[l * samples..(l + 1) * samples];
-                                    if stride == 1 {
-                                        out.copy_from_slice(&self.lattice[from..from + samples]);
-                                    } else {
-                                        let line = &self.lattice[from..];
-                                        for (m, o) in out.iter_mut().enumerate() {
-                                            *o = line[m * stride];
-                                        }
-                                    }
+                                    let from = (ty + l) * lattice.len[1] + tz;
+                                    chords[l * samples..(l + 1) * samples]
+                                        .copy_from_slice(&self.lattice[from..from + samples]);
                                 }
                                 row_chords = true;
                             }
