@@ -108,7 +108,8 @@ fn lattice_groups(samples: usize) -> &'static [&'static [Component]] {
     }
 }
 
-/// Index of a velocity component in a band's `ends`.
+/// Index of a velocity component (0: `u`, 1: `v`, 2: `w`): its [`BandPoint::component`]
+/// and its slot in a band's `ends`.
 fn slot(comp: Component) -> usize {
     match comp {
         Component::U => 0,
@@ -329,16 +330,12 @@ impl Band {
     ) {
         let h = g.spacing;
         let o = g.origin(comp);
-        let ci = match comp {
-            Component::U => 0u8,
-            Component::V => 1,
-            _ => 2,
-        };
+        let ci = slot(comp) as u8;
         let walls = !periodic[1];
         let a2 = a * a;
         let per_length = 1.0 / ((samples * samples) as f64 * h[0]);
-        let range = |d: usize| row_range(g, comp, c, a, d);
-        let (lo, hi) = ([0, 1, 2].map(|d| range(d).0), [0, 1, 2].map(|d| range(d).1));
+        let ranges = [0, 1, 2].map(|d| row_range(g, comp, c, a, d));
+        let (lo, hi) = (ranges.map(|r| r.0), ranges.map(|r| r.1));
         let n = g.cells.map(|x| x as i64);
         let ns = samples as i64;
         // The chords depend on y and z only: copied from the lattice once per row of cells
