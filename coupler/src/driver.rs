@@ -12,7 +12,11 @@
 //! velocities it was computed from (`dem::integrator::LagCorrection`; uncorrected the lag is
 //! unstable). The two solvers then compute at the same time, on both cores.
 //!
-//! The coupler owns the clock; the data go straight between the solvers.
+//! The coupler owns the clock; the data go straight between the solvers. Both Advances
+//! of step k + 1 are sent before the answers of step k are in (one step ahead; not past a
+//! checkpoint, the end or a termination request): each solver starts its next step the
+//! moment its partner's data arrive, not after a round trip through the coupler, and the
+//! coupler waits for the answers blocked, off the solvers' cores.
 //!
 //! Every `checkpoint_every` steps, and when a termination request arrives, both solvers
 //! write their state and the coupler its record ([`Checkpoints`]); a resumed run starts
@@ -102,7 +106,19 @@ impl<S: Service> Wire<'_, S> {
         check: &mut dyn FnMut() -> Result<(), LinkError>,
         record: &mut Record,
     ) -> Result<Status, LinkError> {
-        let s = self.link.recv_status(role, check)?;
+        self.recv_with(role, check, record, false)
+    }
+
+    /// [`Self::recv`]; `patient`: the solvers hold their next commands, so the wait
+    /// blocks at once ([`CouplerLink::recv_status_with`]).
+    fn recv_with(
+        &mut self,
+        role: Role,
+        check: &mut dyn FnMut() -> Result<(), LinkError>,
+        record: &mut Record,
+        patient: bool,
+    ) -> Result<Status, LinkError> {
+        let s = self.link.recv_status_with(role, check, patient)?;
         if let Some(kind) = StatusKind::from_u32(s.kind) {
             record.last_status[usize::from(role == Role::Dem)] = Some((kind, s.step));
         }
@@ -328,8 +344,37 @@ fn drive_inner<S: Service>(
     let check_every = Duration::from_millis(100);
     let mut last_check = std::time::Instant::now();
     let mut interrupted = false;
+    let advance = |step: u64| {
+        let command = |dt: f64, substeps: u64, input_step: u64| Command {
+            kind: CommandKind::Advance as u32,
+            snapshot: u32::from(plan.is_snapshot(step)),
+            step,
+            time: step as f64 * plan.dt_fluid,
+            dt,
+            substeps,
+            input_step,
+            ..Command::default()
+        };
+        // The fluid with the kinematics of step - 1; the particles with its load of this
+        // step (serial) or of step - 1 (parallel: both compute at once).
+        let dem_input = if run.parallel { step - 1 } else { step };
+        [
+            command(plan.dt_fluid, 1, step - 1),
+            command(plan.dt_particle, plan.subcycles, dem_input),
+        ]
+    };
+    // Step `sent` is the newest whose Advances are out. The next step's go out before this
+    // step's answers are in (one ahead): each solver then starts it the moment its
+    // partner's data arrives, straight from the partner, instead of after a round trip
+    // through the coupler. Not past a checkpoint, the end, or a termination request.
+    let mut sent = start;
+    let send_step = |wire: &mut Wire<'_, S>, step: u64| -> Result<(), LinkError> {
+        let [fluid, dem] = advance(step);
+        wire.send(Role::Fluid, fluid)?;
+        wire.send(Role::Dem, dem)
+    };
     for step in start + 1..=plan.macro_steps {
-        if peers.interrupted() {
+        if sent < step && peers.interrupted() {
             interrupted = true;
             break;
         }
@@ -339,31 +384,21 @@ fn drive_inner<S: Service>(
             last_check = std::time::Instant::now();
         }
         let time = step as f64 * plan.dt_fluid;
-        let snapshot = u32::from(plan.is_snapshot(step));
-        let advance = |dt: f64, substeps: u64, input_step: u64| Command {
-            kind: CommandKind::Advance as u32,
-            snapshot,
-            step,
-            time,
-            dt,
-            substeps,
-            input_step,
-            ..Command::default()
-        };
-        // 1. fluid step with the kinematics of step - 1 (parallel scheme: the particles
-        //    start at once, with the load of step - 1)
-        let dem_step = |input_step| advance(plan.dt_particle, plan.subcycles, input_step);
-        wire.send(Role::Fluid, advance(plan.dt_fluid, 1, step - 1))?;
-        if run.parallel {
-            wire.send(Role::Dem, dem_step(step - 1))?;
+        if sent < step {
+            send_step(&mut wire, step)?;
+            sent = step;
         }
-        let fluid = wire.recv(Role::Fluid, &mut check, record)?;
+        let checkpoint_due =
+            run.checkpoint_every > 0 && step % run.checkpoint_every == 0 && step < plan.macro_steps;
+        if step < plan.macro_steps && !checkpoint_due && !peers.interrupted() {
+            send_step(&mut wire, step + 1)?;
+            sent = step + 1;
+        }
+        let patient = sent > step;
+        let mut check = || peers.check();
+        let fluid = wire.recv_with(Role::Fluid, &mut check, record, patient)?;
         expect(Role::Fluid, &fluid, StatusKind::StepDone, step)?;
-        // 2. (serial scheme) n particle sub-steps with the load of this step held
-        if !run.parallel {
-            wire.send(Role::Dem, dem_step(step))?;
-        }
-        let dem = wire.recv(Role::Dem, &mut check, record)?;
+        let dem = wire.recv_with(Role::Dem, &mut check, record, patient)?;
         expect(Role::Dem, &dem, StatusKind::StepDone, step)?;
         accumulate(record, 0, &fluid.timings);
         accumulate(record, 1, &dem.timings);
@@ -402,7 +437,7 @@ fn drive_inner<S: Service>(
                 .push(dem.diagnostics.coordination_histogram);
         }
         wire.observer.step_done(step, plan.macro_steps, time);
-        if run.checkpoint_every > 0 && step % run.checkpoint_every == 0 && step < plan.macro_steps {
+        if checkpoint_due {
             checkpoint(&mut wire, step, time, checkpoints, &mut check, record)?;
         }
     }

@@ -19,6 +19,7 @@
 //! for separate processes (`--transport shm`) and `local::Service` for the
 //! three roles as threads of one process (`--transport local`).
 
+use std::collections::VecDeque;
 use std::fmt::Debug;
 use std::time::{Duration, Instant};
 
@@ -34,7 +35,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFac
 use crate::error::LinkError;
 use crate::protocol::*;
 use crate::run_id::RunId;
-use crate::wait::{WaitPolicy, wait_for};
+use crate::wait::{WaitMode, WaitPolicy, wait_for};
 
 /// The three roles of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -542,11 +543,27 @@ impl<S: Service> CouplerLink<S> {
         role: Role,
         check: &mut dyn FnMut() -> Result<(), LinkError>,
     ) -> Result<Status, LinkError> {
+        self.recv_status_with(role, check, false)
+    }
+
+    /// [`Self::recv_status`]; `patient`: nothing waits on this answer (the solvers have
+    /// their next commands already), so a spinning wait blocks at once and leaves the
+    /// cores to the solvers. A busy-polling policy stays busy.
+    pub fn recv_status_with(
+        &self,
+        role: Role,
+        check: &mut dyn FnMut() -> Result<(), LinkError>,
+        patient: bool,
+    ) -> Result<Status, LinkError> {
         let i = solver_index(role);
         let sub = &self.status[i];
+        let mut policy = self.policy;
+        if patient && matches!(policy.mode, WaitMode::SpinThenBlock(_)) {
+            policy.mode = WaitMode::Block;
+        }
         wait_for(
             &self.wake,
-            &self.policy,
+            &policy,
             &mut || {
                 sub.receive()
                     .map(|s| s.map(|s| *s.payload()))
@@ -565,6 +582,10 @@ impl<S: Service> CouplerLink<S> {
         })
     }
 }
+
+/// Commands a solver holds while it waits for data: the coupler sends one step's
+/// Advance ahead, so two at most, and a Stop.
+const PENDING_COMMANDS: usize = 4;
 
 /// The next command, if one has arrived.
 fn receive_command<S: Service>(
@@ -611,6 +632,9 @@ pub struct SolverLink<
     /// it ([`EarlyInput`]), and whether it was handed out.
     early: Option<Sample<S, [In], MessageHeader>>,
     early_delivered: bool,
+    /// Commands received while waiting for data (the coupler sends the next step's
+    /// Advance ahead), in order, served before the queue.
+    pending: VecDeque<Command>,
     policy: WaitPolicy,
 }
 
@@ -765,6 +789,7 @@ where
             latest: None,
             early: None,
             early_delivered: false,
+            pending: VecDeque::with_capacity(PENDING_COMMANDS),
             policy,
         })
     }
@@ -785,7 +810,10 @@ where
 
     /// Waits for the next command from the coupler (exits with an error if the
     /// coupler dies).
-    pub fn next_command(&self) -> Result<Command, LinkError> {
+    pub fn next_command(&mut self) -> Result<Command, LinkError> {
+        if let Some(c) = self.pending.pop_front() {
+            return Ok(c);
+        }
         wait_for(
             &self.wake,
             &self.policy,
@@ -800,6 +828,9 @@ where
         &mut self,
         f: &mut dyn FnMut(&MessageHeader, &[In]),
     ) -> Result<Command, LinkError> {
+        if let Some(c) = self.pending.pop_front() {
+            return Ok(c);
+        }
         let mut early = EarlyInput {
             input: &self.input,
             early: &mut self.early,
@@ -892,6 +923,57 @@ where
     pub fn input(&mut self, step: u64) -> Result<(MessageHeader, &[In]), LinkError> {
         let (header, input, _) = self.input_and_early(step)?;
         Ok((header, input))
+    }
+
+    /// Waits until the partner's data of step `step` (or newer) has arrived, or a Stop:
+    /// true for the data ([`Self::input`] then returns it at once), false for a Stop,
+    /// which [`Self::next_command`] then returns, the commands before it dropped. A
+    /// partner that failed publishes nothing more, and the coupler, which sends each
+    /// Advance ahead, stops the run with its Advance unanswered. Other commands that
+    /// arrive meanwhile are kept, in order, for [`Self::next_command`].
+    pub fn wait_input_or_stop(&mut self, step: u64) -> Result<bool, LinkError> {
+        let have = |latest: &Option<Sample<S, [In], MessageHeader>>| {
+            latest
+                .as_ref()
+                .is_some_and(|s| s.user_header().step >= step)
+        };
+        if have(&self.latest) || self.early.is_some() {
+            return Ok(true);
+        }
+        let (input, control, pending, node) =
+            (&self.input, &self.control, &mut self.pending, &self.node);
+        let (early, delivered) = (&mut self.early, &mut self.early_delivered);
+        let latest = self.latest.as_ref().map(|s| s.user_header().step);
+        wait_for(
+            &self.wake,
+            &self.policy,
+            &mut || {
+                // The next sample in order (kept as the early one, which `input` takes).
+                while let Some(s) = input
+                    .receive()
+                    .map_err(|e| LinkError::iox("receiving data", e))?
+                {
+                    if latest.is_none_or(|a| s.user_header().step > a) {
+                        // The data of this command, not of the next: no early hand-out.
+                        *early = Some(s);
+                        *delivered = true;
+                        return Ok(Some(true));
+                    }
+                }
+                while pending.len() < PENDING_COMMANDS
+                    && let Some(c) = receive_command(control)?
+                {
+                    if c.kind == CommandKind::Stop as u32 {
+                        pending.clear();
+                        pending.push_back(c);
+                        return Ok(Some(false));
+                    }
+                    pending.push_back(c);
+                }
+                Ok(None)
+            },
+            &mut || coupler_alive(node),
+        )
     }
 
     /// [`Self::input`], and the partner's data of a later step as it arrives

@@ -134,6 +134,11 @@ pub fn serve<S: Service, X: SolverSide>(
             })(),
             CommandKind::Advance => {
                 let t_wait = Instant::now();
+                // The coupler sends each Advance ahead: a Stop may come instead of the
+                // data (the partner failed), and is served next.
+                if !link.wait_input_or_stop(command.input_step)? {
+                    continue;
+                }
                 let advanced = {
                     let (header, input, mut early) = link.input_and_early(command.input_step)?;
                     let wait = t_wait.elapsed().as_secs_f64();

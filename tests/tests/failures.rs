@@ -170,3 +170,44 @@ fn connect_without_a_coupler_times_out_clearly() {
         "{err}"
     );
 }
+
+/// The coupler sends each step's Advance ahead, so when the fluid fails, the particle solver
+/// already waits for the fluid's data of a step that never comes. It must obey the Stop that
+/// follows (not be killed at the end of the grace time), in either scheme, and the run
+/// reports the fluid's failure.
+#[test]
+fn a_failing_fluid_leaves_the_particle_solver_to_stop_when_told() {
+    let dir = scratch("fluid_fails_mid_run");
+    for scheme in ["serial", "parallel"] {
+        let config = water_config(&dir, 0.05, "");
+        let out = dir.join(format!("out-{scheme}"));
+        let o = Command::new(bin("slurry"))
+            .args([
+                "run",
+                config.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--set",
+                &format!("coupling.scheme=\"{scheme}\""),
+            ])
+            .env("SLURRY_FAULT", "fluid-nan@30")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{scheme}: {stderr}");
+        let msg = summary(&out)["status"].as_str().unwrap().to_owned();
+        assert!(
+            msg.contains("fluid") && msg.contains("non-finite"),
+            "{scheme}: {msg}"
+        );
+        assert!(
+            !stderr.contains("did not obey the Stop"),
+            "{scheme}: the particle solver had to be killed: {stderr}"
+        );
+        let run_id = run_id_from(&stderr).expect("the run id is printed");
+        assert!(
+            leftovers(&run_id).is_empty(),
+            "{scheme}: shared memory left"
+        );
+    }
+}

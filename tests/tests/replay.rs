@@ -8,6 +8,37 @@ use std::path::Path;
 use coupler::trace::{self, Entry};
 use slurry_tests::*;
 
+/// The recording shows the coupler's order: both Advances of step k + 1 go out before the
+/// answers of step k are in, except after a step that is checkpointed, and the last.
+fn assert_advances_go_out_ahead(entries: &[Entry], steps: u64) {
+    use coupler::protocol::{CommandKind, StatusKind};
+    use coupler::trace::Side;
+    let position = |want: &dyn Fn(&Entry) -> bool| entries.iter().position(want);
+    for side in [Side::Fluid, Side::Dem] {
+        for k in 1..steps {
+            let advance = |kind: CommandKind, step: u64| {
+                move |e: &Entry| {
+                    matches!(e, Entry::Command { to, command }
+                        if *to == side && command.kind == kind as u32 && command.step == step)
+                }
+            };
+            let done = position(&|e: &Entry| {
+                matches!(e, Entry::Status { from, status }
+                    if *from == side && status.kind == StatusKind::StepDone as u32 && status.step == k)
+            })
+            .unwrap_or_else(|| panic!("{side:?}: no StepDone({k}) recorded"));
+            let next = position(&advance(CommandKind::Advance, k + 1))
+                .unwrap_or_else(|| panic!("{side:?}: no Advance({}) recorded", k + 1));
+            let checkpointed = position(&advance(CommandKind::Checkpoint, k)).is_some();
+            assert!(
+                (next < done) != checkpointed,
+                "{side:?}, step {k}: Advance({}) at entry {next}, StepDone({k}) at {done}, checkpoint {checkpointed}",
+                k + 1
+            );
+        }
+    }
+}
+
 fn replay(program: &str, trace: &Path, out: &Path) -> (Option<i32>, String) {
     let o = self::program(
         program,
@@ -26,7 +57,9 @@ fn replay(program: &str, trace: &Path, out: &Path) -> (Option<i32>, String) {
 #[test]
 fn each_solver_replays_the_recording_bitwise_and_names_the_first_difference() {
     let dir = scratch("replay");
-    let config = tiny_config(&dir, 0.03, "");
+    // A checkpoint every 10 steps: the recording then also shows the steps the coupler
+    // does not send ahead of.
+    let config = tiny_config(&dir, 0.03, "checkpoint_every = 10\n");
     let out = dir.join("out");
     let o = slurry(&[
         "run",
@@ -40,6 +73,7 @@ fn each_solver_replays_the_recording_bitwise_and_names_the_first_difference() {
     let t = trace::read(&path).expect("a readable trace");
     assert!(!t.truncated);
     let steps = summary(&out)["fluid_steps"].as_u64().unwrap();
+    assert_advances_go_out_ahead(&t.entries, steps);
     for program in ["fluid", "dem"] {
         let (code, text) = replay(program, &path, &dir.join(format!("replay-{program}")));
         assert_eq!(code, Some(0), "{text}");

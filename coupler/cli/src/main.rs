@@ -754,6 +754,13 @@ fn run_with<S: Service + 'static>(
         .into_iter()
         .filter_map(|(name, s)| s.finish(grace).map(|p| format!("{name}: {p}")))
         .collect();
+    if error.is_some() {
+        // The failing solver's exit is the error itself; one that had to be killed did not
+        // obey the Stop after it, which is worth knowing.
+        for p in problems.iter().filter(|p| p.ends_with("killed")) {
+            eprintln!("slurry: after the failure, {p} (it did not obey the Stop)");
+        }
+    }
     drop(link);
     match error {
         None if trace_error.is_some() => (
