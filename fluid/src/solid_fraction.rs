@@ -18,6 +18,12 @@
 //! needed them. For odd `n` the lines of `v` (in y) and `w` (in z) fall half-way between
 //! those of `u`, so each component gets a lattice of its own, as many lines as its rows.
 //!
+//! The two loops that take the time run 4 or 8 lines per instruction where the CPU has
+//! AVX2 or AVX-512 ([`crate::simd`], chosen at run time): the lattice's square roots, only
+//! for the lines of each row that can meet the sphere, and the covered lengths of the cut
+//! points' lines, summed in the same order as the scalar code, so the bands are the same
+//! bit for bit whichever runs. Rows of cells that miss the sphere are skipped whole.
+//!
 //! Only the points within `a + h/2` of the centre in each direction are visited (the
 //! band), with indices wrapped in the periodic directions; `r` is the vector from the centre
 //! to the point's image nearest to it. With walls in y, points beyond the walls and the
@@ -27,6 +33,7 @@ use rayon::prelude::*;
 
 use crate::error::FluidError;
 use crate::grid::{Component, Grid};
+use crate::simd::{Level, multiversion};
 
 /// One staggered velocity point covered (partly) by one sphere.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -168,6 +175,16 @@ impl SolidFraction {
             )));
         }
         let periodic = [true, periodic_y, true];
+        // The lattice numbers its lines in half spacings in i32 ([`half_chords`]).
+        let most_lines = grid.cells.iter().max().map_or(0, |&n| n)
+            + 2 * Self::span(grid, max_radius, 1).max(Self::span(grid, max_radius, 2))
+            + 2;
+        if most_lines.saturating_mul(samples).saturating_mul(2) >= i32::MAX as usize {
+            return Err(FluidError::InvalidParams(format!(
+                "IBM: {samples} sub-samples on {:?} cells number more lattice lines than the solid fraction handles",
+                grid.cells
+            )));
+        }
         // Points of one component one sphere can cover, times three components.
         let mut per_component = 1;
         for d in 0..3 {
@@ -335,11 +352,12 @@ impl Band {
             samples,
         } = geometry;
         self.points.clear();
+        let level = crate::simd::level();
         // In the order u, v, w either way.
         for group in lattice_groups(*samples) {
             let lattice = self.fill_lattice(grid, *samples, group, c, a);
             for &comp in *group {
-                self.add(grid, *periodic, *samples, &lattice, comp, c, a);
+                self.add(grid, *periodic, *samples, &lattice, comp, c, a, level);
                 self.ends[slot(comp)] = self.points.len();
             }
         }
@@ -369,27 +387,26 @@ impl Band {
         let lattice = Lattice { m0, len };
         // Line positions relative to the centre: m half line spacings, less the centre.
         let half = [1, 2].map(|d| 0.5 * g.spacing[d] / samples as f64);
-        let at = |e: usize, t: usize| (m0[e] + 2 * t as i64) as f64 * half[e] - c[e + 1];
-        let a2 = a * a;
-        self.lattice.clear();
-        for ty in 0..len[0] {
-            let y = at(0, ty);
-            let c2y = a2 - y * y;
-            self.lattice.extend((0..len[1]).map(|tz| {
-                let z = at(1, tz);
-                let c2 = c2y - z * z;
-                if c2y <= 0.0 || c2 <= 0.0 {
-                    -1.0
-                } else {
-                    c2.sqrt()
-                }
-            }));
+        // Every line is written: grown once, up to the capacity reserved for the largest
+        // sphere (no reallocation), never cleared.
+        let lines = len[0] * len[1];
+        if self.lattice.len() < lines {
+            self.lattice.resize(lines, -1.0);
         }
+        half_chords(
+            &mut self.lattice[..lines],
+            len[1],
+            m0,
+            half,
+            [c[1], c[2]],
+            a * a,
+        );
         lattice
     }
 
     /// Appends the points of `comp` covered by the sphere of radius `a` (m) at `c` (m), whose
     /// chords `lattice` holds ([`Self::fill_lattice`]).
+    /// `level`: the instruction set of [`fraction_from_chords_at`].
     #[allow(clippy::too_many_arguments)] // the geometry of one sphere and one component
     fn add(
         &mut self,
@@ -400,6 +417,7 @@ impl Band {
         comp: Component,
         c: [f64; 3],
         a: f64,
+        level: Level,
     ) {
         let h = g.spacing;
         let o = g.origin(comp);
@@ -415,7 +433,7 @@ impl Band {
         // along x, for the rows that need them.
         let mut chords = std::mem::take(&mut self.chords);
         for kk in lo[2]..=hi[2] {
-            let k = kk.rem_euclid(n[2]) as usize;
+            let k = wrap_index(kk, n[2]);
             let rz = o[2] + kk as f64 * h[2] - c[2];
             for jj in lo[1]..=hi[1] {
                 let j = if walls {
@@ -425,12 +443,15 @@ impl Band {
                     }
                     jj as usize
                 } else {
-                    jj.rem_euclid(n[1]) as usize
+                    wrap_index(jj, n[1])
                 };
                 let ry = o[1] + jj as f64 * h[1] - c[1];
+                if row_misses(ry, rz, a2, h) {
+                    continue;
+                }
                 let mut row_chords = false;
                 for ii in lo[0]..=hi[0] {
-                    let i = ii.rem_euclid(n[0]) as usize;
+                    let i = wrap_index(ii, n[0]);
                     let r = [o[0] + ii as f64 * h[0] - c[0], ry, rz];
                     let alpha = match inside_or_outside(r, a2, h) {
                         Some(alpha) => alpha,
@@ -445,7 +466,7 @@ impl Band {
                                 }
                                 row_chords = true;
                             }
-                            fraction_from_chords(&chords, r[0], h, per_length)
+                            fraction_from_chords_at(level, &chords, r[0], h, per_length)
                         }
                     };
                     if alpha > 0.0 {
@@ -464,9 +485,74 @@ impl Band {
     }
 }
 
+multiversion! {
+    /// The half-chords `sqrt(a2 - y² - z²)` (m) of the lattice lines at `y = m0[0] + 2 ty`,
+    /// `z = m0[1] + 2 tz` half spacings `half` (m) less the centre `cyz` (m), `z` fastest
+    /// (`nz` per row), into `out`; -1 for a line that misses the sphere. Only the lines
+    /// within `|z| < sqrt(a2 - y²)`, and one more each side (rounding), are computed:
+    /// beyond them `a2 - y² - z²` is negative by far (a line spacing, 1e8 ulps). Compiled
+    /// for the baseline, AVX2 and AVX-512 ([`crate::simd`]): the square roots of 8 lines at
+    /// once where the CPU has them, the same values.
+    fn half_chords(out: &mut [f64], nz: usize, m0: [i64; 2], half: [f64; 2], cyz: [f64; 2], a2: f64) {
+        let at = |e: usize, t: usize| (m0[e] + 2 * t as i64) as f64 * half[e] - cyz[e];
+        // The (fractional) lattice index of the line at z, m.
+        let index = |z: f64| ((z + cyz[1]) / half[1] - m0[1] as f64) / 2.0;
+        for (ty, row) in out.chunks_exact_mut(nz).enumerate() {
+            let y = at(0, ty);
+            let c2y = a2 - y * y;
+            if c2y <= 0.0 {
+                row.fill(-1.0);
+                continue;
+            }
+            let reach = c2y.sqrt();
+            let clamp = |t: f64| (t.max(0.0) as usize).min(nz);
+            let (lo, hi) = (clamp(index(-reach).floor() - 1.0), clamp(index(reach).ceil() + 2.0));
+            row[..lo].fill(-1.0);
+            row[hi..].fill(-1.0);
+            // `at(1, tz)` with the whole number m in i32 (exact, and converted 8 at a time).
+            let m_lo = (m0[1] + 2 * lo as i64) as i32;
+            for (t, x) in row[lo..hi].iter_mut().enumerate() {
+                let z = (m_lo + 2 * t as i32) as f64 * half[1] - cyz[1];
+                let c2 = c2y - z * z;
+                *x = if c2 <= 0.0 { -1.0 } else { c2.sqrt() };
+            }
+        }
+    }
+}
+
+/// `i mod n` in `0..n`: one addition or subtraction for the indices of a band, which lie
+/// within one period of the box (the band is narrower than the box, [`SolidFraction::new`]).
+#[inline]
+fn wrap_index(i: i64, n: i64) -> usize {
+    let w = if i < 0 {
+        i + n
+    } else if i >= n {
+        i - n
+    } else {
+        i
+    };
+    if (0..n).contains(&w) {
+        w as usize
+    } else {
+        i.rem_euclid(n) as usize
+    }
+}
+
+/// Whether every box of the row of cells at offsets `ry`, `rz` (m) from the centre lies
+/// outside the sphere of squared radius `a2` (m²): then [`inside_or_outside`] says 0 for
+/// each, whose `near2` sums the same squares after the one of x, which is >= 0 (rounding is
+/// monotonic), so the row is skipped with the same result.
+#[inline(always)]
+fn row_misses(ry: f64, rz: f64, a2: f64, h: [f64; 3]) -> bool {
+    let near = |x: f64, h: f64| (x.abs() - 0.5 * h).max(0.0);
+    let (ny, nz) = (near(ry, h[1]), near(rz, h[2]));
+    ny * ny + nz * nz >= a2
+}
+
 /// 1 if the box `r + [-h/2, h/2]^3` (m) lies inside the sphere of squared radius `a2`
 /// (m²) centred at the origin (its farthest corner within), 0 if outside (its nearest point
 /// beyond), None if the surface crosses it.
+#[inline(always)]
 fn inside_or_outside(r: [f64; 3], a2: f64, h: [f64; 3]) -> Option<f64> {
     let (mut far2, mut near2) = (0.0, 0.0);
     for d in 0..3 {
@@ -513,6 +599,100 @@ const LANES: usize = 16;
 /// The fraction of the box at x-offset `rx` (m) inside the sphere, from the chords of its
 /// row: the mean covered length of the lines over h_x (`per_length = 1 / (n^2 h_x)`, 1/m:
 /// one multiplication per cell instead of two dependent divisions).
+/// [`fraction_from_chords`] with the instruction set `level`: for whole blocks of `LANES`
+/// lines (`n` = 4, 8, 12, ...) with AVX-512 or AVX2 where the CPU has them
+/// ([`crate::simd::level`]), the same additions in the same order, so the same result bit
+/// for bit (`tests::every_level_gives_the_same_fractions`).
+#[inline(always)]
+fn fraction_from_chords_at(
+    level: Level,
+    chords: &[f64],
+    rx: f64,
+    h: [f64; 3],
+    per_length: f64,
+) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if chords.len().is_multiple_of(LANES) {
+        match level {
+            // SAFETY: `level()` is at most the widest level the CPU has (checked at run
+            // time).
+            Level::Avx512 => return unsafe { wide::fraction_avx512(chords, rx, h, per_length) },
+            // SAFETY: as above.
+            Level::Avx2 => return unsafe { wide::fraction_avx2(chords, rx, h, per_length) },
+            Level::Baseline => {}
+        }
+    }
+    let _ = level;
+    fraction_from_chords(chords, rx, h, per_length)
+}
+
+/// [`fraction_from_chords`] in AVX-512 (8 lines per instruction, the 16 lanes in two
+/// registers) and AVX2 (4 per instruction, four registers). `MINPD a, b` is `a < b ? a : b`
+/// and `MAXPD a, b` is `a > b ? a : b`, the selects of the scalar code, operand for operand;
+/// the lower end enters as `hi + min(-x0, c)`, which is `hi - max(x0, -c)` exactly (a
+/// negation is exact, and at a tie both are `x0`), one instruction fewer; the lanes are
+/// added pairwise in the scalar code's order.
+#[cfg(target_arch = "x86_64")]
+mod wide {
+    use super::LANES;
+    use std::arch::x86_64::*;
+
+    /// The lengths of the lines `c` (half-chords, m) inside `[x0, x1]`, summed per lane.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn fraction_avx512(chords: &[f64], rx: f64, h: [f64; 3], per_length: f64) -> f64 {
+        let (minus_x0, x1) = (
+            _mm512_set1_pd(-(rx - 0.5 * h[0])),
+            _mm512_set1_pd(rx + 0.5 * h[0]),
+        );
+        let zero = _mm512_setzero_pd();
+        let covered = |q: &[f64]| {
+            // SAFETY: `q` holds 8 f64 (the chunks below).
+            let c = unsafe { _mm512_loadu_pd(q.as_ptr()) };
+            let len = _mm512_add_pd(_mm512_min_pd(x1, c), _mm512_min_pd(minus_x0, c));
+            _mm512_max_pd(len, zero)
+        };
+        let (mut a, mut b) = (zero, zero);
+        for q in chords.chunks_exact(LANES) {
+            a = _mm512_add_pd(a, covered(&q[..8]));
+            b = _mm512_add_pd(b, covered(&q[8..]));
+        }
+        // Lanes l += l + 8, then l += l + 4, l += l + 2, l += l + 1.
+        let s8 = _mm512_add_pd(a, b);
+        let s4 = _mm256_add_pd(_mm512_castpd512_pd256(s8), _mm512_extractf64x4_pd::<1>(s8));
+        let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
+        let sum = _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)));
+        (sum * per_length).min(1.0)
+    }
+
+    /// As [`fraction_avx512`], four lines per instruction.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn fraction_avx2(chords: &[f64], rx: f64, h: [f64; 3], per_length: f64) -> f64 {
+        let (minus_x0, x1) = (
+            _mm256_set1_pd(-(rx - 0.5 * h[0])),
+            _mm256_set1_pd(rx + 0.5 * h[0]),
+        );
+        let zero = _mm256_setzero_pd();
+        let covered = |q: &[f64]| {
+            // SAFETY: `q` holds 4 f64 (the chunks below).
+            let c = unsafe { _mm256_loadu_pd(q.as_ptr()) };
+            let len = _mm256_add_pd(_mm256_min_pd(x1, c), _mm256_min_pd(minus_x0, c));
+            _mm256_max_pd(len, zero)
+        };
+        let mut acc = [zero; 4];
+        for q in chords.chunks_exact(LANES) {
+            for (r, acc) in acc.iter_mut().enumerate() {
+                *acc = _mm256_add_pd(*acc, covered(&q[4 * r..4 * r + 4]));
+            }
+        }
+        // Lanes 0-3 and 4-7 take 8-11 and 12-15, then 0-3 takes 4-7, and so on.
+        let s4 = _mm256_add_pd(_mm256_add_pd(acc[0], acc[2]), _mm256_add_pd(acc[1], acc[3]));
+        let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
+        let sum = _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)));
+        (sum * per_length).min(1.0)
+    }
+}
+
+#[inline(always)]
 fn fraction_from_chords(chords: &[f64], rx: f64, h: [f64; 3], per_length: f64) -> f64 {
     let (x0, x1) = (rx - 0.5 * h[0], rx + 0.5 * h[0]);
     // A missed line (c = -1 m, far beyond any cell) and a line that does not reach this
@@ -555,4 +735,53 @@ pub fn cell_fraction(r: [f64; 3], a: f64, h: [f64; 3], n: usize) -> f64 {
     let mut chords = vec![0.0; n * n];
     line_chords(r[1], r[2], a, h, n, &mut chords);
     fraction_from_chords(&chords, r[0], h, 1.0 / ((n * n) as f64 * h[0]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd::each_level;
+
+    /// The bands of spheres at awkward places (across the periodic seam in x and z, at a
+    /// wall, tiny and large against a cell, with 8 and 4 lines per direction, which take
+    /// the wide code, and 3, which does not) are the same, bit for bit, with each
+    /// instruction set the CPU has, and each point's fraction is the one-cell reference's
+    /// [`cell_fraction`] to rounding.
+    #[test]
+    fn every_level_gives_the_same_fractions() {
+        let grid = Grid::new([3e-6; 3], [24, 24, 24]);
+        let spheres = [
+            ([0.01e-6, 1.5e-6, 2.99e-6], 0.27e-6),
+            ([1.37e-6, 0.2e-6, 1.11e-6], 0.27e-6),
+            ([2.2e-6, 2.1e-6, 0.4e-6], 0.6e-6),
+            ([1.0e-6, 1.0e-6, 1.0e-6], 0.05e-6),
+        ];
+        for samples in [8, 4, 3] {
+            let mut fraction = SolidFraction::new(&grid, false, spheres.len(), 0.6e-6, samples)
+                .expect("valid storage");
+            let points = each_level(
+                || {
+                    fraction.update(spheres.into_iter()).expect("valid spheres");
+                    (0..spheres.len())
+                        .map(|p| fraction.points(p).to_vec())
+                        .collect::<Vec<_>>()
+                },
+                &format!("{samples} lines per direction"),
+            );
+            for (p, &(_, a)) in spheres.iter().enumerate() {
+                assert!(points[p].len() > 3, "sphere {p} has a band");
+                for q in &points[p] {
+                    // The lattice places its lines by whole half-spacings from the centre,
+                    // the reference from the cell's corner: a few ulps apart.
+                    let want = cell_fraction(q.r, a, grid.spacing, samples);
+                    assert!(
+                        (q.alpha - want).abs() <= 1e-12,
+                        "sphere {p} at {:?}: {} against {want}",
+                        q.r,
+                        q.alpha
+                    );
+                }
+            }
+        }
+    }
 }
