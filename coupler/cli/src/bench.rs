@@ -230,6 +230,36 @@ struct Coupled {
 const STAGE_ADVECTION: usize = 0;
 const STAGE_DLVO: usize = 6 + 2;
 
+/// Rounds of the two speed comparisons (transport and scheme) in the full bench: this VM's
+/// speed drifts by 10-20 % within minutes, more than the 5 % a target resolves, so each
+/// comparison is made of pairs run back to back and judged on the median pair's ratio.
+const ROUNDS: usize = 5;
+
+/// `rounds` pairs of runs `(a(r), b(r))`, one after the other; the pairs in the order of
+/// `ratio(a, b)` (of the first failure, its message).
+fn alternated(
+    rounds: usize,
+    mut a: impl FnMut(usize) -> Result<Coupled, String>,
+    mut b: impl FnMut(usize) -> Result<Coupled, String>,
+    ratio: impl Fn(&Coupled, &Coupled) -> f64,
+) -> Result<Vec<(Coupled, Coupled)>, String> {
+    let mut pairs = Vec::with_capacity(rounds);
+    for r in 0..rounds {
+        pairs.push((a(r)?, b(r)?));
+    }
+    pairs.sort_by(|x, y| ratio(&x.0, &x.1).total_cmp(&ratio(&y.0, &y.1)));
+    Ok(pairs)
+}
+
+/// The ratios of the `pairs` (in their order) as "1.71, 1.76, 1.80".
+fn ratios(pairs: &[(Coupled, Coupled)], ratio: impl Fn(&Coupled, &Coupled) -> f64) -> String {
+    pairs
+        .iter()
+        .map(|(a, b)| format!("{:.3}", ratio(a, b)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// A coupled run of the dilute scene, or why it failed.
 fn coupled(dir: &Path, name: &str, sets: &[String]) -> Result<Coupled, String> {
     coupled_scene(dir, "dilute.toml", name, sets)
@@ -432,43 +462,61 @@ fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
             "time.average_from_strain=0.02".to_owned(),
         ]
     };
-    let (serial, parallel) = match (
-        coupled_scene(dir, "water.toml", "scheme_serial", &sets("serial")),
-        coupled_scene(dir, "water.toml", "scheme_parallel", &sets("parallel")),
-    ) {
-        (Ok(a), Ok(b)) => (a, b),
-        (Err(e), _) | (_, Err(e)) => {
-            return (Vec::new(), format!("the scheme comparison failed: {e}"));
-        }
+    let speed_up = |serial: &Coupled, parallel: &Coupled| serial.wall / parallel.wall;
+    let rounds = if quick { 1 } else { ROUNDS };
+    let run = |scheme: &str, r: usize| {
+        coupled_scene(
+            dir,
+            "water.toml",
+            &format!("scheme_{scheme}_{r}"),
+            &sets(scheme),
+        )
     };
-    let setting =
-        |scheme: &str| format!("fig6_dispersed (82 particles, n = 227), strain {strain}, {scheme}");
-    let rows = vec![
-        Row {
+    let pairs = match alternated(
+        rounds,
+        |r| run("serial", r),
+        |r| run("parallel", r),
+        speed_up,
+    ) {
+        Ok(pairs) => pairs,
+        Err(e) => return (Vec::new(), format!("the scheme comparison failed: {e}")),
+    };
+    let setting = |scheme: &str, r: usize| {
+        format!(
+            "fig6_dispersed (82 particles, n = 227), strain {strain}, {scheme}, pair {}",
+            r + 1
+        )
+    };
+    let mut rows = Vec::new();
+    for (r, (serial, parallel)) in pairs.iter().enumerate() {
+        rows.push(Row {
             case: "scheme",
-            setting: setting("serial"),
+            setting: setting("serial", r),
             wall_s: serial.wall,
             error: 0.0,
             reference: "the serial scheme",
-        },
-        Row {
+        });
+        rows.push(Row {
             case: "scheme",
-            setting: setting("parallel"),
+            setting: setting("parallel", r),
             wall_s: parallel.wall,
             error: parallel.eta / serial.eta - 1.0,
             reference: "the serial scheme",
-        },
-    ];
+        });
+    }
+    let (serial, parallel) = &pairs[pairs.len() / 2];
     // The bound of the cores: no run finishes before its CPU time spread over all of them.
     // The serial run already keeps more than one core busy (the fluid's threads), so a
     // scheme that does the same work gains at most cores x serial wall / its CPU time.
     let [f, d] = serial.compute;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
     let line = format!(
-        "serial {:.2} s against parallel {:.2} s: {:.2}x (target >= 1.7); eta_r {:.4} +- {:.1e} against {:.4} +- {:.1e}, {:.2} error bars apart; the particles take {:.0} % of the serial compute ({d:.2} s of {:.2} s); the serial run used {:.2} CPU-s ({:.2} cores busy), the parallel one {:.2} CPU-s, so on {cores} cores it cannot finish in less than {:.2} s: at most {:.2}x with that work (its spin-waits included)",
+        "serial {:.2} s against parallel {:.2} s: {:.2}x (target >= 1.7; the median of {} pairs run back to back: {}); eta_r {:.4} +- {:.1e} against {:.4} +- {:.1e}, {:.2} error bars apart; the particles take {:.0} % of the serial compute ({d:.2} s of {:.2} s); the serial run used {:.2} CPU-s ({:.2} cores busy), the parallel one {:.2} CPU-s, so on {cores} cores it cannot finish in less than {:.2} s: at most {:.2}x with that work (its spin-waits included)",
         serial.wall,
         parallel.wall,
-        serial.wall / parallel.wall,
+        speed_up(serial, parallel),
+        pairs.len(),
+        ratios(&pairs, speed_up),
         serial.eta,
         serial.stderr,
         parallel.eta,
@@ -535,17 +583,12 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
             vec!["domain.cells=[24, 24, 24]".into()],
         ));
     }
-    let mut shm_wall = f64::NAN;
-    let mut shm_eta = f64::NAN;
     let mut dilute_ok: Option<(f64, f64)> = None;
     for (i, (name, sets)) in settings.iter().enumerate() {
         match coupled(dir, &format!("dilute_{i}"), sets) {
             Ok(Coupled { eta, phi, wall, .. }) => {
                 let einstein = 1.0 + 2.5 * phi;
                 let err = eta / einstein - 1.0;
-                if i == 0 {
-                    (shm_wall, shm_eta) = (wall, eta);
-                }
                 if err.abs() <= 0.03 && wall < 60.0 && dilute_ok.is_none() {
                     dilute_ok = Some((err, wall));
                 }
@@ -563,27 +606,47 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
             Err(e) => eprintln!("slurry: bench: dilute {name} failed: {e}"),
         }
     }
-    let local = coupled(dir, "dilute_local", &["--transport=local".to_owned()]);
-    let transport_line = match local {
-        Ok(Coupled { eta, wall, .. }) => {
-            say(
-                Row {
-                    case: "transport",
-                    setting: "16^3, n = 9, --transport local".into(),
-                    wall_s: wall,
-                    error: eta / shm_eta - 1.0,
-                    reference: "the same run over shared memory",
-                },
-                &mut rows,
-            );
+    // The dilute case's first setting over shared memory, each run just before its twin
+    // over local threads.
+    let rounds = if quick { 1 } else { ROUNDS };
+    let by_wall = |shm: &Coupled, local: &Coupled| shm.wall / local.wall;
+    let pairs = alternated(
+        rounds,
+        |r| coupled(dir, &format!("dilute_shm_{r}"), &[]),
+        |r| coupled(dir, &format!("dilute_local_{r}"), &["--transport=local".to_owned()]),
+        by_wall,
+    );
+    let transport_line = match pairs {
+        Ok(pairs) => {
+            for (r, (shm, local)) in pairs.iter().enumerate() {
+                say(
+                    Row {
+                        case: "transport",
+                        setting: format!("16^3, n = 9, --transport local, pair {}", r + 1),
+                        wall_s: local.wall,
+                        error: local.eta / shm.eta - 1.0,
+                        reference: "the same run over shared memory",
+                    },
+                    &mut rows,
+                );
+            }
+            let (shm, local) = &pairs[pairs.len() / 2];
+            let spread = pairs
+                .iter()
+                .map(|(a, b)| (b.eta / a.eta - 1.0).abs())
+                .fold(0.0, f64::max);
             format!(
-                "three processes (shm) {shm_wall:.2} s against threads (local) {wall:.2} s: ratio {:.3} (target <= 1.05); eta_r equal to {:.1e}",
-                shm_wall / wall,
-                (eta / shm_eta - 1.0).abs()
+                "three processes (shm) {:.2} s against threads (local) {:.2} s: ratio {:.3} (target <= 1.05; the median of {} pairs run back to back: {}); eta_r equal to {spread:.1e}",
+                shm.wall,
+                local.wall,
+                by_wall(shm, local),
+                pairs.len(),
+                ratios(&pairs, by_wall),
             )
         }
-        Err(e) => format!("the local-transport run failed: {e}"),
+        Err(e) => format!("the transport comparison failed: {e}"),
     };
+
     let (scheme_rows, scheme_line) = schemes(dir, quick);
     for r in scheme_rows {
         say(r, &mut rows);
