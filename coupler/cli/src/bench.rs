@@ -613,7 +613,13 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
     let pairs = alternated(
         rounds,
         |r| coupled(dir, &format!("dilute_shm_{r}"), &[]),
-        |r| coupled(dir, &format!("dilute_local_{r}"), &["--transport=local".to_owned()]),
+        |r| {
+            coupled(
+                dir,
+                &format!("dilute_local_{r}"),
+                &["--transport=local".to_owned()],
+            )
+        },
         by_wall,
     );
     let transport_line = match pairs {
