@@ -660,20 +660,8 @@ impl<S: Service, In: Debug + ZeroCopySend + Copy + 'static> EarlyInput<'_, S, In
     /// Hands the partner's data of a step after the one in use to `f`, once, if it has
     /// arrived; never waits.
     pub fn poll(&mut self, f: &mut dyn FnMut(&MessageHeader, &[In])) -> Result<(), LinkError> {
-        if self.early.is_none() {
-            while let Some(s) = self
-                .input
-                .receive()
-                .map_err(|e| LinkError::iox("receiving data", e))?
-            {
-                // An older one (a resumed partner publishing its checkpoint's step again)
-                // is what the data in use already covers.
-                if self.after.is_none_or(|a| s.user_header().step > a) {
-                    *self.early = Some(s);
-                    *self.delivered = false;
-                    break;
-                }
-            }
+        if receive_next(self.input, self.early, self.after)? {
+            *self.delivered = false;
         }
         if let Some(s) = self.early.as_ref()
             && !*self.delivered
@@ -687,6 +675,39 @@ impl<S: Service, In: Debug + ZeroCopySend + Copy + 'static> EarlyInput<'_, S, In
         }
         Ok(())
     }
+}
+
+/// Receives the partner's next sample after step `after` into `early`, if `early` is empty
+/// and one has arrived; true if it took one. Older samples (a resumed partner publishing
+/// its checkpoint's step again) are what the data in use already covers, and are dropped.
+fn receive_next<S: Service, In: Debug + ZeroCopySend + 'static>(
+    input: &Subscriber<S, [In], MessageHeader>,
+    early: &mut Option<Sample<S, [In], MessageHeader>>,
+    after: Option<u64>,
+) -> Result<bool, LinkError> {
+    if early.is_some() {
+        return Ok(false);
+    }
+    while let Some(s) = input
+        .receive()
+        .map_err(|e| LinkError::iox("receiving data", e))?
+    {
+        if after.is_none_or(|a| s.user_header().step > a) {
+            *early = Some(s);
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
+/// Whether `latest` is the partner's data of step `step` or newer.
+fn covers<S: Service, In: Debug + ZeroCopySend + 'static>(
+    latest: &Option<Sample<S, [In], MessageHeader>>,
+    step: u64,
+) -> bool {
+    latest
+        .as_ref()
+        .is_some_and(|s| s.user_header().step >= step)
 }
 
 /// The particle solver's link: loads in, kinematics out.
@@ -932,12 +953,7 @@ where
     /// Advance ahead, stops the run with its Advance unanswered. Other commands that
     /// arrive meanwhile are kept, in order, for [`Self::next_command`].
     pub fn wait_input_or_stop(&mut self, step: u64) -> Result<bool, LinkError> {
-        let have = |latest: &Option<Sample<S, [In], MessageHeader>>| {
-            latest
-                .as_ref()
-                .is_some_and(|s| s.user_header().step >= step)
-        };
-        if have(&self.latest) || self.early.is_some() {
+        if covers(&self.latest, step) || self.early.is_some() {
             return Ok(true);
         }
         let (input, control, pending, node) =
@@ -948,17 +964,11 @@ where
             &self.wake,
             &self.policy,
             &mut || {
-                // The next sample in order (kept as the early one, which `input` takes).
-                while let Some(s) = input
-                    .receive()
-                    .map_err(|e| LinkError::iox("receiving data", e))?
-                {
-                    if latest.is_none_or(|a| s.user_header().step > a) {
-                        // The data of this command, not of the next: no early hand-out.
-                        *early = Some(s);
-                        *delivered = true;
-                        return Ok(Some(true));
-                    }
+                // The next sample in order (kept as the early one, which `input` takes);
+                // the data of this command, not of the next: no early hand-out.
+                if receive_next(input, early, latest)? {
+                    *delivered = true;
+                    return Ok(Some(true));
                 }
                 while pending.len() < PENDING_COMMANDS
                     && let Some(c) = receive_command(control)?
@@ -979,11 +989,7 @@ where
     /// [`Self::input`], and the partner's data of a later step as it arrives
     /// ([`EarlyInput`]), to poll while the step runs.
     pub fn input_and_early(&mut self, step: u64) -> Result<InputAndEarly<'_, S, In>, LinkError> {
-        let have = |latest: &Option<Sample<S, [In], MessageHeader>>| {
-            latest
-                .as_ref()
-                .is_some_and(|s| s.user_header().step >= step)
-        };
+        let have = |latest: &Option<Sample<S, [In], MessageHeader>>| covers(latest, step);
         if !have(&self.latest)
             && let Some(s) = self.early.take()
         {
