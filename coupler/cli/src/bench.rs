@@ -235,23 +235,27 @@ const STAGE_DLVO: usize = 6 + 2;
 /// comparison is made of pairs run back to back and judged on the median pair's ratio.
 const ROUNDS: usize = 5;
 
-/// `rounds` pairs of runs `(a(r), b(r))`, one after the other; the pairs in the order of
-/// `ratio(a, b)` (of the first failure, its message).
+/// `rounds` pairs of runs `(a(r), b(r))`, one after the other, in the order run (of the
+/// first failure, its message).
 fn alternated(
     rounds: usize,
     mut a: impl FnMut(usize) -> Result<Coupled, String>,
     mut b: impl FnMut(usize) -> Result<Coupled, String>,
-    ratio: impl Fn(&Coupled, &Coupled) -> f64,
 ) -> Result<Vec<(Coupled, Coupled)>, String> {
-    let mut pairs = Vec::with_capacity(rounds);
-    for r in 0..rounds {
-        pairs.push((a(r)?, b(r)?));
-    }
-    pairs.sort_by(|x, y| ratio(&x.0, &x.1).total_cmp(&ratio(&y.0, &y.1)));
-    Ok(pairs)
+    (0..rounds).map(|r| Ok((a(r)?, b(r)?))).collect()
 }
 
-/// The ratios of the `pairs` (in their order) as "1.71, 1.76, 1.80".
+/// The pair of the median `ratio` (the upper one of an even count; `pairs` not empty).
+fn median_pair(
+    pairs: &[(Coupled, Coupled)],
+    ratio: impl Fn(&Coupled, &Coupled) -> f64,
+) -> &(Coupled, Coupled) {
+    let mut order: Vec<&(Coupled, Coupled)> = pairs.iter().collect();
+    order.sort_by(|x, y| ratio(&x.0, &x.1).total_cmp(&ratio(&y.0, &y.1)));
+    order[order.len() / 2]
+}
+
+/// The ratios of the `pairs` (in the order run) as "1.71, 1.76, 1.80".
 fn ratios(pairs: &[(Coupled, Coupled)], ratio: impl Fn(&Coupled, &Coupled) -> f64) -> String {
     pairs
         .iter()
@@ -472,12 +476,7 @@ fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
             &sets(scheme),
         )
     };
-    let pairs = match alternated(
-        rounds,
-        |r| run("serial", r),
-        |r| run("parallel", r),
-        speed_up,
-    ) {
+    let pairs = match alternated(rounds, |r| run("serial", r), |r| run("parallel", r)) {
         Ok(pairs) => pairs,
         Err(e) => return (Vec::new(), format!("the scheme comparison failed: {e}")),
     };
@@ -504,14 +503,14 @@ fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
             reference: "the serial scheme",
         });
     }
-    let (serial, parallel) = &pairs[pairs.len() / 2];
+    let (serial, parallel) = median_pair(&pairs, speed_up);
     // The bound of the cores: no run finishes before its CPU time spread over all of them.
     // The serial run already keeps more than one core busy (the fluid's threads), so a
     // scheme that does the same work gains at most cores x serial wall / its CPU time.
     let [f, d] = serial.compute;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
     let line = format!(
-        "serial {:.2} s against parallel {:.2} s: {:.2}x (target >= 1.7; the median of {} pairs run back to back: {}); eta_r {:.4} +- {:.1e} against {:.4} +- {:.1e}, {:.2} error bars apart; the particles take {:.0} % of the serial compute ({d:.2} s of {:.2} s); the serial run used {:.2} CPU-s ({:.2} cores busy), the parallel one {:.2} CPU-s, so on {cores} cores it cannot finish in less than {:.2} s: at most {:.2}x with that work (its spin-waits included)",
+        "serial {:.2} s against parallel {:.2} s: {:.2}x (target >= 1.7; the median of {} pairs run back to back, in the order run: {}); eta_r {:.4} +- {:.1e} against {:.4} +- {:.1e}, {:.2} error bars apart; the particles take {:.0} % of the serial compute ({d:.2} s of {:.2} s); the serial run used {:.2} CPU-s ({:.2} cores busy), the parallel one {:.2} CPU-s, so on {cores} cores it cannot finish in less than {:.2} s: at most {:.2}x with that work (its spin-waits included)",
         serial.wall,
         parallel.wall,
         speed_up(serial, parallel),
@@ -620,7 +619,6 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
                 &["--transport=local".to_owned()],
             )
         },
-        by_wall,
     );
     let transport_line = match pairs {
         Ok(pairs) => {
@@ -636,13 +634,13 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
                     &mut rows,
                 );
             }
-            let (shm, local) = &pairs[pairs.len() / 2];
+            let (shm, local) = median_pair(&pairs, by_wall);
             let spread = pairs
                 .iter()
                 .map(|(a, b)| (b.eta / a.eta - 1.0).abs())
                 .fold(0.0, f64::max);
             format!(
-                "three processes (shm) {:.2} s against threads (local) {:.2} s: ratio {:.3} (target <= 1.05; the median of {} pairs run back to back: {}); eta_r equal to {spread:.1e}",
+                "three processes (shm) {:.2} s against threads (local) {:.2} s: ratio {:.3} (target <= 1.05; the median of {} pairs run back to back, in the order run: {}); eta_r equal to {spread:.1e}",
                 shm.wall,
                 local.wall,
                 by_wall(shm, local),
