@@ -742,6 +742,15 @@ mod tests {
     use super::*;
     use crate::simd::each_level;
 
+    /// More lattice lines than the i32 numbering of [`half_chords`] holds are refused.
+    #[test]
+    fn a_lattice_beyond_i32_is_refused() {
+        let grid = Grid::new([3e-6; 3], [24, 24, 24]);
+        assert!(SolidFraction::new(&grid, false, 1, 0.27e-6, 8).is_ok());
+        let e = SolidFraction::new(&grid, false, 1, 0.27e-6, 1 << 26).unwrap_err();
+        assert!(e.to_string().contains("lattice lines"), "{e}");
+    }
+
     /// The bands of spheres at awkward places (across the periodic seam in x and z, at a
     /// wall, tiny and large against a cell, with 8 and 4 lines per direction, which take
     /// the wide code, and 3, which does not) are the same, bit for bit, with each

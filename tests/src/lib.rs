@@ -152,6 +152,22 @@ pub fn slurry(args: &[&str]) -> Output {
     program("slurry", args)
 }
 
+/// Runs `slurry run CONFIG --out OUT` and `args` with a fault planted by the solvers'
+/// `SLURRY_FAULT` (e.g. `fluid-nan@250`), and returns its output.
+pub fn slurry_run_with_fault(config: &Path, out: &Path, args: &[&str], fault: &str) -> Output {
+    Command::new(bin("slurry"))
+        .args([
+            "run",
+            &config.display().to_string(),
+            "--out",
+            &out.display().to_string(),
+        ])
+        .args(args)
+        .env("SLURRY_FAULT", fault)
+        .output()
+        .unwrap_or_else(|e| panic!("start slurry: {e}"))
+}
+
 /// Asserts that none of `pids` is alive and that the run left nothing in
 /// /dev/shm or its iceoryx2 folder.
 pub fn assert_run_gone(run_id: &str, pids: &[i32]) {

@@ -181,18 +181,8 @@ fn a_failing_fluid_leaves_the_particle_solver_to_stop_when_told() {
     for scheme in ["serial", "parallel"] {
         let config = water_config(&dir, 0.05, "");
         let out = dir.join(format!("out-{scheme}"));
-        let o = Command::new(bin("slurry"))
-            .args([
-                "run",
-                config.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--set",
-                &format!("coupling.scheme=\"{scheme}\""),
-            ])
-            .env("SLURRY_FAULT", "fluid-nan@30")
-            .output()
-            .unwrap();
+        let set = format!("coupling.scheme=\"{scheme}\"");
+        let o = slurry_run_with_fault(&config, &out, &["--set", &set], "fluid-nan@30");
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{scheme}: {stderr}");
         let msg = summary(&out)["status"].as_str().unwrap().to_owned();

@@ -336,16 +336,7 @@ fn a_nan_is_reported_with_stage_and_cell_and_the_checkpoint_kept() {
     let dir = scratch("nan");
     let config = tiny_config(&dir, 0.05, "checkpoint_every = 100\n");
     let out = dir.join("out");
-    let o = Command::new(bin("slurry"))
-        .args([
-            "run",
-            config.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .env("SLURRY_FAULT", "fluid-nan@250")
-        .output()
-        .unwrap();
+    let o = slurry_run_with_fault(&config, &out, &[], "fluid-nan@250");
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     let s = summary(&out);
