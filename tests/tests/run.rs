@@ -727,8 +727,13 @@ fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
         &parallel,
     );
     let fluid_log = |d: &str| std::fs::read_to_string(dir.join(d).join("fluid.log")).unwrap();
-    // The prefetch was used: a launch matched nearly every step (the particles' positions
-    // always arrive before the command of the step that uses them).
+    // The prefetch was used: a launch matched some of the steps, those whose positions
+    // arrived while the fluid still computed the step before. Since the coupler sends
+    // each Advance ahead, a step starts as soon as its positions arrive, so how many match
+    // depends on the machine's load (on 2 cores, 30-70 % of these 441 steps with the other
+    // tests of this file running, 85-99 % alone: a timing, not asserted). Whichever thread
+    // computed which band, the bands are the same (the runs above and below, bit for bit;
+    // the unit tests of band_prefetch.rs).
     let log = fluid_log("parallel");
     let missed: u64 = log
         .lines()
@@ -738,10 +743,7 @@ fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no prefetch summary in fluid.log: {log}"));
     let steps = parallel["fluid_steps"].as_u64().unwrap();
-    assert!(
-        missed < steps / 2,
-        "{missed} of {steps} steps missed: {log}"
-    );
+    assert!(missed < steps, "{missed} of {steps} steps missed: {log}");
     assert!(!fluid_log("parallel_no_prefetch").contains("bands computed ahead"));
     assert!(!fluid_log("serial").contains("bands computed ahead"));
     // Forced on in the serial scheme, with two fluid threads (the fluid's share of the
