@@ -41,8 +41,9 @@ pub trait ForcingStage {
     );
 
     /// Called between the step's stages (after the explicit increment, the forcing, the
-    /// viscous solve, the projection and the correction): a stage may look for work to
-    /// start meanwhile (the coupled fluid looks for the particles' next positions,
-    /// [`crate::BandPrefetch`]). Default: nothing.
+    /// viscous solve, the projection and the correction) and inside the longer ones
+    /// (between the viscous solves of the components, between the Poisson right-hand side
+    /// and its solve): a stage may look for work to start meanwhile (the coupled fluid
+    /// looks for the particles' next positions, [`crate::BandPrefetch`]). Default: nothing.
     fn between_stages(&mut self) {}
 }

@@ -260,7 +260,8 @@ impl Kajishima2001Ibm {
     /// [`Self::step`], with the bands of the solid fraction taken from `prefetch` where it
     /// computed them ahead for these positions ([`SolidFraction::compute_with`]), and
     /// `between` called between the step's stages ([`ForcingStage::between_stages`]: the
-    /// coupled fluid launches the next step's bands from there). The same result, bitwise.
+    /// coupled fluid launches the next step's bands from there), and with a prefetch also
+    /// between blocks of the momentum sums at the end. The same result, bitwise.
     pub fn step_with(
         &mut self,
         solver: &mut FluidSolver,
@@ -289,20 +290,36 @@ impl Kajishima2001Ibm {
         let c = self.density * self.grid.cell_volume() / dt;
         let fraction = &self.fraction;
         let fields = [solver.u(), solver.v(), solver.w()];
-        self.loads
-            .par_iter_mut()
-            .zip(&self.start)
+        // With a prefetch, in blocks of spheres with `between` before each: the particles'
+        // next kinematics often arrive about now, and the sooner they are taken the longer
+        // the prefetch thread has for them (docs/performance.md, § The parallel scheme).
+        // Without, in one parallel loop.
+        let block = match prefetch {
+            Some(_) => MOMENT_BLOCK,
+            None => self.loads.len().max(1),
+        };
+        for (b, (loads, start)) in self
+            .loads
+            .chunks_mut(block)
+            .zip(self.start.chunks(block))
             .enumerate()
-            .for_each(|(p, (l, s0))| {
-                let end = moments(fraction, p, fields);
-                for i in 0..3 {
-                    l.force[i] = l.forcing_force[i] + c * (end.m[i] - s0.m[i]);
-                    l.torque[i] = l.forcing_torque[i] + c * (end.l[i] - s0.l[i]);
-                    for j in 0..3 {
-                        l.stresslet[i][j] += c * (end.s[i][j] - s0.s[i][j]);
+        {
+            between();
+            loads
+                .par_iter_mut()
+                .zip(start)
+                .enumerate()
+                .for_each(|(q, (l, s0))| {
+                    let end = moments(fraction, b * block + q, fields);
+                    for i in 0..3 {
+                        l.force[i] = l.forcing_force[i] + c * (end.m[i] - s0.m[i]);
+                        l.torque[i] = l.forcing_torque[i] + c * (end.l[i] - s0.l[i]);
+                        for j in 0..3 {
+                            l.stresslet[i][j] += c * (end.s[i][j] - s0.s[i][j]);
+                        }
                     }
-                }
-            });
+                });
+        }
         if self.params.lubrication.enabled {
             add_lubrication(
                 &self.params.lubrication,
@@ -316,6 +333,10 @@ impl Kajishima2001Ibm {
         Ok(d)
     }
 }
+
+/// Spheres per block of the momentum sums at the end of a step with a prefetch, between
+/// two calls of the `between` hook of [`Kajishima2001Ibm::step_with`] (~20 µs here).
+const MOMENT_BLOCK: usize = 16;
 
 /// The forcing stage of [`Kajishima2001Ibm::step_with`]: the bands and the momentum sums at
 /// the start of the step, then the forcing.

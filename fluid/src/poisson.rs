@@ -10,8 +10,9 @@ use crate::solver::FluidSolver;
 
 impl FluidSolver {
     /// Divergence of `u*` into `div` (Crank-Nicolson only) and the solution `phi`
-    /// (m^2/s^2) into `phi`.
-    pub(crate) fn poisson(&mut self, dt: f64) {
+    /// (m^2/s^2) into `phi`; `poll` is called between the two
+    /// ([`crate::ForcingStage::between_stages`]).
+    pub(crate) fn poisson(&mut self, dt: f64, poll: &mut dyn FnMut()) {
         let st = &self.stencil;
         let [nx, ny, _] = st.n;
         let fields = [&self.u[..], &self.v[..], &self.w[..]];
@@ -24,6 +25,7 @@ impl FluidSolver {
             .zip(self.phi.par_chunks_mut(nx * ny))
             .enumerate()
             .for_each(|(k, (dp, pp))| right_hand_side(st, fields, inv_dt, keep, dp, pp, k));
+        poll();
         self.spectral.solve(&self.op_p, &mut self.phi);
     }
 }

@@ -179,7 +179,7 @@ impl FluidSolver {
         self.maxima = None;
         self.boundary();
         // poisson(1) solves L phi = div(u) / 1; correct-like update with dt = 1.
-        self.poisson(1.0);
+        self.poisson(1.0, &mut || {});
         let st = &self.stencil;
         let phi = &self.phi[..];
         let walls = st.walls;

@@ -106,12 +106,12 @@ impl FluidSolver {
         }
         // 3. Crank-Nicolson Helmholtz solve (1 - nu dt/2 L)(u* - u^n) = du (implicit
         //    scheme), u* = u^n + (u* - u^n).
-        self.viscous_solve(dt);
+        self.viscous_solve(dt, &mut || between(&mut forcing));
         between(&mut forcing);
         let t = lap(&mut self.timers.viscous, t);
         self.boundary();
         // 4. Pressure Poisson equation, eq. (5): L phi = div(u*) / dt.
-        self.poisson(dt);
+        self.poisson(dt, &mut || between(&mut forcing));
         between(&mut forcing);
         let t = lap(&mut self.timers.poisson, t);
         // 5. Correction: u = u* - dt grad phi, p += rho (phi - nu dt/2 L phi).
