@@ -222,7 +222,8 @@ impl FluidSide {
     }
 
     /// One fluid step of `dt`; returns the diagnostics for the protocol. `early` (a coupled
-    /// run) is polled between the stages for the particles' next kinematics.
+    /// run) is polled between the stages, and inside the longer ones
+    /// ([`crate::ForcingStage::between_stages`]), for the particles' next kinematics.
     fn step(
         &mut self,
         step: u64,
