@@ -235,6 +235,11 @@ const STAGE_DLVO: usize = 6 + 2;
 /// comparison is made of pairs run back to back and judged on the median pair's ratio.
 const ROUNDS: usize = 5;
 
+/// Pairs per speed comparison: [`ROUNDS`], or one for `--quick`.
+fn rounds(quick: bool) -> usize {
+    if quick { 1 } else { ROUNDS }
+}
+
 /// `rounds` pairs of runs `(a(r), b(r))`, one after the other, in the order run (of the
 /// first failure, its message).
 fn alternated(
@@ -467,7 +472,7 @@ fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
         ]
     };
     let speed_up = |serial: &Coupled, parallel: &Coupled| serial.wall / parallel.wall;
-    let rounds = if quick { 1 } else { ROUNDS };
+    let rounds = rounds(quick);
     let run = |scheme: &str, r: usize| {
         coupled_scene(
             dir,
@@ -607,7 +612,7 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
     }
     // The dilute case's first setting over shared memory, each run just before its twin
     // over local threads.
-    let rounds = if quick { 1 } else { ROUNDS };
+    let rounds = rounds(quick);
     let by_wall = |shm: &Coupled, local: &Coupled| shm.wall / local.wall;
     let pairs = alternated(
         rounds,
@@ -789,5 +794,63 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool) -> u8 {
             eprintln!("slurry: {e}");
             crate::EXIT_FAILED
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run of wall time `wall` (s); the rest does not matter to the pairs.
+    fn run(wall: f64) -> Coupled {
+        Coupled {
+            eta: 1.0,
+            stderr: 0.0,
+            phi: 0.0,
+            wall,
+            compute: [0.0; 2],
+            cpu: 0.0,
+            stages: [0.0; 11],
+        }
+    }
+
+    /// The pairs keep the order they ran in, the median pair is picked by its ratio (the
+    /// tenth session's bench numbered the pairs after sorting them), and a failing run ends
+    /// the comparison with its message.
+    #[test]
+    fn pairs_run_alternated_in_order_and_the_median_is_by_ratio() {
+        let walls = [(6.0, 3.0), (6.0, 4.0), (6.0, 2.0), (6.0, 5.0), (6.0, 3.5)];
+        let mut order = Vec::new();
+        let pairs = alternated(
+            walls.len(),
+            |r| {
+                order.push(format!("a{r}"));
+                Ok(run(walls[r].0))
+            },
+            |r| Ok(run(walls[r].1)),
+        )
+        .unwrap();
+        assert_eq!(order, ["a0", "a1", "a2", "a3", "a4"]);
+        let speed_up = |a: &Coupled, b: &Coupled| a.wall / b.wall;
+        assert_eq!(
+            ratios(&pairs, speed_up),
+            "2.000, 1.500, 3.000, 1.200, 1.714"
+        );
+        let (a, b) = median_pair(&pairs, speed_up);
+        assert_eq!((a.wall, b.wall), (6.0, 3.5));
+        let failed = alternated(
+            3,
+            |r| Ok(run(r as f64)),
+            |r| {
+                if r == 1 {
+                    Err("run 1 failed".into())
+                } else {
+                    Ok(run(1.0))
+                }
+            },
+        );
+        assert_eq!(failed.err().as_deref(), Some("run 1 failed"));
+        assert_eq!(rounds(true), 1);
+        assert_eq!(rounds(false), ROUNDS);
     }
 }
