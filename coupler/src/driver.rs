@@ -12,11 +12,13 @@
 //! velocities it was computed from (`dem::integrator::LagCorrection`; uncorrected the lag is
 //! unstable). The two solvers then compute at the same time, on both cores.
 //!
-//! The coupler owns the clock; the data go straight between the solvers. Both Advances
-//! of step k + 1 are sent before the answers of step k are in (one step ahead; not past a
-//! checkpoint, the end or a termination request): each solver starts its next step the
-//! moment its partner's data arrive, not after a round trip through the coupler, and the
-//! coupler waits for the answers blocked, off the solvers' cores.
+//! The coupler owns the clock; the data go straight between the solvers. The Advances of
+//! up to [`crate::link::AHEAD`] steps are sent before the answers of the step in hand
+//! are in (not past a checkpoint, the end or a termination request; one step while a
+//! trace is recorded): each solver starts its next step the moment its partner's data
+//! arrive, not after a round trip through the coupler, and the coupler waits for the
+//! answers blocked, off the solvers' cores, woken only when a solver runs short of
+//! commands ([`crate::link::LOW_WATER`]), and takes the answers queued meanwhile in turn.
 //!
 //! Every `checkpoint_every` steps, and when a termination request arrives, both solvers
 //! write their state and the coupler its record ([`Checkpoints`]); a resumed run starts
@@ -363,11 +365,18 @@ fn drive_inner<S: Service>(
             command(plan.dt_particle, plan.subcycles, dem_input),
         ]
     };
-    // Step `sent` is the newest whose Advances are out. The next step's go out before this
-    // step's answers are in (one ahead): each solver then starts it the moment its
-    // partner's data arrives, straight from the partner, instead of after a round trip
-    // through the coupler. Not past a checkpoint, the end, or a termination request.
+    // Step `sent` is the newest whose Advances are out. Those of the next `ahead` steps go
+    // out before this step's answers are in: each solver then starts a step the moment
+    // its partner's data arrives, straight from the partner, instead of after a round
+    // trip through the coupler, and wakes the coupler only when it runs short. Not past a
+    // checkpoint, the end, or a termination request; one ahead while the taps record a
+    // trace (they keep only the newest data samples).
     let mut sent = start;
+    let ahead = if wire.link.tapping() {
+        1
+    } else {
+        crate::link::AHEAD
+    };
     let send_step = |wire: &mut Wire<'_, S>, step: u64| -> Result<(), LinkError> {
         let [fluid, dem] = advance(step);
         wire.send(Role::Fluid, fluid)?;
@@ -388,11 +397,17 @@ fn drive_inner<S: Service>(
             send_step(&mut wire, step)?;
             sent = step;
         }
-        let checkpoint_due =
-            run.checkpoint_every > 0 && step % run.checkpoint_every == 0 && step < plan.macro_steps;
-        if step < plan.macro_steps && !checkpoint_due && !peers.interrupted() {
-            send_step(&mut wire, step + 1)?;
-            sent = step + 1;
+        let checkpoint_at = |s: u64| {
+            run.checkpoint_every > 0
+                && s.is_multiple_of(run.checkpoint_every)
+                && s < plan.macro_steps
+        };
+        let checkpoint_due = checkpoint_at(step);
+        if !peers.interrupted() {
+            while sent < (step + ahead).min(plan.macro_steps) && !checkpoint_at(sent) {
+                send_step(&mut wire, sent + 1)?;
+                sent += 1;
+            }
         }
         let patient = sent > step;
         let mut check = || peers.check();

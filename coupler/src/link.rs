@@ -173,7 +173,7 @@ pub fn open_pubsub<S: Service, T: Debug + ZeroCopySend + 'static>(
             .publish_subscribe::<T>()
             .max_publishers(publishers)
             .max_subscribers(subscribers)
-            .subscriber_max_buffer_size(4)
+            .subscriber_max_buffer_size(CONTROL_QUEUE)
             .subscriber_max_borrowed_samples(2)
             .history_size(1)
             .enable_safe_overflow(true)
@@ -188,6 +188,22 @@ pub fn open_pubsub<S: Service, T: Debug + ZeroCopySend + 'static>(
         open,
     )
 }
+
+/// Steps whose Advances the coupler sends ahead of the answers it has: each solver then
+/// finds its next commands queued and starts each step the moment its partner's data
+/// arrives, and the coupler, woken only when a solver runs short ([`LOW_WATER`]), takes
+/// the answers in bursts instead of a wake-up per status (`docs/protocol.md`). One while
+/// the coupler records a trace, whose data taps keep only the newest samples.
+pub const AHEAD: u64 = 8;
+
+/// A solver wakes the coupler with a step's answer only when it then holds fewer than this
+/// many Advances (or for any answer but a step done): the coupler sleeps through the
+/// others, which wait queued for it, and sends the next commands when woken.
+pub const LOW_WATER: usize = 3;
+
+/// Messages a command or status queue holds: the Advances sent ahead, a Stop and slack
+/// (a full queue drops its oldest message, `enable_safe_overflow`).
+const CONTROL_QUEUE: usize = 2 * AHEAD as usize;
 
 /// As [`open_pubsub`] for a slice service with a [`MessageHeader`].
 pub fn open_slices<S: Service, T: Debug + ZeroCopySend + 'static>(
@@ -463,6 +479,21 @@ impl<S: Service> CouplerLink<S> {
         Ok(())
     }
 
+    /// Takes the wake-ups of the coupler's event that are pending, and returns how many
+    /// there were (for tests of who wakes the coupler when).
+    pub fn take_wakeups(&self) -> Result<usize, LinkError> {
+        let mut n = 0;
+        self.wake
+            .try_wait(|_| n += 1)
+            .map_err(|e| LinkError::iox("reading the coupler's wake-ups", e))?;
+        Ok(n)
+    }
+
+    /// Whether the coupler reads the data services too ([`Self::tap_data`]).
+    pub fn tapping(&self) -> bool {
+        self.taps.is_some()
+    }
+
     /// Hands every data sample the taps hold, oldest first, to `f` (nothing without
     /// [`Self::tap_data`]).
     pub fn drain_taps(&self, f: &mut dyn FnMut(Tapped<'_>)) -> Result<(), LinkError> {
@@ -583,9 +614,9 @@ impl<S: Service> CouplerLink<S> {
     }
 }
 
-/// Commands a solver holds while it waits for data: the coupler sends one step's
-/// Advance ahead, so two at most, and a Stop.
-const PENDING_COMMANDS: usize = 4;
+/// Commands a solver holds while it waits for data: the Advances the coupler sends ahead
+/// ([`AHEAD`]) and a Stop, with room to spare.
+const PENDING_COMMANDS: usize = CONTROL_QUEUE;
 
 /// The next command, if one has arrived.
 fn receive_command<S: Service>(
@@ -872,9 +903,33 @@ where
         )
     }
 
-    /// Sends a status to the coupler.
-    pub fn send_status(&self, status: Status) -> Result<(), LinkError> {
-        send_value(&self.status, &self.wake_coupler, status)
+    /// Sends a status to the coupler, and wakes it unless it is a step done while this
+    /// solver holds at least [`LOW_WATER`] Advances (the coupler reads it with the next one
+    /// that wakes it). Takes the commands that have arrived into the pending queue first,
+    /// to count them; a Stop among them drops the commands before it, as
+    /// [`Self::wait_input_or_stop`] does.
+    pub fn send_status(&mut self, status: Status) -> Result<(), LinkError> {
+        while self.pending.len() < PENDING_COMMANDS
+            && let Some(c) = receive_command(&self.control)?
+        {
+            if c.kind == CommandKind::Stop as u32 {
+                self.pending.clear();
+            }
+            self.pending.push_back(c);
+        }
+        let ahead = self
+            .pending
+            .iter()
+            .filter(|c| c.kind == CommandKind::Advance as u32)
+            .count();
+        if status.kind == StatusKind::StepDone as u32 && ahead >= LOW_WATER {
+            self.status
+                .send_copy(status)
+                .map_err(|e| LinkError::iox("sending a message", e))?;
+            Ok(())
+        } else {
+            send_value(&self.status, &self.wake_coupler, status)
+        }
     }
 
     /// Sets up the output publisher for `count` records per message

@@ -166,3 +166,84 @@ fn exchange_over_iceoryx2_local_service() {
         exchange::<local::Service>(1000);
     }
 }
+
+/// With Advances queued ahead, a solver answers a step without waking the coupler until it
+/// holds fewer than `LOW_WATER` of them, and wakes it with every other answer; the
+/// coupler reads the quiet answers in order all the same, and `AHEAD` Advances fit the
+/// queue (a full one would drop the oldest silently).
+#[test]
+fn a_solver_with_commands_in_hand_answers_without_waking_the_coupler() {
+    use coupler::link::{AHEAD, LOW_WATER};
+    use coupler::protocol::{CommandKind, Status, StatusKind};
+    let run = RunId::generate();
+    let _cleanup = Cleanup(run.clone());
+    {
+        let policy = WaitPolicy {
+            timeout: Some(Duration::from_secs(20)),
+            ..WaitPolicy::default()
+        };
+        let coupler = CouplerLink::<ipc::Service>::create(&run, policy).unwrap();
+        // One thread plays both: the coupler's services exist, so connecting waits for
+        // nothing.
+        let mut fluid =
+            FluidLink::<ipc::Service>::connect(&run, Role::Fluid, policy, Duration::from_secs(5))
+                .unwrap();
+        coupler
+            .wait_attached(Role::Fluid, Duration::from_secs(10), &mut || Ok(()))
+            .unwrap();
+        let advance = |step: u64| Command {
+            kind: CommandKind::Advance as u32,
+            step,
+            ..Command::default()
+        };
+        for step in 1..=AHEAD {
+            coupler.send(Role::Fluid, advance(step)).unwrap();
+        }
+        let done = |step: u64| Status {
+            kind: StatusKind::StepDone as u32,
+            step,
+            ..Status::default()
+        };
+        let _ = coupler.take_wakeups().unwrap();
+        for step in 1..=AHEAD {
+            let c = fluid.next_command().unwrap();
+            assert_eq!((c.kind, c.step), (CommandKind::Advance as u32, step));
+            fluid.send_status(done(step)).unwrap();
+            let held = (AHEAD - step) as usize;
+            let woken = coupler.take_wakeups().unwrap() > 0;
+            assert_eq!(woken, held < LOW_WATER, "step {step}, {held} Advances held");
+            let mut check = || Ok(());
+            let s = coupler
+                .recv_status_with(Role::Fluid, &mut check, true)
+                .unwrap();
+            assert_eq!((s.kind, s.step), (StatusKind::StepDone as u32, step));
+        }
+        // The Stop comes once every answer is in (one before them would drop the
+        // Advances in hand: the partner failed).
+        coupler
+            .send(
+                Role::Fluid,
+                Command {
+                    kind: CommandKind::Stop as u32,
+                    step: AHEAD,
+                    ..Command::default()
+                },
+            )
+            .unwrap();
+        let c = fluid.next_command().unwrap();
+        assert_eq!(c.kind, CommandKind::Stop as u32);
+        fluid
+            .send_status(Status {
+                kind: StatusKind::Stopped as u32,
+                step: AHEAD,
+                ..Status::default()
+            })
+            .unwrap();
+        assert!(
+            coupler.take_wakeups().unwrap() > 0,
+            "a Stopped always wakes"
+        );
+    }
+    run.remove_leftovers();
+    assert!(run.leftovers().is_empty(), "{:?}", run.leftovers());
+}
