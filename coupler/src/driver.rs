@@ -372,10 +372,20 @@ fn drive_inner<S: Service>(
     // checkpoint, the end, or a termination request; one ahead while the taps record a
     // trace (they keep only the newest data samples).
     let mut sent = start;
-    let ahead = if wire.link.tapping() {
-        1
-    } else {
-        crate::link::AHEAD
+    // Steps sent ahead: AHEAD while the steps are short, so that a termination request,
+    // which lets the steps sent finish, waits for a fraction of a second at most.
+    let loop_start = std::time::Instant::now();
+    let mut last_checkpoint = None;
+    let ahead = |step: u64, tapping: bool| {
+        let done = step.saturating_sub(start + 1);
+        let short = done > 0
+            && loop_start.elapsed().as_secs_f64()
+                < crate::link::AHEAD_UNDER.as_secs_f64() * done as f64;
+        if short && !tapping {
+            crate::link::AHEAD
+        } else {
+            1
+        }
     };
     let send_step = |wire: &mut Wire<'_, S>, step: u64| -> Result<(), LinkError> {
         let [fluid, dem] = advance(step);
@@ -404,6 +414,7 @@ fn drive_inner<S: Service>(
         };
         let checkpoint_due = checkpoint_at(step);
         if !peers.interrupted() {
+            let ahead = ahead(step, wire.link.tapping());
             while sent < (step + ahead).min(plan.macro_steps) && !checkpoint_at(sent) {
                 send_step(&mut wire, sent + 1)?;
                 sent += 1;
@@ -454,12 +465,15 @@ fn drive_inner<S: Service>(
         wire.observer.step_done(step, plan.macro_steps, time);
         if checkpoint_due {
             checkpoint(&mut wire, step, time, checkpoints, &mut check, record)?;
+            last_checkpoint = Some(step);
         }
     }
     let end = record.steps_done.max(start);
     let end_time = end as f64 * plan.dt_fluid;
     let mut check = || peers.check();
-    if interrupted && end > start {
+    // Not again if the last step was just checkpointed: writing it anew would first
+    // remove the only checkpoint there is.
+    if interrupted && end > start && last_checkpoint != Some(end) {
         wire.observer
             .say(&format!("termination requested: checkpointing step {end}"));
         checkpoint(&mut wire, end, end_time, checkpoints, &mut check, record)?;

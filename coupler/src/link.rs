@@ -196,6 +196,11 @@ pub fn open_pubsub<S: Service, T: Debug + ZeroCopySend + 'static>(
 /// the coupler records a trace, whose data taps keep only the newest samples.
 pub const AHEAD: u64 = 8;
 
+/// The coupler sends [`AHEAD`] steps ahead only while a step takes less than this on
+/// average, one ahead otherwise: a termination request lets the steps sent finish before
+/// the checkpoint, and within its 30 s (`slurry run`) these take at most 0.1 s.
+pub const AHEAD_UNDER: Duration = Duration::from_millis(10);
+
 /// A solver wakes the coupler with a step's answer only when it then holds fewer than this
 /// many Advances (or for any answer but a step done): the coupler sleeps through the
 /// others, which wait queued for it, and sends the next commands when woken.
@@ -663,8 +668,8 @@ pub struct SolverLink<
     /// it ([`EarlyInput`]), and whether it was handed out.
     early: Option<Sample<S, [In], MessageHeader>>,
     early_delivered: bool,
-    /// Commands received while waiting for data (the coupler sends the next step's
-    /// Advance ahead), in order, served before the queue.
+    /// Commands received while waiting for data or answering a step (the coupler sends
+    /// the Advances ahead, [`AHEAD`]), in order, served before the queue.
     pending: VecDeque<Command>,
     policy: WaitPolicy,
 }

@@ -14,7 +14,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// Version of this protocol. Bump it on any change of a type below or of the
 /// step sequence; programs of different versions refuse to talk.
-pub const PROTOCOL_VERSION: u32 = 5;
+pub const PROTOCOL_VERSION: u32 = 6;
 
 /// Name of the service attribute that carries [`PROTOCOL_VERSION`].
 pub const VERSION_ATTRIBUTE: &str = "slurry.protocol_version";

@@ -20,8 +20,8 @@ fn conformance(fluid: &str, env: &[(&str, &str)]) -> (Option<i32>, String) {
 fn our_fluid_solver_passes_every_check() {
     let (code, out) = conformance(bin("fluid").to_str().unwrap(), &[]);
     assert_eq!(code, Some(0), "{out}");
-    assert_eq!(out.matches("PASS").count(), 7, "{out}");
-    assert!(out.contains("7 of 7 checks passed"), "{out}");
+    assert_eq!(out.matches("PASS").count(), 8, "{out}");
+    assert!(out.contains("8 of 8 checks passed"), "{out}");
 }
 
 #[test]
@@ -33,12 +33,12 @@ fn a_program_that_does_not_speak_the_protocol_fails_every_check() {
     std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
     let (code, out) = conformance(script.to_str().unwrap(), &[]);
     assert_eq!(code, Some(1), "{out}");
-    assert_eq!(out.matches("FAIL").count(), 7, "{out}");
+    assert_eq!(out.matches("FAIL").count(), 8, "{out}");
     assert!(out.contains("did not connect"), "{out}");
 }
 
 /// A fluid that blows up at its 5th step fails exactly the checks that step 5 times (the
-/// resume check steps 10).
+/// resume check steps 10, the queued one 9).
 #[test]
 fn a_fluid_that_fails_mid_run_fails_the_checks_that_reach_it() {
     let (code, out) = conformance(
@@ -51,6 +51,7 @@ fn a_fluid_that_fails_mid_run_fails_the_checks_that_reach_it() {
         "zero load",
         "uniform stream",
         "checkpoint and resume",
+        "Advances queued ahead",
     ] {
         let line = out.lines().find(|l| l.contains(failing)).unwrap();
         assert!(
@@ -69,5 +70,5 @@ fn a_fluid_that_fails_mid_run_fails_the_checks_that_reach_it() {
 fn the_lattice_boltzmann_solver_passes_every_check() {
     let (code, out) = conformance(bin("fluid-lbm").to_str().unwrap(), &[]);
     assert_eq!(code, Some(0), "{out}");
-    assert_eq!(out.matches("PASS").count(), 7, "{out}");
+    assert_eq!(out.matches("PASS").count(), 8, "{out}");
 }

@@ -140,6 +140,11 @@ impl Session {
         self.link
             .send(Role::Fluid, command)
             .map_err(|e| e.to_string())?;
+        self.answer(want, step)
+    }
+
+    /// The program's next status, which must be `want` of `step`.
+    fn answer(&mut self, want: StatusKind, step: u64) -> Result<Status, String> {
         let mut check = child_check(&mut self.fluid);
         let s = self
             .link
@@ -242,6 +247,29 @@ impl Session {
         .map(|_| ())
     }
 
+    /// The Advance of fluid step `k` (with the kinematics of step k-1).
+    fn advance(&self, k: u64) -> Command {
+        let dt = self.scene.dt_fluid;
+        Command {
+            kind: CommandKind::Advance as u32,
+            step: k,
+            time: k as f64 * dt,
+            dt,
+            substeps: 1,
+            input_step: k - 1,
+            ..Command::default()
+        }
+    }
+
+    /// The loads of step `k`, which the program must have published.
+    fn loads(&mut self, k: u64) -> Result<Vec<ParticleLoad>, String> {
+        let (header, loads) = self.dem.input(k).map_err(|e| e.to_string())?;
+        if header.step != k {
+            return Err(format!("loads of step {} after step {k}", header.step));
+        }
+        Ok(loads.to_vec())
+    }
+
     /// Fluid step `k` with the kinematics of step k-1 already published; returns its
     /// status and loads, then publishes `next` as the kinematics of step k.
     fn step(
@@ -250,24 +278,8 @@ impl Session {
         next: &[ParticleKinematics],
     ) -> Result<(Status, Vec<ParticleLoad>), String> {
         let dt = self.scene.dt_fluid;
-        let s = self.command(
-            Command {
-                kind: CommandKind::Advance as u32,
-                step: k,
-                time: k as f64 * dt,
-                dt,
-                substeps: 1,
-                input_step: k - 1,
-                ..Command::default()
-            },
-            StatusKind::StepDone,
-            k,
-        )?;
-        let (header, loads) = self.dem.input(k).map_err(|e| e.to_string())?;
-        if header.step != k {
-            return Err(format!("loads of step {} after step {k}", header.step));
-        }
-        let loads = loads.to_vec();
+        let s = self.command(self.advance(k), StatusKind::StepDone, k)?;
+        let loads = self.loads(k)?;
         self.dem
             .publish(k, k as f64 * dt, next.len(), |i| next[i])
             .map_err(|e| e.to_string())?;
@@ -555,7 +567,7 @@ fn check_resume(program: &Path, dir: &Path, run: &RunId) -> Result<String, Strin
 pub fn conformance(program: &Path) -> u8 {
     let dir = std::env::temp_dir().join(format!("slurry-conformance-{}", std::process::id()));
     type Check = fn(&Path, &Path, &RunId) -> Result<String, String>;
-    let checks: [(&str, Check); 7] = [
+    let checks: [(&str, Check); 8] = [
         ("handshake", check_handshake),
         ("zero particles: plane Couette", check_couette),
         ("particle at rest, fluid at rest: zero load", check_at_rest),
@@ -568,6 +580,10 @@ pub fn conformance(program: &Path) -> u8 {
         (
             "checkpoint and resume: loads republished, bitwise",
             check_resume,
+        ),
+        (
+            "Advances queued ahead, then a Stop with one in hand",
+            check_queued,
         ),
     ];
     let mut failed = 0;
@@ -599,6 +615,55 @@ pub fn conformance(program: &Path) -> u8 {
     } else {
         crate::EXIT_FAILED
     }
+}
+
+/// Advances queued ahead, as the coupler sends them (up to `AHEAD`): each served in turn
+/// once its data are in, and a Stop obeyed while the program waits for data with another
+/// Advance queued (what the coupler sends when the particle solver has failed).
+fn check_queued(program: &Path, dir: &Path, run: &RunId) -> Result<String, String> {
+    use coupler::link::AHEAD;
+    let mut s = Session::start(
+        program,
+        dir,
+        run,
+        "queued",
+        &scene_toml("walls", 1e5, "count = 0"),
+    )?;
+    s.handshake(&[])?;
+    let dt = s.scene.dt_fluid;
+    let send = |s: &Session, c: Command| s.link.send(Role::Fluid, c).map_err(|e| e.to_string());
+    for k in 1..=AHEAD {
+        send(&s, s.advance(k))?;
+    }
+    let want = s.mu * s.rate;
+    let mut worst: f64 = 0.0;
+    for k in 1..=AHEAD {
+        let st = s.answer(StatusKind::StepDone, k)?;
+        s.loads(k)?;
+        s.dem
+            .publish(k, k as f64 * dt, 0, |_| ParticleKinematics::default())
+            .map_err(|e| e.to_string())?;
+        for tau in st.diagnostics.wall_shear_stress {
+            worst = worst.max(((tau - want) / want).abs());
+        }
+    }
+    if worst > 1e-9 {
+        return Err(format!(
+            "with {AHEAD} Advances queued the wall shear stress is off μγ̇ by {worst:.2e} (bound 1e-9)"
+        ));
+    }
+    // Step AHEAD + 1 has its data, AHEAD + 2 not: the program waits with that Advance in
+    // hand, and must obey the Stop that comes instead.
+    let last = AHEAD + 1;
+    send(&s, s.advance(last))?;
+    send(&s, s.advance(last + 1))?;
+    s.answer(StatusKind::StepDone, last)?;
+    s.loads(last)?;
+    s.stop(last)?;
+    Ok(format!(
+        "{AHEAD} Advances sent at once answered in order (walls within {worst:.1e} of μγ̇); \
+         a Stop with an Advance in hand answered Stopped({last}), exit 0"
+    ))
 }
 
 /// Stop after some steps: Stopped(k) and exit 0.
