@@ -131,6 +131,21 @@ impl<S: Service> Wire<'_, S> {
     }
 }
 
+/// How many steps' Advances to send ahead after `done` steps answered in `elapsed`:
+/// [`crate::link::AHEAD`] while they took under [`crate::link::AHEAD_UNDER`] each on
+/// average (a termination request lets the steps sent finish), one before any step is
+/// done, for longer steps, and while the taps record a trace (they keep only the newest
+/// data samples).
+fn steps_ahead(done: u64, elapsed: Duration, tapping: bool) -> u64 {
+    let short =
+        done > 0 && elapsed.as_secs_f64() < crate::link::AHEAD_UNDER.as_secs_f64() * done as f64;
+    if short && !tapping {
+        crate::link::AHEAD
+    } else {
+        1
+    }
+}
+
 /// Liveness of the solvers and the user's termination request, checked
 /// between blocking waits.
 pub trait Peers {
@@ -376,16 +391,16 @@ fn drive_inner<S: Service>(
     // which lets the steps sent finish, waits for a fraction of a second at most.
     let loop_start = std::time::Instant::now();
     let mut last_checkpoint = None;
-    let ahead = |step: u64, tapping: bool| {
-        let done = step.saturating_sub(start + 1);
-        let short = done > 0
-            && loop_start.elapsed().as_secs_f64()
-                < crate::link::AHEAD_UNDER.as_secs_f64() * done as f64;
-        if short && !tapping {
-            crate::link::AHEAD
-        } else {
-            1
-        }
+    let tapping = wire.link.tapping();
+    let ahead = |step: u64| {
+        steps_ahead(
+            step.saturating_sub(start + 1),
+            loop_start.elapsed(),
+            tapping,
+        )
+    };
+    let checkpoint_at = |s: u64| {
+        run.checkpoint_every > 0 && s.is_multiple_of(run.checkpoint_every) && s < plan.macro_steps
     };
     let send_step = |wire: &mut Wire<'_, S>, step: u64| -> Result<(), LinkError> {
         let [fluid, dem] = advance(step);
@@ -407,14 +422,9 @@ fn drive_inner<S: Service>(
             send_step(&mut wire, step)?;
             sent = step;
         }
-        let checkpoint_at = |s: u64| {
-            run.checkpoint_every > 0
-                && s.is_multiple_of(run.checkpoint_every)
-                && s < plan.macro_steps
-        };
         let checkpoint_due = checkpoint_at(step);
         if !peers.interrupted() {
-            let ahead = ahead(step, wire.link.tapping());
+            let ahead = ahead(step);
             while sent < (step + ahead).min(plan.macro_steps) && !checkpoint_at(sent) {
                 send_step(&mut wire, sent + 1)?;
                 sent += 1;
@@ -517,5 +527,24 @@ pub fn stop_quietly<S: Service>(link: &CouplerLink<S>) {
                 ..Command::default()
             },
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::{AHEAD, AHEAD_UNDER};
+
+    /// AHEAD steps while they average under AHEAD_UNDER, one before the first is done,
+    /// for longer steps, and while a trace is recorded.
+    #[test]
+    fn steps_are_sent_ahead_only_while_they_are_short() {
+        let ms = Duration::from_millis;
+        assert_eq!(steps_ahead(0, ms(0), false), 1);
+        assert_eq!(steps_ahead(10, ms(20), false), AHEAD);
+        assert_eq!(steps_ahead(10, AHEAD_UNDER * 10 + ms(1), false), 1);
+        assert_eq!(steps_ahead(1, ms(3), false), AHEAD);
+        assert_eq!(steps_ahead(1, ms(300), false), 1);
+        assert_eq!(steps_ahead(10, ms(20), true), 1);
     }
 }

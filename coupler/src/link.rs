@@ -339,14 +339,16 @@ fn listener<S: Service>(node: &Node<S>, run: &RunId, me: Role) -> Result<Listene
 
 fn send_value<S: Service, T: Debug + ZeroCopySend + Copy>(
     publisher: &Publisher<S, T, ()>,
-    wake: &Notifier<S>,
+    wake: Option<&Notifier<S>>,
     value: T,
 ) -> Result<(), LinkError> {
     publisher
         .send_copy(value)
         .map_err(|e| LinkError::iox("sending a message", e))?;
     // A failed wake-up only means the receiver is gone; the liveness checks report that.
-    let _ = wake.notify();
+    if let Some(w) = wake {
+        notify_ignore(w);
+    }
     Ok(())
 }
 
@@ -569,7 +571,7 @@ impl<S: Service> CouplerLink<S> {
     /// Sends a command to `role` and wakes it.
     pub fn send(&self, role: Role, command: Command) -> Result<(), LinkError> {
         let i = solver_index(role);
-        send_value(&self.control[i], &self.wake_solver[i], command)
+        send_value(&self.control[i], Some(&self.wake_solver[i]), command)
     }
 
     /// Waits for the next status of `role`; `check` is called between blocking
@@ -622,6 +624,26 @@ impl<S: Service> CouplerLink<S> {
 /// Commands a solver holds while it waits for data: the Advances the coupler sends ahead
 /// ([`AHEAD`]) and a Stop, with room to spare.
 const PENDING_COMMANDS: usize = CONTROL_QUEUE;
+
+/// Moves the commands that have arrived into `pending`, in order, up to its cap; true if a
+/// Stop came, which drops the commands before it (the partner failed: the Advances in hand
+/// stay unanswered) and ends the taking.
+fn take_commands<S: Service>(
+    control: &Subscriber<S, Command, ()>,
+    pending: &mut VecDeque<Command>,
+) -> Result<bool, LinkError> {
+    while pending.len() < PENDING_COMMANDS
+        && let Some(c) = receive_command(control)?
+    {
+        if c.kind == CommandKind::Stop as u32 {
+            pending.clear();
+            pending.push_back(c);
+            return Ok(true);
+        }
+        pending.push_back(c);
+    }
+    Ok(false)
+}
 
 /// The next command, if one has arrived.
 fn receive_command<S: Service>(
@@ -914,27 +936,14 @@ where
     /// to count them; a Stop among them drops the commands before it, as
     /// [`Self::wait_input_or_stop`] does.
     pub fn send_status(&mut self, status: Status) -> Result<(), LinkError> {
-        while self.pending.len() < PENDING_COMMANDS
-            && let Some(c) = receive_command(&self.control)?
-        {
-            if c.kind == CommandKind::Stop as u32 {
-                self.pending.clear();
-            }
-            self.pending.push_back(c);
-        }
+        take_commands(&self.control, &mut self.pending)?;
         let ahead = self
             .pending
             .iter()
             .filter(|c| c.kind == CommandKind::Advance as u32)
             .count();
-        if status.kind == StatusKind::StepDone as u32 && ahead >= LOW_WATER {
-            self.status
-                .send_copy(status)
-                .map_err(|e| LinkError::iox("sending a message", e))?;
-            Ok(())
-        } else {
-            send_value(&self.status, &self.wake_coupler, status)
-        }
+        let quiet = status.kind == StatusKind::StepDone as u32 && ahead >= LOW_WATER;
+        send_value(&self.status, (!quiet).then_some(&self.wake_coupler), status)
     }
 
     /// Sets up the output publisher for `count` records per message
@@ -1030,17 +1039,7 @@ where
                     *delivered = true;
                     return Ok(Some(true));
                 }
-                while pending.len() < PENDING_COMMANDS
-                    && let Some(c) = receive_command(control)?
-                {
-                    if c.kind == CommandKind::Stop as u32 {
-                        pending.clear();
-                        pending.push_back(c);
-                        return Ok(Some(false));
-                    }
-                    pending.push_back(c);
-                }
-                Ok(None)
+                Ok(take_commands(control, pending)?.then_some(false))
             },
             &mut || coupler_alive(node),
         )

@@ -731,7 +731,8 @@ impl FluidSolver {
 
     /// Viscous term and predictor, second half: solves the Crank-Nicolson Helmholtz
     /// problems `(1 - nu dt/2 L) du' = du` if implicit, and sets `u <- u* = u^n + du'`.
-    /// `poll` is called between its solves ([`crate::ForcingStage::between_stages`]).
+    /// `poll` is called between its solves ([`crate::ForcingStage::between_stages`]; the
+    /// caller polls after it).
     pub(crate) fn viscous_solve(&mut self, dt: f64, poll: &mut dyn FnMut()) {
         let implicit = self.params.viscous == ViscousScheme::CrankNicolson;
         let nu = self.nu;
@@ -743,7 +744,6 @@ impl FluidSolver {
             self.spectral.solve_pair(&self.op_uw, du, dw);
             poll();
             self.spectral.solve(&self.op_v, dv);
-            poll();
         }
         let plane = self.stencil.n[0] * self.stencil.n[1];
         let add = |f: &mut [f64], d: &[f64]| f.iter_mut().zip(d).for_each(|(x, y)| *x += y);

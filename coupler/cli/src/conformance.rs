@@ -136,11 +136,39 @@ impl Session {
         Ok(s)
     }
 
+    /// [`Self::start`] with the plane-Couette scene without particles.
+    fn couette(program: &Path, dir: &Path, run: &RunId, name: &str) -> Result<Self, String> {
+        Self::start(
+            program,
+            dir,
+            run,
+            name,
+            &scene_toml("walls", 1e5, "count = 0"),
+        )
+    }
+
     fn command(&mut self, command: Command, want: StatusKind, step: u64) -> Result<Status, String> {
+        self.send(command)?;
+        self.answer(want, step)
+    }
+
+    /// Sends `command` to the program without waiting for its answer.
+    fn send(&self, command: Command) -> Result<(), String> {
         self.link
             .send(Role::Fluid, command)
-            .map_err(|e| e.to_string())?;
-        self.answer(want, step)
+            .map_err(|e| e.to_string())
+    }
+
+    /// How far the walls' shear stress of `status` is from μγ̇ (relative; the larger).
+    fn wall_error(&self, status: &Status) -> f64 {
+        let want = self.mu * self.rate;
+        status
+            .diagnostics
+            .wall_shear_stress
+            .iter()
+            .fold(0.0, |worst: f64, tau| {
+                worst.max(((tau - want) / want).abs())
+            })
     }
 
     /// The program's next status, which must be `want` of `step`.
@@ -196,9 +224,7 @@ impl Session {
         self.dem
             .prepare_output(kinematics.len())
             .map_err(|e| e.to_string())?;
-        self.dem
-            .publish(k, time, kinematics.len(), |i| kinematics[i])
-            .map_err(|e| e.to_string())?;
+        self.publish(k, kinematics)?;
         self.command(
             Command {
                 kind: CommandKind::Hello as u32,
@@ -277,13 +303,18 @@ impl Session {
         k: u64,
         next: &[ParticleKinematics],
     ) -> Result<(Status, Vec<ParticleLoad>), String> {
-        let dt = self.scene.dt_fluid;
         let s = self.command(self.advance(k), StatusKind::StepDone, k)?;
         let loads = self.loads(k)?;
-        self.dem
-            .publish(k, k as f64 * dt, next.len(), |i| next[i])
-            .map_err(|e| e.to_string())?;
+        self.publish(k, next)?;
         Ok((s, loads))
+    }
+
+    /// Publishes `kinematics` as the particles' of step `k`.
+    fn publish(&mut self, k: u64, kinematics: &[ParticleKinematics]) -> Result<(), String> {
+        let time = k as f64 * self.scene.dt_fluid;
+        self.dem
+            .publish(k, time, kinematics.len(), |i| kinematics[i])
+            .map_err(|e| e.to_string())
     }
 
     /// Stop at step `k`; the program must exit 0.
@@ -344,13 +375,7 @@ fn stokes_scale(mu: f64) -> f64 {
 }
 
 fn check_handshake(program: &Path, dir: &Path, run: &RunId) -> Result<String, String> {
-    let mut s = Session::start(
-        program,
-        dir,
-        run,
-        "handshake",
-        &scene_toml("walls", 1e5, "count = 0"),
-    )?;
+    let mut s = Session::couette(program, dir, run, "handshake")?;
     s.handshake(&[])?;
     s.stop(0)?;
     Ok(format!(
@@ -359,13 +384,7 @@ fn check_handshake(program: &Path, dir: &Path, run: &RunId) -> Result<String, St
 }
 
 fn check_couette(program: &Path, dir: &Path, run: &RunId) -> Result<String, String> {
-    let mut s = Session::start(
-        program,
-        dir,
-        run,
-        "couette",
-        &scene_toml("walls", 1e5, "count = 0"),
-    )?;
+    let mut s = Session::couette(program, dir, run, "couette")?;
     s.handshake(&[])?;
     let want = s.mu * s.rate;
     let mut worst: f64 = 0.0;
@@ -374,9 +393,7 @@ fn check_couette(program: &Path, dir: &Path, run: &RunId) -> Result<String, Stri
         if !loads.is_empty() {
             return Err(format!("step {k}: {} loads for no particle", loads.len()));
         }
-        for tau in st.diagnostics.wall_shear_stress {
-            worst = worst.max(((tau - want) / want).abs());
-        }
+        worst = worst.max(s.wall_error(&st));
     }
     s.stop(20)?;
     if worst > 1e-9 {
@@ -622,30 +639,17 @@ pub fn conformance(program: &Path) -> u8 {
 /// Advance queued (what the coupler sends when the particle solver has failed).
 fn check_queued(program: &Path, dir: &Path, run: &RunId) -> Result<String, String> {
     use coupler::link::AHEAD;
-    let mut s = Session::start(
-        program,
-        dir,
-        run,
-        "queued",
-        &scene_toml("walls", 1e5, "count = 0"),
-    )?;
+    let mut s = Session::couette(program, dir, run, "queued")?;
     s.handshake(&[])?;
-    let dt = s.scene.dt_fluid;
-    let send = |s: &Session, c: Command| s.link.send(Role::Fluid, c).map_err(|e| e.to_string());
     for k in 1..=AHEAD {
-        send(&s, s.advance(k))?;
+        s.send(s.advance(k))?;
     }
-    let want = s.mu * s.rate;
     let mut worst: f64 = 0.0;
     for k in 1..=AHEAD {
         let st = s.answer(StatusKind::StepDone, k)?;
         s.loads(k)?;
-        s.dem
-            .publish(k, k as f64 * dt, 0, |_| ParticleKinematics::default())
-            .map_err(|e| e.to_string())?;
-        for tau in st.diagnostics.wall_shear_stress {
-            worst = worst.max(((tau - want) / want).abs());
-        }
+        s.publish(k, &[])?;
+        worst = worst.max(s.wall_error(&st));
     }
     if worst > 1e-9 {
         return Err(format!(
@@ -655,8 +659,8 @@ fn check_queued(program: &Path, dir: &Path, run: &RunId) -> Result<String, Strin
     // Step AHEAD + 1 has its data, AHEAD + 2 not: the program waits with that Advance in
     // hand, and must obey the Stop that comes instead.
     let last = AHEAD + 1;
-    send(&s, s.advance(last))?;
-    send(&s, s.advance(last + 1))?;
+    s.send(s.advance(last))?;
+    s.send(s.advance(last + 1))?;
     s.answer(StatusKind::StepDone, last)?;
     s.loads(last)?;
     s.stop(last)?;
@@ -668,13 +672,7 @@ fn check_queued(program: &Path, dir: &Path, run: &RunId) -> Result<String, Strin
 
 /// Stop after some steps: Stopped(k) and exit 0.
 fn check_handshake_then_stop(program: &Path, dir: &Path, run: &RunId) -> Result<String, String> {
-    let mut s = Session::start(
-        program,
-        dir,
-        run,
-        "stop",
-        &scene_toml("walls", 1e5, "count = 0"),
-    )?;
+    let mut s = Session::couette(program, dir, run, "stop")?;
     s.handshake(&[])?;
     for k in 1..=3 {
         s.step(k, &[])?;
