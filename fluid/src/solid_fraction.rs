@@ -18,11 +18,22 @@
 //! needed them. For odd `n` the lines of `v` (in y) and `w` (in z) fall half-way between
 //! those of `u`, so each component gets a lattice of its own, as many lines as its rows.
 //!
+//! The cells of one row along x share their lines, so the covered length of a cell is a
+//! difference of one sum at its two faces: `|[x0, x1] ∩ [-c, c]| = clamp(x1, -c, c) -
+//! clamp(x0, -c, c)`, and with `G(x) = sum_l clamp(x, -c_l, c_l)` the cell's fraction is
+//! `(G(x1) - G(x0)) / (n^2 dx)`. `G` needs no lines at a face next to a cell inside the
+//! sphere (every line covers the face: `n^2 x`) or next to one outside it (no line
+//! reaches past the face: `-C` on the left, `C` on the right, `C = sum_l c_l`), so a row
+//! takes `C` and the sums at the faces between two cut cells, all in one pass over its
+//! lines: on `configs/fig6_dispersed.toml` 3.4 sums of `n^2` lines per row instead of 3.7
+//! cut cells of `n^2` lines each with three more operations per line. The fractions are
+//! those of the cell-by-cell form [`cell_fraction`] to rounding (tests below).
+//!
 //! The two loops that take the time run 4 or 8 lines per instruction where the CPU has
 //! AVX2 or AVX-512 ([`crate::simd`], chosen at run time): the lattice's square roots, only
-//! for the lines of each row that can meet the sphere, and the covered lengths of the cut
-//! points' lines, summed in the same order as the scalar code, so the bands are the same
-//! bit for bit whichever runs. Rows of cells that miss the sphere are skipped whole.
+//! for the lines of each row that can meet the sphere, and the face sums, added in the same
+//! order as the scalar code, so the bands are the same bit for bit whichever runs. Rows of
+//! cells that miss the sphere are skipped whole.
 //!
 //! Only the points within `a + h/2` of the centre in each direction are visited (the
 //! band), with indices wrapped in the periodic directions; `r` is the vector from the centre
@@ -105,9 +116,12 @@ pub(crate) struct Band {
     points: Vec<BandPoint>,
     /// Where the points of each component end in `points`.
     ends: [usize; 3],
-    /// The `samples²` chords of the row of cells being visited, copied from `lattice`.
-    chords: Vec<f64>,
-    /// The half-chords on the sphere's line lattice ([`Lattice`]), `z` fastest; -1 for a
+    /// Inside (1), outside (0) or cut (None): the cells of the row being visited.
+    classes: Vec<Option<f64>>,
+    /// The row's face offsets `|x|` (m) whose line sums are taken, and those sums (m).
+    faces: Vec<f64>,
+    sums: Vec<f64>,
+    /// The half-chords on the sphere's line lattice ([`Lattice`]), `z` fastest; 0 for a
     /// line that misses the sphere.
     lattice: Vec<f64>,
 }
@@ -224,7 +238,9 @@ impl SolidFraction {
         Band {
             points: Vec::with_capacity(self.per_sphere),
             ends: [0; 3],
-            chords: vec![0.0; samples * samples],
+            classes: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0)),
+            faces: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0)),
+            sums: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0)),
             lattice: Vec::with_capacity(lattice_len(1) * lattice_len(2)),
         }
     }
@@ -391,7 +407,7 @@ impl Band {
         // sphere (no reallocation), never cleared.
         let lines = len[0] * len[1];
         if self.lattice.len() < lines {
-            self.lattice.resize(lines, -1.0);
+            self.lattice.resize(lines, 0.0);
         }
         half_chords(
             &mut self.lattice[..lines],
@@ -406,7 +422,14 @@ impl Band {
 
     /// Appends the points of `comp` covered by the sphere of radius `a` (m) at `c` (m), whose
     /// chords `lattice` holds ([`Self::fill_lattice`]).
-    /// `level`: the instruction set of [`fraction_from_chords_at`].
+    ///
+    /// A row of cells along x shares its `n x n` lines, so the covered length of a cell is
+    /// a difference of one sum at its two faces (module docs): `G(x1) - G(x0)` with
+    /// `G(x) = sum_l clamp(x, -c_l, c_l)`. `G` is known without the lines at a face next to
+    /// a cell inside the sphere (every line covers it: `n^2 x`) and at a face next to a cell
+    /// outside it or beyond the band (no line reaches past it: `-C` on the left, `C` on the
+    /// right, `C = sum_l c_l`), so only the faces between two cut cells and `C` are summed.
+    /// `level`: the instruction set of [`covered_to_at`].
     #[allow(clippy::too_many_arguments)] // the geometry of one sphere and one component
     fn add(
         &mut self,
@@ -424,14 +447,18 @@ impl Band {
         let ci = slot(comp) as u8;
         let walls = !periodic[1];
         let a2 = a * a;
-        let per_length = 1.0 / ((samples * samples) as f64 * h[0]);
+        let lines = (samples * samples) as f64;
+        let per_length = 1.0 / (lines * h[0]);
         let ranges = [0, 1, 2].map(|d| row_range(g, comp, c, a, d));
         let (lo, hi) = (ranges.map(|r| r.0), ranges.map(|r| r.1));
         let n = g.cells.map(|x| x as i64);
         let ns = samples as i64;
-        // The chords depend on y and z only: copied from the lattice once per row of cells
-        // along x, for the rows that need them.
-        let mut chords = std::mem::take(&mut self.chords);
+        let stride = lattice.len[1];
+        let mut classes = std::mem::take(&mut self.classes);
+        let (mut faces, mut sums) = (
+            std::mem::take(&mut self.faces),
+            std::mem::take(&mut self.sums),
+        );
         for kk in lo[2]..=hi[2] {
             let k = wrap_index(kk, n[2]);
             let rz = o[2] + kk as f64 * h[2] - c[2];
@@ -446,49 +473,105 @@ impl Band {
                     wrap_index(jj, n[1])
                 };
                 let ry = o[1] + jj as f64 * h[1] - c[1];
-                if row_misses(ry, rz, a2, h) {
+                let yz = row_squares(ry, rz, h);
+                if yz[1] >= a2 {
                     continue;
                 }
-                let mut row_chords = false;
-                for ii in lo[0]..=hi[0] {
-                    let i = wrap_index(ii, n[0]);
-                    let r = [o[0] + ii as f64 * h[0] - c[0], ry, rz];
-                    let alpha = match inside_or_outside(r, a2, h) {
-                        Some(alpha) => alpha,
+                // Inside (1), outside (0) or cut (None), cell by cell along the row.
+                classes.clear();
+                classes.extend(
+                    (lo[0]..=hi[0]).map(|ii| class(o[0] + ii as f64 * h[0] - c[0], yz, a2, h[0])),
+                );
+                if !classes.iter().any(Option::is_none) {
+                    // No cut cell: the inside ones are whole.
+                    for (t, ii) in (lo[0]..=hi[0]).enumerate() {
+                        if classes[t] == Some(1.0) {
+                            let rx = o[0] + ii as f64 * h[0] - c[0];
+                            self.points.push(BandPoint {
+                                component: ci,
+                                index: wrap_index(ii, n[0]) + g.cells[0] * (j + g.cells[1] * k),
+                                alpha: 1.0,
+                                r: [rx, ry, rz],
+                            });
+                        }
+                    }
+                    continue;
+                }
+                // The sums of the row's lines: `C` first, then `|x|` of each face between
+                // two cut cells, left to right, in one pass over the lines.
+                faces.clear();
+                faces.push(f64::INFINITY);
+                for t in 0..classes.len() - 1 {
+                    if classes[t].is_none() && classes[t + 1].is_none() {
+                        let x1 = o[0] + (lo[0] + t as i64) as f64 * h[0] - c[0] + 0.5 * h[0];
+                        faces.push(x1.abs());
+                    }
+                }
+                sums.clear();
+                sums.resize(faces.len(), 0.0);
+                // The row's lines: `n` runs of `n` lattice entries, `stride` apart.
+                let first =
+                    lattice.index(comp, 1, ns, jj, 0) * stride + lattice.index(comp, 2, ns, kk, 0);
+                covered_to_at(
+                    level,
+                    &self.lattice,
+                    first,
+                    stride,
+                    samples,
+                    &faces,
+                    &mut sums,
+                );
+                let total = sums[0];
+                let mut next_sum = 1;
+                // `G` at the left face of the cell being visited, when it was summed.
+                let mut g_left = None;
+                for (t, ii) in (lo[0]..=hi[0]).enumerate() {
+                    let rx = o[0] + ii as f64 * h[0] - c[0];
+                    let alpha = match classes[t] {
+                        Some(alpha) => {
+                            g_left = None;
+                            alpha
+                        }
                         None => {
-                            if !row_chords {
-                                let ty = lattice.index(comp, 1, ns, jj, 0);
-                                let tz = lattice.index(comp, 2, ns, kk, 0);
-                                for l in 0..samples {
-                                    let from = (ty + l) * lattice.len[1] + tz;
-                                    chords[l * samples..(l + 1) * samples]
-                                        .copy_from_slice(&self.lattice[from..from + samples]);
+                            let (x0, x1) = (rx - 0.5 * h[0], rx + 0.5 * h[0]);
+                            let g0 = match (g_left, t.checked_sub(1).map(|s| classes[s])) {
+                                (Some(g), _) => g,
+                                (None, Some(Some(inside))) if inside > 0.0 => lines * x0,
+                                _ => -total,
+                            };
+                            let g1 = match classes.get(t + 1) {
+                                Some(None) => {
+                                    let sum = sums[next_sum];
+                                    next_sum += 1;
+                                    if x1 < 0.0 { -sum } else { sum }
                                 }
-                                row_chords = true;
-                            }
-                            fraction_from_chords_at(level, &chords, r[0], h, per_length)
+                                Some(Some(inside)) if *inside > 0.0 => lines * x1,
+                                _ => total,
+                            };
+                            g_left = Some(g1);
+                            ((g1 - g0) * per_length).min(1.0)
                         }
                     };
                     if alpha > 0.0 {
                         // Capacity was reserved for the largest sphere: no reallocation.
                         self.points.push(BandPoint {
                             component: ci,
-                            index: i + g.cells[0] * (j + g.cells[1] * k),
+                            index: wrap_index(ii, n[0]) + g.cells[0] * (j + g.cells[1] * k),
                             alpha,
-                            r,
+                            r: [rx, ry, rz],
                         });
                     }
                 }
             }
         }
-        self.chords = chords;
+        (self.classes, self.faces, self.sums) = (classes, faces, sums);
     }
 }
 
 multiversion! {
     /// The half-chords `sqrt(a2 - y² - z²)` (m) of the lattice lines at `y = m0[0] + 2 ty`,
     /// `z = m0[1] + 2 tz` half spacings `half` (m) less the centre `cyz` (m), `z` fastest
-    /// (`nz` per row), into `out`; -1 for a line that misses the sphere. Only the lines
+    /// (`nz` per row), into `out`; 0 for a line that misses the sphere. Only the lines
     /// within `|z| < sqrt(a2 - y²)`, and one more each side (rounding), are computed:
     /// beyond them `a2 - y² - z²` is negative by far (a line spacing, 1e8 ulps). Compiled
     /// for the baseline, AVX2 and AVX-512 ([`crate::simd`]): the square roots of 8 lines at
@@ -501,20 +584,20 @@ multiversion! {
             let y = at(0, ty);
             let c2y = a2 - y * y;
             if c2y <= 0.0 {
-                row.fill(-1.0);
+                row.fill(0.0);
                 continue;
             }
             let reach = c2y.sqrt();
             let clamp = |t: f64| (t.max(0.0) as usize).min(nz);
             let (lo, hi) = (clamp(index(-reach).floor() - 1.0), clamp(index(reach).ceil() + 2.0));
-            row[..lo].fill(-1.0);
-            row[hi..].fill(-1.0);
+            row[..lo].fill(0.0);
+            row[hi..].fill(0.0);
             // `at(1, tz)` with the whole number m in i32 (exact, and converted 8 at a time).
             let m_lo = (m0[1] + 2 * lo as i64) as i32;
             for (t, x) in row[lo..hi].iter_mut().enumerate() {
                 let z = (m_lo + 2 * t as i32) as f64 * half[1] - cyz[1];
                 let c2 = c2y - z * z;
-                *x = if c2 <= 0.0 { -1.0 } else { c2.sqrt() };
+                *x = if c2 <= 0.0 { 0.0 } else { c2.sqrt() };
             }
         }
     }
@@ -538,37 +621,42 @@ fn wrap_index(i: i64, n: i64) -> usize {
     }
 }
 
-/// Whether every box of the row of cells at offsets `ry`, `rz` (m) from the centre lies
-/// outside the sphere of squared radius `a2` (m²): then [`inside_or_outside`] says 0 for
-/// each, whose `near2` sums the same squares after the one of x, which is >= 0 (rounding is
-/// monotonic), so the row is skipped with the same result.
+/// The squared distances (m²) in y and z from the centre to the farthest and to the
+/// nearest points of the boxes of the row of cells at offsets `ry`, `rz` (m) from it:
+/// `[far, near]`, computed once per row for [`class`]. With `near >= a²` every box of the
+/// row lies outside ([`class`] adds a square >= 0 to it, and rounding is monotonic), so
+/// the row is skipped with the same result.
 #[inline(always)]
-fn row_misses(ry: f64, rz: f64, a2: f64, h: [f64; 3]) -> bool {
+fn row_squares(ry: f64, rz: f64, h: [f64; 3]) -> [f64; 2] {
+    let far = |x: f64, h: f64| x.abs() + 0.5 * h;
     let near = |x: f64, h: f64| (x.abs() - 0.5 * h).max(0.0);
+    let (fy, fz) = (far(ry, h[1]), far(rz, h[2]));
     let (ny, nz) = (near(ry, h[1]), near(rz, h[2]));
-    ny * ny + nz * nz >= a2
+    [fy * fy + fz * fz, ny * ny + nz * nz]
 }
 
-/// 1 if the box `r + [-h/2, h/2]^3` (m) lies inside the sphere of squared radius `a2`
-/// (m²) centred at the origin (its farthest corner within), 0 if outside (its nearest point
-/// beyond), None if the surface crosses it.
+/// 1 if the box at x-offset `rx` (m) of a row whose [`row_squares`] are `yz` (m²), of
+/// length `hx` (m) in x, lies inside the sphere of squared radius `a2` (m²) centred at the
+/// origin (its farthest corner within), 0 if outside (its nearest point beyond), None if
+/// the surface crosses it.
 #[inline(always)]
-fn inside_or_outside(r: [f64; 3], a2: f64, h: [f64; 3]) -> Option<f64> {
-    let (mut far2, mut near2) = (0.0, 0.0);
-    for d in 0..3 {
-        let x = r[d].abs();
-        let far = x + 0.5 * h[d];
-        let near = (x - 0.5 * h[d]).max(0.0);
-        far2 += far * far;
-        near2 += near * near;
-    }
-    if far2 <= a2 {
+fn class(rx: f64, yz: [f64; 2], a2: f64, hx: f64) -> Option<f64> {
+    let x = rx.abs();
+    let far = x + 0.5 * hx;
+    let near = (x - 0.5 * hx).max(0.0);
+    if yz[0] + far * far <= a2 {
         Some(1.0)
-    } else if near2 >= a2 {
+    } else if yz[1] + near * near >= a2 {
         Some(0.0)
     } else {
         None
     }
+}
+
+/// [`class`] of the box `r + [-h/2, h/2]^3` (m) against the sphere of squared radius `a2`
+/// (m²) centred at the origin.
+fn inside_or_outside(r: [f64; 3], a2: f64, h: [f64; 3]) -> Option<f64> {
+    class(r[0], row_squares(r[1], r[2], h), a2, h[0])
 }
 
 /// The half-chords `sqrt(a² - y² - z²)` of the `n x n` x-lines through the box of a cell
@@ -592,128 +680,102 @@ fn line_chords(ry: f64, rz: f64, a: f64, h: [f64; 3], n: usize, out: &mut [f64])
     }
 }
 
-/// Independent partial sums of [`fraction_from_chords`]: the additions of one cell are
-/// LANES chains (of n^2 / LANES links), not one, so they overlap in the pipeline.
+/// Independent partial sums of [`covered_to`] and [`fraction_from_chords`]: the additions
+/// are LANES chains, not one, so that they overlap in the pipeline.
 const LANES: usize = 16;
 
-/// The fraction of the box at x-offset `rx` (m) inside the sphere, from the chords of its
-/// row: the mean covered length of the lines over h_x (`per_length = 1 / (n^2 h_x)`, 1/m:
-/// one multiplication per cell instead of two dependent divisions).
-/// [`fraction_from_chords`] with the instruction set `level`: for whole blocks of `LANES`
-/// lines (`n` = 4, 8, 12, ...) with AVX-512 or AVX2 where the CPU has them
-/// ([`crate::simd::level`]), the same additions in the same order, so the same result bit
-/// for bit (`tests::every_level_gives_the_same_fractions`).
-#[inline(always)]
-fn fraction_from_chords_at(
+/// Most face sums taken in one pass over a row's lines.
+const FACES: usize = 8;
+
+/// `sums[j] = sum_l min(ts[j], c_l)` (m) over the `n x n` half-chords `c_l` (m, >= 0) of
+/// a row's lines, `lattice[first + y stride + z]` for `y, z < n`: the lengths of the lines
+/// covered between the centre's plane and `x = ts[j]` (`>= 0`, m; all of it for infinity).
+/// Line `l = y n + z` is added into lane `l mod LANES`, in increasing `l`, and the lanes
+/// pairwise at the end; with AVX-512 (`n` a multiple of 8) or AVX2 (of 4) where the CPU
+/// has them ([`crate::simd::level`]), the same additions in the same order, so the same
+/// sums bit for bit (`tests::every_level_gives_the_same_fractions`). Up to [`FACES`] sums
+/// per pass over the lines.
+fn covered_to_at(
     level: Level,
-    chords: &[f64],
-    rx: f64,
-    h: [f64; 3],
-    per_length: f64,
-) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    if chords.len().is_multiple_of(LANES) {
-        match level {
-            // SAFETY: `level()` is at most the widest level the CPU has (checked at run
-            // time).
-            Level::Avx512 => return unsafe { wide::fraction_avx512(chords, rx, h, per_length) },
-            // SAFETY: as above.
-            Level::Avx2 => return unsafe { wide::fraction_avx2(chords, rx, h, per_length) },
-            Level::Baseline => {}
+    lattice: &[f64],
+    first: usize,
+    stride: usize,
+    n: usize,
+    ts: &[f64],
+    sums: &mut [f64],
+) {
+    // The wide code indexes without checks.
+    assert!(
+        first + (n - 1) * stride + n <= lattice.len() && ts.len() == sums.len(),
+        "the row's lines lie in the lattice"
+    );
+    for (t, out) in ts.chunks(FACES).zip(sums.chunks_mut(FACES)) {
+        match t.len() {
+            1 => pass::<1>(level, lattice, first, stride, n, t, out),
+            2 => pass::<2>(level, lattice, first, stride, n, t, out),
+            3 => pass::<3>(level, lattice, first, stride, n, t, out),
+            4 => pass::<4>(level, lattice, first, stride, n, t, out),
+            5 => pass::<5>(level, lattice, first, stride, n, t, out),
+            6 => pass::<6>(level, lattice, first, stride, n, t, out),
+            7 => pass::<7>(level, lattice, first, stride, n, t, out),
+            _ => pass::<8>(level, lattice, first, stride, n, t, out),
         }
-    }
-    let _ = level;
-    fraction_from_chords(chords, rx, h, per_length)
-}
-
-/// [`fraction_from_chords`] in AVX-512 (8 lines per instruction, the 16 lanes in two
-/// registers) and AVX2 (4 per instruction, four registers). `MINPD a, b` is `a < b ? a : b`
-/// and `MAXPD a, b` is `a > b ? a : b`, the selects of the scalar code, operand for operand;
-/// the lower end enters as `hi + min(-x0, c)`, which is `hi - max(x0, -c)` exactly (a
-/// negation is exact, and at a tie both are `x0`), one instruction fewer; the lanes are
-/// added pairwise in the scalar code's order.
-#[cfg(target_arch = "x86_64")]
-mod wide {
-    use super::LANES;
-    use std::arch::x86_64::*;
-
-    /// The lengths of the lines `c` (half-chords, m) inside `[x0, x1]`, summed per lane.
-    #[target_feature(enable = "avx512f")]
-    pub(super) fn fraction_avx512(chords: &[f64], rx: f64, h: [f64; 3], per_length: f64) -> f64 {
-        let (minus_x0, x1) = (
-            _mm512_set1_pd(-(rx - 0.5 * h[0])),
-            _mm512_set1_pd(rx + 0.5 * h[0]),
-        );
-        let zero = _mm512_setzero_pd();
-        let covered = |q: &[f64]| {
-            // SAFETY: `q` holds 8 f64 (the chunks below).
-            let c = unsafe { _mm512_loadu_pd(q.as_ptr()) };
-            let len = _mm512_add_pd(_mm512_min_pd(x1, c), _mm512_min_pd(minus_x0, c));
-            _mm512_max_pd(len, zero)
-        };
-        let (mut a, mut b) = (zero, zero);
-        for q in chords.chunks_exact(LANES) {
-            a = _mm512_add_pd(a, covered(&q[..8]));
-            b = _mm512_add_pd(b, covered(&q[8..]));
-        }
-        // Lanes l += l + 8, then l += l + 4, l += l + 2, l += l + 1.
-        let s8 = _mm512_add_pd(a, b);
-        let s4 = _mm256_add_pd(_mm512_castpd512_pd256(s8), _mm512_extractf64x4_pd::<1>(s8));
-        let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
-        let sum = _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)));
-        (sum * per_length).min(1.0)
-    }
-
-    /// As [`fraction_avx512`], four lines per instruction.
-    #[target_feature(enable = "avx2")]
-    pub(super) fn fraction_avx2(chords: &[f64], rx: f64, h: [f64; 3], per_length: f64) -> f64 {
-        let (minus_x0, x1) = (
-            _mm256_set1_pd(-(rx - 0.5 * h[0])),
-            _mm256_set1_pd(rx + 0.5 * h[0]),
-        );
-        let zero = _mm256_setzero_pd();
-        let covered = |q: &[f64]| {
-            // SAFETY: `q` holds 4 f64 (the chunks below).
-            let c = unsafe { _mm256_loadu_pd(q.as_ptr()) };
-            let len = _mm256_add_pd(_mm256_min_pd(x1, c), _mm256_min_pd(minus_x0, c));
-            _mm256_max_pd(len, zero)
-        };
-        let mut acc = [zero; 4];
-        for q in chords.chunks_exact(LANES) {
-            for (r, acc) in acc.iter_mut().enumerate() {
-                *acc = _mm256_add_pd(*acc, covered(&q[4 * r..4 * r + 4]));
-            }
-        }
-        // Lanes 0-3 and 4-7 take 8-11 and 12-15, then 0-3 takes 4-7, and so on.
-        let s4 = _mm256_add_pd(_mm256_add_pd(acc[0], acc[2]), _mm256_add_pd(acc[1], acc[3]));
-        let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
-        let sum = _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)));
-        (sum * per_length).min(1.0)
     }
 }
 
+/// One pass of [`covered_to_at`] for `M` sums (`ts.len() == M`), in bounds (checked there).
 #[inline(always)]
-fn fraction_from_chords(chords: &[f64], rx: f64, h: [f64; 3], per_length: f64) -> f64 {
-    let (x0, x1) = (rx - 0.5 * h[0], rx + 0.5 * h[0]);
-    // A missed line (c = -1 m, far beyond any cell) and a line that does not reach this
-    // cell both give a negative length, clamped to +0.
-    // LANES partial sums, added pairwise at the end, so that the lines overlap (the order
-    // of the additions is fixed: the result depends on nothing but the chords). The chords
-    // are never NaN, so the comparisons are plain selects, which vectorise.
-    let covered = |c: f64| {
-        let hi = if x1 < c { x1 } else { c };
-        let lo = if x0 > -c { x0 } else { -c };
-        let len = hi - lo;
-        if len > 0.0 { len } else { 0.0 }
+fn pass<const M: usize>(
+    level: Level,
+    lattice: &[f64],
+    first: usize,
+    stride: usize,
+    n: usize,
+    ts: &[f64],
+    out: &mut [f64],
+) {
+    let ts: [f64; M] = std::array::from_fn(|j| ts[j]);
+    let sums = match level {
+        // SAFETY: `level()` is at most the widest level the CPU has (checked at run time);
+        // the lines read lie in `lattice` (the caller's assertion).
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx512 if n.is_multiple_of(8) => unsafe {
+            wide::covered_to_avx512(lattice, first, stride, n, ts)
+        },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx512 | Level::Avx2 if n.is_multiple_of(4) => unsafe {
+            wide::covered_to_avx2(lattice, first, stride, n, ts)
+        },
+        _ => covered_to(lattice, first, stride, n, ts),
     };
-    let mut lanes = [0.0f64; LANES];
-    let mut blocks = chords.chunks_exact(LANES);
-    for q in &mut blocks {
-        for l in 0..LANES {
-            lanes[l] += covered(q[l]);
+    out.copy_from_slice(&sums);
+}
+
+/// The scalar form of [`covered_to_at`].
+fn covered_to<const M: usize>(
+    lattice: &[f64],
+    first: usize,
+    stride: usize,
+    n: usize,
+    ts: [f64; M],
+) -> [f64; M] {
+    let mut lanes = [[0.0f64; LANES]; M];
+    let mut l = 0;
+    for y in 0..n {
+        let from = first + y * stride;
+        for &c in &lattice[from..from + n] {
+            for (lanes, &t) in lanes.iter_mut().zip(&ts) {
+                lanes[l] += if t < c { t } else { c };
+            }
+            l = (l + 1) % LANES;
         }
     }
-    let tail: f64 = blocks.remainder().iter().map(|&c| covered(c)).sum();
+    lanes.map(sum_lanes)
+}
+
+/// The lanes added pairwise: lane `l` takes lane `l + 8`, then `l + 4`, `l + 2`, `l + 1`.
+fn sum_lanes(mut lanes: [f64; LANES]) -> f64 {
     let mut width = LANES;
     while width > 1 {
         width /= 2;
@@ -721,7 +783,103 @@ fn fraction_from_chords(chords: &[f64], rx: f64, h: [f64; 3], per_length: f64) -
             lanes[l] += lanes[l + width];
         }
     }
-    let sum = lanes[0] + tail;
+    lanes[0]
+}
+
+/// [`covered_to`] in AVX-512 (8 lines per instruction, the 16 lanes in two registers per
+/// sum) and AVX2 (4 per instruction, four registers per sum). `MINPD a, b` is
+/// `a < b ? a : b`, the select of the scalar code, operand for operand; the lanes are added
+/// pairwise in its order.
+#[cfg(target_arch = "x86_64")]
+mod wide {
+    use std::arch::x86_64::*;
+
+    /// The 16 lanes of [`super::covered_to`] for `n` a multiple of 8: vector `q` of run
+    /// `y` holds lines `y n + 8 q ..`, lanes `0..8` or `8..16` by the parity of `y n / 8 + q`.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512F; `first + (n - 1) stride + n <= lattice.len()`.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn covered_to_avx512<const M: usize>(
+        lattice: &[f64],
+        first: usize,
+        stride: usize,
+        n: usize,
+        ts: [f64; M],
+    ) -> [f64; M] {
+        let tv = ts.map(|t| _mm512_set1_pd(t));
+        // `lo` takes the next vector, then the two swap: with an even number of vectors
+        // (n² / 8) they end as lanes 0..8 and 8..16.
+        let (mut lo, mut hi) = ([_mm512_setzero_pd(); M], [_mm512_setzero_pd(); M]);
+        let base = lattice.as_ptr();
+        for y in 0..n {
+            for q in 0..n / 8 {
+                // SAFETY: within the lines of the row (the caller's bound).
+                let c = unsafe { _mm512_loadu_pd(base.add(first + y * stride + 8 * q)) };
+                let sum: [__m512d; M] =
+                    std::array::from_fn(|j| _mm512_add_pd(lo[j], _mm512_min_pd(tv[j], c)));
+                (lo, hi) = (hi, sum);
+            }
+        }
+        // Lanes l += l + 8, then l += l + 4, l += l + 2, l += l + 1.
+        std::array::from_fn(|j| {
+            let s8 = _mm512_add_pd(lo[j], hi[j]);
+            let s4 = _mm256_add_pd(_mm512_castpd512_pd256(s8), _mm512_extractf64x4_pd::<1>(s8));
+            let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
+            _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)))
+        })
+    }
+
+    /// As [`covered_to_avx512`], four lines per instruction, for `n` a multiple of 4: vector
+    /// `q` of run `y` goes into lanes `4 r ..`, `r = (y n / 4 + q) mod 4`.
+    ///
+    /// # Safety
+    /// The CPU has AVX2; `first + (n - 1) stride + n <= lattice.len()`.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn covered_to_avx2<const M: usize>(
+        lattice: &[f64],
+        first: usize,
+        stride: usize,
+        n: usize,
+        ts: [f64; M],
+    ) -> [f64; M] {
+        let tv = ts.map(|t| _mm256_set1_pd(t));
+        // `acc[0]` takes the next vector, then they rotate: with a number of vectors that
+        // is a multiple of 4 (n² / 4) they end as lanes 0..4, 4..8, 8..12, 12..16.
+        let mut acc = [[_mm256_setzero_pd(); M]; 4];
+        let base = lattice.as_ptr();
+        for y in 0..n {
+            for q in 0..n / 4 {
+                // SAFETY: within the lines of the row (the caller's bound).
+                let c = unsafe { _mm256_loadu_pd(base.add(first + y * stride + 4 * q)) };
+                let sum: [__m256d; M] =
+                    std::array::from_fn(|j| _mm256_add_pd(acc[0][j], _mm256_min_pd(tv[j], c)));
+                acc = [acc[1], acc[2], acc[3], sum];
+            }
+        }
+        // Lanes 0-3 and 4-7 take 8-11 and 12-15, then 0-3 takes 4-7, and so on.
+        std::array::from_fn(|j| {
+            let s4 = _mm256_add_pd(
+                _mm256_add_pd(acc[0][j], acc[2][j]),
+                _mm256_add_pd(acc[1][j], acc[3][j]),
+            );
+            let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
+            _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)))
+        })
+    }
+}
+
+/// The fraction of the box at x-offset `rx` (m) inside the sphere, from the chords of its
+/// lines (-1 for a miss): the mean covered length over h_x (`per_length = 1 / (n^2 h_x)`,
+/// 1/m), summed cell by cell: the reference's direct form of [`Band::add`]'s face sums.
+fn fraction_from_chords(chords: &[f64], rx: f64, h: [f64; 3], per_length: f64) -> f64 {
+    let (x0, x1) = (rx - 0.5 * h[0], rx + 0.5 * h[0]);
+    // A missed line (c = -1 m, far beyond any cell) and a line that does not reach this
+    // cell both give a negative length, clamped to 0.
+    let sum: f64 = chords
+        .iter()
+        .map(|&c| (x1.min(c) - x0.max(-c)).max(0.0))
+        .sum();
     (sum * per_length).min(1.0)
 }
 
@@ -749,6 +907,71 @@ mod tests {
         assert!(SolidFraction::new(&grid, false, 1, 0.27e-6, 8).is_ok());
         let e = SolidFraction::new(&grid, false, 1, 0.27e-6, 1 << 26).unwrap_err();
         assert!(e.to_string().contains("lattice lines"), "{e}");
+    }
+
+    /// Each band holds exactly the points the one-cell reference [`cell_fraction`] finds
+    /// covered, over every staggered point of the grid (nearest periodic image in x and z;
+    /// the walls in y: none beyond them, none on the wall face of `v`), with its fraction
+    /// to rounding: the face sums of [`Band::add`] leave out no cut cell and invent none.
+    /// Spheres on the seam, at a wall, between the lattice lines and centred on a face, with
+    /// even and odd line counts.
+    #[test]
+    fn bands_hold_exactly_the_covered_points_of_the_reference() {
+        let grid = Grid::new([3e-6; 3], [24, 24, 24]);
+        let h = grid.spacing;
+        let spheres = [
+            ([0.01e-6, 1.5e-6, 2.99e-6], 0.27e-6),
+            ([1.37e-6, 0.2e-6, 1.11e-6], 0.27e-6),
+            ([2.2e-6, 2.1e-6, 0.4e-6], 0.6e-6),
+            ([1.5e-6, 1.5e-6, 1.5e-6], 0.3e-6),
+            ([1.0e-6, 1.0e-6, 1.0e-6], 0.05e-6),
+        ];
+        for samples in [8, 5] {
+            let mut fraction = SolidFraction::new(&grid, false, spheres.len(), 0.6e-6, samples)
+                .expect("valid storage");
+            fraction.update(spheres.into_iter()).expect("valid spheres");
+            for (p, &(c, a)) in spheres.iter().enumerate() {
+                for (ci, comp) in [Component::U, Component::V, Component::W]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let o = grid.origin(comp);
+                    let mut want = std::collections::BTreeMap::new();
+                    for k in 0..24 {
+                        for j in 0..24 {
+                            if ci == 1 && j == 0 {
+                                continue;
+                            }
+                            for i in 0..24 {
+                                let x = [i, j, k].map(|q| q as f64);
+                                let mut r = [0, 1, 2].map(|d| o[d] + x[d] * h[d] - c[d]);
+                                for d in [0, 2] {
+                                    r[d] -= 3e-6 * (r[d] / 3e-6).round();
+                                }
+                                let alpha = cell_fraction(r, a, h, samples);
+                                if alpha > 1e-12 {
+                                    want.insert(grid.index(i, j, k), alpha);
+                                }
+                            }
+                        }
+                    }
+                    let got = fraction.component_points(p, ci);
+                    for q in got {
+                        let w = want.remove(&q.index).unwrap_or(0.0);
+                        assert!(
+                            (q.alpha - w).abs() <= 1e-12,
+                            "n {samples}, sphere {p}, component {ci}, point {}: {} against {w}",
+                            q.index,
+                            q.alpha
+                        );
+                    }
+                    assert!(
+                        want.is_empty(),
+                        "n {samples}, sphere {p}, component {ci}: covered points missing from the band: {want:?}"
+                    );
+                }
+            }
+        }
     }
 
     /// The bands of spheres at awkward places (across the periodic seam in x and z, at a
