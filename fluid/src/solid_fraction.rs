@@ -684,14 +684,15 @@ fn line_chords(ry: f64, rz: f64, a: f64, h: [f64; 3], n: usize, out: &mut [f64])
 /// are LANES chains, not one, so that they overlap in the pipeline.
 const LANES: usize = 16;
 
-/// Most face sums taken in one pass over a row's lines.
+/// Most face sums taken in one pass over a row's lines: with AVX-512, and otherwise.
 const FACES: usize = 8;
+const AVX2_FACES: usize = 3;
 
 /// `sums[j] = sum_l min(ts[j], c_l)` (m) over the `n x n` half-chords `c_l` (m, >= 0) of
 /// a row's lines, `lattice[first + y stride + z]` for `y, z < n`: the lengths of the lines
 /// covered between the centre's plane and `x = ts[j]` (`>= 0`, m; all of it for infinity).
 /// Line `l = y n + z` is added into lane `l mod LANES`, in increasing `l`, and the lanes
-/// pairwise at the end; with AVX-512 (`n` a multiple of 8) or AVX2 (of 4) where the CPU
+/// pairwise at the end; with AVX-512 (`n` a multiple of 8) or AVX2 (4, 8, 16, 32, ...) where the CPU
 /// has them ([`crate::simd::level`]), the same additions in the same order, so the same
 /// sums bit for bit (`tests::every_level_gives_the_same_fractions`). Up to [`FACES`] sums
 /// per pass over the lines.
@@ -709,7 +710,13 @@ fn covered_to_at(
         first + (n - 1) * stride + n <= lattice.len() && ts.len() == sums.len(),
         "the row's lines lie in the lattice"
     );
-    for (t, out) in ts.chunks(FACES).zip(sums.chunks_mut(FACES)) {
+    // AVX2 has 16 registers, four per sum.
+    let most = if level == Level::Avx512 {
+        FACES
+    } else {
+        AVX2_FACES
+    };
+    for (t, out) in ts.chunks(most).zip(sums.chunks_mut(most)) {
         match t.len() {
             1 => pass::<1>(level, lattice, first, stride, n, t, out),
             2 => pass::<2>(level, lattice, first, stride, n, t, out),
@@ -744,7 +751,7 @@ fn pass<const M: usize>(
         },
         // SAFETY: as above.
         #[cfg(target_arch = "x86_64")]
-        Level::Avx512 | Level::Avx2 if n.is_multiple_of(4) => unsafe {
+        Level::Avx512 | Level::Avx2 if n == 4 || n == 8 || n.is_multiple_of(16) => unsafe {
             wide::covered_to_avx2(lattice, first, stride, n, ts)
         },
         _ => covered_to(lattice, first, stride, n, ts),
@@ -830,11 +837,12 @@ mod wide {
         })
     }
 
-    /// As [`covered_to_avx512`], four lines per instruction, for `n` a multiple of 4: vector
-    /// `q` of run `y` goes into lanes `4 r ..`, `r = (y n / 4 + q) mod 4`.
+    /// As [`covered_to_avx512`], four lines per instruction, for `n` = 4, 8 or a multiple of
+    /// 16: vector `q` of run `y` goes into lanes `4 r ..`, `r = (y n / 4 + q) mod 4`.
     ///
     /// # Safety
-    /// The CPU has AVX2; `first + (n - 1) stride + n <= lattice.len()`.
+    /// The CPU has AVX2; `n` is 4, 8 or a multiple of 16; `first + (n - 1) stride + n <=
+    /// lattice.len()`.
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn covered_to_avx2<const M: usize>(
         lattice: &[f64],
@@ -844,17 +852,45 @@ mod wide {
         ts: [f64; M],
     ) -> [f64; M] {
         let tv = ts.map(|t| _mm256_set1_pd(t));
-        // `acc[0]` takes the next vector, then they rotate: with a number of vectors that
-        // is a multiple of 4 (n² / 4) they end as lanes 0..4, 4..8, 8..12, 12..16.
         let mut acc = [[_mm256_setzero_pd(); M]; 4];
         let base = lattice.as_ptr();
-        for y in 0..n {
-            for q in 0..n / 4 {
-                // SAFETY: within the lines of the row (the caller's bound).
-                let c = unsafe { _mm256_loadu_pd(base.add(first + y * stride + 4 * q)) };
-                let sum: [__m256d; M] =
-                    std::array::from_fn(|j| _mm256_add_pd(acc[0][j], _mm256_min_pd(tv[j], c)));
-                acc = [acc[1], acc[2], acc[3], sum];
+        let add = |acc: &mut [__m256d; M], at: usize| {
+            // SAFETY: within the lines of the row (the caller's bound).
+            let c = unsafe { _mm256_loadu_pd(base.add(at)) };
+            for (a, t) in acc.iter_mut().zip(&tv) {
+                *a = _mm256_add_pd(*a, _mm256_min_pd(*t, c));
+            }
+        };
+        let [a0, a1, a2, a3] = &mut acc;
+        match n {
+            // Four runs of one vector.
+            4 => {
+                add(a0, first);
+                add(a1, first + stride);
+                add(a2, first + 2 * stride);
+                add(a3, first + 3 * stride);
+            }
+            // Two runs of two vectors.
+            8 => {
+                for y in (0..8).step_by(2) {
+                    let from = first + y * stride;
+                    add(a0, from);
+                    add(a1, from + 4);
+                    add(a2, from + stride);
+                    add(a3, from + stride + 4);
+                }
+            }
+            // Runs of whole groups of four vectors (`n` a multiple of 16).
+            _ => {
+                for y in 0..n {
+                    let from = first + y * stride;
+                    for q in (0..n / 4).step_by(4) {
+                        add(a0, from + 4 * q);
+                        add(a1, from + 4 * q + 4);
+                        add(a2, from + 4 * q + 8);
+                        add(a3, from + 4 * q + 12);
+                    }
+                }
             }
         }
         // Lanes 0-3 and 4-7 take 8-11 and 12-15, then 0-3 takes 4-7, and so on.
@@ -975,10 +1011,10 @@ mod tests {
     }
 
     /// The bands of spheres at awkward places (across the periodic seam in x and z, at a
-    /// wall, tiny and large against a cell, with 8 and 4 lines per direction, which take
-    /// the wide code, and 3, which does not) are the same, bit for bit, with each
-    /// instruction set the CPU has, and each point's fraction is the one-cell reference's
-    /// [`cell_fraction`] to rounding.
+    /// wall, tiny and large against a cell, with 8, 4 and 16 lines per direction, which take
+    /// the wide code, and 3 and 12, which take it with no or one instruction set) are the
+    /// same, bit for bit, with each instruction set the CPU has, and each point's fraction
+    /// is the one-cell reference's [`cell_fraction`] to rounding.
     #[test]
     fn every_level_gives_the_same_fractions() {
         let grid = Grid::new([3e-6; 3], [24, 24, 24]);
@@ -988,7 +1024,7 @@ mod tests {
             ([2.2e-6, 2.1e-6, 0.4e-6], 0.6e-6),
             ([1.0e-6, 1.0e-6, 1.0e-6], 0.05e-6),
         ];
-        for samples in [8, 4, 3] {
+        for samples in [8, 4, 3, 16, 12] {
             let mut fraction = SolidFraction::new(&grid, false, spheres.len(), 0.6e-6, samples)
                 .expect("valid storage");
             let points = each_level(
