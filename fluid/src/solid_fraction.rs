@@ -71,8 +71,8 @@ pub struct SolidFraction {
     max_radius: f64,
     /// Points one sphere can cover (the capacity of a band).
     per_sphere: usize,
-    /// Per sphere: its band points, its chord lattice, and scratch for the chords of the
-    /// `samples²` lines of one row of cells.
+    /// Per sphere: its band points, its chord lattice, and scratch for one row of cells
+    /// (the cells' classes and the faces' line sums).
     pub(crate) bands: Vec<Band>,
     /// The spheres of the last update: centre (m) and radius (m).
     pub(crate) spheres: Vec<([f64; 3], f64)>,
@@ -238,9 +238,12 @@ impl SolidFraction {
         Band {
             points: Vec::with_capacity(self.per_sphere),
             ends: [0; 3],
-            classes: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0)),
-            faces: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0)),
-            sums: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0)),
+            // A row's cells: one more than the span for a radius a rounding above the
+            // largest (`set_spheres` allows 1e-12); its faces' sums: `C` and at most one
+            // per cell.
+            classes: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0) + 1),
+            faces: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0) + 1),
+            sums: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0) + 1),
             lattice: Vec::with_capacity(lattice_len(1) * lattice_len(2)),
         }
     }
@@ -421,7 +424,7 @@ impl Band {
     }
 
     /// Appends the points of `comp` covered by the sphere of radius `a` (m) at `c` (m), whose
-    /// chords `lattice` holds ([`Self::fill_lattice`]).
+    /// chords `self.lattice` holds on the lines `lattice` places ([`Self::fill_lattice`]).
     ///
     /// A row of cells along x shares its `n x n` lines, so the covered length of a cell is
     /// a difference of one sum at its two faces (module docs): `G(x1) - G(x0)` with
@@ -680,22 +683,25 @@ fn line_chords(ry: f64, rz: f64, a: f64, h: [f64; 3], n: usize, out: &mut [f64])
     }
 }
 
-/// Independent partial sums of [`covered_to`] and [`fraction_from_chords`]: the additions
-/// are LANES chains, not one, so that they overlap in the pipeline.
+/// Independent partial sums of [`covered_to`]: the additions are LANES chains, not one, so
+/// that they overlap in the pipeline.
 const LANES: usize = 16;
 
-/// Most face sums taken in one pass over a row's lines: with AVX-512, and otherwise.
+/// Most face sums taken in one pass over a row's lines: with the AVX-512 kernel (two
+/// registers per sum, of 32) ...
 const FACES: usize = 8;
+/// ... and with the others (the AVX2 kernel's four registers per sum, of 16).
 const AVX2_FACES: usize = 3;
 
 /// `sums[j] = sum_l min(ts[j], c_l)` (m) over the `n x n` half-chords `c_l` (m, >= 0) of
 /// a row's lines, `lattice[first + y stride + z]` for `y, z < n`: the lengths of the lines
 /// covered between the centre's plane and `x = ts[j]` (`>= 0`, m; all of it for infinity).
 /// Line `l = y n + z` is added into lane `l mod LANES`, in increasing `l`, and the lanes
-/// pairwise at the end; with AVX-512 (`n` a multiple of 8) or AVX2 (4, 8, 16, 32, ...) where the CPU
-/// has them ([`crate::simd::level`]), the same additions in the same order, so the same
-/// sums bit for bit (`tests::every_level_gives_the_same_fractions`). Up to [`FACES`] sums
-/// per pass over the lines.
+/// pairwise at the end; with AVX-512 (`n` a multiple of 8) or AVX2 (`n` = 4, 8 or a
+/// multiple of 16) where the CPU has them ([`crate::simd::level`]), the same additions in
+/// the same order, so the same sums bit for bit
+/// (`tests::every_level_gives_the_same_fractions`). Up to [`FACES`] sums per pass over the
+/// lines with the AVX-512 kernel, [`AVX2_FACES`] with the others.
 fn covered_to_at(
     level: Level,
     lattice: &[f64],
@@ -710,8 +716,7 @@ fn covered_to_at(
         first + (n - 1) * stride + n <= lattice.len() && ts.len() == sums.len(),
         "the row's lines lie in the lattice"
     );
-    // AVX2 has 16 registers, four per sum.
-    let most = if level == Level::Avx512 {
+    let most = if level == Level::Avx512 && n.is_multiple_of(8) {
         FACES
     } else {
         AVX2_FACES
@@ -1011,10 +1016,11 @@ mod tests {
     }
 
     /// The bands of spheres at awkward places (across the periodic seam in x and z, at a
-    /// wall, tiny and large against a cell, with 8, 4 and 16 lines per direction, which take
-    /// the wide code, and 3 and 12, which take it with no or one instruction set) are the
-    /// same, bit for bit, with each instruction set the CPU has, and each point's fraction
-    /// is the one-cell reference's [`cell_fraction`] to rounding.
+    /// wall, tiny and large against a cell, with 8, 4, 16, 24 and 32 lines per direction,
+    /// which take one or both wide kernels (24: AVX-512 only; 32: more than one vector per
+    /// run in each), and 3 and 12, which take neither) are the same, bit for bit, with each
+    /// instruction set the CPU has, and each point's fraction is the one-cell reference's
+    /// [`cell_fraction`] to rounding.
     #[test]
     fn every_level_gives_the_same_fractions() {
         let grid = Grid::new([3e-6; 3], [24, 24, 24]);
@@ -1024,7 +1030,7 @@ mod tests {
             ([2.2e-6, 2.1e-6, 0.4e-6], 0.6e-6),
             ([1.0e-6, 1.0e-6, 1.0e-6], 0.05e-6),
         ];
-        for samples in [8, 4, 3, 16, 12] {
+        for samples in [8, 4, 3, 16, 12, 24, 32] {
             let mut fraction = SolidFraction::new(&grid, false, spheres.len(), 0.6e-6, samples)
                 .expect("valid storage");
             let points = each_level(

@@ -68,7 +68,9 @@ fn alpha_matches_brute_force_reference() {
 /// (`Lattice` in `solid_fraction.rs`); each point's `alpha` must be that of its own control
 /// volume's lines, computed cell by cell (`cell_fraction`), to rounding (the line positions
 /// are formed differently: measured max 2.6e-15 here), no point twice, and every point with
-/// `alpha > 0` of the cell-by-cell reference must be in the band. For even and odd `n` (the
+/// `alpha` above the same 1e-14 of the cell-by-cell reference must be in the band (the
+/// bands take a cell's fraction as a difference of two sums over its row's lines, which can
+/// round a fraction of a few ulps to 0: such a point is within the bound, and left out). For even and odd `n` (the
 /// lattice differs), with walls and periodic in y, for a sphere straddling the periodic
 /// boundary in x and z and one across the wall plane y = 0 (cut off by the wall, or wrapped).
 #[test]
@@ -122,7 +124,7 @@ fn bands_equal_the_cell_by_cell_fraction() {
                                 }
                             });
                             let index = i + grid.cells[0] * (j + grid.cells[1] * k);
-                            if cell_fraction(r, a, h, samples) > 0.0
+                            if cell_fraction(r, a, h, samples) > 1e-14
                                 && !in_band[comp * grid.len() + index]
                             {
                                 missing += 1;
