@@ -116,8 +116,8 @@ pub(crate) struct Band {
     points: Vec<BandPoint>,
     /// Where the points of each component end in `points`.
     ends: [usize; 3],
-    /// Inside (1), outside (0) or cut (None): the cells of the row being visited.
-    classes: Vec<Option<f64>>,
+    /// The cells of the row being visited: their offset in x (m) and [`Class`].
+    classes: Vec<(f64, Class)>,
     /// The row's face offsets `|x|` (m) whose line sums are taken, and those sums (m).
     faces: Vec<f64>,
     sums: Vec<f64>,
@@ -480,34 +480,47 @@ impl Band {
                 if yz[1] >= a2 {
                     continue;
                 }
-                // Inside (1), outside (0) or cut (None), cell by cell along the row.
+                // Each cell's offset in x and whether it is inside, outside or cut.
+                let row = (j + g.cells[1] * k) * g.cells[0];
                 classes.clear();
-                classes.extend(
-                    (lo[0]..=hi[0]).map(|ii| class(o[0] + ii as f64 * h[0] - c[0], yz, a2, h[0])),
-                );
-                if !classes.iter().any(Option::is_none) {
-                    // No cut cell: the inside ones are whole.
-                    for (t, ii) in (lo[0]..=hi[0]).enumerate() {
-                        if classes[t] == Some(1.0) {
-                            let rx = o[0] + ii as f64 * h[0] - c[0];
-                            self.points.push(BandPoint {
-                                component: ci,
-                                index: wrap_index(ii, n[0]) + g.cells[0] * (j + g.cells[1] * k),
-                                alpha: 1.0,
-                                r: [rx, ry, rz],
-                            });
+                let mut cut = false;
+                for ii in lo[0]..=hi[0] {
+                    let rx = o[0] + ii as f64 * h[0] - c[0];
+                    let class = class(rx, yz, a2, h[0]);
+                    cut |= class == Class::Cut;
+                    classes.push((rx, class));
+                }
+                let point = |ii: i64, rx: f64, alpha: f64| BandPoint {
+                    component: ci,
+                    index: wrap_index(ii, n[0]) + row,
+                    alpha,
+                    r: [rx, ry, rz],
+                };
+                if !cut {
+                    // The inside cells are whole.
+                    for (&(rx, class), ii) in classes.iter().zip(lo[0]..) {
+                        if class == Class::Inside {
+                            self.points.push(point(ii, rx, 1.0));
                         }
                     }
                     continue;
                 }
+                // Face t is the left face of cell t (and the right one of cell t - 1), at
+                // its cut cell's offset ± h/2 (the left cell's where both are cut).
+                let face = |t: usize| {
+                    let left = t.checked_sub(1).map(|s| classes[s]);
+                    match left {
+                        Some((rx, Class::Cut)) => rx + 0.5 * h[0],
+                        _ => classes[t].0 - 0.5 * h[0],
+                    }
+                };
                 // The sums of the row's lines: `C` first, then `|x|` of each face between
                 // two cut cells, left to right, in one pass over the lines.
                 faces.clear();
                 faces.push(f64::INFINITY);
-                for t in 0..classes.len() - 1 {
-                    if classes[t].is_none() && classes[t + 1].is_none() {
-                        let x1 = o[0] + (lo[0] + t as i64) as f64 * h[0] - c[0] + 0.5 * h[0];
-                        faces.push(x1.abs());
+                for t in 1..classes.len() {
+                    if classes[t - 1].1 == Class::Cut && classes[t].1 == Class::Cut {
+                        faces.push(face(t).abs());
                     }
                 }
                 sums.clear();
@@ -526,44 +539,40 @@ impl Band {
                 );
                 let total = sums[0];
                 let mut next_sum = 1;
-                // `G` at the left face of the cell being visited, when it was summed.
-                let mut g_left = None;
-                for (t, ii) in (lo[0]..=hi[0]).enumerate() {
-                    let rx = o[0] + ii as f64 * h[0] - c[0];
-                    let alpha = match classes[t] {
-                        Some(alpha) => {
-                            g_left = None;
-                            alpha
+                // `G` at the left face of the cell being visited.
+                let mut g_left = if classes[0].1 == Class::Cut {
+                    -total
+                } else {
+                    0.0
+                };
+                for (t, (&(rx, class), ii)) in classes.iter().zip(lo[0]..).enumerate() {
+                    // `G` at the right face, where a cut cell touches it.
+                    let right = classes.get(t + 1).map_or(Class::Outside, |r| r.1);
+                    let g_right = match (class, right) {
+                        (Class::Cut, Class::Cut) => {
+                            let (x, sum) = (face(t + 1), sums[next_sum]);
+                            next_sum += 1;
+                            if x < 0.0 { -sum } else { sum }
                         }
-                        None => {
-                            let (x0, x1) = (rx - 0.5 * h[0], rx + 0.5 * h[0]);
-                            let g0 = match (g_left, t.checked_sub(1).map(|s| classes[s])) {
-                                (Some(g), _) => g,
-                                (None, Some(Some(inside))) if inside > 0.0 => lines * x0,
-                                _ => -total,
-                            };
-                            let g1 = match classes.get(t + 1) {
-                                Some(None) => {
-                                    let sum = sums[next_sum];
-                                    next_sum += 1;
-                                    if x1 < 0.0 { -sum } else { sum }
-                                }
-                                Some(Some(inside)) if *inside > 0.0 => lines * x1,
-                                _ => total,
-                            };
-                            g_left = Some(g1);
-                            ((g1 - g0) * per_length).min(1.0)
+                        (Class::Inside, Class::Cut) | (Class::Cut, Class::Inside) => {
+                            lines * face(t + 1)
                         }
+                        (Class::Cut, Class::Outside) => total,
+                        (Class::Outside, Class::Cut) => -total,
+                        _ => 0.0,
                     };
-                    if alpha > 0.0 {
-                        // Capacity was reserved for the largest sphere: no reallocation.
-                        self.points.push(BandPoint {
-                            component: ci,
-                            index: wrap_index(ii, n[0]) + g.cells[0] * (j + g.cells[1] * k),
-                            alpha,
-                            r: [rx, ry, rz],
-                        });
+                    match class {
+                        Class::Inside => self.points.push(point(ii, rx, 1.0)),
+                        Class::Cut => {
+                            let alpha = ((g_right - g_left) * per_length).min(1.0);
+                            if alpha > 0.0 {
+                                // Capacity was reserved for the largest sphere.
+                                self.points.push(point(ii, rx, alpha));
+                            }
+                        }
+                        Class::Outside => {}
                     }
+                    g_left = g_right;
                 }
             }
         }
@@ -638,28 +647,42 @@ fn row_squares(ry: f64, rz: f64, h: [f64; 3]) -> [f64; 2] {
     [fy * fy + fz * fz, ny * ny + nz * nz]
 }
 
-/// 1 if the box at x-offset `rx` (m) of a row whose [`row_squares`] are `yz` (m²), of
-/// length `hx` (m) in x, lies inside the sphere of squared radius `a2` (m²) centred at the
-/// origin (its farthest corner within), 0 if outside (its nearest point beyond), None if
-/// the surface crosses it.
+/// Where a control volume lies against a sphere.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Class {
+    /// Its farthest corner within the sphere: fraction 1.
+    Inside,
+    /// Its nearest point beyond the sphere: fraction 0.
+    Outside,
+    /// Crossed by the surface.
+    Cut,
+}
+
+/// Where the box at x-offset `rx` (m) of a row whose [`row_squares`] are `yz` (m²), of
+/// length `hx` (m) in x, lies against the sphere of squared radius `a2` (m²) centred at the
+/// origin.
 #[inline(always)]
-fn class(rx: f64, yz: [f64; 2], a2: f64, hx: f64) -> Option<f64> {
+fn class(rx: f64, yz: [f64; 2], a2: f64, hx: f64) -> Class {
     let x = rx.abs();
     let far = x + 0.5 * hx;
     let near = (x - 0.5 * hx).max(0.0);
     if yz[0] + far * far <= a2 {
-        Some(1.0)
+        Class::Inside
     } else if yz[1] + near * near >= a2 {
-        Some(0.0)
+        Class::Outside
     } else {
-        None
+        Class::Cut
     }
 }
 
-/// [`class`] of the box `r + [-h/2, h/2]^3` (m) against the sphere of squared radius `a2`
-/// (m²) centred at the origin.
+/// 1 if the box `r + [-h/2, h/2]^3` (m) lies inside the sphere of squared radius `a2` (m²)
+/// centred at the origin, 0 if outside, None if the surface crosses it ([`class`]).
 fn inside_or_outside(r: [f64; 3], a2: f64, h: [f64; 3]) -> Option<f64> {
-    class(r[0], row_squares(r[1], r[2], h), a2, h[0])
+    match class(r[0], row_squares(r[1], r[2], h), a2, h[0]) {
+        Class::Inside => Some(1.0),
+        Class::Outside => Some(0.0),
+        Class::Cut => None,
+    }
 }
 
 /// The half-chords `sqrt(a² - y² - z²)` of the `n x n` x-lines through the box of a cell
