@@ -483,28 +483,16 @@ impl Band {
                 // Each cell's offset in x and whether it is inside, outside or cut.
                 let row = (j + g.cells[1] * k) * g.cells[0];
                 classes.clear();
-                let mut cut = false;
-                for ii in lo[0]..=hi[0] {
+                classes.extend((lo[0]..=hi[0]).map(|ii| {
                     let rx = o[0] + ii as f64 * h[0] - c[0];
-                    let class = class(rx, yz, a2, h[0]);
-                    cut |= class == Class::Cut;
-                    classes.push((rx, class));
-                }
+                    (rx, class(rx, yz, a2, h[0]))
+                }));
                 let point = |ii: i64, rx: f64, alpha: f64| BandPoint {
                     component: ci,
                     index: wrap_index(ii, n[0]) + row,
                     alpha,
                     r: [rx, ry, rz],
                 };
-                if !cut {
-                    // The inside cells are whole.
-                    for (&(rx, class), ii) in classes.iter().zip(lo[0]..) {
-                        if class == Class::Inside {
-                            self.points.push(point(ii, rx, 1.0));
-                        }
-                    }
-                    continue;
-                }
                 // Face t is the left face of cell t (and the right one of cell t - 1), at
                 // its cut cell's offset ± h/2 (the left cell's where both are cut).
                 let face = |t: usize| {
@@ -856,13 +844,21 @@ mod wide {
                 (lo, hi) = (hi, sum);
             }
         }
-        // Lanes l += l + 8, then l += l + 4, l += l + 2, l += l + 1.
+        // Lanes l += l + 8, then the rest as `sum4`.
         std::array::from_fn(|j| {
             let s8 = _mm512_add_pd(lo[j], hi[j]);
-            let s4 = _mm256_add_pd(_mm512_castpd512_pd256(s8), _mm512_extractf64x4_pd::<1>(s8));
-            let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
-            _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)))
+            sum4(_mm256_add_pd(
+                _mm512_castpd512_pd256(s8),
+                _mm512_extractf64x4_pd::<1>(s8),
+            ))
         })
+    }
+
+    /// Four lanes added as the scalar code does: lanes 0, 1 take 2, 3, then lane 0 takes 1.
+    #[target_feature(enable = "avx")]
+    fn sum4(s4: __m256d) -> f64 {
+        let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
+        _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)))
     }
 
     /// As [`covered_to_avx512`], four lines per instruction, for `n` = 4, 8 or a multiple of
@@ -921,14 +917,12 @@ mod wide {
                 }
             }
         }
-        // Lanes 0-3 and 4-7 take 8-11 and 12-15, then 0-3 takes 4-7, and so on.
+        // Lanes 0-3 and 4-7 take 8-11 and 12-15, then 0-3 takes 4-7, then as `sum4`.
         std::array::from_fn(|j| {
-            let s4 = _mm256_add_pd(
+            sum4(_mm256_add_pd(
                 _mm256_add_pd(acc[0][j], acc[2][j]),
                 _mm256_add_pd(acc[1][j], acc[3][j]),
-            );
-            let s2 = _mm_add_pd(_mm256_castpd256_pd128(s4), _mm256_extractf128_pd::<1>(s4));
-            _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)))
+            ))
         })
     }
 }
