@@ -10,7 +10,7 @@
 //! reference velocities ([`crate::integrator::LagCorrection`]). The rest (inverse masses, the contact law, the DLVO
 //! tables, scratch) follows from the parameters.
 
-use coupler::checkpoint::{CheckpointError, StateReader, StateWriter};
+use slurry_kit::checkpoint::{CheckpointError, StateReader, StateWriter};
 
 use crate::integrator::DemSolver;
 

@@ -5,21 +5,21 @@
 use std::path::Path;
 use std::time::Duration;
 
-use coupler::checkpoint::{StateReader, StateWriter};
-use coupler::config::{
+use iceoryx2::prelude::Service;
+use slurry_kit::checkpoint::{StateReader, StateWriter};
+use slurry_kit::output::{H5Writer, ParticleSnapshot, create_solo_run, finish_solo_run};
+use slurry_protocol::link::{DemLink, Role};
+use slurry_protocol::messages::{
+    COORDINATION_BINS, Command, CommandKind, Diagnostics, ParticleKinematics, ParticleLoad, Scene,
+    StageTimes, Text,
+};
+use slurry_protocol::serve::{Resume, SolverSide, serve};
+use slurry_protocol::wait::WaitPolicy;
+use slurry_protocol::{LinkError, RunId};
+use slurry_scene::config::{
     Arrangement as ArrangementKind, Config, DragClosure, Motion, Scheme, YBoundary,
 };
-use coupler::link::{DemLink, Role};
-use coupler::output::{H5Writer, ParticleSnapshot, create_solo_run, finish_solo_run};
-use coupler::plan::Plan;
-use coupler::protocol::{
-    COORDINATION_BINS, Command, CommandKind, Diagnostics, ParticleKinematics, ParticleLoad, Scene,
-    Text,
-};
-use coupler::serve::{Resume, SolverSide, serve};
-use coupler::wait::WaitPolicy;
-use coupler::{LinkError, RunId};
-use iceoryx2::prelude::Service;
+use slurry_scene::plan::Plan;
 
 use crate::arrangement::{AggregateShape, Amount, Region, aggregates, lattice, random};
 use crate::params::{ContactParams, DemParams, DlvoParams, StokesDrag};
@@ -56,7 +56,7 @@ impl From<BuildError> for String {
 /// thousandth of the distance the shear moves it relative to its neighbour.
 pub const DLVO_NEGLIGIBLE: f64 = 1e-3;
 
-/// The scene analysis's DLVO decision ([`coupler::analysis`]): off when the largest DLVO
+/// The scene analysis's DLVO decision ([`slurry_scene::analysis`]): off when the largest DLVO
 /// force at any gap the laws are evaluated at (from the clamp `dlvo.min_gap` to the
 /// computed cutoff, sphere-sphere or sphere-wall) is below [`DLVO_NEGLIGIBLE`] of the
 /// hydrodynamic force scale. Both terms fall off monotonically with the gap, so
@@ -65,9 +65,9 @@ pub const DLVO_NEGLIGIBLE: f64 = 1e-3;
 /// the cutoff feels several such forces, partly cancelling; the bench measures the effect
 /// (`slurry bench`, `skip_dlvo`). `alone` (`dem run`): without the drag closure no
 /// hydrodynamic force exists to compare with, and DLVO is kept.
-pub fn dlvo_decision(config: &Config, alone: bool) -> coupler::analysis::Decision {
+pub fn dlvo_decision(config: &Config, alone: bool) -> slurry_scene::analysis::Decision {
     let v = &config.dlvo;
-    let decision = |skipped, reason: String| coupler::analysis::Decision {
+    let decision = |skipped, reason: String| slurry_scene::analysis::Decision {
         stage: "DLVO",
         skipped,
         reason,
@@ -105,7 +105,7 @@ pub fn dlvo_decision(config: &Config, alone: bool) -> coupler::analysis::Decisio
 }
 
 /// The solver's DLVO parameters of `[dlvo]`.
-fn dlvo_params(v: &coupler::config::Dlvo) -> DlvoParams {
+fn dlvo_params(v: &slurry_scene::config::Dlvo) -> DlvoParams {
     DlvoParams {
         hamaker: v.hamaker,
         zeta_potential: v.zeta_potential,
@@ -150,8 +150,8 @@ pub fn build(
                 shear_rate: config.shear.rate,
             },
         ),
-        rotation: !coupler::analysis::torque(config, !alone).skipped,
-        contact_search: !coupler::analysis::contact_search(config).skipped,
+        rotation: !slurry_scene::analysis::torque(config, !alone).skipped,
+        contact_search: !slurry_scene::analysis::contact_search(config).skipped,
         ..DemParams::default()
     };
     let p = &config.particles;
@@ -315,6 +315,16 @@ impl SolverSide for DemSide {
         Ok(())
     }
 
+    fn stage_names(&self) -> &'static [&'static str] {
+        &[
+            "neighbour_search",
+            "contacts",
+            "dlvo",
+            "drag",
+            "integration",
+        ]
+    }
+
     fn output_count(&self) -> usize {
         self.solver.as_ref().map_or(0, |s| s.particles().len())
     }
@@ -335,7 +345,7 @@ impl SolverSide for DemSide {
         &mut self,
         command: &Command,
         input: &[ParticleLoad],
-    ) -> Result<(Diagnostics, [f64; 6]), String> {
+    ) -> Result<(Diagnostics, StageTimes), String> {
         let solver = self.solver.as_mut().expect("hello comes first");
         let ids = &solver.particles().id;
         if input.len() != ids.len() {
@@ -376,6 +386,7 @@ impl SolverSide for DemSide {
             }
         }
         let t = solver.timers();
+        // In the order of `stage_names`.
         let stages = [
             t.neighbour.as_secs_f64(),
             t.contacts.as_secs_f64(),
@@ -438,12 +449,17 @@ impl SolverSide for DemSide {
     }
 }
 
-/// `dem --replay TRACE`: this solver alone against a recorded run ([`coupler::replay`]).
+/// `dem --replay TRACE`: this solver alone against a recorded run ([`slurry_protocol::replay`]).
 pub fn replay(
-    trace: &coupler::trace::Trace,
+    trace: &slurry_protocol::trace::Trace,
     out: &Path,
-) -> Result<coupler::replay::Outcome, String> {
-    coupler::replay::replay(trace, coupler::trace::Side::Dem, &mut DemSide::new(), out)
+) -> Result<slurry_protocol::replay::Outcome, String> {
+    slurry_protocol::replay::replay(
+        trace,
+        slurry_protocol::trace::Side::Dem,
+        &mut DemSide::new(),
+        out,
+    )
 }
 
 /// Joins run `run` and serves it until Stop (the body of `dem --connect`).

@@ -154,7 +154,7 @@ fn restored_solver_continues_bitwise() {
 }
 
 fn restored_solver_continues_bitwise_with(lagged: bool) {
-    use coupler::checkpoint::{StateReader, StateWriter};
+    use slurry_kit::checkpoint::{StateReader, StateWriter};
     let mut a = solver(lagged);
     macro_steps(&mut a, 0, 60, lagged);
     let mut b = solver(lagged);

@@ -1,10 +1,10 @@
-//! The exact skips of the scene analysis (`coupler::analysis`), as the particle solver obeys
+//! The exact skips of the scene analysis (`slurry_scene::analysis`), as the particle solver obeys
 //! them: skipping the torque integration of a frictionless slurry and the pair search of a
 //! lone particle changes no bit of the trajectory; and the DLVO decision (an
 //! approximation) switches at the stated threshold.
 
-use coupler::config::{Arrangement, Config};
 use dem::process::{build, dlvo_decision};
+use slurry_scene::config::{Arrangement, Config};
 
 /// Positions, velocities and angular velocities after `steps` steps of a `dem run` scene,
 /// and whether the solver integrated rotation and searched pairs.
@@ -83,6 +83,6 @@ fn dlvo_is_skipped_exactly_below_the_threshold() {
     let mut c = Config::default();
     c.dlvo.zeta_potential = -0.005;
     assert!(!dlvo_decision(&c, true).skipped);
-    c.particles.drag_closure = coupler::config::DragClosure::Stokes;
+    c.particles.drag_closure = slurry_scene::config::DragClosure::Stokes;
     assert!(dlvo_decision(&c, true).skipped);
 }

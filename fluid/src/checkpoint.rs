@@ -7,7 +7,7 @@
 //! (refactored on the first step), and `du`, `div`, `phi` are overwritten before they are
 //! read.
 
-use coupler::checkpoint::{CheckpointError, StateReader, StateWriter};
+use slurry_kit::checkpoint::{CheckpointError, StateReader, StateWriter};
 
 use crate::solver::FluidSolver;
 
@@ -58,7 +58,7 @@ impl FluidSolver {
 mod tests {
     use crate::testing::couette;
     use crate::{FluidSolver, ViscousScheme};
-    use coupler::checkpoint::{StateReader, StateWriter};
+    use slurry_kit::checkpoint::{StateReader, StateWriter};
 
     fn solver(viscous: ViscousScheme) -> FluidSolver {
         let mut s = couette([12, 10, 8], viscous);

@@ -12,18 +12,18 @@ use std::sync::OnceLock;
 use std::thread::ThreadId;
 use std::time::Duration;
 
-use coupler::checkpoint::{StateReader, StateWriter, read_loads, write_loads};
-use coupler::config::{Config, Scheme, Viscous, YBoundary as CfgY};
-use coupler::link::{FluidLink, Role};
-use coupler::output::{Field, H5Writer, create_solo_run, finish_solo_run};
-use coupler::plan::Plan;
-use coupler::protocol::{
-    Command, Diagnostics, MessageHeader, ParticleKinematics, ParticleLoad, Scene,
-};
-use coupler::serve::{EarlyPoll, Resume, SolverSide, serve};
-use coupler::wait::WaitPolicy;
-use coupler::{LinkError, RunId};
 use iceoryx2::prelude::Service;
+use slurry_kit::checkpoint::{StateReader, StateWriter, read_loads, write_loads};
+use slurry_kit::output::{Field, H5Writer, create_solo_run, finish_solo_run};
+use slurry_protocol::link::{FluidLink, Role};
+use slurry_protocol::messages::{
+    Command, Diagnostics, MessageHeader, ParticleKinematics, ParticleLoad, Scene, StageTimes,
+};
+use slurry_protocol::serve::{EarlyPoll, Resume, SolverSide, serve};
+use slurry_protocol::wait::WaitPolicy;
+use slurry_protocol::{LinkError, RunId};
+use slurry_scene::config::{Config, Scheme, Viscous, YBoundary as CfgY};
+use slurry_scene::plan::Plan;
 
 use crate::{
     BandPrefetch, Component, FluidParams, FluidSolver, IbmParams, Kajishima2001Ibm, ViscousScheme,
@@ -49,7 +49,7 @@ pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, St
             Viscous::CrankNicolson => ViscousScheme::CrankNicolson,
             Viscous::AdamsBashforth2 => ViscousScheme::AdamsBashforth2,
         },
-        advection: !coupler::analysis::advection(config).skipped,
+        advection: !slurry_scene::analysis::advection(config).skipped,
     };
     let mut solver = FluidSolver::new(&params).map_err(|e| e.to_string())?;
     if params.y_boundary == YBoundary::Walls {
@@ -59,7 +59,7 @@ pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, St
 }
 
 /// The IBM parameters of `[fluid.ibm]`.
-fn ibm_params(c: &coupler::config::Ibm) -> IbmParams {
+fn ibm_params(c: &slurry_scene::config::Ibm) -> IbmParams {
     IbmParams {
         samples: c.alpha_samples as usize,
         lubrication: crate::Lubrication {
@@ -230,7 +230,7 @@ impl FluidSide {
         dt: f64,
         time: f64,
         mut early: Option<&mut EarlyPoll<'_, ParticleKinematics>>,
-    ) -> Result<(Diagnostics, [f64; 6]), String> {
+    ) -> Result<(Diagnostics, StageTimes), String> {
         let solver = self.solver.as_mut().expect("hello comes first");
         solver.reset_timers();
         let started = std::time::Instant::now();
@@ -265,6 +265,7 @@ impl FluidSide {
         // The IBM's own work outside the solver's stages (the loads' momentum sums at the
         // end; alpha and those at the start are inside the forcing stage) counts as forcing.
         let ibm_extra = (started.elapsed().as_secs_f64() - t.total().as_secs_f64()).max(0.0);
+        // In the order of `stage_names`.
         let stages = [
             t.advection.as_secs_f64(),
             t.viscous.as_secs_f64(),
@@ -429,6 +430,17 @@ impl SolverSide for FluidSide {
         Ok(())
     }
 
+    fn stage_names(&self) -> &'static [&'static str] {
+        &[
+            "advection",
+            "viscous",
+            "forcing",
+            "poisson",
+            "correct",
+            "diagnostics",
+        ]
+    }
+
     fn output_count(&self) -> usize {
         self.ids.len()
     }
@@ -452,7 +464,7 @@ impl SolverSide for FluidSide {
         &mut self,
         command: &Command,
         input: &[ParticleKinematics],
-    ) -> Result<(Diagnostics, [f64; 6]), String> {
+    ) -> Result<(Diagnostics, StageTimes), String> {
         self.advance_early(command, input, &mut |_| {})
     }
 
@@ -471,7 +483,7 @@ impl SolverSide for FluidSide {
         command: &Command,
         input: &[ParticleKinematics],
         early: &mut EarlyPoll<'_, ParticleKinematics>,
-    ) -> Result<(Diagnostics, [f64; 6]), String> {
+    ) -> Result<(Diagnostics, StageTimes), String> {
         if input.len() != self.ids.len() {
             return Err(format!(
                 "received {} particles, the scene has {}",
@@ -545,14 +557,14 @@ impl SolverSide for FluidSide {
     }
 }
 
-/// `fluid --replay TRACE`: this solver alone against a recorded run ([`coupler::replay`]).
+/// `fluid --replay TRACE`: this solver alone against a recorded run ([`slurry_protocol::replay`]).
 pub fn replay(
-    trace: &coupler::trace::Trace,
+    trace: &slurry_protocol::trace::Trace,
     out: &Path,
-) -> Result<coupler::replay::Outcome, String> {
-    coupler::replay::replay(
+) -> Result<slurry_protocol::replay::Outcome, String> {
+    slurry_protocol::replay::replay(
         trace,
-        coupler::trace::Side::Fluid,
+        slurry_protocol::trace::Side::Fluid,
         &mut FluidSide::new(),
         out,
     )

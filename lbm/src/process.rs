@@ -9,16 +9,18 @@
 use std::path::Path;
 use std::time::Duration;
 
-use coupler::checkpoint::{StateReader, StateWriter, read_loads, write_loads};
-use coupler::config::{Config, YBoundary};
-use coupler::link::{FluidLink, Role};
-use coupler::output::{Field, H5Writer, create_solo_run, finish_solo_run};
-use coupler::plan::Plan;
-use coupler::protocol::{Command, Diagnostics, ParticleKinematics, ParticleLoad, Scene};
-use coupler::serve::{Resume, SolverSide, serve};
-use coupler::wait::WaitPolicy;
-use coupler::{LinkError, RunId};
 use iceoryx2::prelude::Service;
+use slurry_kit::checkpoint::{StateReader, StateWriter, read_loads, write_loads};
+use slurry_kit::output::{Field, H5Writer, create_solo_run, finish_solo_run};
+use slurry_protocol::link::{FluidLink, Role};
+use slurry_protocol::messages::{
+    Command, Diagnostics, ParticleKinematics, ParticleLoad, Scene, StageTimes,
+};
+use slurry_protocol::serve::{Resume, SolverSide, serve};
+use slurry_protocol::wait::WaitPolicy;
+use slurry_protocol::{LinkError, RunId};
+use slurry_scene::config::{Config, YBoundary};
+use slurry_scene::plan::Plan;
 
 use crate::solver::{LbmParams, LbmSolver, Load, Particle};
 
@@ -199,6 +201,10 @@ impl SolverSide for LbmSide {
         Ok(())
     }
 
+    fn stage_names(&self) -> &'static [&'static str] {
+        &["lattice_step"]
+    }
+
     fn output_count(&self) -> usize {
         self.ids.len()
     }
@@ -216,7 +222,7 @@ impl SolverSide for LbmSide {
         &mut self,
         command: &Command,
         input: &[ParticleKinematics],
-    ) -> Result<(Diagnostics, [f64; 6]), String> {
+    ) -> Result<(Diagnostics, StageTimes), String> {
         if input.len() != self.ids.len() {
             return Err(format!(
                 "received {} particles, the scene has {}",
@@ -253,7 +259,7 @@ impl SolverSide for LbmSide {
         self.particles = particles;
         let d = d?;
         // One stage: the lattice step does streaming, collision and coupling in one pass.
-        Ok((d, [0.0, 0.0, t0.elapsed().as_secs_f64(), 0.0, 0.0, 0.0]))
+        Ok((d, [t0.elapsed().as_secs_f64(), 0.0, 0.0, 0.0, 0.0, 0.0]))
     }
 
     fn checkpoint(&mut self, dir: &Path, step: u64, _time: f64) -> Result<(), String> {
@@ -314,17 +320,22 @@ pub fn connect_and_serve<S: Service>(
 
 /// `fluid-lbm --replay TRACE`.
 pub fn replay(
-    trace: &coupler::trace::Trace,
+    trace: &slurry_protocol::trace::Trace,
     out: &Path,
-) -> Result<coupler::replay::Outcome, String> {
-    coupler::replay::replay(trace, coupler::trace::Side::Fluid, &mut LbmSide::new(), out)
+) -> Result<slurry_protocol::replay::Outcome, String> {
+    slurry_protocol::replay::replay(
+        trace,
+        slurry_protocol::trace::Side::Fluid,
+        &mut LbmSide::new(),
+        out,
+    )
 }
 
 /// The lattice Boltzmann scheme is the weakly compressible Navier-Stokes equations; it has
 /// no Stokes mode, so `fluid.advection = "off"` is refused rather than ignored.
 fn refuse_stokes_mode(config: Option<&Config>) -> Result<(), String> {
     match config {
-        Some(c) if c.fluid.advection == coupler::config::Advection::Off => Err(
+        Some(c) if c.fluid.advection == slurry_scene::config::Advection::Off => Err(
             "fluid.advection = \"off\" (Stokes mode) is not available in fluid-lbm: the lattice \
              Boltzmann scheme always carries the advective term; use \"auto\" or \"on\", or the \
              DNS program `fluid`"
@@ -389,7 +400,7 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
 #[cfg(test)]
 mod tests {
     use super::*;
-    use coupler::config::Advection;
+    use slurry_scene::config::Advection;
 
     /// `fluid-lbm run` refuses Stokes mode before it writes anything; "auto" and "on" pass.
     #[test]

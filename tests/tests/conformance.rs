@@ -24,6 +24,33 @@ fn our_fluid_solver_passes_every_check() {
     assert!(out.contains("8 of 8 checks passed"), "{out}");
 }
 
+/// The example third-party fluid program (`examples/stokes-fluid`, built on
+/// `slurry-protocol` alone) passes the kit too.
+#[test]
+fn the_example_third_party_fluid_passes_every_check() {
+    let (code, out) = conformance(bin("stokes-fluid").to_str().unwrap(), &[]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("8 of 8 checks passed"), "{out}");
+}
+
+/// A coupled run on the example's free-draining fluid: its walls carry exactly μγ̇, so
+/// η_r = 1 (to rounding), and the particles move with the flow.
+#[test]
+fn a_coupled_run_on_the_example_fluid_gives_the_free_draining_viscosity() {
+    let dir = scratch("stokes_fluid_run");
+    let config = tiny_config(&dir, 0.05, "");
+    let s = run_ok(
+        &config,
+        &dir.join("out"),
+        "shm",
+        &["coupling.fluid_program=\"stokes-fluid\""],
+    );
+    assert_eq!(s["status"], "ok");
+    let eta = s["relative_viscosity"].as_f64().unwrap();
+    assert!((eta - 1.0).abs() < 1e-12, "eta_r = {eta}");
+    assert!(s["particle_steps"].as_u64().unwrap() > 0);
+}
+
 #[test]
 fn a_program_that_does_not_speak_the_protocol_fails_every_check() {
     let dir = scratch("conformance_exit");

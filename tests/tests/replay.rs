@@ -5,14 +5,14 @@
 
 use std::path::Path;
 
-use coupler::trace::{self, Entry};
+use slurry_protocol::trace::{self, Entry};
 use slurry_tests::*;
 
 /// The recording shows the coupler's order: both Advances of step k + 1 go out before the
 /// answers of step k are in, except after a step that is checkpointed, and the last.
 fn assert_advances_go_out_ahead(entries: &[Entry], steps: u64) {
-    use coupler::protocol::{CommandKind, StatusKind};
-    use coupler::trace::Side;
+    use slurry_protocol::messages::{CommandKind, StatusKind};
+    use slurry_protocol::trace::Side;
     let position = |want: &dyn Fn(&Entry) -> bool| entries.iter().position(want);
     for side in [Side::Fluid, Side::Dem] {
         for k in 1..steps {

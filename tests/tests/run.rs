@@ -286,6 +286,60 @@ fn local_transport_matches_shared_memory() {
     }
 }
 
+/// `--transport local` runs the configured fluid program: the lattice Boltzmann solver as a
+/// thread gives the bits its process gives.
+#[test]
+fn local_transport_runs_the_configured_fluid_program() {
+    let lbm = ["coupling.fluid_program=\"fluid-lbm\""];
+    let (_, a) = run_tiny_with("lbm_shm", "shm", &lbm);
+    let (_, b) = run_tiny_with("lbm_local", "local", &lbm);
+    assert_eq!(b["transport"], "local");
+    assert_eq!(b["config"]["coupling"]["fluid_program"], "fluid-lbm");
+    for key in [
+        "relative_viscosity",
+        "relative_viscosity_stderr",
+        "fluid_steps",
+    ] {
+        assert_eq!(a[key], b[key], "{key}");
+    }
+    // The DNS gives another number on the same scene: the program really changed.
+    let (_, dns) = run_tiny("lbm_local_dns", "local");
+    assert_ne!(dns["relative_viscosity"], b["relative_viscosity"]);
+}
+
+/// `--transport local` refuses a program it cannot run as a thread, naming the key, before
+/// anything starts (exit 2).
+#[test]
+fn local_transport_refuses_a_program_it_cannot_run_in_process() {
+    let dir = scratch("local_refuses");
+    let config = tiny_config(&dir, 0.02, "");
+    for (key, value) in [
+        ("coupling.fluid_program", "stokes-fluid"),
+        ("coupling.dem_program", "/usr/bin/true"),
+    ] {
+        let set = format!("{key}=\"{value}\"");
+        let out = dir.join("out");
+        let o = slurry(&[
+            "run",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--transport",
+            "local",
+            "--set",
+            &set,
+        ]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains(&format!("config error at {key} = '{value}'"))
+                && stderr.contains("--transport shm"),
+            "{stderr}"
+        );
+        assert!(!out.join("summary.json").exists());
+    }
+}
+
 /// Each solver alone writes its run.h5 (DESIGN.md §4).
 #[test]
 fn solvers_run_alone() {

@@ -1,12 +1,15 @@
-//! `dem`: the particle solver program (see [`coupler::program`]):
+//! `dem`: the particle solver program (see [`slurry_kit::program`]):
 //! `dem --connect RUN_ID` joins a coupled run, `dem run CONFIG --out DIR`
 //! runs it alone.
 
 fn main() -> std::process::ExitCode {
-    coupler::program::solver_main(&coupler::program::SolverProgram {
+    slurry_kit::program::solver_main(&slurry_kit::program::SolverProgram {
         name: "dem",
         about: "DEM particle solver of slurry-cosim",
         connect: dem::process::connect_and_serve::<iceoryx2::prelude::ipc::Service>,
+        load: |path, sets| {
+            slurry_scene::config::Config::load(path, sets).map_err(|e| e.to_string())
+        },
         alone: dem::process::run_alone,
         replay: dem::process::replay,
     })

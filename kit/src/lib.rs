@@ -1,0 +1,12 @@
+//! `slurry-kit`: what the solver programs of slurry-cosim share beyond the protocol.
+//!
+//! - [`program`]: the `main` of a solver program (`--connect RUN_ID`, `run CONFIG --out
+//!   DIR`, `--replay TRACE`);
+//! - [`checkpoint`]: the atomic checkpoint layout and the state files of the three roles;
+//! - [`output`], [`xdmf`]: HDF5 output in the layout of `docs/config.md` § Outputs, and
+//!   its ParaView index.
+
+pub mod checkpoint;
+pub mod output;
+pub mod program;
+pub mod xdmf;

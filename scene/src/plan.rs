@@ -1,0 +1,296 @@
+//! The run plan: what a config resolves to (steps, sub-cycling, stability
+//! bounds, snapshot cadence), computed once by the coupler and printed by
+//! `slurry check`.
+
+use crate::config::{Config, Subcycles, Viscous, YBoundary};
+use slurry_protocol::messages::{Scene, Text};
+
+/// A stability or accuracy bound on the fluid step, s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bound {
+    /// Short name, e.g. "particle response time".
+    pub name: &'static str,
+    /// Largest fluid step this bound allows, s.
+    pub dt_max: f64,
+    /// How it is computed.
+    pub formula: &'static str,
+}
+
+/// Everything a config resolves to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Grid spacing (uniform), m.
+    pub dx: f64,
+    /// x-velocity of the walls at y = 0 and y = Ly, m/s.
+    pub wall_velocity: [f64; 2],
+    /// Particle step, s.
+    pub dt_particle: f64,
+    /// Particle steps per fluid step.
+    pub subcycles: u64,
+    /// Fluid step, s.
+    pub dt_fluid: f64,
+    /// Number of fluid (macro) steps.
+    pub macro_steps: u64,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Start of the averaging window, s.
+    pub average_from: f64,
+    /// Snapshot every this many macro steps (0: final state only).
+    pub snapshot_every_steps: u64,
+    /// Number of particles.
+    pub particle_count: usize,
+    /// Fluid-step bounds; the smallest decides `subcycles = "auto"`.
+    pub bounds: Vec<Bound>,
+    /// Contact period 2π√(m*/kn) of two equal particles, s (informational: the
+    /// particle solver checks dt_particle against it).
+    pub contact_period: f64,
+}
+
+/// Safety factor on the particle response time: the load is held over a fluid
+/// step, an explicit exchange; dt_f <= τ_p / 2 keeps it stable with margin
+/// (forward Euler on dv/dt = -v/τ_p is stable below 2 τ_p).
+const RESPONSE_TIME_FRACTION: f64 = 0.5;
+
+/// The parallel scheme's smallest particle-to-fluid density ratio: below it the lagged
+/// load's inertial part (the fluid inside and around a particle, fed back one fluid step
+/// late) outweighs the particle's own inertia. Measured on the stress suite's base scene
+/// with the lag correction at its default: unstable at 1.12, stable at 1.17 (and at 1.17
+/// with φ = 0.25); 1.25 keeps a margin.
+const PARALLEL_MIN_DENSITY_RATIO: f64 = 1.25;
+/// Advective CFL number allowed for the fluid step.
+const CFL_MAX: f64 = 0.5;
+/// Fraction of the explicit viscous limit dx²/(6ν) used with AB2 viscous terms.
+const VISCOUS_FRACTION: f64 = 0.8;
+
+impl Plan {
+    /// Resolves `config` (already validated). Fails with the bound named if a
+    /// fixed `subcycles` is above it.
+    pub fn new(config: &Config) -> Result<Self, crate::config::ConfigError> {
+        let d = &config.domain;
+        let dx = d.size[0] / d.cells[0] as f64;
+        let ly = d.size[1];
+        let u = config.shear.rate * ly;
+        let wall_velocity = if d.y_boundary == YBoundary::Walls {
+            [-u / 2.0, u / 2.0]
+        } else {
+            [0.0, 0.0]
+        };
+        let f = &config.fluid;
+        let p = &config.particles;
+        let nu = f.viscosity / f.density;
+        let particle_count = config.particle_count();
+        let mut bounds = Vec::new();
+        if particle_count > 0 {
+            let tau_p = p.density * p.diameter * p.diameter / (18.0 * f.viscosity);
+            bounds.push(Bound {
+                name: "particle response time",
+                dt_max: RESPONSE_TIME_FRACTION * tau_p,
+                formula: "0.5 * rho_p d^2 / (18 mu)",
+            });
+        }
+        let umax = wall_velocity[0].abs().max(wall_velocity[1].abs());
+        if umax > 0.0 {
+            // The fluid checks dt (max|u|/dx + max|v|/dy + max|w|/dz) <= 0.5 every step. The
+            // Couette profile alone stays below the wall speed, but particles add |v| and
+            // |w| and are pushed past it: with them the bound keeps a factor 2 (found by the
+            // stress suite: at 87 % of the plain bound the first step was refused).
+            let (margin, formula) = if particle_count > 0 {
+                (2.0, "0.5 * dx / (2 max|u_wall|): particles add |v| + |w|")
+            } else {
+                (1.0, "0.5 * dx / max|u_wall|")
+            };
+            bounds.push(Bound {
+                name: "advective CFL",
+                dt_max: CFL_MAX * dx / (margin * umax),
+                formula,
+            });
+        }
+        if f.viscous == Viscous::AdamsBashforth2 {
+            bounds.push(Bound {
+                name: "explicit viscous limit",
+                dt_max: VISCOUS_FRACTION * dx * dx / (6.0 * nu),
+                formula: "0.8 * dx^2 / (6 nu)",
+            });
+        }
+        let dt_particle = config.time.dt_particle;
+        let tightest = bounds
+            .iter()
+            .min_by(|a, b| a.dt_max.total_cmp(&b.dt_max))
+            .cloned();
+        let subcycles = match config.time.subcycles {
+            Subcycles::Fixed(n) => {
+                if let Some(b) = &tightest
+                    && n as f64 * dt_particle > b.dt_max * (1.0 + 1e-9)
+                {
+                    return Err(crate::config::ConfigError {
+                        key: "time.subcycles".into(),
+                        message: format!(
+                            "{n} gives a fluid step of {:e} s, above the {} bound of {:e} s ({}); allowed n <= {}",
+                            n as f64 * dt_particle,
+                            b.name,
+                            b.dt_max,
+                            b.formula,
+                            (b.dt_max / dt_particle).floor().max(1.0) as u64
+                        ),
+                    });
+                }
+                n
+            }
+            Subcycles::Auto => tightest
+                .as_ref()
+                .map(|b| (b.dt_max / dt_particle).floor().max(1.0) as u64)
+                .unwrap_or(1)
+                .min(1_000_000),
+        };
+        let dt_fluid = subcycles as f64 * dt_particle;
+        let rate = config.shear.rate;
+        let duration = match (config.time.duration, config.time.duration_strain) {
+            (Some(t), _) => t,
+            (None, Some(g)) => g / rate,
+            (None, None) => 2.0 / rate,
+        };
+        let macro_steps = (duration / dt_fluid).ceil().max(1.0) as u64;
+        let average_from = if rate > 0.0 {
+            config.time.average_from_strain / rate
+        } else {
+            0.0
+        };
+        let snapshot_interval = match (
+            config.output.snapshot_every,
+            config.output.snapshot_every_strain,
+        ) {
+            (Some(t), _) => Some(t),
+            (None, Some(g)) => Some(g / rate),
+            (None, None) => None,
+        };
+        let snapshot_every_steps = snapshot_interval
+            .map(|t| (t / dt_fluid).round().max(1.0) as u64)
+            .unwrap_or(0);
+        let mass = p.density * std::f64::consts::PI / 6.0 * p.diameter.powi(3);
+        let contact_period =
+            2.0 * std::f64::consts::PI * (mass / 2.0 / config.contact.normal_stiffness).sqrt();
+        // The particle solver's own bound on the normal contact spring of two equal
+        // particles (velocity Verlet, stable below 2/ω, times its safety 0.5, ω = √(kn/m*),
+        // m* = m/2), checked here too so that `slurry check` and every value of a sweep are
+        // refused before a solver starts. The solver still checks the rest (walls, DLVO).
+        let dt_contact = (mass / 2.0 / config.contact.normal_stiffness).sqrt();
+        if particle_count > 0 && dt_particle > dt_contact * (1.0 + 1e-9) {
+            return Err(crate::config::ConfigError {
+                key: "time.dt_particle".into(),
+                message: format!(
+                    "{dt_particle:e} s is above the stable step of the normal contact spring, \
+                     sqrt(m*/kn) = {dt_contact:e} s (kn = {} N/m, m* = m/2 = {:e} kg, contact \
+                     period {contact_period:e} s); allowed dt_particle <= {dt_contact:e} s",
+                    config.contact.normal_stiffness,
+                    mass / 2.0
+                ),
+            });
+        }
+        let density_ratio = p.density / f.density;
+        if particle_count > 0
+            && config.coupling.scheme == crate::config::Scheme::Parallel
+            && p.motion == crate::config::Motion::Free
+            && density_ratio < PARALLEL_MIN_DENSITY_RATIO
+        {
+            return Err(crate::config::ConfigError {
+                key: "coupling.scheme".into(),
+                message: format!(
+                    "\"parallel\" needs particles at least {PARALLEL_MIN_DENSITY_RATIO} times \
+                     denser than the fluid; here rho_p / rho_f = {density_ratio:.3}: the fluid's \
+                     inertia, fed back one fluid step late, outweighs the particles' (measured \
+                     unstable at 1.12, stable at 1.17; docs/performance.md); use \"serial\""
+                ),
+            });
+        }
+        Ok(Self {
+            dx,
+            wall_velocity,
+            dt_particle,
+            subcycles,
+            dt_fluid,
+            macro_steps,
+            duration,
+            average_from,
+            snapshot_every_steps,
+            particle_count,
+            bounds,
+            contact_period,
+        })
+    }
+
+    /// The bound that decides the fluid step, if any.
+    pub fn deciding_bound(&self) -> Option<&Bound> {
+        self.bounds
+            .iter()
+            .min_by(|a, b| a.dt_max.total_cmp(&b.dt_max))
+    }
+
+    /// Whether macro step `step` (1-based) writes a snapshot (the last always does).
+    pub fn is_snapshot(&self, step: u64) -> bool {
+        step == self.macro_steps
+            || (self.snapshot_every_steps > 0 && step.is_multiple_of(self.snapshot_every_steps))
+    }
+
+    /// The handshake scene for the solvers.
+    pub fn scene(&self, config: &Config, run_id: u64, config_path: &str, out_dir: &str) -> Scene {
+        let d = &config.domain;
+        Scene {
+            run_id,
+            domain: d.size,
+            cells: d.cells.map(|c| c as u64),
+            y_walls: u32::from(d.y_boundary == YBoundary::Walls),
+            particles_fixed: u32::from(config.particles.motion == crate::config::Motion::Fixed),
+            wall_velocity: self.wall_velocity,
+            fluid_density: config.fluid.density,
+            fluid_viscosity: config.fluid.viscosity,
+            body_force: config.fluid.body_force,
+            dt_particle: self.dt_particle,
+            dt_fluid: self.dt_fluid,
+            subcycles: self.subcycles,
+            macro_steps: self.macro_steps,
+            particle_count: self.particle_count as u64,
+            config_path: Text::new(config_path),
+            out_dir: Text::new(out_dir),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// docs: `../shared/notes/time-scales.md` — 0.54 µm silica in ethylene
+    /// glycol: τ_p = 2500 (0.54e-6)² / (18 · 21e-3) = 1.93e-9 s, so with
+    /// dt_p = 1e-10 s and dt_f <= τ_p/2 the automatic n is 9.
+    #[test]
+    fn auto_subcycles_follow_the_response_time() {
+        let c = Config::parse("", &[]).unwrap();
+        let p = Plan::new(&c).unwrap();
+        assert_eq!(p.deciding_bound().unwrap().name, "particle response time");
+        assert_eq!(p.subcycles, 9);
+        // contact period 2π√(m/2/kn): m = 2500·π/6·(0.54e-6)³ = 2.06e-16 kg → 1.43e-9 s
+        assert!(
+            (p.contact_period - 1.425e-9).abs() < 0.01e-9,
+            "{}",
+            p.contact_period
+        );
+    }
+
+    #[test]
+    fn fixed_subcycles_above_a_bound_are_refused_naming_it() {
+        let c = Config::parse("[time]\nsubcycles = 50\n", &[]).unwrap();
+        let e = Plan::new(&c).unwrap_err();
+        assert_eq!(e.key, "time.subcycles");
+        assert!(e.message.contains("particle response time"), "{e}");
+        assert!(e.message.contains("n <= 9"), "{e}");
+    }
+
+    #[test]
+    fn steps_cover_the_duration() {
+        let c = Config::parse("[time]\nsubcycles = 5\nduration_strain = 1.0\n", &[]).unwrap();
+        let p = Plan::new(&c).unwrap();
+        // strain 1 at 1e5 1/s = 1e-5 s; dt_f = 5e-10 s -> 20000 steps
+        assert_eq!(p.macro_steps, 20_000);
+        assert!(p.is_snapshot(p.macro_steps));
+    }
+}

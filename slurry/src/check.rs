@@ -1,0 +1,248 @@
+//! `slurry check`: the scene as it will run, its bounds and its cost.
+
+use std::fmt::Write;
+
+use slurry_scene::config::{Config, Viscous, YBoundary};
+use slurry_scene::plan::Plan;
+
+/// Fluid cost per cell and step, s: 1.84 ms per 24³ step of the quickstart with its
+/// 33 particles (immersed boundary included), 1.55 ms per bare 40³ AB2 step on two threads,
+/// measured here (`docs/performance.md`, 2026-12-14); only for the estimate.
+const FLUID_S_PER_CELL_STEP: f64 = 135e-9;
+/// Particle cost per particle and sub-step, s (0.03–0.1 µs measured, with
+/// DLVO and the per-step exchange; same source).
+const DEM_S_PER_PARTICLE_STEP: f64 = 0.1e-6;
+
+/// The scene analysis of a coupled run (`slurry_scene::analysis` and the particle solver's DLVO
+/// decision), as the solvers will obey it.
+pub(crate) fn scene_decisions(c: &Config) -> Vec<slurry_scene::analysis::Decision> {
+    let mut d = slurry_scene::analysis::decisions(c, true);
+    if c.particle_count() > 0 {
+        d.push(dem::process::dlvo_decision(c, false));
+    }
+    d
+}
+
+/// The text `slurry check` prints.
+pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> String {
+    let mut s = String::new();
+    let d = &c.domain;
+    let cells: usize = d.cells.iter().product();
+    let volume: f64 = d.size.iter().product();
+    let phi = plan.particle_count as f64 * std::f64::consts::PI / 6.0
+        * c.particles.diameter.powi(3)
+        / volume;
+    let _ = writeln!(s, "config is valid.");
+    let _ = writeln!(
+        s,
+        "domain      {:?} m, cells {:?}, dx = {:.4e} m, y: {}",
+        d.size,
+        d.cells,
+        plan.dx,
+        if d.y_boundary == YBoundary::Walls {
+            "walls (plane Couette)"
+        } else {
+            "periodic"
+        }
+    );
+    let _ = writeln!(
+        s,
+        "fluid       rho = {} kg/m^3, mu = {} Pa s, viscous term {}",
+        c.fluid.density,
+        c.fluid.viscosity,
+        if c.fluid.viscous == Viscous::CrankNicolson {
+            "Crank-Nicolson (implicit)"
+        } else {
+            "Adams-Bashforth 2 (explicit)"
+        }
+    );
+    let _ = writeln!(
+        s,
+        "shear       rate = {:e} 1/s, walls at {:e} and {:e} m/s",
+        c.shear.rate, plan.wall_velocity[0], plan.wall_velocity[1]
+    );
+    let _ = writeln!(
+        s,
+        "particles   {} x d = {:e} m (d/dx = {:.2}), phi = {:.4}, {:?}, {:?}",
+        plan.particle_count,
+        c.particles.diameter,
+        c.particles.diameter / plan.dx,
+        phi,
+        c.particles.arrangement,
+        c.particles.motion
+    );
+    let decisions = scene_decisions(c);
+    let dlvo_on = c.dlvo.enabled && !decisions.iter().any(|d| d.stage == "DLVO" && d.skipped);
+    let _ = writeln!(
+        s,
+        "physics     contacts on; DLVO {}; particle-fluid coupling: {}",
+        if dlvo_on { "on" } else { "off" },
+        if plan.particle_count > 0 {
+            "Kajishima (2001) body-force IBM"
+        } else {
+            "none (no particles)"
+        }
+    );
+    let _ = writeln!(s, "coupling    {}", scheme_line(c));
+    let _ = writeln!(
+        s,
+        "analysis    what the scene needs (analysis.skip_unneeded = {}):",
+        c.analysis.skip_unneeded
+    );
+    for d in &decisions {
+        let _ = writeln!(s, "  {}", d.line());
+    }
+    let _ = writeln!(
+        s,
+        "time        dt_particle = {:e} s, subcycles n = {} ({}), dt_fluid = {:e} s",
+        plan.dt_particle,
+        plan.subcycles,
+        match c.time.subcycles {
+            slurry_scene::config::Subcycles::Auto => "auto",
+            _ => "fixed",
+        },
+        plan.dt_fluid
+    );
+    let _ = writeln!(
+        s,
+        "            {} fluid steps, {} particle steps, {:e} s simulated; averaging from {:e} s",
+        plan.macro_steps,
+        plan.macro_steps * plan.subcycles,
+        plan.duration,
+        plan.average_from
+    );
+    let _ = writeln!(s, "bounds on dt_fluid:");
+    let decide = plan.deciding_bound().map(|b| b.name);
+    for b in &plan.bounds {
+        let mark = if Some(b.name) == decide {
+            "  <- decides"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            s,
+            "  {:<26} {:.4e} s  ({}){mark}",
+            b.name, b.dt_max, b.formula
+        );
+    }
+    if plan.particle_count > 0 {
+        let _ = writeln!(
+            s,
+            "  contact period 2pi sqrt(m*/kn) = {:.4e} s = {:.1} particle steps (checked by dem)",
+            plan.contact_period,
+            plan.contact_period / plan.dt_particle
+        );
+        // The particle solver's own bounds on dt_particle, from the solver as the
+        // pre-flight built it (None for another dem program).
+        if let Some(r) = dem {
+            let _ = writeln!(
+                s,
+                "bounds on dt_particle (velocity Verlet, checked by dem):"
+            );
+            let _ = writeln!(
+                s,
+                "  contact (normal)           period {:.4e} s",
+                r.contact_period
+            );
+            if r.tangential_period.is_finite() {
+                let _ = writeln!(
+                    s,
+                    "  contact (tangential)       period {:.4e} s",
+                    r.tangential_period
+                );
+            }
+            if r.dlvo_period.is_finite() {
+                let _ = writeln!(
+                    s,
+                    "  DLVO stiffness             period {:.4e} s (|dF/dh| = {:.3e} N/m at the clamp gap)",
+                    r.dlvo_period, r.dlvo_stiffness
+                );
+            }
+            let _ = writeln!(
+                s,
+                "  largest accepted dt_particle {:.4e} s, limited by {}; in use {:.4e} s ({:.0} % of it)",
+                r.recommended_max_dt,
+                r.limiting,
+                plan.dt_particle,
+                100.0 * plan.dt_particle / r.recommended_max_dt
+            );
+        }
+    }
+    let size = output_size(c, plan);
+    let every = c.output.checkpoint_every;
+    let _ = writeln!(
+        s,
+        "output      about {:.1} MB ({} snapshots); {}, about {:.2} MB each",
+        size.total / 1e6,
+        size.snapshots,
+        if every > 0 {
+            format!("checkpoints every {every} fluid steps and on Ctrl-C")
+        } else {
+            "checkpoints on Ctrl-C / SIGTERM only".to_owned()
+        },
+        size.checkpoint / 1e6
+    );
+    let fluid = plan.macro_steps as f64 * cells as f64 * FLUID_S_PER_CELL_STEP;
+    let dem = (plan.macro_steps * plan.subcycles) as f64
+        * plan.particle_count as f64
+        * DEM_S_PER_PARTICLE_STEP;
+    let _ = writeln!(
+        s,
+        "cost        about {:.0} s here (fluid {:.0} s + particles {:.0} s; rough)",
+        fluid + dem,
+        fluid,
+        dem
+    );
+    s
+}
+
+/// What a run writes, estimated from the grid and the particle count (bytes).
+pub(crate) struct OutputSize {
+    /// Particle (and field) snapshots, the final state included.
+    pub snapshots: u64,
+    /// One checkpoint (all three state files).
+    pub checkpoint: f64,
+    /// Everything: the snapshots, two checkpoints (the next is written before the last is
+    /// removed) and the time series.
+    pub total: f64,
+}
+
+/// [`OutputSize`] of a run.
+pub(crate) fn output_size(config: &Config, plan: &Plan) -> OutputSize {
+    let cells: f64 = config.domain.cells.iter().map(|&c| c as f64).product();
+    let particles = plan.particle_count as f64;
+    let snapshots = plan
+        .macro_steps
+        .checked_div(plan.snapshot_every_steps)
+        .map_or(1, |n| n + 1);
+    let fields = if config.output.fields {
+        4.0 * 8.0 * cells
+    } else {
+        0.0
+    };
+    let per_snapshot = fields + 8.0 * 17.0 * particles;
+    // The time series: 10 f64 and 16 u32 per sample (in run.h5 and in each checkpoint).
+    let series = 150.0 * (plan.macro_steps / config.output.timeseries_every.max(1)) as f64;
+    // Fluid state: u, v, w, p and the AB2 history (7 arrays); the DEM's is ~60 values per
+    // particle plus its pair list.
+    let checkpoint = 7.0 * 8.0 * cells + 8.0 * 100.0 * particles + series;
+    OutputSize {
+        snapshots,
+        checkpoint,
+        total: snapshots as f64 * per_snapshot + 2.0 * checkpoint + series,
+    }
+}
+
+/// The coupling scheme, as `slurry check` and `slurry run` name it.
+pub fn scheme_line(c: &Config) -> String {
+    match c.coupling.scheme {
+        slurry_scene::config::Scheme::Serial => {
+            "serial: the fluid step, then the particle sub-steps with its load".into()
+        }
+        slurry_scene::config::Scheme::Parallel => format!(
+            "parallel: both solvers at once, the particles with the previous fluid step's load \
+             corrected by -{f} x 6 pi mu a (v - v_ref) (coupling.lag_drag_factor = {f})",
+            f = c.coupling.lag_drag_factor
+        ),
+    }
+}

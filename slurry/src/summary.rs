@@ -1,0 +1,404 @@
+//! `summary.json` (DESIGN.md §4, a contract) and the coupler's part of `run.h5`.
+
+use std::path::Path;
+
+use crate::driver::Record;
+use crate::empirical;
+use crate::rheology::{MSER_BATCH, mser_truncation, viscosity};
+use serde_json::{Value, json};
+use slurry_kit::output::H5Writer;
+use slurry_protocol::messages::COORDINATION_BINS;
+use slurry_protocol::{LinkError, RunId};
+use slurry_scene::config::Config;
+use slurry_scene::config::Startup;
+use slurry_scene::plan::Plan;
+
+/// Checkpoints and resumes of a run, for `summary.json`.
+pub struct Restarts {
+    /// `output.checkpoint_every`.
+    pub every_steps: u64,
+    /// Step of the latest checkpoint (None: none written).
+    pub last_step: Option<u64>,
+    /// The step this session resumed from (None: it started the run).
+    pub resumed_from_step: Option<u64>,
+    /// The command that continues the run.
+    pub resume_command: String,
+}
+
+/// The result of a run, as written to `summary.json`.
+pub struct Summary {
+    json: Value,
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+/// Known limits of the physics that apply to this run (docs/validation.md).
+fn caveats(
+    config: &Config,
+    plan: &Plan,
+    window: &Window,
+    decisions: &[slurry_scene::analysis::Decision],
+) -> Vec<String> {
+    let mut c = Vec::new();
+    if window.drifting {
+        c.push(
+            "the wall shear stress still drifts at the end of the run (the MSER-5 start-up cut sits at its limit, half the run): the microstructure has not reached a steady state; the viscosity is that of the second half and the error bar does not include the drift; run to a larger time.duration_strain"
+                .to_owned(),
+        );
+    }
+    for d in decisions {
+        if d.skipped && d.approximation {
+            c.push(format!(
+                "{} skipped, an approximation: {}",
+                d.stage, d.reason
+            ));
+        }
+    }
+    if plan.particle_count > 0 && config.coupling.scheme == slurry_scene::config::Scheme::Parallel {
+        c.push(format!(
+            "parallel coupling scheme: the particles move with the previous fluid step's load, corrected by a linear drag (coupling.lag_drag_factor = {}); it agrees with the serial scheme within the error bar on dispersed scenes, and on aggregating ones within the spread that any perturbation of the trajectory gives (docs/performance.md), not bit for bit",
+            config.coupling.lag_drag_factor
+        ));
+    }
+    let d_over_dx = config.particles.diameter / plan.dx;
+    if plan.particle_count > 0 && d_over_dx < 6.0 {
+        c.push(format!(
+            "particles are {d_over_dx:.1} cells across: below d/h = 6 the IBM drag error exceeds a few percent (docs/validation.md)"
+        ));
+    }
+    c
+}
+
+/// The averaging window of a run.
+struct Window {
+    /// Start, s.
+    start: f64,
+    /// The rule that set it, for `summary.json`.
+    rule: &'static str,
+    /// The MSER-5 cut sits at its search limit (half the batches): the wall stress drifts
+    /// through the whole run, so no window is stationary.
+    drifting: bool,
+}
+
+/// The averaging window: from the configured `time.average_from_strain`, or later where
+/// the MSER-5 rule finds the wall-stress start-up transient lasting longer
+/// (`rheology.startup = "mser"`).
+fn window(config: &Config, plan: &Plan, record: &Record) -> Window {
+    let configured = plan.average_from;
+    if config.rheology.startup == Startup::Fixed {
+        return Window {
+            start: configured,
+            rule: "fixed: time.average_from_strain",
+            drifting: false,
+        };
+    }
+    let series = &record.wall_shear_stress;
+    let cut = mser_truncation(series);
+    let batches = series.len() / MSER_BATCH;
+    let drifting = batches >= 4 && cut == batches / 2 * MSER_BATCH;
+    let (start, rule) = match record.time.get(cut) {
+        Some(&t) if cut > 0 && t > configured => (
+            t,
+            if drifting {
+                "mser: at its search limit (half the run): the wall stress still drifts, see physics.caveats"
+            } else {
+                "mser: the MSER-5 truncation of the wall-stress series (White 1997), later than time.average_from_strain"
+            },
+        ),
+        _ => (
+            configured,
+            "mser: time.average_from_strain (the MSER-5 truncation of the wall-stress series is earlier)",
+        ),
+    };
+    Window {
+        start,
+        rule,
+        drifting,
+    }
+}
+
+/// Mean over the samples at or after `from` of the finite values of `x` (NaN if none).
+fn window_mean(time: &[f64], x: &[f64], from: f64) -> f64 {
+    let (sum, n) = time
+        .iter()
+        .zip(x)
+        .filter(|(t, v)| **t >= from && v.is_finite())
+        .fold((0.0, 0usize), |(s, n), (_, v)| (s + v, n + 1));
+    if n == 0 { f64::NAN } else { sum / n as f64 }
+}
+
+/// Fraction of the particles with each coordination number (k = 0 ..= 14, and >= 15),
+/// averaged over the samples at or after `from`.
+fn coordination_distribution(record: &Record, from: f64) -> Vec<f64> {
+    let mut acc = [0u64; COORDINATION_BINS];
+    for (t, h) in record.time.iter().zip(&record.coordination_histogram) {
+        if *t >= from {
+            for (a, c) in acc.iter_mut().zip(h) {
+                *a += u64::from(*c);
+            }
+        }
+    }
+    let total: u64 = acc.iter().sum();
+    acc.iter()
+        .map(|&c| {
+            if total > 0 {
+                c as f64 / total as f64
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+impl Summary {
+    /// Builds the summary of a finished (or failed) run.
+    pub fn new(
+        config: &Config,
+        plan: &Plan,
+        record: &Record,
+        wall_time_s: f64,
+        error: Option<&LinkError>,
+        run: &RunId,
+        transport: &str,
+    ) -> Self {
+        let rate = config.shear.rate;
+        let mu = config.fluid.viscosity;
+        let window = window(config, plan, record);
+        let (start, start_rule) = (window.start, window.rule);
+        let v = viscosity(&record.time, &record.wall_shear_stress, start, rate, mu);
+        let coordination = window_mean(&record.time, &record.mean_coordination_number, start);
+        // The cross-check: η_r = 1 + <Σ^p_xy> / (μ γ̇) from the stresslets.
+        let stresslet = viscosity(&record.time, &record.particle_stress_xy, start, rate, mu);
+        let interparticle = viscosity(
+            &record.time,
+            &record.interparticle_stress_xy,
+            start,
+            rate,
+            mu,
+        );
+        // The whole particle stress: hydrodynamic stresslets plus the interparticle forces.
+        let total: Vec<f64> = record
+            .particle_stress_xy
+            .iter()
+            .zip(&record.interparticle_stress_xy)
+            .map(|(a, b)| a + b)
+            .collect();
+        let particle_stress = viscosity(&record.time, &total, start, rate, mu);
+        let apparent_phi = window_mean(&record.time, &record.apparent_solid_fraction, start);
+        let volume: f64 = config.domain.size.iter().product();
+        let phi = plan.particle_count as f64 * std::f64::consts::PI / 6.0
+            * config.particles.diameter.powi(3)
+            / volume;
+        let status = match error {
+            None => "ok".to_owned(),
+            Some(e) => e.to_string(),
+        };
+        let config_json = serde_json::to_value(config).unwrap_or(Value::Null);
+        // The scene analysis, as the solvers obeyed it (once: the DLVO decision solves for
+        // its cutoff).
+        let decisions = crate::check::scene_decisions(config);
+        let json = json!({
+            "status": status,
+            "relative_viscosity": num(v.map_or(f64::NAN, |v| v.relative)),
+            "relative_viscosity_stderr": num(v.map_or(f64::NAN, |v| v.relative_stderr)),
+            "apparent_viscosity": num(v.map_or(f64::NAN, |v| v.apparent)),
+            "mean_shear_rate": num(rate),
+            "volume_fraction": num(phi),
+            "particle_count": plan.particle_count,
+            "wall_time_s": num(wall_time_s),
+            "fluid_steps": record.steps_done,
+            "particle_steps": record.steps_done * plan.subcycles,
+            "mean_coordination_number": num(coordination),
+            "relative_viscosity_stresslet": num(stresslet.map_or(f64::NAN, |v| 1.0 + v.relative)),
+            "relative_viscosity_stresslet_stderr": num(stresslet.map_or(f64::NAN, |v| v.relative_stderr)),
+            "relative_viscosity_interparticle": num(interparticle.map_or(f64::NAN, |v| v.relative)),
+            "relative_viscosity_particle_stress": num(particle_stress.map_or(f64::NAN, |v| 1.0 + v.relative)),
+            "relative_viscosity_particle_stress_stderr": num(particle_stress.map_or(f64::NAN, |v| v.relative_stderr)),
+            "averaging": {
+                "window_start_s": num(start),
+                "window_start_strain": num(start * rate),
+                "configured_start_strain": num(config.time.average_from_strain),
+                "startup_rule": start_rule,
+                "samples": v.map_or(0, |v| v.samples),
+                "method": "time average of the mean wall shear stress of both walls from window_start; standard error by blocking (Flyvbjerg & Petersen 1989)",
+            },
+            "diameter_over_gap": num(if config.domain.y_boundary == slurry_scene::config::YBoundary::Walls {
+                config.particles.diameter / config.domain.size[1]
+            } else {
+                f64::NAN
+            }),
+            "coordination_distribution": coordination_distribution(record, start),
+            "coordination_gap_m": num(config.contact.coordination_gap),
+            "apparent_solid_fraction": num(apparent_phi),
+            "immobile_threshold": num(config.rheology.immobile_threshold),
+            "empirical": {
+                "einstein": num(empirical::einstein(phi)),
+                "batchelor_green": num(empirical::batchelor_green(phi)),
+                "mori_ototake_052": num(empirical::mori_ototake(phi, 0.52)),
+                "mori_ototake_057": num(empirical::mori_ototake(phi, 0.57)),
+                "krieger_dougherty_064": num(empirical::krieger_dougherty(phi, 0.64)),
+                "mori_ototake_057_at_apparent_solid_fraction": num(empirical::mori_ototake(apparent_phi, 0.57)),
+            },
+            "run_id": run.as_str(),
+            "transport": transport,
+            "dt_particle_s": num(plan.dt_particle),
+            "dt_fluid_s": num(plan.dt_fluid),
+            "subcycles": plan.subcycles,
+            "timings_s": {
+                "fluid_compute": num(record.compute_s[0]),
+                "fluid_wait_data": num(record.wait_data_s[0]),
+                "dem_compute": num(record.compute_s[1]),
+                "dem_wait_data": num(record.wait_data_s[1]),
+                "fluid_stages": record.stages[0].iter().map(|v| num(*v)).collect::<Vec<_>>(),
+                "dem_stages": record.stages[1].iter().map(|v| num(*v)).collect::<Vec<_>>(),
+                "stages": {
+                    "fluid": Self::named_stages(record, 0).into_iter().map(|(n, t)| (n, num(t))).collect::<serde_json::Map<_, _>>(),
+                    "dem": Self::named_stages(record, 1).into_iter().map(|(n, t)| (n, num(t))).collect::<serde_json::Map<_, _>>(),
+                },
+            },
+            "physics": {
+                "fluid": "staggered-grid DNS (crate fluid)",
+                "particles": "DEM with contacts and DLVO (crate dem)",
+                "particle_fluid_coupling": if plan.particle_count > 0 {
+                    "Kajishima (2001) body-force immersed boundary method (fluid/src/kajishima2001_ibm.rs)"
+                } else {
+                    "none (no particles)"
+                },
+                "analysis": decisions
+                    .iter()
+                    .map(|d| json!({
+                        "stage": d.stage,
+                        "skipped": d.skipped,
+                        "approximation": d.approximation,
+                        "reason": d.reason,
+                    }))
+                    .collect::<Vec<_>>(),
+                "coupling_scheme": crate::check::scheme_line(config),
+                "viscous_diffusion_number": num(config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)),
+                "caveats": caveats(config, plan, &window, &decisions),
+            },
+            "config": config_json,
+        });
+        Self { json }
+    }
+
+    /// Adds the `checkpoint` object: the interval, the latest checkpoint, where this
+    /// session resumed from, and (for a run that did not finish) the command that goes on.
+    pub fn with_restarts(mut self, r: &Restarts) -> Self {
+        let finished = self.json["status"] == "ok";
+        self.json["checkpoint"] = json!({
+            "every_steps": r.every_steps,
+            "last_step": r.last_step,
+            "resumed_from_step": r.resumed_from_step,
+            "resume_command": if !finished && r.last_step.is_some() {
+                Value::from(r.resume_command.as_str())
+            } else {
+                Value::Null
+            },
+        });
+        self
+    }
+
+    /// One line for the terminal.
+    pub fn one_line(&self) -> String {
+        let j = &self.json;
+        let f = |k: &str| j[k].as_f64().unwrap_or(f64::NAN);
+        format!(
+            "slurry: done: relative viscosity {:.6} ± {:.1e} (φ = {:.4}, {} particles, {} fluid steps, {:.1} s wall)",
+            f("relative_viscosity"),
+            f("relative_viscosity_stderr"),
+            f("volume_fraction"),
+            j["particle_count"],
+            j["fluid_steps"],
+            f("wall_time_s")
+        )
+    }
+
+    /// Writes `summary.json` and the coupler's `run.h5` into `out`.
+    pub fn write(&self, out: &Path, config: &Config, record: &Record) -> Result<(), String> {
+        let text = serde_json::to_string_pretty(&self.json).map_err(|e| e.to_string())?;
+        let path = out.join("summary.json");
+        let tmp = out.join("summary.json.tmp");
+        std::fs::write(&tmp, text + "\n")
+            .and_then(|()| std::fs::rename(&tmp, &path))
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        self.write_h5(out, config, record)
+            .map_err(|e| e.to_string())?;
+        // After a failed run a killed solver's file may be unreadable: the
+        // index is then skipped (the error is in summary.json already).
+        match slurry_kit::xdmf::write_xdmf(out, "particles.h5", "fields.h5") {
+            Err(e) if self.json["status"] == "ok" => Err(e.to_string()),
+            _ => Ok(()),
+        }
+    }
+
+    /// The wall-clock seconds of each stage of both solvers, and of their waits for data,
+    /// as `(name, seconds)` (the stage order of `docs/protocol.md`).
+    fn stage_times(record: &Record) -> Vec<(String, f64)> {
+        let mut v = Vec::new();
+        for (i, role) in ["fluid", "dem"].into_iter().enumerate() {
+            v.extend(Self::named_stages(record, i));
+            v.push((format!("{role}_wait_data"), record.wait_data_s[i]));
+        }
+        v
+    }
+
+    /// The stages of role `i` (0 fluid, 1 dem) under the names the solver gave; a slot it
+    /// left unnamed shows only where it holds time.
+    fn named_stages(record: &Record, i: usize) -> Vec<(String, f64)> {
+        let role = ["fluid", "dem"][i];
+        record.stages[i]
+            .iter()
+            .enumerate()
+            .filter_map(|(k, &t)| match record.stage_names[i].get(k) {
+                Some(name) => Some((name.clone(), t)),
+                None => (t != 0.0).then(|| (format!("{role}_stage_{k}"), t)),
+            })
+            .collect()
+    }
+
+    /// The per-stage timers as one line for the end of a run.
+    pub fn stage_line(record: &Record) -> String {
+        let parts: Vec<String> = Self::stage_times(record)
+            .iter()
+            .map(|(n, t)| format!("{n} {t:.2}"))
+            .collect();
+        format!("slurry: seconds per stage: {}", parts.join(", "))
+    }
+
+    fn write_h5(
+        &self,
+        out: &Path,
+        config: &Config,
+        record: &Record,
+    ) -> Result<(), slurry_kit::output::OutputError> {
+        let h5 = H5Writer::create(&out.join("run.h5"))?;
+        h5.write_config(&config.to_toml())?;
+        h5.write_provenance("slurry")?;
+        h5.write_timeseries(&[
+            ("time", &record.time),
+            ("wall_shear_stress", &record.wall_shear_stress),
+            ("relative_viscosity", &record.relative_viscosity),
+            ("kinetic_energy_fluid", &record.kinetic_energy_fluid),
+            ("kinetic_energy_particles", &record.kinetic_energy_particles),
+            ("mean_coordination_number", &record.mean_coordination_number),
+            ("max_divergence", &record.max_divergence),
+            ("particle_stress_xy", &record.particle_stress_xy),
+            ("apparent_solid_fraction", &record.apparent_solid_fraction),
+            ("interparticle_stress_xy", &record.interparticle_stress_xy),
+        ])?;
+        h5.write_timeseries_rows("coordination_histogram", &record.coordination_histogram)?;
+        // Per-stage wall-clock seconds summed over the run (fluid stages, then dem stages).
+        let timings = Self::stage_times(record);
+        let timings: Vec<(&str, f64)> = timings.iter().map(|(n, t)| (n.as_str(), *t)).collect();
+        h5.write_scalars("timings", &timings)?;
+        for (group, file) in [("particles", "particles.h5"), ("fields", "fields.h5")] {
+            if out.join(file).exists() {
+                h5.link_external(group, file)?;
+            }
+        }
+        h5.close()
+    }
+}
