@@ -2,6 +2,7 @@
 //!
 //! - [`program`]: the `main` of a solver program (`--connect RUN_ID`, `run CONFIG --out
 //!   DIR`, `--replay TRACE`);
+//! - [`settings`]: the error and range checks every config section shares;
 //! - [`checkpoint`]: the atomic checkpoint layout and the state files of the three roles;
 //! - [`output`], [`xdmf`]: HDF5 output in the layout of `docs/config.md` § Outputs, and
 //!   its ParaView index.
@@ -9,4 +10,5 @@
 pub mod checkpoint;
 pub mod output;
 pub mod program;
+pub mod settings;
 pub mod xdmf;

@@ -10,10 +10,9 @@
 //!   numbers are below [`STOKES_REYNOLDS`] and [`STOKES_GAP_REYNOLDS`], an approximation
 //!   whose size is stated (exact without particles: plane Couette flow);
 //! - **torque integration** ([`torque`]): off when nothing can exert a torque, exact;
-//! - **contact search** ([`contact_search`]): off when no pair exists, exact.
-//!
-//! The DLVO decision needs the DLVO laws and is taken by the particle solver
-//! (`dem::process::dlvo_decision`) with the same [`Decision`] type.
+//! - **contact search** ([`contact_search`]): off when no pair exists, exact;
+//! - **DLVO** ([`dlvo`]): off when negligible at every reachable gap against the shear drag
+//!   ([`DLVO_NEGLIGIBLE`]), an approximation.
 //!
 //! `analysis.skip_unneeded = false` computes everything (the bench compares both).
 
@@ -239,14 +238,73 @@ pub fn particle_process(config: &Config) -> Decision {
     Decision::keep(STAGE, format!("{n} particles"))
 }
 
-/// The decisions taken from the config alone, in the order `slurry check` prints them.
+/// DLVO forces below this fraction of the hydrodynamic force scale `6 pi mu a (gamma_dot a)`
+/// at every reachable gap are negligible (`analysis.skip_unneeded`): the viscous drag of
+/// the shear on one particle. A force a thousand times smaller moves a particle by a
+/// thousandth of the distance the shear moves it relative to its neighbour.
+pub const DLVO_NEGLIGIBLE: f64 = 1e-3;
+
+/// The DLVO decision: off when the largest DLVO
+/// force at any gap the laws are evaluated at (from the clamp `dlvo.min_gap` to the
+/// computed cutoff, sphere-sphere or sphere-wall) is below [`DLVO_NEGLIGIBLE`] of the
+/// hydrodynamic force scale. Both terms fall off monotonically with the gap, so
+/// `|F_vdW| + |F_edl|` at the clamp, with the wall's reduced radius `a` (twice a pair's),
+/// bounds it. The bound is per pair (or per wall): a particle with many neighbours within
+/// the cutoff feels several such forces, partly cancelling; the bench measures the effect
+/// (`slurry bench`, `skip_dlvo`). `alone` (`dem run`): without the drag closure no
+/// hydrodynamic force exists to compare with, and DLVO is kept.
+pub fn dlvo(config: &Config, alone: bool) -> Decision {
+    let v = &config.dlvo;
+    let decision = |skipped, reason: String| Decision {
+        stage: "DLVO",
+        skipped,
+        reason,
+        approximation: skipped && v.enabled,
+    };
+    if !v.enabled {
+        return decision(true, "switched off (dlvo.enabled = false)".into());
+    }
+    if !config.analysis.skip_unneeded {
+        return decision(false, "analysis.skip_unneeded = false".into());
+    }
+    if alone && config.particles.drag_closure == DragClosure::None {
+        return decision(
+            false,
+            "no hydrodynamic force to compare with (dem run without the drag closure)".into(),
+        );
+    }
+    let m = dem::Dlvo::new(&v.params());
+    let a = 0.5 * config.particles.diameter;
+    let h = m.min_gap;
+    let f_max = m.vdw_force_unclamped(h, a).abs() + m.edl_force_unclamped(h, a).abs();
+    let f_hydro =
+        6.0 * std::f64::consts::PI * config.fluid.viscosity * a * a * config.shear.rate.abs();
+    let ratio = f_max / f_hydro;
+    let what = format!(
+        "largest force {f_max:.3e} N (at the clamp gap {h:.1e} m; cutoff {:.3e} m) is {ratio:.2e} of \
+         the shear drag 6 pi mu a^2 gamma_dot = {f_hydro:.3e} N",
+        m.cutoff_gap
+    );
+    if ratio < DLVO_NEGLIGIBLE {
+        decision(true, format!("{what}, below {DLVO_NEGLIGIBLE:e}"))
+    } else {
+        decision(false, format!("{what}, not below {DLVO_NEGLIGIBLE:e}"))
+    }
+}
+
+/// The decisions of a scene, in the order `slurry check` prints them (`coupled`: a coupled
+/// run, else a solver alone); the solvers obey the same functions.
 pub fn decisions(config: &Config, coupled: bool) -> Vec<Decision> {
-    vec![
+    let mut d = vec![
         particle_process(config),
         advection(config),
         torque(config, coupled),
         contact_search(config),
-    ]
+    ];
+    if config.particle_count() > 0 {
+        d.push(dlvo(config, !coupled));
+    }
+    d
 }
 
 #[cfg(test)]

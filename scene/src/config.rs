@@ -7,35 +7,10 @@
 
 use serde::{Deserialize, Serialize};
 
-/// A config that cannot be used: which key, and what is wrong.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ConfigError {
-    /// Dotted path of the offending key (empty if the whole file is wrong).
-    pub key: String,
-    /// What is wrong and what is allowed.
-    pub message: String,
-}
-
-impl ConfigError {
-    fn new(key: &str, message: impl Into<String>) -> Self {
-        Self {
-            key: key.to_owned(),
-            message: message.into(),
-        }
-    }
-}
-
-impl std::fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.key.is_empty() {
-            write!(f, "config error: {}", self.message)
-        } else {
-            write!(f, "config error at '{}': {}", self.key, self.message)
-        }
-    }
-}
-
-impl std::error::Error for ConfigError {}
+pub use dem::settings::{Arrangement, Contact, Dlvo, DragClosure, Motion, Particles};
+pub use fluid::settings::{Advection, Ibm, Viscous};
+pub use slurry_kit::settings::ConfigError;
+use slurry_kit::settings::{finite, in_range, positive};
 
 /// The whole configuration of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -97,29 +72,6 @@ impl Default for Domain {
     }
 }
 
-/// Viscous time integration of the fluid.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Viscous {
-    /// Crank–Nicolson (implicit): free of the explicit limit dx²/(6ν).
-    CrankNicolson,
-    /// Adams–Bashforth 2 (explicit, as the paper).
-    AdamsBashforth2,
-}
-
-/// `fluid.advection`: whether the advective term of eq. (3) is computed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Advection {
-    /// Decided by the scene analysis from the Reynolds number ([`crate::analysis`]).
-    Auto,
-    /// Always computed.
-    On,
-    /// Never computed: Stokes mode, an approximation (the Navier-Stokes equations without
-    /// their inertial term).
-    Off,
-}
-
 /// `[fluid]`: the suspending liquid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -139,33 +91,6 @@ pub struct Fluid {
     pub advection: Advection,
     /// The immersed boundary (particle–fluid coupling).
     pub ibm: Ibm,
-}
-
-/// `[fluid.ibm]`: the Kajishima (2001) body-force immersed boundary.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Ibm {
-    /// Sub-samples per cell direction for the solid fraction. Default 8
-    /// (Σα dV within 1e-3 of the sphere volume at d/dx = 6).
-    pub alpha_samples: u32,
-    /// Time-step-independent forcing weight: dt_ref = c h²/ν with this c;
-    /// 0 switches it off (plain Kajishima α). Default 0.04 (docs/validation.md).
-    pub reference_diffusion_number: f64,
-    /// Normal lubrication correction for gaps below the resolved range. Default false.
-    pub lubrication: bool,
-    /// Gap below which the lubrication correction acts, in cells. Default 1.
-    pub lubrication_cutoff_cells: f64,
-}
-
-impl Default for Ibm {
-    fn default() -> Self {
-        Self {
-            alpha_samples: 8,
-            reference_diffusion_number: 0.04,
-            lubrication: false,
-            lubrication_cutoff_cells: 1.0,
-        }
-    }
 }
 
 impl Default for Fluid {
@@ -192,169 +117,6 @@ pub struct Shear {
 impl Default for Shear {
     fn default() -> Self {
         Self { rate: 1e5 }
-    }
-}
-
-/// How the particles are placed initially.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Arrangement {
-    /// Random non-overlapping (random sequential addition, seeded).
-    Random,
-    /// Simple cubic lattice.
-    Lattice,
-    /// Explicit `positions`.
-    List,
-    /// Pre-formed compact (block) aggregates of `aggregate_size` particles (section 4.4).
-    Block,
-    /// Pre-formed straight chain aggregates of `aggregate_size` particles (section 4.4).
-    Chain,
-}
-
-/// Whether particles move.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Motion {
-    /// Free motion under all forces.
-    Free,
-    /// Held in place (verification).
-    Fixed,
-}
-
-/// `[particles]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Particles {
-    /// Diameter, m. Default 0.54 µm (Fig. 5 silica).
-    pub diameter: f64,
-    /// Density, kg/m³. Default 2500 (silica, Table 1).
-    pub density: f64,
-    /// Target solid volume fraction (exclusive with `count`). Default 0.1 when neither is given.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub volume_fraction: Option<f64>,
-    /// Number of particles (exclusive with `volume_fraction`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub count: Option<usize>,
-    /// Initial arrangement. Default random.
-    pub arrangement: Arrangement,
-    /// Positions with `arrangement = "list"`, m.
-    pub positions: Vec<[f64; 3]>,
-    /// Optional initial velocities with "list", m/s.
-    pub velocities: Vec<[f64; 3]>,
-    /// Optional initial angular velocities with "list", rad/s.
-    pub angular_velocities: Vec<[f64; 3]>,
-    /// Particles per aggregate with `arrangement = "block"` or `"chain"`. Default 8.
-    pub aggregate_size: usize,
-    /// Seed of the random arrangement. Default 1.
-    pub seed: u64,
-    /// Free or fixed. Default free.
-    pub motion: Motion,
-    /// Hydrodynamics of `dem run` (particles alone): none, or the Stokes
-    /// drag of the imposed linear shear flow, an approximation. Default none.
-    /// A coupled run computes the real load and refuses this.
-    pub drag_closure: DragClosure,
-}
-
-/// Hydrodynamic closure of a particles-only run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DragClosure {
-    /// No hydrodynamic force at all.
-    None,
-    /// Stokes drag 6πμa(u_shear − v) and torque 8πμa³(Ω_shear − ω) in the
-    /// undisturbed linear shear flow: an approximation (no interactions).
-    Stokes,
-}
-
-impl Default for Particles {
-    fn default() -> Self {
-        Self {
-            diameter: 0.54e-6,
-            density: 2500.0,
-            volume_fraction: None,
-            count: None,
-            arrangement: Arrangement::Random,
-            positions: Vec::new(),
-            velocities: Vec::new(),
-            angular_velocities: Vec::new(),
-            aggregate_size: 8,
-            seed: 1,
-            motion: Motion::Free,
-            drag_closure: DragClosure::None,
-        }
-    }
-}
-
-/// `[contact]`: Cundall–Strack contact (Table 1).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Contact {
-    /// Normal spring stiffness, N/m. Default 2000.
-    pub normal_stiffness: f64,
-    /// Tangential spring stiffness, N/m. Default 1.
-    pub tangential_stiffness: f64,
-    /// Normal restitution coefficient, 0..=1. Default 1.
-    pub normal_restitution: f64,
-    /// Tangential restitution coefficient, 0..=1. Default 0.1.
-    pub tangential_restitution: f64,
-    /// Coulomb friction coefficient. Default 0.1.
-    pub friction: f64,
-    /// Gap below which two surfaces count as in contact for the coordination number, m. Default 15 nm (the DLVO clamp gap).
-    pub coordination_gap: f64,
-}
-
-impl Default for Contact {
-    fn default() -> Self {
-        Self {
-            normal_stiffness: 2000.0,
-            tangential_stiffness: 1.0,
-            normal_restitution: 1.0,
-            tangential_restitution: 0.1,
-            friction: 0.1,
-            coordination_gap: 15e-9,
-        }
-    }
-}
-
-/// `[dlvo]`: van der Waals (eq. 1) and double layer (eq. 2).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Dlvo {
-    /// Whether DLVO forces act. Default true.
-    pub enabled: bool,
-    /// Hamaker constant, J. Default 1.19e-22 (silica in ethylene glycol, Table 1).
-    pub hamaker: f64,
-    /// Zeta potential, V. Default -0.1.
-    pub zeta_potential: f64,
-    /// Ionic strength, mol/L. Default 1e-3.
-    pub ionic_strength: f64,
-    /// Relative permittivity of the fluid. Default 37.7 (ethylene glycol).
-    pub relative_permittivity: f64,
-    /// Temperature, K. Default 298.
-    pub temperature: f64,
-    /// Ion valence. Default 1.
-    pub valence: u32,
-    /// Smallest gap the DLVO laws are evaluated at, m. Default 15 nm (paper, section 3).
-    pub min_gap: f64,
-    /// The forces are cut off where |F_vdW| + |F_edl| falls below this fraction of its value
-    /// at `min_gap`. Default 1e-3 (vdW ~ 1/h²: cutoff at 15 nm / √1e-3 = 0.47 µm, whatever
-    /// the radius). The pair reach 2 r + cutoff + skin must fit in half the periodic box.
-    pub cutoff_tolerance: f64,
-}
-
-impl Default for Dlvo {
-    fn default() -> Self {
-        Self {
-            enabled: true,
-            hamaker: 1.19e-22,
-            zeta_potential: -0.1,
-            ionic_strength: 1e-3,
-            relative_permittivity: 37.7,
-            temperature: 298.0,
-            valence: 1,
-            min_gap: 15e-9,
-            cutoff_tolerance: 1e-3,
-        }
     }
 }
 
@@ -712,29 +474,7 @@ impl Config {
         for (i, b) in f.body_force.iter().enumerate() {
             finite(&format!("fluid.body_force[{i}]"), *b, "m/s^2")?;
         }
-        if !(1..=64).contains(&f.ibm.alpha_samples) {
-            return Err(ConfigError::new(
-                "fluid.ibm.alpha_samples",
-                format!(
-                    "{}: allowed 1 ..= 64 sub-samples per cell direction",
-                    f.ibm.alpha_samples
-                ),
-            ));
-        }
-        in_range(
-            "fluid.ibm.reference_diffusion_number",
-            f.ibm.reference_diffusion_number,
-            0.0,
-            10.0,
-            "(0 = off)",
-        )?;
-        in_range(
-            "fluid.ibm.lubrication_cutoff_cells",
-            f.ibm.lubrication_cutoff_cells,
-            0.01,
-            10.0,
-            "cells",
-        )?;
+        f.ibm.validate()?;
         let s = &self.shear;
         finite("shear.rate", s.rate, "1/s")?;
         if s.rate < 0.0 || s.rate > 1e9 {
@@ -752,70 +492,25 @@ impl Config {
                 "a shear rate needs walls: set domain.y_boundary = \"walls\" or shear.rate = 0",
             ));
         }
-        self.validate_particles(dx[0])?;
-        let c = &self.contact;
-        in_range(
-            "contact.normal_stiffness",
-            c.normal_stiffness,
-            1e-6,
-            1e9,
-            "N/m",
-        )?;
-        in_range(
-            "contact.tangential_stiffness",
-            c.tangential_stiffness,
-            0.0,
-            1e9,
-            "N/m",
-        )?;
-        in_range(
-            "contact.normal_restitution",
-            c.normal_restitution,
-            1e-3,
-            1.0,
-            "(dimensionless)",
-        )?;
-        in_range(
-            "contact.tangential_restitution",
-            c.tangential_restitution,
-            0.0,
-            1.0,
-            "(dimensionless)",
-        )?;
-        in_range("contact.friction", c.friction, 0.0, 10.0, "(dimensionless)")?;
-        in_range(
-            "contact.coordination_gap",
-            c.coordination_gap,
-            0.0,
-            self.particles.diameter,
-            "m (at most one diameter)",
-        )?;
-        let v = &self.dlvo;
-        in_range("dlvo.hamaker", v.hamaker, 0.0, 1e-17, "J")?;
-        in_range("dlvo.zeta_potential", v.zeta_potential, -1.0, 1.0, "V")?;
-        in_range("dlvo.ionic_strength", v.ionic_strength, 1e-9, 10.0, "mol/L")?;
-        in_range(
-            "dlvo.cutoff_tolerance",
-            v.cutoff_tolerance,
-            1e-9,
-            0.5,
-            "(fraction of the force at min_gap)",
-        )?;
-        in_range(
-            "dlvo.relative_permittivity",
-            v.relative_permittivity,
-            1.0,
-            1000.0,
-            "(dimensionless)",
-        )?;
-        in_range("dlvo.temperature", v.temperature, 1.0, 1000.0, "K")?;
-        if !(1..=4).contains(&v.valence) {
+        self.particles.validate(&dem::settings::Space {
+            size: d.size,
+            y_walls: d.y_boundary == YBoundary::Walls,
+        })?;
+        let p = &self.particles;
+        let dx = dx[0];
+        if p.diameter / dx < 3.0 {
             return Err(ConfigError::new(
-                "dlvo.valence",
-                format!("{}: allowed 1 ..= 4", v.valence),
+                "particles.diameter",
+                format!(
+                    "{:e} m is {:.2} fluid cells across: the immersed boundary needs d/dx >= 3 (dx = {:e} m); refine domain.cells",
+                    p.diameter,
+                    p.diameter / dx,
+                    dx
+                ),
             ));
         }
-        in_range("dlvo.min_gap", v.min_gap, 1e-11, 1e-6, "m")?;
+        self.contact.validate(self.particles.diameter)?;
+        self.dlvo.validate()?;
         let t = &self.time;
         in_range("time.dt_particle", t.dt_particle, 1e-15, 1e-3, "s")?;
         if let Subcycles::Fixed(n) = t.subcycles
@@ -958,154 +653,6 @@ impl Config {
         Ok(())
     }
 
-    fn validate_particles(&self, dx: f64) -> Result<(), ConfigError> {
-        let p = &self.particles;
-        let d = &self.domain;
-        in_range("particles.density", p.density, 1.0, 1e5, "kg/m^3")?;
-        in_range("particles.diameter", p.diameter, 1e-9, 1e-3, "m")?;
-        let min_extent = d.size.iter().cloned().fold(f64::MAX, f64::min);
-        if p.diameter >= min_extent / 2.0 {
-            return Err(ConfigError::new(
-                "particles.diameter",
-                format!(
-                    "{:e} m does not fit the box: allowed below half the smallest box length ({:e} m)",
-                    p.diameter,
-                    min_extent / 2.0
-                ),
-            ));
-        }
-        if p.diameter / dx < 3.0 {
-            return Err(ConfigError::new(
-                "particles.diameter",
-                format!(
-                    "{:e} m is {:.2} fluid cells across: the immersed boundary needs d/dx >= 3 (dx = {:e} m); refine domain.cells",
-                    p.diameter,
-                    p.diameter / dx,
-                    dx
-                ),
-            ));
-        }
-        if p.volume_fraction.is_some() && p.count.is_some() {
-            return Err(ConfigError::new(
-                "particles.count",
-                "give either particles.volume_fraction or particles.count, not both",
-            ));
-        }
-        if let Some(phi) = p.volume_fraction {
-            // Random sequential addition jams near 0.38; denser states need a
-            // compression run (not offered): refuse rather than hang.
-            let max = if p.arrangement == Arrangement::Lattice {
-                0.5
-            } else {
-                0.35
-            };
-            in_range(
-                "particles.volume_fraction",
-                phi,
-                0.0,
-                max,
-                "(for this arrangement)",
-            )?;
-        }
-        if let Some(n) = p.count
-            && n > 1_000_000
-        {
-            return Err(ConfigError::new(
-                "particles.count",
-                format!("{n}: allowed 0 ..= 1000000"),
-            ));
-        }
-        let list = p.arrangement == Arrangement::List;
-        if !list
-            && (!p.positions.is_empty()
-                || !p.velocities.is_empty()
-                || !p.angular_velocities.is_empty())
-        {
-            return Err(ConfigError::new(
-                "particles.positions",
-                "positions/velocities/angular_velocities are only read with particles.arrangement = \"list\"",
-            ));
-        }
-        if list {
-            if p.volume_fraction.is_some() || p.count.is_some() {
-                return Err(ConfigError::new(
-                    "particles.arrangement",
-                    "with \"list\" the count is the number of positions: remove particles.count / volume_fraction",
-                ));
-            }
-            let n = p.positions.len();
-            for (key, v) in [
-                ("velocities", &p.velocities),
-                ("angular_velocities", &p.angular_velocities),
-            ] {
-                if !v.is_empty() && v.len() != n {
-                    return Err(ConfigError::new(
-                        &format!("particles.{key}"),
-                        format!(
-                            "{} entries for {n} positions: give one per position or none",
-                            v.len()
-                        ),
-                    ));
-                }
-                for (i, x) in v.iter().enumerate() {
-                    for (c, value) in x.iter().enumerate() {
-                        finite(&format!("particles.{key}[{i}][{c}]"), *value, "")?;
-                    }
-                }
-            }
-            let r = p.diameter / 2.0;
-            for (i, x) in p.positions.iter().enumerate() {
-                for (c, &xc) in x.iter().enumerate() {
-                    let key = format!("particles.positions[{i}][{c}]");
-                    finite(&key, xc, "m")?;
-                    let walls = c == 1 && d.y_boundary == YBoundary::Walls;
-                    let (lo, hi) = if walls {
-                        (r, d.size[c] - r)
-                    } else {
-                        (0.0, d.size[c])
-                    };
-                    if xc < lo || xc > hi {
-                        return Err(ConfigError::new(
-                            &key,
-                            format!("{xc:e} m is outside the domain: allowed {lo:e} ..= {hi:e} m"),
-                        ));
-                    }
-                }
-                for (j, y) in p.positions.iter().enumerate().take(i) {
-                    let mut dist2 = 0.0;
-                    for c in 0..3 {
-                        let mut dd = x[c] - y[c];
-                        let periodic = !(c == 1 && d.y_boundary == YBoundary::Walls);
-                        if periodic {
-                            dd -= d.size[c] * (dd / d.size[c]).round();
-                        }
-                        dist2 += dd * dd;
-                    }
-                    if dist2 < (2.0 * r) * (2.0 * r) * (1.0 - 1e-12) {
-                        return Err(ConfigError::new(
-                            &format!("particles.positions[{i}]"),
-                            format!(
-                                "overlaps particle {j}: centres {:e} m apart, diameter {:e} m",
-                                dist2.sqrt(),
-                                2.0 * r
-                            ),
-                        ));
-                    }
-                }
-            }
-        }
-        if !(1..=1000).contains(&p.aggregate_size) {
-            return Err(ConfigError::new(
-                "particles.aggregate_size",
-                format!(
-                    "{}: allowed 1 ..= 1000 particles per aggregate",
-                    p.aggregate_size
-                ),
-            ));
-        }
-        Ok(())
-    }
-
     /// The target volume fraction or count, resolved to a count.
     pub fn particle_count(&self) -> usize {
         let p = &self.particles;
@@ -1119,38 +666,6 @@ impl Config {
         let volume: f64 = self.domain.size.iter().product();
         let v1 = std::f64::consts::PI / 6.0 * p.diameter.powi(3);
         (phi * volume / v1).round() as usize
-    }
-}
-
-fn finite(key: &str, v: f64, unit: &str) -> Result<(), ConfigError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            key,
-            format!("{v} is not a finite number {unit}"),
-        ))
-    }
-}
-
-fn positive(key: &str, v: f64, what: &str) -> Result<(), ConfigError> {
-    finite(key, v, "")?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::new(key, format!("{v}: must be > 0 ({what})")))
-    }
-}
-
-fn in_range(key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ConfigError> {
-    finite(key, v, unit)?;
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            key,
-            format!("{v}: allowed {lo:e} ..= {hi:e} {unit}"),
-        ))
     }
 }
 

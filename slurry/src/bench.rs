@@ -402,7 +402,7 @@ fn skip_torque() -> Result<(Row, String), String> {
     let steps = 20_000;
     let mut run = |skip: bool| -> Result<(f64, Vec<[f64; 3]>, bool), String> {
         c.analysis.skip_unneeded = skip;
-        let mut s = dem::process::build(&c, [-0.5 * u, 0.5 * u], c.time.dt_particle, true)
+        let mut s = dem_program::process::build(&c, [-0.5 * u, 0.5 * u], c.time.dt_particle, true)
             .map_err(|e| e.to_string())?;
         let t0 = Instant::now();
         s.advance(steps);

@@ -13,14 +13,9 @@ const FLUID_S_PER_CELL_STEP: f64 = 135e-9;
 /// DLVO and the per-step exchange; same source).
 const DEM_S_PER_PARTICLE_STEP: f64 = 0.1e-6;
 
-/// The scene analysis of a coupled run (`slurry_scene::analysis` and the particle solver's DLVO
-/// decision), as the solvers will obey it.
+/// The scene analysis of a coupled run, as the solvers will obey it.
 pub(crate) fn scene_decisions(c: &Config) -> Vec<slurry_scene::analysis::Decision> {
-    let mut d = slurry_scene::analysis::decisions(c, true);
-    if c.particle_count() > 0 {
-        d.push(dem::process::dlvo_decision(c, false));
-    }
-    d
+    slurry_scene::analysis::decisions(c, true)
 }
 
 /// The text `slurry check` prints.

@@ -254,8 +254,8 @@ fn preflight(
         return Ok(None);
     }
     use dem::DemError;
-    use dem::process::BuildError;
-    let e = match dem::process::build(config, plan.wall_velocity, plan.dt_particle, false) {
+    use dem_program::process::BuildError;
+    let e = match dem_program::process::build(config, plan.wall_velocity, plan.dt_particle, false) {
         Ok(solver) => return Ok(Some(solver.stability())),
         Err(e) => e,
     };
@@ -824,7 +824,7 @@ fn start_solvers<S: Service>(
         thread(
             "dem",
             Box::new(move || {
-                dem::process::connect_and_serve::<S>(&r, thread_policy, connect_timeout)
+                dem_program::process::connect_and_serve::<S>(&r, thread_policy, connect_timeout)
                     .map_err(|e| e.to_string())
             }),
         )
@@ -856,9 +856,11 @@ fn start_solvers<S: Service>(
                 fluid_solver.program(),
                 Box::new(move || {
                     match fluid_solver {
-                        BuiltInFluid::Dns => {
-                            fluid::process::connect_and_serve::<S>(&r, policy, connect_timeout)
-                        }
+                        BuiltInFluid::Dns => fluid_program::process::connect_and_serve::<S>(
+                            &r,
+                            policy,
+                            connect_timeout,
+                        ),
                         BuiltInFluid::Lbm => {
                             lbm::process::connect_and_serve::<S>(&r, policy, connect_timeout)
                         }

@@ -70,7 +70,7 @@ const SCENES: &[Scene] = &[
         sets: &["particles.volume_fraction=0.45"],
     },
     // Below ~1.5e-20 J the attraction is under 1e-3 of the shear drag at 1e5 1/s and the
-    // scene analysis switches it off (dem::process::dlvo_decision): no stress at all.
+    // scene analysis switches it off (slurry_scene::analysis::dlvo): no stress at all.
     Scene {
         name: "strong_attraction",
         what: "ζ = −1 mV, Hamaker 5e-20 J (420× Table 1, 3.5× silica in water), φ = 0.2, 3 µm box",

@@ -21,9 +21,9 @@ use slurry_scene::config::{
 };
 use slurry_scene::plan::Plan;
 
-use crate::arrangement::{AggregateShape, Amount, Region, aggregates, lattice, random};
-use crate::params::{ContactParams, DemParams, DlvoParams, StokesDrag};
-use crate::{DemError, DemSolver, Particles};
+use dem::arrangement::{AggregateShape, Amount, Region, aggregates, lattice, random};
+use dem::params::{DemParams, StokesDrag};
+use dem::{DemError, DemSolver, Particles};
 
 /// Why [`build`] failed: placing the particles, or the solver refusing the scene (its
 /// [`DemError`] says which check: reach, time step, parameter).
@@ -50,74 +50,6 @@ impl From<BuildError> for String {
     }
 }
 
-/// DLVO forces below this fraction of the hydrodynamic force scale `6 pi mu a (gamma_dot a)`
-/// at every reachable gap are negligible (`analysis.skip_unneeded`): the viscous drag of
-/// the shear on one particle. A force a thousand times smaller moves a particle by a
-/// thousandth of the distance the shear moves it relative to its neighbour.
-pub const DLVO_NEGLIGIBLE: f64 = 1e-3;
-
-/// The scene analysis's DLVO decision ([`slurry_scene::analysis`]): off when the largest DLVO
-/// force at any gap the laws are evaluated at (from the clamp `dlvo.min_gap` to the
-/// computed cutoff, sphere-sphere or sphere-wall) is below [`DLVO_NEGLIGIBLE`] of the
-/// hydrodynamic force scale. Both terms fall off monotonically with the gap, so
-/// `|F_vdW| + |F_edl|` at the clamp, with the wall's reduced radius `a` (twice a pair's),
-/// bounds it. The bound is per pair (or per wall): a particle with many neighbours within
-/// the cutoff feels several such forces, partly cancelling; the bench measures the effect
-/// (`slurry bench`, `skip_dlvo`). `alone` (`dem run`): without the drag closure no
-/// hydrodynamic force exists to compare with, and DLVO is kept.
-pub fn dlvo_decision(config: &Config, alone: bool) -> slurry_scene::analysis::Decision {
-    let v = &config.dlvo;
-    let decision = |skipped, reason: String| slurry_scene::analysis::Decision {
-        stage: "DLVO",
-        skipped,
-        reason,
-        approximation: skipped && v.enabled,
-    };
-    if !v.enabled {
-        return decision(true, "switched off (dlvo.enabled = false)".into());
-    }
-    if !config.analysis.skip_unneeded {
-        return decision(false, "analysis.skip_unneeded = false".into());
-    }
-    if alone && config.particles.drag_closure == DragClosure::None {
-        return decision(
-            false,
-            "no hydrodynamic force to compare with (dem run without the drag closure)".into(),
-        );
-    }
-    let m = crate::dlvo::Dlvo::new(&dlvo_params(v));
-    let a = 0.5 * config.particles.diameter;
-    let h = m.min_gap;
-    let f_max = m.vdw_force_unclamped(h, a).abs() + m.edl_force_unclamped(h, a).abs();
-    let f_hydro =
-        6.0 * std::f64::consts::PI * config.fluid.viscosity * a * a * config.shear.rate.abs();
-    let ratio = f_max / f_hydro;
-    let what = format!(
-        "largest force {f_max:.3e} N (at the clamp gap {h:.1e} m; cutoff {:.3e} m) is {ratio:.2e} of \
-         the shear drag 6 pi mu a^2 gamma_dot = {f_hydro:.3e} N",
-        m.cutoff_gap
-    );
-    if ratio < DLVO_NEGLIGIBLE {
-        decision(true, format!("{what}, below {DLVO_NEGLIGIBLE:e}"))
-    } else {
-        decision(false, format!("{what}, not below {DLVO_NEGLIGIBLE:e}"))
-    }
-}
-
-/// The solver's DLVO parameters of `[dlvo]`.
-fn dlvo_params(v: &slurry_scene::config::Dlvo) -> DlvoParams {
-    DlvoParams {
-        hamaker: v.hamaker,
-        zeta_potential: v.zeta_potential,
-        ionic_strength: v.ionic_strength,
-        relative_permittivity: v.relative_permittivity,
-        temperature: v.temperature,
-        valence: v.valence,
-        min_gap: v.min_gap,
-        cutoff_tolerance: v.cutoff_tolerance,
-    }
-}
-
 /// Builds the particle solver of a config: parameters (Table 1 defaults from
 /// the config) and the initial arrangement. `alone` is true for `dem run`,
 /// the only case where `particles.drag_closure` applies.
@@ -135,14 +67,8 @@ pub fn build(
         y_walls,
         wall_velocity,
         dt,
-        contact: ContactParams {
-            normal_stiffness: c.normal_stiffness,
-            tangential_stiffness: c.tangential_stiffness,
-            normal_restitution: c.normal_restitution,
-            tangential_restitution: c.tangential_restitution,
-            friction: c.friction,
-        },
-        dlvo: (!dlvo_decision(config, alone).skipped).then(|| dlvo_params(v)),
+        contact: c.params(),
+        dlvo: (!slurry_scene::analysis::dlvo(config, alone).skipped).then(|| v.params()),
         coordination_gap: c.coordination_gap,
         stokes_drag: (alone && config.particles.drag_closure == DragClosure::Stokes).then_some(
             StokesDrag {

@@ -6,11 +6,11 @@ fn main() -> std::process::ExitCode {
     slurry_kit::program::solver_main(&slurry_kit::program::SolverProgram {
         name: "dem",
         about: "DEM particle solver of slurry-cosim",
-        connect: dem::process::connect_and_serve::<iceoryx2::prelude::ipc::Service>,
+        connect: dem_program::process::connect_and_serve::<iceoryx2::prelude::ipc::Service>,
         load: |path, sets| {
             slurry_scene::config::Config::load(path, sets).map_err(|e| e.to_string())
         },
-        alone: dem::process::run_alone,
-        replay: dem::process::replay,
+        alone: dem_program::process::run_alone,
+        replay: dem_program::process::replay,
     })
 }

@@ -3,7 +3,8 @@
 //! lone particle changes no bit of the trajectory; and the DLVO decision (an
 //! approximation) switches at the stated threshold.
 
-use dem::process::{build, dlvo_decision};
+use dem_program::process::build;
+use slurry_scene::analysis::dlvo as dlvo_decision;
 use slurry_scene::config::{Arrangement, Config};
 
 /// Positions, velocities and angular velocities after `steps` steps of a `dem run` scene,

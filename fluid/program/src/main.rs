@@ -3,15 +3,15 @@
 //! runs it alone.
 
 fn main() -> std::process::ExitCode {
-    fluid::process::use_main_thread_in_pool();
+    fluid_program::process::use_main_thread_in_pool();
     slurry_kit::program::solver_main(&slurry_kit::program::SolverProgram {
         name: "fluid",
         about: "DNS fluid solver of slurry-cosim",
-        connect: fluid::process::connect_and_serve::<iceoryx2::prelude::ipc::Service>,
+        connect: fluid_program::process::connect_and_serve::<iceoryx2::prelude::ipc::Service>,
         load: |path, sets| {
             slurry_scene::config::Config::load(path, sets).map_err(|e| e.to_string())
         },
-        alone: fluid::process::run_alone,
-        replay: fluid::process::replay,
+        alone: fluid_program::process::run_alone,
+        replay: fluid_program::process::replay,
     })
 }

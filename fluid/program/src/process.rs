@@ -3,7 +3,7 @@
 //! ([`FluidSide`] driven by the coupler or by [`run_alone`]).
 //!
 //! In a coupled run each step takes the particles' kinematics, steps the flow with the
-//! Kajishima (2001) body-force IBM ([`crate::Kajishima2001Ibm`], through
+//! Kajishima (2001) body-force IBM ([`fluid::Kajishima2001Ibm`], through
 //! [`FluidSolver::step_with_forcing`]) and returns each particle's hydrodynamic force (N)
 //! and torque (N m).
 
@@ -22,13 +22,10 @@ use slurry_protocol::messages::{
 use slurry_protocol::serve::{EarlyPoll, Resume, SolverSide, serve};
 use slurry_protocol::wait::WaitPolicy;
 use slurry_protocol::{LinkError, RunId};
-use slurry_scene::config::{Config, Scheme, Viscous, YBoundary as CfgY};
+use slurry_scene::config::{Config, Scheme, YBoundary as CfgY};
 use slurry_scene::plan::Plan;
 
-use crate::{
-    BandPrefetch, Component, FluidParams, FluidSolver, IbmParams, Kajishima2001Ibm, ViscousScheme,
-    YBoundary,
-};
+use fluid::{BandPrefetch, Component, FluidParams, FluidSolver, Kajishima2001Ibm, YBoundary};
 
 /// Builds the fluid solver of a config, started from the steady Couette
 /// profile between the walls (zero velocity when periodic).
@@ -45,10 +42,7 @@ pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, St
         density: f.density,
         viscosity: f.viscosity,
         body_force: f.body_force,
-        viscous: match f.viscous {
-            Viscous::CrankNicolson => ViscousScheme::CrankNicolson,
-            Viscous::AdamsBashforth2 => ViscousScheme::AdamsBashforth2,
-        },
+        viscous: f.viscous.scheme(),
         advection: !slurry_scene::analysis::advection(config).skipped,
     };
     let mut solver = FluidSolver::new(&params).map_err(|e| e.to_string())?;
@@ -58,27 +52,13 @@ pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, St
     Ok(solver)
 }
 
-/// The IBM parameters of `[fluid.ibm]`.
-fn ibm_params(c: &slurry_scene::config::Ibm) -> IbmParams {
-    IbmParams {
-        samples: c.alpha_samples as usize,
-        lubrication: crate::Lubrication {
-            enabled: c.lubrication,
-            cutoff_cells: c.lubrication_cutoff_cells,
-            ..crate::Lubrication::default()
-        },
-        reference_diffusion_number: (c.reference_diffusion_number > 0.0)
-            .then_some(c.reference_diffusion_number),
-    }
-}
-
 /// The fluid solver's side of the protocol.
 pub struct FluidSide {
     solver: Option<FluidSolver>,
     /// The immersed boundary (None without particles).
     ibm: Option<Kajishima2001Ibm>,
     /// The next step's bands, computed ahead from the particles' positions as soon as they
-    /// arrive ([`crate::band_prefetch`]; None without particles, or with
+    /// arrive ([`fluid::band_prefetch`]; None without particles, or with
     /// `SLURRY_BAND_PREFETCH=off`).
     prefetch: Option<BandPrefetch>,
     ids: Vec<u64>,
@@ -93,7 +73,7 @@ pub struct FluidSide {
     /// time-series cadence).
     sample_every: u64,
     /// Scratch of the apparent solid fraction: a flag and a centre velocity per cell.
-    apparent_scratch: crate::ApparentScratch,
+    apparent_scratch: fluid::ApparentScratch,
     /// A fault to inject (tests of the failure handling).
     fault: Fault,
 }
@@ -155,7 +135,7 @@ impl FluidSide {
             series: None,
             immobile_rate: 0.0,
             sample_every: 1,
-            apparent_scratch: crate::ApparentScratch::default(),
+            apparent_scratch: fluid::ApparentScratch::default(),
             fault: Fault::default(),
         }
     }
@@ -181,7 +161,7 @@ impl FluidSide {
                     solver.params(),
                     particles,
                     radius,
-                    ibm_params(&config.fluid.ibm),
+                    config.fluid.ibm.params(),
                 )
                 .map_err(|e| e.to_string())?,
             )
@@ -223,7 +203,7 @@ impl FluidSide {
 
     /// One fluid step of `dt`; returns the diagnostics for the protocol. `early` (a coupled
     /// run) is polled between the stages, and inside the longer ones
-    /// ([`crate::ForcingStage::between_stages`]), for the particles' next kinematics.
+    /// ([`fluid::ForcingStage::between_stages`]), for the particles' next kinematics.
     fn step(
         &mut self,
         step: u64,
@@ -289,7 +269,7 @@ impl FluidSide {
         // The second route to the suspension stress: the particles' stresslets.
         let volume: f64 = solver.params().size.iter().product();
         let particle_stress_xy = self.ibm.as_ref().map_or(0.0, |ibm| {
-            crate::stresslet::particle_stress(ibm.loads(), volume)[0][1]
+            fluid::stresslet::particle_stress(ibm.loads(), volume)[0][1]
         });
         Ok((
             Diagnostics {
@@ -625,7 +605,7 @@ mod tests {
 
     fn shipped(name: &str, scheme: &str) -> Config {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../configs")
+            .join("../../configs")
             .join(name);
         Config::load(&path, &[format!("coupling.scheme=\"{scheme}\"")]).unwrap()
     }

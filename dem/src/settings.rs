@@ -1,0 +1,428 @@
+//! The particle solver's sections of the run config: `[particles]`, `[contact]` and
+//! `[dlvo]`, with their defaults (the solver's own parameters', Table 1 of the paper) and
+//! range checks. `slurry-scene` composes them into the run's config; a new contact or
+//! colloidal law adds its keys here.
+
+use serde::{Deserialize, Serialize};
+use slurry_kit::settings::{ConfigError, finite, in_range};
+
+use crate::params::{ContactParams, DemParams, DlvoParams};
+
+/// How the particles are placed initially.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Arrangement {
+    /// Random non-overlapping (random sequential addition, seeded).
+    Random,
+    /// Simple cubic lattice.
+    Lattice,
+    /// Explicit `positions`.
+    List,
+    /// Pre-formed compact (block) aggregates of `aggregate_size` particles (section 4.4).
+    Block,
+    /// Pre-formed straight chain aggregates of `aggregate_size` particles (section 4.4).
+    Chain,
+}
+
+/// Whether particles move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Motion {
+    /// Free motion under all forces.
+    Free,
+    /// Held in place (verification).
+    Fixed,
+}
+
+/// `[particles]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Particles {
+    /// Diameter, m. Default 0.54 µm (Fig. 5 silica).
+    pub diameter: f64,
+    /// Density, kg/m³. Default 2500 (silica, Table 1).
+    pub density: f64,
+    /// Target solid volume fraction (exclusive with `count`). Default 0.1 when neither is given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub volume_fraction: Option<f64>,
+    /// Number of particles (exclusive with `volume_fraction`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub count: Option<usize>,
+    /// Initial arrangement. Default random.
+    pub arrangement: Arrangement,
+    /// Positions with `arrangement = "list"`, m.
+    pub positions: Vec<[f64; 3]>,
+    /// Optional initial velocities with "list", m/s.
+    pub velocities: Vec<[f64; 3]>,
+    /// Optional initial angular velocities with "list", rad/s.
+    pub angular_velocities: Vec<[f64; 3]>,
+    /// Particles per aggregate with `arrangement = "block"` or `"chain"`. Default 8.
+    pub aggregate_size: usize,
+    /// Seed of the random arrangement. Default 1.
+    pub seed: u64,
+    /// Free or fixed. Default free.
+    pub motion: Motion,
+    /// Hydrodynamics of `dem run` (particles alone): none, or the Stokes
+    /// drag of the imposed linear shear flow, an approximation. Default none.
+    /// A coupled run computes the real load and refuses this.
+    pub drag_closure: DragClosure,
+}
+
+/// Hydrodynamic closure of a particles-only run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DragClosure {
+    /// No hydrodynamic force at all.
+    None,
+    /// Stokes drag 6πμa(u_shear − v) and torque 8πμa³(Ω_shear − ω) in the
+    /// undisturbed linear shear flow: an approximation (no interactions).
+    Stokes,
+}
+
+impl Default for Particles {
+    fn default() -> Self {
+        Self {
+            diameter: 0.54e-6,
+            density: 2500.0,
+            volume_fraction: None,
+            count: None,
+            arrangement: Arrangement::Random,
+            positions: Vec::new(),
+            velocities: Vec::new(),
+            angular_velocities: Vec::new(),
+            aggregate_size: 8,
+            seed: 1,
+            motion: Motion::Free,
+            drag_closure: DragClosure::None,
+        }
+    }
+}
+
+/// The box the particles are placed in, as their checks need it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Space {
+    /// Lx, Ly, Lz, m.
+    pub size: [f64; 3],
+    /// Walls at y = 0 and y = Ly (else periodic in y).
+    pub y_walls: bool,
+}
+
+impl Particles {
+    /// Range checks of every key, and the placement's own limits in the box `space`; the
+    /// first problem found is returned.
+    pub fn validate(&self, space: &Space) -> Result<(), ConfigError> {
+        let p = self;
+        in_range("particles.density", p.density, 1.0, 1e5, "kg/m^3")?;
+        in_range("particles.diameter", p.diameter, 1e-9, 1e-3, "m")?;
+        let min_extent = space.size.iter().cloned().fold(f64::MAX, f64::min);
+        if p.diameter >= min_extent / 2.0 {
+            return Err(ConfigError::new(
+                "particles.diameter",
+                format!(
+                    "{:e} m does not fit the box: allowed below half the smallest box length ({:e} m)",
+                    p.diameter,
+                    min_extent / 2.0
+                ),
+            ));
+        }
+        if p.volume_fraction.is_some() && p.count.is_some() {
+            return Err(ConfigError::new(
+                "particles.count",
+                "give either particles.volume_fraction or particles.count, not both",
+            ));
+        }
+        if let Some(phi) = p.volume_fraction {
+            // Random sequential addition jams near 0.38; denser states need a
+            // compression run (not offered): refuse rather than hang.
+            let max = if p.arrangement == Arrangement::Lattice {
+                0.5
+            } else {
+                0.35
+            };
+            in_range(
+                "particles.volume_fraction",
+                phi,
+                0.0,
+                max,
+                "(for this arrangement)",
+            )?;
+        }
+        if let Some(n) = p.count
+            && n > 1_000_000
+        {
+            return Err(ConfigError::new(
+                "particles.count",
+                format!("{n}: allowed 0 ..= 1000000"),
+            ));
+        }
+        let list = p.arrangement == Arrangement::List;
+        if !list
+            && (!p.positions.is_empty()
+                || !p.velocities.is_empty()
+                || !p.angular_velocities.is_empty())
+        {
+            return Err(ConfigError::new(
+                "particles.positions",
+                "positions/velocities/angular_velocities are only read with particles.arrangement = \"list\"",
+            ));
+        }
+        if list {
+            if p.volume_fraction.is_some() || p.count.is_some() {
+                return Err(ConfigError::new(
+                    "particles.arrangement",
+                    "with \"list\" the count is the number of positions: remove particles.count / volume_fraction",
+                ));
+            }
+            let n = p.positions.len();
+            for (key, v) in [
+                ("velocities", &p.velocities),
+                ("angular_velocities", &p.angular_velocities),
+            ] {
+                if !v.is_empty() && v.len() != n {
+                    return Err(ConfigError::new(
+                        &format!("particles.{key}"),
+                        format!(
+                            "{} entries for {n} positions: give one per position or none",
+                            v.len()
+                        ),
+                    ));
+                }
+                for (i, x) in v.iter().enumerate() {
+                    for (c, value) in x.iter().enumerate() {
+                        finite(&format!("particles.{key}[{i}][{c}]"), *value, "")?;
+                    }
+                }
+            }
+            let r = p.diameter / 2.0;
+            for (i, x) in p.positions.iter().enumerate() {
+                for (c, &xc) in x.iter().enumerate() {
+                    let key = format!("particles.positions[{i}][{c}]");
+                    finite(&key, xc, "m")?;
+                    let walls = c == 1 && space.y_walls;
+                    let (lo, hi) = if walls {
+                        (r, space.size[c] - r)
+                    } else {
+                        (0.0, space.size[c])
+                    };
+                    if xc < lo || xc > hi {
+                        return Err(ConfigError::new(
+                            &key,
+                            format!("{xc:e} m is outside the domain: allowed {lo:e} ..= {hi:e} m"),
+                        ));
+                    }
+                }
+                for (j, y) in p.positions.iter().enumerate().take(i) {
+                    let mut dist2 = 0.0;
+                    for c in 0..3 {
+                        let mut dd = x[c] - y[c];
+                        let periodic = !(c == 1 && space.y_walls);
+                        if periodic {
+                            dd -= space.size[c] * (dd / space.size[c]).round();
+                        }
+                        dist2 += dd * dd;
+                    }
+                    if dist2 < (2.0 * r) * (2.0 * r) * (1.0 - 1e-12) {
+                        return Err(ConfigError::new(
+                            &format!("particles.positions[{i}]"),
+                            format!(
+                                "overlaps particle {j}: centres {:e} m apart, diameter {:e} m",
+                                dist2.sqrt(),
+                                2.0 * r
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        if !(1..=1000).contains(&p.aggregate_size) {
+            return Err(ConfigError::new(
+                "particles.aggregate_size",
+                format!(
+                    "{}: allowed 1 ..= 1000 particles per aggregate",
+                    p.aggregate_size
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// `[contact]`: Cundall–Strack contact (Table 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Contact {
+    /// Normal spring stiffness, N/m. Default 2000.
+    pub normal_stiffness: f64,
+    /// Tangential spring stiffness, N/m. Default 1.
+    pub tangential_stiffness: f64,
+    /// Normal restitution coefficient, 0..=1. Default 1.
+    pub normal_restitution: f64,
+    /// Tangential restitution coefficient, 0..=1. Default 0.1.
+    pub tangential_restitution: f64,
+    /// Coulomb friction coefficient. Default 0.1.
+    pub friction: f64,
+    /// Gap below which two surfaces count as in contact for the coordination number, m. Default 15 nm (the DLVO clamp gap).
+    pub coordination_gap: f64,
+}
+
+/// The defaults are the solver's own ([`ContactParams::default`], Table 1).
+impl Default for Contact {
+    fn default() -> Self {
+        let p = ContactParams::default();
+        Self {
+            normal_stiffness: p.normal_stiffness,
+            tangential_stiffness: p.tangential_stiffness,
+            normal_restitution: p.normal_restitution,
+            tangential_restitution: p.tangential_restitution,
+            friction: p.friction,
+            coordination_gap: DemParams::default().coordination_gap,
+        }
+    }
+}
+
+impl Contact {
+    /// Range checks of every key (`diameter` of the particles, m, bounds the coordination
+    /// gap); the first problem found is returned.
+    pub fn validate(&self, diameter: f64) -> Result<(), ConfigError> {
+        let c = self;
+        in_range(
+            "contact.normal_stiffness",
+            c.normal_stiffness,
+            1e-6,
+            1e9,
+            "N/m",
+        )?;
+        in_range(
+            "contact.tangential_stiffness",
+            c.tangential_stiffness,
+            0.0,
+            1e9,
+            "N/m",
+        )?;
+        in_range(
+            "contact.normal_restitution",
+            c.normal_restitution,
+            1e-3,
+            1.0,
+            "(dimensionless)",
+        )?;
+        in_range(
+            "contact.tangential_restitution",
+            c.tangential_restitution,
+            0.0,
+            1.0,
+            "(dimensionless)",
+        )?;
+        in_range("contact.friction", c.friction, 0.0, 10.0, "(dimensionless)")?;
+        in_range(
+            "contact.coordination_gap",
+            c.coordination_gap,
+            0.0,
+            diameter,
+            "m (at most one diameter)",
+        )?;
+        Ok(())
+    }
+
+    /// The contact law's parameters of this section.
+    pub fn params(&self) -> ContactParams {
+        ContactParams {
+            normal_stiffness: self.normal_stiffness,
+            tangential_stiffness: self.tangential_stiffness,
+            normal_restitution: self.normal_restitution,
+            tangential_restitution: self.tangential_restitution,
+            friction: self.friction,
+        }
+    }
+}
+
+/// `[dlvo]`: van der Waals (eq. 1) and double layer (eq. 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Dlvo {
+    /// Whether DLVO forces act. Default true.
+    pub enabled: bool,
+    /// Hamaker constant, J. Default 1.19e-22 (silica in ethylene glycol, Table 1).
+    pub hamaker: f64,
+    /// Zeta potential, V. Default -0.1.
+    pub zeta_potential: f64,
+    /// Ionic strength, mol/L. Default 1e-3.
+    pub ionic_strength: f64,
+    /// Relative permittivity of the fluid. Default 37.7 (ethylene glycol).
+    pub relative_permittivity: f64,
+    /// Temperature, K. Default 298.
+    pub temperature: f64,
+    /// Ion valence. Default 1.
+    pub valence: u32,
+    /// Smallest gap the DLVO laws are evaluated at, m. Default 15 nm (paper, section 3).
+    pub min_gap: f64,
+    /// The forces are cut off where |F_vdW| + |F_edl| falls below this fraction of its value
+    /// at `min_gap`. Default 1e-3 (vdW ~ 1/h²: cutoff at 15 nm / √1e-3 = 0.47 µm, whatever
+    /// the radius). The pair reach 2 r + cutoff + skin must fit in half the periodic box.
+    pub cutoff_tolerance: f64,
+}
+
+/// The defaults are the solver's own ([`DlvoParams::default`], Table 1), on.
+impl Default for Dlvo {
+    fn default() -> Self {
+        let p = DlvoParams::default();
+        Self {
+            enabled: true,
+            hamaker: p.hamaker,
+            zeta_potential: p.zeta_potential,
+            ionic_strength: p.ionic_strength,
+            relative_permittivity: p.relative_permittivity,
+            temperature: p.temperature,
+            valence: p.valence,
+            min_gap: p.min_gap,
+            cutoff_tolerance: p.cutoff_tolerance,
+        }
+    }
+}
+
+impl Dlvo {
+    /// Range checks of every key; the first problem found is returned.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let v = self;
+        in_range("dlvo.hamaker", v.hamaker, 0.0, 1e-17, "J")?;
+        in_range("dlvo.zeta_potential", v.zeta_potential, -1.0, 1.0, "V")?;
+        in_range("dlvo.ionic_strength", v.ionic_strength, 1e-9, 10.0, "mol/L")?;
+        in_range(
+            "dlvo.cutoff_tolerance",
+            v.cutoff_tolerance,
+            1e-9,
+            0.5,
+            "(fraction of the force at min_gap)",
+        )?;
+        in_range(
+            "dlvo.relative_permittivity",
+            v.relative_permittivity,
+            1.0,
+            1000.0,
+            "(dimensionless)",
+        )?;
+        in_range("dlvo.temperature", v.temperature, 1.0, 1000.0, "K")?;
+        if !(1..=4).contains(&v.valence) {
+            return Err(ConfigError::new(
+                "dlvo.valence",
+                format!("{}: allowed 1 ..= 4", v.valence),
+            ));
+        }
+        in_range("dlvo.min_gap", v.min_gap, 1e-11, 1e-6, "m")?;
+        Ok(())
+    }
+
+    /// The DLVO law's parameters of this section.
+    pub fn params(&self) -> DlvoParams {
+        DlvoParams {
+            hamaker: self.hamaker,
+            zeta_potential: self.zeta_potential,
+            ionic_strength: self.ionic_strength,
+            relative_permittivity: self.relative_permittivity,
+            temperature: self.temperature,
+            valence: self.valence,
+            min_gap: self.min_gap,
+            cutoff_tolerance: self.cutoff_tolerance,
+        }
+    }
+}

@@ -1,0 +1,114 @@
+//! The fluid solver's settings in the run config: the viscous scheme and the advective
+//! term of `[fluid]`, and `[fluid.ibm]`. Their defaults are the solver's own parameters'
+//! ([`IbmParams::default`]); `slurry-scene` composes them into the run's config, beside the
+//! fluid's material properties, which every role reads.
+
+use serde::{Deserialize, Serialize};
+use slurry_kit::settings::{ConfigError, in_range};
+
+use crate::{IbmParams, Lubrication, ViscousScheme};
+
+/// Viscous time integration of the fluid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Viscous {
+    /// Crank–Nicolson (implicit): free of the explicit limit dx²/(6ν).
+    CrankNicolson,
+    /// Adams–Bashforth 2 (explicit, as the paper).
+    AdamsBashforth2,
+}
+
+/// `fluid.advection`: whether the advective term of eq. (3) is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Advection {
+    /// Decided by the scene analysis from the Reynolds number (the scene analysis, `slurry_scene::analysis::advection`).
+    Auto,
+    /// Always computed.
+    On,
+    /// Never computed: Stokes mode, an approximation (the Navier-Stokes equations without
+    /// their inertial term).
+    Off,
+}
+
+/// `[fluid.ibm]`: the Kajishima (2001) body-force immersed boundary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ibm {
+    /// Sub-samples per cell direction for the solid fraction. Default 8
+    /// (Σα dV within 1e-3 of the sphere volume at d/dx = 6).
+    pub alpha_samples: u32,
+    /// Time-step-independent forcing weight: dt_ref = c h²/ν with this c;
+    /// 0 switches it off (plain Kajishima α). Default 0.04 (docs/validation.md).
+    pub reference_diffusion_number: f64,
+    /// Normal lubrication correction for gaps below the resolved range. Default false.
+    pub lubrication: bool,
+    /// Gap below which the lubrication correction acts, in cells. Default 1.
+    pub lubrication_cutoff_cells: f64,
+}
+
+/// The defaults are the solver's own ([`IbmParams::default`]).
+impl Default for Ibm {
+    fn default() -> Self {
+        let p = IbmParams::default();
+        Self {
+            alpha_samples: p.samples as u32,
+            reference_diffusion_number: p.reference_diffusion_number.unwrap_or(0.0),
+            lubrication: p.lubrication.enabled,
+            lubrication_cutoff_cells: p.lubrication.cutoff_cells,
+        }
+    }
+}
+
+impl Ibm {
+    /// Range checks of every key; the first problem found is returned.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !(1..=64).contains(&self.alpha_samples) {
+            return Err(ConfigError::new(
+                "fluid.ibm.alpha_samples",
+                format!(
+                    "{}: allowed 1 ..= 64 sub-samples per cell direction",
+                    self.alpha_samples
+                ),
+            ));
+        }
+        in_range(
+            "fluid.ibm.reference_diffusion_number",
+            self.reference_diffusion_number,
+            0.0,
+            10.0,
+            "(0 = off)",
+        )?;
+        in_range(
+            "fluid.ibm.lubrication_cutoff_cells",
+            self.lubrication_cutoff_cells,
+            0.01,
+            10.0,
+            "cells",
+        )
+    }
+
+    /// The immersed boundary's parameters of this section.
+    pub fn params(&self) -> IbmParams {
+        IbmParams {
+            samples: self.alpha_samples as usize,
+            lubrication: Lubrication {
+                enabled: self.lubrication,
+                cutoff_cells: self.lubrication_cutoff_cells,
+                ..Lubrication::default()
+            },
+            reference_diffusion_number: (self.reference_diffusion_number > 0.0)
+                .then_some(self.reference_diffusion_number),
+        }
+    }
+}
+
+impl Viscous {
+    /// The solver's scheme of this setting.
+    pub fn scheme(self) -> ViscousScheme {
+        match self {
+            Self::CrankNicolson => ViscousScheme::CrankNicolson,
+            Self::AdamsBashforth2 => ViscousScheme::AdamsBashforth2,
+        }
+    }
+}
