@@ -25,6 +25,7 @@ use std::thread::JoinHandle;
 
 use rayon::prelude::*;
 
+use crate::hooks::StepHooks;
 use crate::solid_fraction::{Band, BandGeometry, SolidFraction, wrap};
 
 /// The counters of [`BandPrefetch::stats`]: steps without a matching launch, spheres claimed
@@ -178,6 +179,36 @@ impl std::fmt::Debug for BandPrefetch {
             .field("spheres", &self.shared.spheres.len())
             .field("generation", &self.shared.generation())
             .finish()
+    }
+}
+
+/// The hooks of a coupled step with bands computed ahead ([`StepHooks`]): `poll` between
+/// the stages (it looks for the particles' next positions and launches their bands), the
+/// solid fraction from the bands done ([`SolidFraction::compute_with`]), the momentum sums in
+/// blocks of [`MOMENT_BLOCK`] spheres with `poll` before each. Bitwise the plain step.
+pub struct PrefetchHooks<'a, F: FnMut()> {
+    /// The bands computed ahead.
+    pub prefetch: &'a BandPrefetch,
+    /// Called between the stages.
+    pub poll: F,
+}
+
+/// Spheres per block of the momentum sums at the end of a step with a prefetch, between two
+/// polls (~20 µs on the development VM): the particles' next kinematics often arrive about
+/// then, and the sooner they are taken the longer the prefetch thread has for them.
+pub const MOMENT_BLOCK: usize = 16;
+
+impl<F: FnMut()> StepHooks for PrefetchHooks<'_, F> {
+    fn between_stages(&mut self) {
+        (self.poll)();
+    }
+
+    fn solid_fraction(&mut self, fraction: &mut SolidFraction) {
+        fraction.compute_with(self.prefetch, &mut self.poll);
+    }
+
+    fn moment_block(&self) -> Option<usize> {
+        Some(MOMENT_BLOCK)
     }
 }
 

@@ -9,6 +9,7 @@
 //! step, Uhlmann 2005 section 2.3; Kempe & Froehlich 2012), with AB2 `u* = u~ + dt f`.
 
 use crate::grid::Grid;
+use crate::hooks::StepHooks;
 
 /// Mutable access to the three staggered velocity components (m/s), layout of [`Grid`].
 #[derive(Debug)]
@@ -40,10 +41,19 @@ pub trait ForcingStage {
         increment: VelocityMut<'_>,
     );
 
-    /// Called between the step's stages (after the explicit increment, the forcing, the
-    /// viscous solve, the projection and the correction) and inside the longer ones
-    /// (between the viscous solves of the components, between the Poisson right-hand side
-    /// and its solve): a stage may look for work to start meanwhile (the coupled fluid
-    /// looks for the particles' next positions, [`crate::BandPrefetch`]). Default: nothing.
-    fn between_stages(&mut self) {}
+    /// [`Self::apply`] with the step's hooks at hand, for a stage with work they may take
+    /// over (the immersed boundary's solid fraction, [`StepHooks::solid_fraction`]).
+    /// Default: [`Self::apply`].
+    fn apply_hooked(
+        &mut self,
+        grid: &Grid,
+        time: f64,
+        dt: f64,
+        velocity: [&[f64]; 3],
+        increment: VelocityMut<'_>,
+        hooks: &mut dyn StepHooks,
+    ) {
+        let _ = hooks;
+        self.apply(grid, time, dt, velocity, increment);
+    }
 }

@@ -68,10 +68,10 @@
 //! The full symmetric first moment is returned (N m); its traceless part is the stresslet
 //! that enters the suspension stress `(1/V) sum_p S^p`; off-diagonal components are unaffected.
 
-use crate::band_prefetch::BandPrefetch;
 use crate::error::FluidError;
 use crate::forcing::{ForcingStage, VelocityMut};
 use crate::grid::Grid;
+use crate::hooks::{NoHooks, StepHooks};
 use crate::lubrication::{Lubrication, add_lubrication};
 use crate::params::YBoundary;
 use crate::solid_fraction::SolidFraction;
@@ -254,20 +254,17 @@ impl Kajishima2001Ibm {
         solver: &mut FluidSolver,
         dt: f64,
     ) -> Result<StepDiagnostics, FluidError> {
-        self.step_with(solver, dt, None, &mut || {})
+        self.step_hooked(solver, dt, &mut NoHooks)
     }
 
-    /// [`Self::step`], with the bands of the solid fraction taken from `prefetch` where it
-    /// computed them ahead for these positions ([`SolidFraction::compute_with`]), and
-    /// `between` called between the step's stages ([`ForcingStage::between_stages`]: the
-    /// coupled fluid launches the next step's bands from there), and with a prefetch also
-    /// between blocks of the momentum sums at the end. The same result, bitwise.
-    pub fn step_with(
+    /// [`Self::step`] with `hooks` called at their points ([`StepHooks`]: between the
+    /// stages, computing the solid fraction, between blocks of the momentum sums at the
+    /// end). The same result, bit for bit.
+    pub fn step_hooked(
         &mut self,
         solver: &mut FluidSolver,
         dt: f64,
-        prefetch: Option<&BandPrefetch>,
-        between: &mut dyn FnMut(),
+        hooks: &mut dyn StepHooks,
     ) -> Result<StepDiagnostics, FluidError> {
         if solver.grid() != &self.grid {
             return Err(FluidError::InvalidParams(
@@ -277,34 +274,19 @@ impl Kajishima2001Ibm {
         self.set_fraction_spheres()?;
         self.loads.fill(HydroLoad::default());
         // The bands and the momentum sums at the start are computed inside the forcing
-        // stage, after the explicit increment, which needs neither: the prefetch thread has
-        // that long more to finish the bands.
-        let d = solver.step_with_forcing(
-            dt,
-            &mut Stage {
-                ibm: self,
-                prefetch,
-                between,
-            },
-        )?;
+        // stage, after the explicit increment, which needs neither.
+        let d = solver.step_with_forcing_hooked(dt, &mut Stage(self), hooks)?;
         let c = self.density * self.grid.cell_volume() / dt;
         let fraction = &self.fraction;
         let fields = [solver.u(), solver.v(), solver.w()];
-        // With a prefetch, in blocks of spheres with `between` before each: the particles'
-        // next kinematics often arrive about now, and the sooner they are taken the longer
-        // the prefetch thread has for them (docs/performance.md, § The parallel scheme).
-        // Without, in one parallel loop.
-        let block = match prefetch {
-            Some(_) => MOMENT_BLOCK,
-            None => self.loads.len().max(1),
-        };
+        let block = hooks.moment_block().unwrap_or(self.loads.len()).max(1);
         for (b, (loads, start)) in self
             .loads
             .chunks_mut(block)
             .zip(self.start.chunks(block))
             .enumerate()
         {
-            between();
+            hooks.between_stages();
             loads
                 .par_iter_mut()
                 .zip(start)
@@ -334,17 +316,9 @@ impl Kajishima2001Ibm {
     }
 }
 
-/// Spheres per block of the momentum sums at the end of a step with a prefetch, between
-/// two calls of the `between` hook of [`Kajishima2001Ibm::step_with`] (~20 µs here).
-const MOMENT_BLOCK: usize = 16;
-
-/// The forcing stage of [`Kajishima2001Ibm::step_with`]: the bands and the momentum sums at
-/// the start of the step, then the forcing.
-struct Stage<'a> {
-    ibm: &'a mut Kajishima2001Ibm,
-    prefetch: Option<&'a BandPrefetch>,
-    between: &'a mut dyn FnMut(),
-}
+/// The forcing stage of [`Kajishima2001Ibm::step_hooked`]: the bands and the momentum sums
+/// at the start of the step, then the forcing.
+struct Stage<'a>(&'a mut Kajishima2001Ibm);
 
 impl ForcingStage for Stage<'_> {
     fn apply(
@@ -355,11 +329,20 @@ impl ForcingStage for Stage<'_> {
         velocity: [&[f64]; 3],
         increment: VelocityMut<'_>,
     ) {
-        let ibm = &mut *self.ibm;
-        match self.prefetch {
-            Some(p) => ibm.fraction.compute_with(p, self.between),
-            None => ibm.fraction.compute(),
-        }
+        self.apply_hooked(grid, time, dt, velocity, increment, &mut NoHooks);
+    }
+
+    fn apply_hooked(
+        &mut self,
+        grid: &Grid,
+        time: f64,
+        dt: f64,
+        velocity: [&[f64]; 3],
+        increment: VelocityMut<'_>,
+        hooks: &mut dyn StepHooks,
+    ) {
+        let ibm = &mut *self.0;
+        hooks.solid_fraction(&mut ibm.fraction);
         // The momentum sums of each sphere are independent: in parallel over the spheres
         // (the forcing itself stays in sphere order, as overlapping bands add up in turn).
         let fraction = &ibm.fraction;
@@ -367,12 +350,8 @@ impl ForcingStage for Stage<'_> {
             .par_iter_mut()
             .enumerate()
             .for_each(|(p, m)| *m = moments(fraction, p, velocity));
-        (self.between)();
+        hooks.between_stages();
         ibm.apply(grid, time, dt, velocity, increment);
-    }
-
-    fn between_stages(&mut self) {
-        (self.between)();
     }
 }
 

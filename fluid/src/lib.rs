@@ -29,6 +29,7 @@ mod diagnostics;
 mod error;
 mod forcing;
 mod grid;
+pub mod hooks;
 pub mod kajishima2001_ibm;
 mod kernel;
 pub mod lubrication;
@@ -49,13 +50,14 @@ pub mod stresslet;
 mod testing;
 mod timers;
 
-pub use band_prefetch::BandPrefetch;
+pub use band_prefetch::{BandPrefetch, PrefetchHooks};
 pub use diagnostics::{
     ApparentScratch, MAX_CFL, MAX_DIFFUSION_NUMBER_AB2, StabilityLimits, StepDiagnostics,
 };
 pub use error::FluidError;
 pub use forcing::{ForcingStage, VelocityMut};
 pub use grid::{Component, Grid};
+pub use hooks::{NoHooks, StepHooks};
 pub use kajishima2001_ibm::{HydroLoad, IbmParams, Kajishima2001Ibm, Sphere};
 pub use lubrication::Lubrication;
 pub use non_finite::NonFinite;

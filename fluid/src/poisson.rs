@@ -11,7 +11,7 @@ use crate::solver::FluidSolver;
 impl FluidSolver {
     /// Divergence of `u*` into `div` (Crank-Nicolson only) and the solution `phi`
     /// (m^2/s^2) into `phi`; `poll` is called between the two
-    /// ([`crate::ForcingStage::between_stages`]).
+    /// ([`crate::StepHooks::between_stages`]).
     pub(crate) fn poisson(&mut self, dt: f64, poll: &mut dyn FnMut()) {
         let st = &self.stencil;
         let [nx, ny, _] = st.n;

@@ -731,7 +731,7 @@ impl FluidSolver {
 
     /// Viscous term and predictor, second half: solves the Crank-Nicolson Helmholtz
     /// problems `(1 - nu dt/2 L) du' = du` if implicit, and sets `u <- u* = u^n + du'`.
-    /// `poll` is called between its solves ([`crate::ForcingStage::between_stages`]; the
+    /// `poll` is called between its solves ([`crate::StepHooks::between_stages`]; the
     /// caller polls after it).
     pub(crate) fn viscous_solve(&mut self, dt: f64, poll: &mut dyn FnMut()) {
         let implicit = self.params.viscous == ViscousScheme::CrankNicolson;

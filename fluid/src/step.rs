@@ -7,6 +7,7 @@ use std::time::Instant;
 use crate::diagnostics::{MAX_CFL, MAX_DIFFUSION_NUMBER_AB2, StepDiagnostics};
 use crate::error::FluidError;
 use crate::forcing::{ForcingStage, VelocityMut};
+use crate::hooks::{NoHooks, StepHooks};
 use crate::params::ViscousScheme;
 use crate::solver::FluidSolver;
 use crate::timers::lap;
@@ -16,7 +17,7 @@ impl FluidSolver {
     /// stability bound, naming it and the largest stable dt.
     pub fn step(&mut self, dt: f64) -> Result<StepDiagnostics, FluidError> {
         self.check_dt(dt)?;
-        self.advance(dt, None)
+        self.advance(dt, None, &mut NoHooks)
     }
 
     /// [`Self::step`] with `forcing` applied to the explicit predictor, its `dt f` added to
@@ -27,8 +28,19 @@ impl FluidSolver {
         dt: f64,
         forcing: &mut dyn ForcingStage,
     ) -> Result<StepDiagnostics, FluidError> {
+        self.step_with_forcing_hooked(dt, forcing, &mut NoHooks)
+    }
+
+    /// [`Self::step_with_forcing`] with `hooks` called at their points ([`StepHooks`]): the
+    /// same result, bit for bit.
+    pub fn step_with_forcing_hooked(
+        &mut self,
+        dt: f64,
+        forcing: &mut dyn ForcingStage,
+        hooks: &mut dyn StepHooks,
+    ) -> Result<StepDiagnostics, FluidError> {
         self.check_dt(dt)?;
-        self.advance(dt, Some(forcing))
+        self.advance(dt, Some(forcing), hooks)
     }
 
     /// [`Self::step`] without the stability check (dt must still be finite and > 0): for
@@ -37,7 +49,7 @@ impl FluidSolver {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(FluidError::InvalidTimeStep(dt));
         }
-        self.advance(dt, None)
+        self.advance(dt, None, &mut NoHooks)
     }
 
     fn check_dt(&self, dt: f64) -> Result<(), FluidError> {
@@ -68,12 +80,8 @@ impl FluidSolver {
         &mut self,
         dt: f64,
         mut forcing: Option<&mut dyn ForcingStage>,
+        hooks: &mut dyn StepHooks,
     ) -> Result<StepDiagnostics, FluidError> {
-        let between = |forcing: &mut Option<&mut dyn ForcingStage>| {
-            if let Some(f) = forcing {
-                f.between_stages();
-            }
-        };
         let t0 = Instant::now();
         // 1. Predictor, eq. (4): u* = u^n + dt [AB2(-div(uu)) + viscous - grad p^n / rho + f].
         //    Explicit increment du = dt [AB2(-div(uu)) + nu L u^n - grad p^n / rho + f]:
@@ -83,7 +91,7 @@ impl FluidSolver {
         let mut t = Instant::now();
         self.timers.advection += (t - t0).mul_f64(advection_share);
         self.timers.viscous += (t - t0).mul_f64(1.0 - advection_share);
-        between(&mut forcing);
+        hooks.between_stages();
         // 2. Optional forcing stage on the explicit predictor u~ = u^n + du (immersed
         //    boundary): du += dt f, so that the implicit viscous solve sees the forcing.
         if let Some(f) = forcing.as_mut() {
@@ -93,7 +101,14 @@ impl FluidSolver {
                 v: dv,
                 w: dw,
             };
-            f.apply(&self.grid, self.time, dt, [&self.u, &self.v, &self.w], inc);
+            f.apply_hooked(
+                &self.grid,
+                self.time,
+                dt,
+                [&self.u, &self.v, &self.w],
+                inc,
+                hooks,
+            );
             if self.stencil.walls {
                 // Wall face j = 0: v = 0 for all time.
                 let [nx, ny, nz] = self.stencil.n;
@@ -101,23 +116,23 @@ impl FluidSolver {
                     self.du[1][nx * ny * k..nx * ny * k + nx].fill(0.0);
                 }
             }
-            f.between_stages();
+            hooks.between_stages();
             t = lap(&mut self.timers.forcing, t);
         }
         // 3. Crank-Nicolson Helmholtz solve (1 - nu dt/2 L)(u* - u^n) = du (implicit
         //    scheme), u* = u^n + (u* - u^n).
-        self.viscous_solve(dt, &mut || between(&mut forcing));
-        between(&mut forcing);
+        self.viscous_solve(dt, &mut || hooks.between_stages());
+        hooks.between_stages();
         let t = lap(&mut self.timers.viscous, t);
         self.boundary();
         // 4. Pressure Poisson equation, eq. (5): L phi = div(u*) / dt.
-        self.poisson(dt, &mut || between(&mut forcing));
-        between(&mut forcing);
+        self.poisson(dt, &mut || hooks.between_stages());
+        hooks.between_stages();
         let t = lap(&mut self.timers.poisson, t);
         // 5. Correction: u = u* - dt grad phi, p += rho (phi - nu dt/2 L phi).
         self.correct(dt);
         self.boundary();
-        between(&mut forcing);
+        hooks.between_stages();
         let t = lap(&mut self.timers.correct, t);
         // 6. Bookkeeping: time, diagnostics (the AB2 history `h` was renewed in step 1).
         self.dt_old = Some(dt);

@@ -25,7 +25,9 @@ use slurry_protocol::{LinkError, RunId};
 use slurry_scene::config::{Config, Scheme, YBoundary as CfgY};
 use slurry_scene::plan::Plan;
 
-use fluid::{BandPrefetch, Component, FluidParams, FluidSolver, Kajishima2001Ibm, YBoundary};
+use fluid::{
+    BandPrefetch, Component, FluidParams, FluidSolver, Kajishima2001Ibm, PrefetchHooks, YBoundary,
+};
 
 /// Builds the fluid solver of a config, started from the steady Couette
 /// profile between the walls (zero velocity when periodic).
@@ -223,21 +225,26 @@ impl FluidSide {
         // (the roles as threads of one process) the step is handed to the pool, without the
         // early poll, which cannot leave this thread.
         let d = if rayon::current_thread_index().is_some() {
-            match ibm.as_mut() {
-                Some(ibm) => {
-                    let mut between = || {
-                        if let (Some(early), Some(prefetch)) = (early.as_mut(), prefetch) {
+            match (ibm.as_mut(), prefetch) {
+                (Some(ibm), Some(prefetch)) => {
+                    let poll = || {
+                        if let Some(early) = early.as_mut() {
                             early(&mut |_, next| launch(prefetch, next));
                         }
                     };
-                    ibm.step_with(solver, dt, prefetch, &mut between)
+                    ibm.step_hooked(solver, dt, &mut PrefetchHooks { prefetch, poll })
                 }
-                None => solver.step(dt),
+                (Some(ibm), None) => ibm.step(solver, dt),
+                (None, _) => solver.step(dt),
             }
         } else {
-            rayon::scope(|_| match ibm.as_mut() {
-                Some(ibm) => ibm.step_with(solver, dt, prefetch, &mut || {}),
-                None => solver.step(dt),
+            rayon::scope(|_| match (ibm.as_mut(), prefetch) {
+                (Some(ibm), Some(prefetch)) => {
+                    let poll = || {};
+                    ibm.step_hooked(solver, dt, &mut PrefetchHooks { prefetch, poll })
+                }
+                (Some(ibm), None) => ibm.step(solver, dt),
+                (None, _) => solver.step(dt),
             })
         }
         .map_err(|e| e.to_string())?;
