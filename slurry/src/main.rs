@@ -11,24 +11,17 @@ mod launch;
 mod plot;
 mod restart;
 mod rheology;
+mod run;
 mod stress;
 mod summary;
 mod sweep;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
 
-use crate::driver::{Drive, Observer, drive, stop_quietly};
 use clap::{Parser, Subcommand, ValueEnum};
-use iceoryx2::prelude::{Service, ipc, local};
-use slurry_protocol::link::{CouplerLink, Role, node_alive};
-use slurry_protocol::wait::{WaitMode, WaitPolicy};
-use slurry_protocol::{LinkError, RunId};
-use slurry_scene::config::{Config, Wait};
+use slurry_scene::config::Config;
 use slurry_scene::plan::Plan;
-
-use launch::{BuiltInFluid, Programs, Solver, Solvers};
 
 /// Exit code of a config or usage error.
 pub(crate) const EXIT_CONFIG: u8 = 2;
@@ -49,7 +42,7 @@ struct Cli {
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum Transport {
+pub(crate) enum Transport {
     /// Separate processes over iceoryx2 shared memory.
     Shm,
     /// The three roles as threads of this process (what the process split costs).
@@ -57,7 +50,7 @@ enum Transport {
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum SolverRole {
+pub(crate) enum SolverRole {
     /// The particle solver.
     Dem,
     /// The fluid solver.
@@ -186,16 +179,16 @@ fn main() -> ExitCode {
             transport,
             by_hand,
         } => {
-            let how = How {
+            let how = run::How {
                 transport,
                 by_hand,
                 record,
             };
             ExitCode::from(match (resume, config) {
-                (Some(dir), _) => run(&dir.join("config.toml"), &dir, &[], &how, true),
+                (Some(dir), _) => run::run(&dir.join("config.toml"), &dir, &[], &how, true),
                 (None, Some(config)) => {
                     let out = out.unwrap_or_else(|| PathBuf::from("out"));
-                    run(&config, &out, &sets, &how, false)
+                    run::run(&config, &out, &sets, &how, false)
                 }
                 (None, None) => EXIT_CONFIG,
             })
@@ -207,12 +200,12 @@ fn main() -> ExitCode {
             sets,
             transport,
         } => ExitCode::from(sweep::sweep(&config, &vary, &out, &sets, |out, sets| {
-            let how = How {
+            let how = run::How {
                 transport,
                 by_hand: Vec::new(),
                 record: false,
             };
-            run(&config, out, sets, &how, false)
+            run::run(&config, out, sets, &how, false)
         })),
     }
 }
@@ -220,7 +213,7 @@ fn main() -> ExitCode {
 /// Loads and resolves a config, and runs the particle solver's own checks on it
 /// ([`preflight`]); returns its stability report when it was built. Prints the error and
 /// returns exit code 2 on failure.
-fn load(
+pub(crate) fn load(
     path: &Path,
     sets: &[String],
 ) -> Result<(Config, Plan, Option<dem::StabilityReport>), ExitCode> {
@@ -283,599 +276,4 @@ fn preflight(
         ""
     };
     Err((key, format!("{e}{hint}")))
-}
-
-fn wait_policy(config: &Config) -> WaitPolicy {
-    let c = &config.coupling;
-    WaitPolicy {
-        mode: match c.wait {
-            Wait::Busy => WaitMode::Busy,
-            Wait::Block => WaitMode::Block,
-            Wait::SpinThenBlock => WaitMode::SpinThenBlock(Duration::from_micros(c.spin_us)),
-        },
-        check_every: Duration::from_millis(100),
-        timeout: Some(Duration::from_secs_f64(c.step_timeout_s)),
-    }
-}
-
-/// How a run is carried out (not physics: the same run either way).
-struct How {
-    /// How the roles talk.
-    transport: Transport,
-    /// The solvers the user starts by hand.
-    by_hand: Vec<SolverRole>,
-    /// Record the trace.
-    record: bool,
-}
-
-/// Runs one case into `out`, or with `resume` continues the run in `out` (`config_path`
-/// is then its `config.toml`) from its latest checkpoint.
-fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, resume: bool) -> u8 {
-    let (transport, by_hand) = (how.transport, &how.by_hand[..]);
-    if resume && !config_path.is_file() {
-        eprintln!(
-            "slurry: cannot resume: {} is missing: is {} the folder of a run?",
-            config_path.display(),
-            out.display()
-        );
-        return EXIT_CONFIG;
-    }
-    let (config, plan, _) = match load(config_path, sets) {
-        Ok(x) => x,
-        Err(_) => return EXIT_CONFIG,
-    };
-    if config.particles.drag_closure != slurry_scene::config::DragClosure::None {
-        eprintln!(
-            "slurry: config error at 'particles.drag_closure': a coupled run computes the hydrodynamic load itself; \
-             the drag closure is for `dem run` only: remove it or set \"none\""
-        );
-        return EXIT_CONFIG;
-    }
-    let programs = if transport == Transport::Shm {
-        // Without particles no particle process starts (scene analysis): its program is not
-        // needed (the name stays, for a --by-hand dem).
-        let dem = if slurry_scene::analysis::particle_process(&config).skipped {
-            Ok(PathBuf::from(&config.coupling.dem_program))
-        } else {
-            launch::find_program(&config.coupling.dem_program, "coupling.dem_program")
-        };
-        let fluid = launch::find_program(&config.coupling.fluid_program, "coupling.fluid_program");
-        match (dem, fluid) {
-            (Ok(d), Ok(f)) => Programs::Processes(d, f),
-            (Err(e), _) | (_, Err(e)) if by_hand.is_empty() => {
-                eprintln!("slurry: config error at {e}");
-                return EXIT_CONFIG;
-            }
-            (d, f) => Programs::Processes(d.unwrap_or_default(), f.unwrap_or_default()),
-        }
-    } else {
-        match launch::built_in_threads(&config) {
-            Ok(p) => p,
-            Err(e) => {
-                eprintln!("slurry: config error at {e}");
-                return EXIT_CONFIG;
-            }
-        }
-    };
-    if let Err(e) = prepare_out_dir(out).and_then(|()| check_free_space(out, &config, &plan)) {
-        eprintln!("slurry: {e}");
-        return EXIT_CONFIG;
-    }
-    let config_file = out.join("config.toml");
-    let resumed = if resume {
-        let text = std::fs::read_to_string(&config_file).unwrap_or_default();
-        match resume_point(out, &text) {
-            Ok(r) => Some(r),
-            Err(e) => {
-                eprintln!("slurry: cannot resume: {e}");
-                return EXIT_CONFIG;
-            }
-        }
-    } else {
-        // A new run in an old folder: the old run's checkpoints must not be resumed into it.
-        let _ = std::fs::remove_dir_all(slurry_kit::checkpoint::root(out));
-        if let Err(e) = std::fs::write(&config_file, config.to_toml()) {
-            eprintln!("slurry: cannot write {}: {e}", config_file.display());
-            return EXIT_CONFIG;
-        }
-        None
-    };
-    let toml_text = std::fs::read_to_string(&config_file).unwrap_or_default();
-    let mut checkpoints = restart::RunCheckpoints::new(
-        out,
-        &toml_text,
-        resumed.as_ref().map(|r| r.step),
-        resumed.as_ref().map_or(0.0, |r| r.wall_before),
-    );
-    let resumed_from = resumed.as_ref().map(|r| r.step);
-    launch::install_signal_handlers();
-    for id in slurry_protocol::run_id::remove_stale_runs() {
-        eprintln!("slurry: removed the shared memory left by crashed run {id}");
-    }
-    let run = RunId::generate();
-    slurry_protocol::run_id::register_pid(&run, std::process::id());
-    // What the scene analysis skips, on the same line (scripts read the run id off it).
-    let skipped: Vec<&str> = check::scene_decisions(&config)
-        .into_iter()
-        .filter(|d| d.skipped)
-        .map(|d| d.stage)
-        .collect();
-    eprintln!(
-        "slurry: run {run}: {} particles, {} fluid steps of {:.3e} s, {} particle steps each{}{}",
-        plan.particle_count,
-        plan.macro_steps,
-        plan.dt_fluid,
-        plan.subcycles,
-        if skipped.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "; not needed, skipped: {} (slurry check says why)",
-                skipped.join(", ")
-            )
-        },
-        match &resumed {
-            Some(r) => format!("; resuming after step {} ({})", r.step, r.dir.display()),
-            None => String::new(),
-        }
-    );
-    if config.coupling.scheme == slurry_scene::config::Scheme::Parallel && plan.particle_count > 0 {
-        eprintln!("slurry: coupling {}", check::scheme_line(&config));
-    }
-    let start = resumed.map(|r| ((r.step, r.dir), r.record));
-    let outcome = match transport {
-        Transport::Shm => run_with::<ipc::Service>(
-            &run,
-            &config,
-            &plan,
-            out,
-            &config_file,
-            programs,
-            how,
-            start,
-            &mut checkpoints,
-        ),
-        Transport::Local => run_with::<local::Service>(
-            &run,
-            &config,
-            &plan,
-            out,
-            &config_file,
-            programs,
-            how,
-            start,
-            &mut checkpoints,
-        ),
-    };
-    // Every node of the run is gone now: remove whatever a crashed peer left.
-    run.remove_leftovers();
-    let wall = checkpoints.wall_s();
-    let (record, error) = outcome;
-    let transport_name = if transport == Transport::Shm {
-        "shm"
-    } else {
-        "local"
-    };
-    let s = summary::Summary::new(
-        &config,
-        &plan,
-        &record,
-        wall,
-        error.as_ref(),
-        &run,
-        transport_name,
-    )
-    .with_restarts(&summary::Restarts {
-        every_steps: config.output.checkpoint_every,
-        last_step: checkpoints.last,
-        resumed_from_step: resumed_from,
-        resume_command: format!("slurry run --resume {}", out.display()),
-    });
-    if let Err(e) = s.write(out, &config, &record) {
-        eprintln!("slurry: {e}");
-    }
-    match error {
-        None => {
-            eprintln!("{}", s.one_line());
-            eprintln!("{}", summary::Summary::stage_line(&record));
-            0
-        }
-        Some(LinkError::Interrupted) => {
-            eprintln!(
-                "slurry: interrupted after step {} of {}; the solvers were stopped; partial results in {}",
-                record.steps_done,
-                plan.macro_steps,
-                out.display()
-            );
-            eprintln!("{}", resume_hint(out, checkpoints.last));
-            EXIT_INTERRUPTED
-        }
-        Some(e) => {
-            eprintln!("slurry: run failed: {e}");
-            eprintln!("{}", resume_hint(out, checkpoints.last));
-            EXIT_FAILED
-        }
-    }
-}
-
-/// Where a stopped run can go on from.
-fn resume_hint(out: &Path, last: Option<u64>) -> String {
-    match last {
-        Some(step) => format!(
-            "slurry: the latest checkpoint is of step {step}: continue with `slurry run --resume {}`",
-            out.display()
-        ),
-        None => "slurry: no checkpoint was written (output.checkpoint_every sets how often)".into(),
-    }
-}
-
-/// The checkpoint a resume starts from; refuses a run that already finished.
-fn resume_point(out: &Path, config_toml: &str) -> Result<restart::Resumed, String> {
-    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap_or_default();
-    if summary.contains("\"status\": \"ok\"") {
-        return Err(format!(
-            "the run in {} has finished (summary.json: status ok); nothing to resume",
-            out.display()
-        ));
-    }
-    restart::load(out, config_toml)
-}
-
-/// Refuses a run whose output would not fit on the output folder's file system
-/// ([`check::output_size`]).
-fn check_free_space(out: &Path, config: &Config, plan: &Plan) -> Result<(), String> {
-    let size = check::output_size(config, plan);
-    let free = free_bytes(out)?;
-    if size.total > free {
-        return Err(format!(
-            "the output folder {} has {:.1} MB free; this run writes about {:.1} MB ({} snapshots, checkpoints, time series): free space, write elsewhere (--out), or write fewer snapshots (output.snapshot_every_strain, output.fields = false)",
-            out.display(),
-            free / 1e6,
-            size.total / 1e6,
-            size.snapshots
-        ));
-    }
-    Ok(())
-}
-
-/// Bytes available to this user on the file system of `path`.
-fn free_bytes(path: &Path) -> Result<f64, String> {
-    use std::os::unix::ffi::OsStrExt;
-    let c = std::ffi::CString::new(path.as_os_str().as_bytes())
-        .map_err(|_| format!("{}: a path with a NUL byte", path.display()))?;
-    // SAFETY: statvfs writes into the zeroed struct we pass; the path is NUL-terminated.
-    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
-    if unsafe { libc::statvfs(c.as_ptr(), &mut st) } != 0 {
-        return Err(format!(
-            "cannot read the free space of {}: {}",
-            path.display(),
-            std::io::Error::last_os_error()
-        ));
-    }
-    Ok(st.f_bavail as f64 * st.f_frsize as f64)
-}
-
-/// Creates the output folder and proves it writable before any solver starts.
-fn prepare_out_dir(out: &Path) -> Result<(), String> {
-    std::fs::create_dir_all(out)
-        .map_err(|e| format!("cannot create the output folder {}: {e}", out.display()))?;
-    let probe = out.join(".slurry-write-test");
-    std::fs::write(&probe, b"ok")
-        .map_err(|e| format!("the output folder {} is not writable: {e}", out.display()))?;
-    let _ = std::fs::remove_file(probe);
-    Ok(())
-}
-
-struct Progress {
-    bar: indicatif::ProgressBar,
-    last_line: Instant,
-    interactive: bool,
-    /// The trace being recorded (`--record`), and its first write error.
-    trace: Option<(slurry_protocol::trace::TraceWriter, Option<String>)>,
-}
-
-impl Progress {
-    fn record(&mut self, entry: slurry_protocol::trace::Entry) {
-        if let Some((w, error)) = self.trace.as_mut()
-            && error.is_none()
-        {
-            *error = w.write(&entry).err();
-        }
-    }
-}
-
-fn side(role: Role) -> slurry_protocol::trace::Side {
-    if role == Role::Dem {
-        slurry_protocol::trace::Side::Dem
-    } else {
-        slurry_protocol::trace::Side::Fluid
-    }
-}
-
-impl Observer for Progress {
-    fn sent(&mut self, role: Role, command: &slurry_protocol::messages::Command) {
-        self.record(slurry_protocol::trace::Entry::Command {
-            to: side(role),
-            command: Box::new(*command),
-        });
-    }
-
-    fn received(&mut self, role: Role, status: &slurry_protocol::messages::Status) {
-        self.record(slurry_protocol::trace::Entry::Status {
-            from: side(role),
-            status: Box::new(*status),
-        });
-    }
-
-    fn tapped(&mut self, data: slurry_protocol::link::Tapped<'_>) {
-        use slurry_protocol::link::Tapped;
-        use slurry_protocol::trace::Entry;
-        self.record(match data {
-            Tapped::Kinematics(header, r) => Entry::Kinematics {
-                header,
-                records: r.to_vec(),
-            },
-            Tapped::Loads(header, r) => Entry::Loads {
-                header,
-                records: r.to_vec(),
-            },
-        });
-    }
-
-    fn step_done(&mut self, step: u64, of: u64, time: f64) {
-        self.bar.set_position(step);
-        // Each step on disk: a crash keeps the trace up to it.
-        if let Some((w, error)) = self.trace.as_mut()
-            && error.is_none()
-        {
-            *error = w.flush().err();
-        }
-        if !self.interactive && (self.last_line.elapsed() > Duration::from_secs(10) || step == of) {
-            eprintln!("slurry: step {step}/{of}, t = {time:.4e} s");
-            self.last_line = Instant::now();
-        }
-    }
-    fn say(&mut self, line: &str) {
-        self.bar.println(format!("slurry: {line}"));
-        if !self.interactive {
-            eprintln!("slurry: {line}");
-        }
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn run_with<S: Service + 'static>(
-    run: &RunId,
-    config: &Config,
-    plan: &Plan,
-    out: &Path,
-    config_file: &Path,
-    programs: Programs,
-    how: &How,
-    start: Option<((u64, PathBuf), crate::driver::Record)>,
-    checkpoints: &mut restart::RunCheckpoints,
-) -> (crate::driver::Record, Option<LinkError>) {
-    let by_hand = &how.by_hand[..];
-    let policy = wait_policy(config);
-    let fail = |e: LinkError| (crate::driver::Record::default(), Some(e));
-    let mut link = match CouplerLink::<S>::create(run, policy) {
-        Ok(l) => l,
-        Err(e) => return fail(e),
-    };
-    let trace = if how.record {
-        let header = slurry_protocol::trace::TraceHeader {
-            trace_version: slurry_protocol::trace::TRACE_VERSION,
-            protocol_version: slurry_protocol::messages::PROTOCOL_VERSION,
-            run_id: run.as_str().to_owned(),
-            config_toml: std::fs::read_to_string(config_file).unwrap_or_default(),
-        };
-        let writer = link.tap_data().map_err(|e| e.to_string()).and_then(|()| {
-            slurry_protocol::trace::TraceWriter::create(&out.join("trace.bin"), &header)
-        });
-        match writer {
-            Ok(w) => Some((w, None)),
-            Err(e) => return fail(LinkError::Usage(e)),
-        }
-    } else {
-        None
-    };
-    // No particles: the particle role is a thread here, not a process (scene analysis).
-    let dem_thread = slurry_scene::analysis::particle_process(config).skipped;
-    let mut solvers = match start_solvers::<S>(run, programs, by_hand, policy, out, dem_thread) {
-        Ok(s) => s,
-        Err(e) => return fail(e),
-    };
-    if !by_hand.is_empty() {
-        // The by-hand solvers are watched through the node list of the run.
-        let node_run = run.clone();
-        let checker = slurry_protocol::link::create_node::<S>(&node_run, Role::Coupler);
-        if let Ok(node) = checker {
-            solvers.by_hand = Some(Box::new(move |role| node_alive(&node, role)));
-        }
-        for r in by_hand {
-            let name = if *r == SolverRole::Dem {
-                "dem"
-            } else {
-                "fluid"
-            };
-            eprintln!("slurry: start the {name} solver by hand: {name} --connect {run}");
-        }
-    }
-    let out_abs = std::fs::canonicalize(out).unwrap_or_else(|_| out.to_owned());
-    let config_abs = std::fs::canonicalize(config_file).unwrap_or_else(|_| config_file.to_owned());
-    let scene = plan.scene(
-        config,
-        run.value(),
-        &config_abs.display().to_string(),
-        &out_abs.display().to_string(),
-    );
-    let bar = indicatif::ProgressBar::new(plan.macro_steps);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} steps, ETA {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let interactive = !bar.is_hidden();
-    let mut progress = Progress {
-        bar,
-        last_line: Instant::now(),
-        interactive,
-        trace,
-    };
-    let drive_args = Drive {
-        plan,
-        scene,
-        shear_rate: config.shear.rate,
-        viscosity: config.fluid.viscosity,
-        sample_every: config.output.timeseries_every,
-        connect_timeout: Duration::from_secs_f64(config.coupling.connect_timeout_s),
-        parallel: config.coupling.scheme == slurry_scene::config::Scheme::Parallel,
-        checkpoint_every: config.output.checkpoint_every,
-        resume: start.as_ref().map(|(at, _)| at.clone()),
-    };
-    if let Some(((step, _), _)) = &start {
-        progress.bar.set_position(*step);
-        progress.bar.reset_eta();
-    }
-    let record = start.map(|(_, r)| r).unwrap_or_default();
-    let (record, error) = drive(
-        &link,
-        &drive_args,
-        &mut solvers,
-        &mut progress,
-        checkpoints,
-        record,
-    );
-    progress.bar.finish_and_clear();
-    let trace_error = progress
-        .trace
-        .take()
-        .and_then(|(mut w, error)| error.or(w.flush().err()));
-    let grace = if error.is_none() {
-        Duration::from_secs(5)
-    } else {
-        stop_quietly(&link);
-        Duration::from_millis(500)
-    };
-    let problems: Vec<String> = [("dem", &mut solvers.dem), ("fluid", &mut solvers.fluid)]
-        .into_iter()
-        .filter_map(|(name, s)| s.finish(grace).map(|p| format!("{name}: {p}")))
-        .collect();
-    if error.is_some() {
-        // The failing solver's exit is the error itself; one that had to be killed did not
-        // obey the Stop after it, which is worth knowing.
-        for p in problems.iter().filter(|p| p.ends_with("killed")) {
-            eprintln!("slurry: after the failure, {p} (it did not obey the Stop)");
-        }
-    }
-    drop(link);
-    match error {
-        None if trace_error.is_some() => (
-            record,
-            Some(LinkError::Usage(format!(
-                "the run finished but its trace is incomplete: {}",
-                trace_error.unwrap_or_default()
-            ))),
-        ),
-        None if !problems.is_empty() => (
-            record,
-            Some(LinkError::Protocol(format!(
-                "the run finished but a solver did not exit cleanly: {}",
-                problems.join("; ")
-            ))),
-        ),
-        e => (record, e),
-    }
-}
-
-/// Starts the solvers: as processes of `programs` (or left to the user, `by_hand`), or as
-/// threads of this process running the built-in solvers (`--transport local`). With
-/// `dem_thread` the particle role is a thread even with programs (a scene without
-/// particles: nothing for a process to do).
-fn start_solvers<S: Service>(
-    run: &RunId,
-    programs: Programs,
-    by_hand: &[SolverRole],
-    policy: WaitPolicy,
-    out: &Path,
-    dem_thread: bool,
-) -> Result<Solvers, LinkError> {
-    let connect_timeout = Duration::from_secs(30);
-    // The particle role as a thread: with solver processes (`dem_thread`) it waits like one
-    // (spin, then block: a busy-polling idle thread would take a core from the fluid).
-    let thread_policy = if matches!(programs, Programs::Processes(..)) {
-        WaitPolicy::default()
-    } else {
-        policy
-    };
-    // A solver role served by a thread of this process.
-    let thread = |name: &str,
-                  serve: Box<dyn FnOnce() -> Result<(), String> + Send>|
-     -> Result<Solver, LinkError> {
-        let handle = std::thread::Builder::new()
-            .name(name.into())
-            .spawn(serve)
-            .map_err(|e| LinkError::Usage(format!("cannot start the {name} thread: {e}")))?;
-        Ok(Solver::Thread(Some(handle)))
-    };
-    let start_dem_thread = || {
-        let r = run.clone();
-        thread(
-            "dem",
-            Box::new(move || {
-                dem_program::process::connect_and_serve::<S>(&r, thread_policy, connect_timeout)
-                    .map_err(|e| e.to_string())
-            }),
-        )
-    };
-    let (dem, fluid) = match programs {
-        Programs::Processes(dem_prog, fluid_prog) => {
-            let start = |role: SolverRole, prog: &Path, log: &str| -> Result<Solver, LinkError> {
-                if by_hand.contains(&role) {
-                    return Ok(Solver::ByHand { seen: false });
-                }
-                let log = out.join(log);
-                let s = launch::spawn(prog, run.as_str(), &log).map_err(LinkError::Usage)?;
-                if let Solver::Process { child, .. } = &s {
-                    slurry_protocol::run_id::register_pid(run, child.id());
-                }
-                Ok(s)
-            };
-            let dem = if dem_thread && !by_hand.contains(&SolverRole::Dem) {
-                start_dem_thread()?
-            } else {
-                start(SolverRole::Dem, &dem_prog, "dem.log")?
-            };
-            (dem, start(SolverRole::Fluid, &fluid_prog, "fluid.log")?)
-        }
-        Programs::Threads(fluid_solver) => {
-            let dem = start_dem_thread()?;
-            let r = run.clone();
-            let fluid = thread(
-                fluid_solver.program(),
-                Box::new(move || {
-                    match fluid_solver {
-                        BuiltInFluid::Dns => fluid_program::process::connect_and_serve::<S>(
-                            &r,
-                            policy,
-                            connect_timeout,
-                        ),
-                        BuiltInFluid::Lbm => {
-                            lbm::process::connect_and_serve::<S>(&r, policy, connect_timeout)
-                        }
-                    }
-                    .map_err(|e| e.to_string())
-                }),
-            )?;
-            (dem, fluid)
-        }
-    };
-    Ok(Solvers {
-        dem,
-        fluid,
-        by_hand: None,
-        stopping: false,
-        interrupted_at: None,
-    })
 }
