@@ -1,8 +1,8 @@
-//! `slurry`: runs, checks and sweeps coupled DEM–DNS slurry simulations
-//! (DESIGN.md §4). It spawns the particle solver (`dem`) and the fluid solver
-//! (`fluid`) and drives them through the coupling protocol.
+//! `slurry`: runs, checks and sweeps coupled DEM–DNS slurry simulations. It spawns the
+//! particle solver (`dem`) and the fluid solver (`fluid`) and drives them through the
+//! coupling protocol; one file per command (`run.rs`, `check.rs`, `sweep.rs`, `stress.rs`,
+//! `conformance.rs`; `slurry bench` is the crate `slurry-bench`).
 
-mod bench;
 mod check;
 mod conformance;
 mod driver;
@@ -161,7 +161,12 @@ fn main() -> ExitCode {
             out,
             tolerance,
             quick,
-        } => ExitCode::from(bench::bench(&out, tolerance, quick)),
+        } => ExitCode::from(slurry_bench::bench(
+            &out,
+            tolerance,
+            quick,
+            &plot::pareto_plot,
+        )),
         Cmd::Stress { out, sets } => ExitCode::from(stress::stress(&out, &sets)),
         Cmd::Check { config, sets } => match load(&config, &sets) {
             Ok((c, plan, dem)) => {
