@@ -1,4 +1,4 @@
-//! The run configuration (TOML, SI units; DESIGN.md §5), its defaults
+//! The run configuration (TOML, SI units), its defaults
 //! (Table 1 of the paper), `--set KEY=VALUE` overrides and range checks.
 //!
 //! Every key is documented in `docs/config.md`. Unknown keys are refused with
@@ -420,8 +420,20 @@ impl Config {
         toml::to_string(self).unwrap_or_else(|e| format!("# could not serialize the config: {e}"))
     }
 
-    /// Range checks of every value; the first problem found is returned.
+    /// Range checks of every value, section by section (each solver's own sections check
+    /// themselves); the first problem found is returned.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        let dx = self.validate_domain()?;
+        self.validate_fluid()?;
+        self.validate_shear()?;
+        self.validate_particles(dx)?;
+        self.validate_time()?;
+        self.validate_coupling()?;
+        self.validate_output()
+    }
+
+    /// `[domain]`; returns the (uniform) grid spacing, m.
+    fn validate_domain(&self) -> Result<f64, ConfigError> {
         let d = &self.domain;
         for (i, axis) in ["x", "y", "z"].iter().enumerate() {
             positive(
@@ -468,6 +480,11 @@ impl Config {
                 ),
             ));
         }
+        Ok(dx[0])
+    }
+
+    /// `[fluid]`: the material here, the solver's own settings in [`Ibm::validate`].
+    fn validate_fluid(&self) -> Result<(), ConfigError> {
         let f = &self.fluid;
         in_range("fluid.density", f.density, 1.0, 1e5, "kg/m^3")?;
         in_range("fluid.viscosity", f.viscosity, 1e-6, 1e3, "Pa s")?;
@@ -475,6 +492,12 @@ impl Config {
             finite(&format!("fluid.body_force[{i}]"), *b, "m/s^2")?;
         }
         f.ibm.validate()?;
+        Ok(())
+    }
+
+    /// `[shear]`, against the boundary.
+    fn validate_shear(&self) -> Result<(), ConfigError> {
+        let d = &self.domain;
         let s = &self.shear;
         finite("shear.rate", s.rate, "1/s")?;
         if s.rate < 0.0 || s.rate > 1e9 {
@@ -492,12 +515,18 @@ impl Config {
                 "a shear rate needs walls: set domain.y_boundary = \"walls\" or shear.rate = 0",
             ));
         }
+        Ok(())
+    }
+
+    /// The particle solver's sections, and the particle size against the grid spacing `dx`
+    /// (m), the immersed boundary's limit.
+    fn validate_particles(&self, dx: f64) -> Result<(), ConfigError> {
+        let d = &self.domain;
         self.particles.validate(&dem::settings::Space {
             size: d.size,
             y_walls: d.y_boundary == YBoundary::Walls,
         })?;
         let p = &self.particles;
-        let dx = dx[0];
         if p.diameter / dx < 3.0 {
             return Err(ConfigError::new(
                 "particles.diameter",
@@ -511,7 +540,13 @@ impl Config {
         }
         self.contact.validate(self.particles.diameter)?;
         self.dlvo.validate()?;
+        Ok(())
+    }
+
+    /// `[time]`.
+    fn validate_time(&self) -> Result<(), ConfigError> {
         let t = &self.time;
+        let s = &self.shear;
         in_range("time.dt_particle", t.dt_particle, 1e-15, 1e-3, "s")?;
         if let Subcycles::Fixed(n) = t.subcycles
             && n > 1_000_000
@@ -553,6 +588,11 @@ impl Config {
             1e6,
             "(strain)",
         )?;
+        Ok(())
+    }
+
+    /// `[coupling]`.
+    fn validate_coupling(&self) -> Result<(), ConfigError> {
         let cpl = &self.coupling;
         let lbm = std::path::Path::new(&cpl.fluid_program)
             .file_name()
@@ -603,7 +643,13 @@ impl Config {
             100.0,
             "(multiples of the Stokes drag 6 pi mu a)",
         )?;
+        Ok(())
+    }
+
+    /// `[output]` and `[rheology]`, and the averaging window against the run's length.
+    fn validate_output(&self) -> Result<(), ConfigError> {
         let o = &self.output;
+        let s = &self.shear;
         match (o.snapshot_every_strain, o.snapshot_every) {
             (Some(_), Some(_)) => {
                 return Err(ConfigError::new(
