@@ -2,7 +2,7 @@
 //! AB2 viscous), the Poisson solve alone, and the FFT work a real Poisson solve cannot avoid:
 //! one forward + inverse real FFT pair over the periodic directions of a 40^3 field (x rows
 //! packed two per complex transform, then z over the nx/2 + 1 modes), without the transposes.
-//! At the end it prints issue 3's two ratio targets, measured side by side ([`targets`]).
+//! At the end it prints the two ratio targets of the fluid step, measured side by side ([`targets`]).
 #![allow(missing_docs)] // criterion_group!/criterion_main! generate undocumented items
 use criterion::{Criterion, criterion_group, criterion_main};
 use fluid::spectral::{SpectralSolver, YKind, YOperator};
@@ -173,7 +173,7 @@ fn time_s(f: impl FnOnce()) -> f64 {
     t0.elapsed().as_secs_f64()
 }
 
-/// Issue 3's two ratio targets, measured side by side on a pool worker after the criterion
+/// The two ratio targets of the fluid step, measured side by side on a pool worker after the criterion
 /// runs: an AB2 40^3 Couette step against one Poisson solve (target <= 3), and the Poisson
 /// solve against the serial real FFT pair over the grid (target <= 2). The Poisson
 /// right-hand side is the same non-trivial field every time (solved in place, a field
@@ -208,7 +208,7 @@ fn targets(_c: &mut Criterion) {
         (step, poisson, fft)
     });
     println!(
-        "issue 3 targets ({threads} threads, medians of {reps}, on a pool worker): \
+        "targets ({threads} threads, medians of {reps}, on a pool worker): \
          AB2 40^3 step {:.3} ms = {:.2}x one Poisson solve (target <= 3); \
          Poisson {:.3} ms = {:.2}x the serial real FFT pair {:.3} ms (target <= 2)",
         step * 1e3,

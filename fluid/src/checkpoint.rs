@@ -1,4 +1,4 @@
-//! The solver's state in a checkpoint (issue 9): everything a step reads from the previous
+//! The solver's state in a checkpoint: everything a step reads from the previous
 //! ones, so that a restored solver continues bitwise as if never stopped.
 //!
 //! Carried from step to step are the velocity and pressure (SMAC updates `p` incrementally),

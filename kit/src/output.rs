@@ -1,4 +1,4 @@
-//! HDF5 output in the layout of DESIGN.md §6 (`run.h5`), written by the
+//! HDF5 output in the layout of the README's Outputs (`run.h5`), written by the
 //! process that owns the data.
 //!
 //! In a coupled run the coupler writes `run.h5` (config, provenance, time
@@ -68,7 +68,7 @@ pub struct Field<'a> {
     pub spacing: [f64; 3],
 }
 
-/// The time series every `run.h5` holds (DESIGN.md §6, a contract).
+/// The time series every `run.h5` holds (a contract: the README's Outputs).
 pub const TIMESERIES: [&str; 6] = [
     "time",
     "wall_shear_stress",

@@ -1,4 +1,4 @@
-//! A second, independent fluid solver for slurry-cosim (issue 8): lattice Boltzmann,
+//! A second, independent fluid solver for slurry-cosim: lattice Boltzmann,
 //! D3Q19 with the two-relaxation-time collision (Ginzburg 2008), Guo forcing, moving-wall
 //! halfway bounce-back for the Couette walls, and its own particle coupling: partially
 //! saturated cells (Noble & Torczynski 1998). It shares nothing with the DNS (`fluid`)

@@ -5,7 +5,7 @@
 //! (`ipc::Service`, what separate processes use) and iceoryx2's in-process
 //! service (`--transport local`), with each wait mode.
 //!
-//! `cargo bench -p coupler --bench exchange`; numbers in docs/performance.md.
+//! `cargo bench -p slurry-protocol --bench exchange`; numbers in docs/performance.md.
 
 use std::sync::{Arc, Barrier};
 use std::time::Duration;

@@ -1,4 +1,4 @@
-//! Mutation fuzzing of the config parser on stable Rust (issue 9; the libFuzzer target is
+//! Mutation fuzzing of the config parser on stable Rust (the libFuzzer target is
 //! `scene/fuzz/`): 20 000 deterministic mutations of the shipped configs (byte flips,
 //! deletions, insertions of TOML fragments, value swaps) must each parse to a config that
 //! plans, or to an error with a message — never a panic. An accepted config must also

@@ -7,7 +7,7 @@ use slurry_scene::plan::Plan;
 
 /// Fluid cost per cell and step, s: 1.84 ms per 24³ step of the quickstart with its
 /// 33 particles (immersed boundary included), 1.55 ms per bare 40³ AB2 step on two threads,
-/// measured here (`docs/performance.md`, 2026-12-14); only for the estimate.
+/// measured on the development VM (`docs/performance.md`); only for the estimate.
 const FLUID_S_PER_CELL_STEP: f64 = 135e-9;
 /// Particle cost per particle and sub-step, s (0.03–0.1 µs measured, with
 /// DLVO and the per-step exchange; same source).

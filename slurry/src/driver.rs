@@ -1,6 +1,6 @@
 //! The coupler's time loop: handshake, the sub-cycled serial or parallel scheme, stop.
 //!
-//! Per macro step k (DESIGN.md §2), serial scheme:
+//! Per macro step k, serial scheme:
 //! 1. fluid: advance one fluid step dt_f with the particles' kinematics of
 //!    step k-1; publish the hydrodynamic load of step k;
 //! 2. dem: advance n = dt_f / dt_p sub-steps with that load held; publish the
@@ -160,7 +160,7 @@ pub trait Peers {
     fn stopping(&mut self);
 }
 
-/// Where the loop's checkpoints go (DESIGN: the coupler writes its own state last).
+/// Where the loop's checkpoints go (the coupler writes its own state last).
 pub trait Checkpoints {
     /// An empty folder for the checkpoint at the end of `step`.
     fn prepare(&mut self, step: u64) -> Result<PathBuf, String>;

@@ -1,5 +1,5 @@
 //! Empirical and theoretical relative viscosities η_r(φ) of suspensions of equal hard spheres,
-//! the curves the paper compares its simulations with (section 4.1, Fig. 5; DESIGN.md §3).
+//! the curves the paper compares its simulations with (section 4.1, Fig. 5).
 //!
 //! Each function takes the solid volume fraction φ (dimensionless) and returns η_r; beyond a
 //! model's divergence it returns `f64::INFINITY`. Sources are cited per function; the values

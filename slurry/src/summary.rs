@@ -1,4 +1,4 @@
-//! `summary.json` (DESIGN.md §4, a contract) and the coupler's part of `run.h5`.
+//! `summary.json` (a contract: the README's Outputs) and the coupler's part of `run.h5`.
 
 use std::path::Path;
 

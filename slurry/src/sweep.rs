@@ -1,4 +1,4 @@
-//! `slurry sweep CONFIG --vary KEY=V1,V2,...` (DESIGN.md §4): one run per value, each in
+//! `slurry sweep CONFIG --vary KEY=V1,V2,...`: one run per value, each in
 //! its own folder, then `sweep.csv`, `sweep.png` (η_r with error bars beside the empirical
 //! curves) and `coordination.png` (the coordination number distribution of each run).
 

@@ -227,7 +227,7 @@ pub fn alive(pid: i32) -> bool {
     }
 }
 
-/// The contract keys of `summary.json` (DESIGN.md §4).
+/// The contract keys of `summary.json`.
 pub const SUMMARY_KEYS: [&str; 12] = [
     "relative_viscosity",
     "relative_viscosity_stderr",

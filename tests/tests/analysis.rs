@@ -1,4 +1,4 @@
-//! The scene analysis end to end (issue 7): each approximation it takes moves the answer by
+//! The scene analysis end to end: each approximation it takes moves the answer by
 //! less than the answer's error bar. The exact skips are pinned bit for bit in
 //! `dem/tests/skips.rs` and `tests/tests/run.rs`.
 

@@ -1,4 +1,4 @@
-//! `slurry bench --quick` (issue 7): every case is measured against its reference and the
+//! `slurry bench --quick`: every case is measured against its reference and the
 //! tables and the plot are written. Speed is reported, never asserted (STYLE: benchmarks, not
 //! timed tests); the errors are checked against the references the cases state.
 

@@ -1,4 +1,4 @@
-//! The conformance kit (issue 8): `slurry conformance --fluid PROGRAM` passes our fluid
+//! The conformance kit: `slurry conformance --fluid PROGRAM` passes our fluid
 //! solver, and reports each failing check, with exit 1, for programs that break the
 //! protocol or the physics.
 

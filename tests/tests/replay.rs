@@ -1,4 +1,4 @@
-//! Record and replay (issue 8): `slurry run --record` writes every message of the run;
+//! Record and replay: `slurry run --record` writes every message of the run;
 //! `fluid --replay` and `dem --replay` then run one side alone, fed the other side's
 //! recorded data, and must reproduce the recording bitwise, or name the first step and
 //! quantity that differ.

@@ -1,4 +1,4 @@
-//! Reliability contracts (issue 9): a run stopped by SIGTERM and resumed, or killed again
+//! Reliability contracts: a run stopped by SIGTERM and resumed, or killed again
 //! and again with SIGKILL and resumed each time, ends bitwise where the uninterrupted run
 //! ends; the same config gives the same bits whatever the thread count; a NaN is reported
 //! with its stage and cell and the last good checkpoint is kept.

@@ -1,5 +1,5 @@
 //! `slurry run` end to end: the three processes, `summary.json` with every
-//! contract key, `run.h5` in the layout of DESIGN.md §6, both transports,
+//! contract key, `run.h5` in the layout of the README's Outputs, both transports,
 //! and no shared memory left behind.
 
 use slurry_tests::*;
@@ -49,7 +49,7 @@ fn coupled_run_writes_summary_and_h5() {
     assert_eq!(s["mean_shear_rate"], 1e5);
     // Five resolved spheres (φ ≈ 1 %, d/L = 0.27) make the suspension more
     // viscous than the fluid. Not an accuracy check (that is the dilute
-    // Einstein study of issue 6): Einstein gives 1.025 unbounded, the
+    // Einstein study): Einstein gives 1.025 unbounded, the
     // walls raise it (paper Fig. 4); 1.5 bounds any sane answer at 1 %.
     let eta = s["relative_viscosity"].as_f64().unwrap();
     assert!(eta > 1.0 && eta < 1.5, "eta_r = {eta}");
@@ -340,7 +340,7 @@ fn local_transport_refuses_a_program_it_cannot_run_in_process() {
     }
 }
 
-/// Each solver alone writes its run.h5 (DESIGN.md §4).
+/// Each solver alone writes its run.h5.
 #[test]
 fn solvers_run_alone() {
     let dir = scratch("alone");
@@ -537,7 +537,7 @@ fn xdmf_index_points_at_real_datasets() {
 }
 
 /// Collision scenes: no shear and a fully periodic box work for the
-/// particles alone (issue 5); the time is then given in seconds.
+/// particles alone; the time is then given in seconds.
 #[test]
 fn dem_alone_without_shear_in_a_periodic_box() {
     let dir = scratch("periodic_no_shear");

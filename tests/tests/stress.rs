@@ -1,4 +1,4 @@
-//! The stability stress suite (issue 7) as a test target: `slurry stress` runs its hard
+//! The stability stress suite as a test target: `slurry stress` runs its hard
 //! scenes (φ = 0.45, strong attraction, shear at the CFL bound, n at its bound, particles
 //! touching the walls, density ratio 1.03, particles small and large for the grid, and the
 //! scenes just beyond those limits); each must run stably or be refused up front, with the

@@ -1,4 +1,4 @@
-//! `slurry sweep` end to end (DESIGN.md §4) and the rheology outputs of issue 6:
+//! `slurry sweep` end to end and the rheology outputs:
 //! pre-formed aggregates, the coordination number distribution and the apparent solid
 //! fraction.
 

@@ -213,7 +213,7 @@ impl SolverSide for DemSide {
         let config =
             Config::load(Path::new(scene.config_path.as_str()), &[]).map_err(|e| e.to_string())?;
         // In a coupled run the particles go to particles.h5, linked from the
-        // coupler's run.h5 (DESIGN.md §6).
+        // coupler's run.h5 (the README's Outputs).
         let path = Path::new(scene.out_dir.as_str()).join("particles.h5");
         let out = H5Writer::create_or_resume(&path, resume.map(|r| r.step), "dem")?;
         self.setup(&config, scene.wall_velocity, scene.dt_particle, false, out)?;

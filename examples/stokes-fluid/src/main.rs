@@ -91,7 +91,7 @@ impl SolverSide for StokesFluid {
     type Out = ParticleLoad;
 
     fn hello(&mut self, scene: &Scene, resume: Option<&Resume>) -> Result<(), String> {
-        if scene.domain.iter().any(|&l| !(l > 0.0)) {
+        if scene.domain.iter().any(|&l| !(l.is_finite() && l > 0.0)) {
             return Err(format!(
                 "the scene's domain {:?} m is not positive",
                 scene.domain

@@ -364,7 +364,7 @@ impl SolverSide for FluidSide {
         let config =
             Config::load(Path::new(scene.config_path.as_str()), &[]).map_err(|e| e.to_string())?;
         // In a coupled run the fields go to fields.h5, linked from the
-        // coupler's run.h5 (DESIGN.md §6).
+        // coupler's run.h5 (the README's Outputs).
         let out = if config.output.fields {
             let path = Path::new(scene.out_dir.as_str()).join("fields.h5");
             Some(H5Writer::create_or_resume(
