@@ -74,7 +74,7 @@ pub struct ParticleLoad {
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("slurry.MessageHeader.v1")]
 pub struct MessageHeader {
-    /// Numeric run id (see [`slurry_protocol::RunId::value`]).
+    /// Numeric run id (see [`crate::RunId::value`]).
     pub run_id: u64,
     /// Macro step after which the data hold; 0 is the initial state.
     pub step: u64,
@@ -194,7 +194,7 @@ pub enum CommandKind {
     /// Advance one macro step: to `time`, with `substeps` steps of `dt`.
     Advance = 2,
     /// Write this solver's state at the end of [`Command::step`] into the folder
-    /// [`Command::path`] (as `ROLE.h5`, atomically: see [`slurry_kit::checkpoint`]), answer
+    /// [`Command::path`] (as `ROLE.h5`, atomically: ours use `slurry_kit::checkpoint`), answer
     /// `CheckpointDone`.
     Checkpoint = 3,
     /// Write the final output, answer `Stopped` and exit.

@@ -62,7 +62,7 @@ pub trait SolverSide {
         self.advance(command, input)
     }
     /// Writes the state at the end of macro step `step` into the checkpoint folder `dir`
-    /// (with [`slurry_kit::checkpoint::StateWriter`]): everything needed to continue bitwise
+    /// (ours use `slurry_kit::checkpoint::StateWriter`): everything needed to continue bitwise
     /// as if never stopped.
     fn checkpoint(&mut self, dir: &Path, step: u64, time: f64) -> Result<(), String>;
     /// Writes an output snapshot of the current state.
