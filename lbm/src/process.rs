@@ -136,9 +136,8 @@ impl LbmSide {
             kinetic_energy_fluid: energy,
             max_divergence: solver.max_divergence(),
             cfl: solver.cfl(dt_fluid),
-            // Not evaluated (see `Load`): the wall stress is this solver's viscosity.
-            particle_stress_xy: f64::NAN,
-            apparent_solid_fraction: f64::NAN,
+            // No extension block: the particle stress (see `Load`) and the apparent solid
+            // fraction are not evaluated; the wall stress is this solver's viscosity.
             ..Diagnostics::default()
         })
     }

@@ -14,7 +14,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// Version of this protocol. Bump it on any change of a type below or of the
 /// step sequence; programs of different versions refuse to talk.
-pub const PROTOCOL_VERSION: u32 = 6;
+pub const PROTOCOL_VERSION: u32 = 7;
 
 /// Name of the service attribute that carries [`PROTOCOL_VERSION`].
 pub const VERSION_ATTRIBUTE: &str = "slurry.protocol_version";
@@ -277,11 +277,14 @@ impl StatusKind {
     }
 }
 
-/// Diagnostics a solver reports with every step. Fields that a solver does
-/// not compute are left at 0.
+/// Diagnostics a solver reports with every step: the quantities of any coupled particle
+/// and fluid run, then a versioned extension block with the quantities of this study, a
+/// suspension's rheology and structure ([`SuspensionDiagnostics`]), valid where
+/// [`Self::extension`] is [`SUSPENSION_VERSION`]. Fields that a solver does not compute are
+/// left at 0; a solver that computes none of the extension leaves `extension` at 0.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("slurry.Diagnostics.v3")]
+#[type_name("slurry.Diagnostics.v4")]
 pub struct Diagnostics {
     /// Area-averaged shear stress mu du/dy at the wall y = 0 and y = Ly, Pa (fluid).
     pub wall_shear_stress: [f64; 2],
@@ -293,6 +296,40 @@ pub struct Diagnostics {
     pub cfl: f64,
     /// Kinetic energy of the particles (translation + rotation), J (particles).
     pub kinetic_energy_particles: f64,
+    /// The layout version of [`Self::suspension`]: [`SUSPENSION_VERSION`], or 0 when the
+    /// solver fills none of it.
+    pub extension: u32,
+    /// Zero (explicit padding).
+    pub reserved: u32,
+    /// This study's quantities (valid when [`Self::extension`] says so).
+    pub suspension: SuspensionDiagnostics,
+}
+
+/// Layout version of [`SuspensionDiagnostics`], carried in [`Diagnostics::extension`].
+pub const SUSPENSION_VERSION: u32 = 1;
+
+impl Diagnostics {
+    /// The extension block, if the solver filled it in the layout this program knows.
+    pub fn suspension(&self) -> Option<&SuspensionDiagnostics> {
+        (self.extension == SUSPENSION_VERSION).then_some(&self.suspension)
+    }
+
+    /// Diagnostics carrying `suspension` as the extension block, the rest 0.
+    pub fn with_suspension(suspension: SuspensionDiagnostics) -> Self {
+        Self {
+            extension: SUSPENSION_VERSION,
+            suspension,
+            ..Self::default()
+        }
+    }
+}
+
+/// The suspension's rheology and structure (the extension block of [`Diagnostics`],
+/// version [`SUSPENSION_VERSION`]). A solver fills the fields of its side, the rest 0.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("slurry.SuspensionDiagnostics.v1")]
+pub struct SuspensionDiagnostics {
     /// Number of particle pairs in contact (particles).
     pub contact_count: u64,
     /// Mean coordination number (particles).
@@ -303,18 +340,18 @@ pub struct Diagnostics {
     /// particles' stresslets (Batchelor 1970), Pa (fluid).
     pub particle_stress_xy: f64,
     /// Particles with k neighbours within the coordination gap, for
-    /// k = 0 ..= 14; the last bin counts k >= 15 (particles; version 3).
+    /// k = 0 ..= 14; the last bin counts k >= 15 (particles).
     pub coordination_histogram: [u32; COORDINATION_BINS],
     /// Apparent solid fraction (paper section 4.4): the volume fraction of
     /// the cells whose local strain rate is below the immobile threshold
-    /// times the mean shear rate (fluid; version 3).
+    /// times the mean shear rate (fluid).
     pub apparent_solid_fraction: f64,
     /// Interparticle part of the particle shear stress, −(1/V) Σ_pairs d_x F_y over contact
-    /// and DLVO forces, averaged over the step's sub-steps, Pa (particles; version 4).
+    /// and DLVO forces, averaged over the step's sub-steps, Pa (particles).
     pub interparticle_stress_xy: f64,
 }
 
-/// Bins of [`Diagnostics::coordination_histogram`]: k = 0 ..= 14, and >= 15.
+/// Bins of [`SuspensionDiagnostics::coordination_histogram`]: k = 0 ..= 14, and >= 15.
 pub const COORDINATION_BINS: usize = 16;
 
 /// Stage slots of [`Timings::stages`].
@@ -366,7 +403,7 @@ pub struct Timings {
 /// A status message from a solver to the coupler.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("slurry.Status.v1")]
+#[type_name("slurry.Status.v2")]
 pub struct Status {
     /// A [`StatusKind`] as `u32`.
     pub kind: u32,
@@ -408,15 +445,45 @@ mod tests {
         assert_eq!(offset_of!(Command, input_step), 40);
         assert_eq!(offset_of!(Command, scene), 48);
         assert_eq!(offset_of!(Command, path), 1240);
-        assert_eq!(size_of::<Diagnostics>(), 160);
-        assert_eq!(offset_of!(Diagnostics, interparticle_stress_xy), 152);
-        assert_eq!(offset_of!(Diagnostics, coordination_histogram), 80);
-        assert_eq!(offset_of!(Diagnostics, apparent_solid_fraction), 144);
+        assert_eq!(size_of::<Diagnostics>(), 168);
+        assert_eq!(offset_of!(Diagnostics, kinetic_energy_particles), 40);
+        assert_eq!(offset_of!(Diagnostics, extension), 48);
+        assert_eq!(offset_of!(Diagnostics, suspension), 56);
+        assert_eq!(size_of::<SuspensionDiagnostics>(), 112);
+        assert_eq!(offset_of!(SuspensionDiagnostics, particle_stress_xy), 24);
+        assert_eq!(
+            offset_of!(SuspensionDiagnostics, coordination_histogram),
+            32
+        );
+        assert_eq!(
+            offset_of!(SuspensionDiagnostics, apparent_solid_fraction),
+            96
+        );
+        assert_eq!(
+            offset_of!(SuspensionDiagnostics, interparticle_stress_xy),
+            104
+        );
         assert_eq!(size_of::<Timings>(), 64);
-        assert_eq!(size_of::<Status>(), 768);
+        assert_eq!(size_of::<Status>(), 776);
         assert_eq!(offset_of!(Status, timings), 24);
         assert_eq!(offset_of!(Status, diagnostics), 88);
-        assert_eq!(offset_of!(Status, text), 248);
+        assert_eq!(offset_of!(Status, text), 256);
+    }
+
+    #[test]
+    fn the_extension_block_counts_only_in_its_version() {
+        let s = SuspensionDiagnostics {
+            contact_count: 3,
+            ..SuspensionDiagnostics::default()
+        };
+        let d = Diagnostics::with_suspension(s);
+        assert_eq!(d.suspension().map(|s| s.contact_count), Some(3));
+        assert!(Diagnostics::default().suspension().is_none());
+        let other = Diagnostics {
+            extension: SUSPENSION_VERSION + 1,
+            ..d
+        };
+        assert!(other.suspension().is_none());
     }
 
     #[test]

@@ -443,6 +443,9 @@ fn drive_inner<S: Service>(
         accumulate(record, 1, &dem.timings);
         record.steps_done = step;
         if step % run.sample_every == 0 || step == plan.macro_steps {
+            // The study's quantities, where the solver filled them in the layout we know.
+            let (fluid_ext, dem_ext) =
+                (fluid.diagnostics.suspension(), dem.diagnostics.suspension());
             let tau = 0.5
                 * (fluid.diagnostics.wall_shear_stress[0] + fluid.diagnostics.wall_shear_stress[1]);
             record.time.push(time);
@@ -460,20 +463,20 @@ fn drive_inner<S: Service>(
                 .push(dem.diagnostics.kinetic_energy_particles);
             record
                 .mean_coordination_number
-                .push(dem.diagnostics.mean_coordination_number);
+                .push(dem_ext.map_or(0.0, |e| e.mean_coordination_number));
             record.max_divergence.push(fluid.diagnostics.max_divergence);
             record
                 .particle_stress_xy
-                .push(fluid.diagnostics.particle_stress_xy);
+                .push(fluid_ext.map_or(f64::NAN, |e| e.particle_stress_xy));
             record
                 .apparent_solid_fraction
-                .push(fluid.diagnostics.apparent_solid_fraction);
+                .push(fluid_ext.map_or(f64::NAN, |e| e.apparent_solid_fraction));
             record
                 .interparticle_stress_xy
-                .push(dem.diagnostics.interparticle_stress_xy);
+                .push(dem_ext.map_or(0.0, |e| e.interparticle_stress_xy));
             record
                 .coordination_histogram
-                .push(dem.diagnostics.coordination_histogram);
+                .push(dem_ext.map_or([0; COORDINATION_BINS], |e| e.coordination_histogram));
         }
         wire.observer.step_done(step, plan.macro_steps, time);
         if checkpoint_due {

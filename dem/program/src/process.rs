@@ -11,7 +11,7 @@ use slurry_kit::output::{H5Writer, ParticleSnapshot, create_solo_run, finish_sol
 use slurry_protocol::link::{DemLink, Role};
 use slurry_protocol::messages::{
     COORDINATION_BINS, Command, CommandKind, Diagnostics, ParticleKinematics, ParticleLoad, Scene,
-    StageTimes, Text,
+    StageTimes, SuspensionDiagnostics, Text,
 };
 use slurry_protocol::serve::{Resume, SolverSide, serve};
 use slurry_protocol::wait::WaitPolicy;
@@ -168,11 +168,13 @@ impl DemSide {
         let d = self.solver().diagnostics();
         Diagnostics {
             kinetic_energy_particles: d.kinetic_energy_translational + d.kinetic_energy_rotational,
-            contact_count: d.contact_count as u64,
-            mean_coordination_number: d.mean_coordination_number,
-            max_overlap: d.max_overlap,
-            coordination_histogram: histogram_bins(&d.coordination_histogram),
-            ..Diagnostics::default()
+            ..Diagnostics::with_suspension(SuspensionDiagnostics {
+                contact_count: d.contact_count as u64,
+                mean_coordination_number: d.mean_coordination_number,
+                max_overlap: d.max_overlap,
+                coordination_histogram: histogram_bins(&d.coordination_histogram),
+                ..SuspensionDiagnostics::default()
+            })
         }
     }
 
@@ -324,7 +326,7 @@ impl SolverSide for DemSide {
         let virial = solver.take_mean_pair_virial_xy();
         let volume: f64 = solver.params().domain.iter().product();
         let mut d = self.diagnostics();
-        d.interparticle_stress_xy = -virial / volume;
+        d.suspension.interparticle_stress_xy = -virial / volume;
         // A blow-up that stays finite: spheres passing through each other.
         let r_min = self
             .solver()
@@ -333,18 +335,20 @@ impl SolverSide for DemSide {
             .iter()
             .copied()
             .fold(f64::INFINITY, f64::min);
-        if d.max_overlap > 0.5 * r_min {
+        if d.suspension.max_overlap > 0.5 * r_min {
             return Err(format!(
                 "step {} (t = {:e} s): an overlap of {:e} m, more than half the smallest radius \
                  ({r_min:e} m): the contact spring no longer holds the particles apart \
                  (lower time.dt_particle or raise contact.normal_stiffness)",
-                command.step, command.time, d.max_overlap
+                command.step, command.time, d.suspension.max_overlap
             ));
         }
         if let Some(series) = &mut self.series {
             series.time.push(command.time);
             series.kinetic_energy.push(d.kinetic_energy_particles);
-            series.coordination.push(d.mean_coordination_number);
+            series
+                .coordination
+                .push(d.suspension.mean_coordination_number);
         }
         Ok((d, stages))
     }
@@ -457,7 +461,7 @@ pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<Stri
         plan.dt_particle,
         started.elapsed().as_secs_f64(),
         d.kinetic_energy_particles,
-        d.mean_coordination_number,
-        d.max_overlap
+        d.suspension.mean_coordination_number,
+        d.suspension.max_overlap
     ))
 }

@@ -18,6 +18,7 @@ use slurry_kit::output::{Field, H5Writer, create_solo_run, finish_solo_run};
 use slurry_protocol::link::{FluidLink, Role};
 use slurry_protocol::messages::{
     Command, Diagnostics, MessageHeader, ParticleKinematics, ParticleLoad, Scene, StageTimes,
+    SuspensionDiagnostics,
 };
 use slurry_protocol::serve::{EarlyPoll, Resume, SolverSide, serve};
 use slurry_protocol::wait::WaitPolicy;
@@ -284,19 +285,21 @@ impl FluidSide {
                 kinetic_energy_fluid: d.kinetic_energy,
                 max_divergence: d.max_divergence,
                 cfl: d.cfl,
-                particle_stress_xy,
-                // Only on sampled steps: the rest are not recorded.
-                apparent_solid_fraction: if step.is_multiple_of(self.sample_every) {
-                    let spheres = self.ibm.as_ref().map_or(&[][..], |ibm| ibm.spheres());
-                    solver.apparent_solid_fraction(
-                        self.immobile_rate,
-                        spheres,
-                        &mut self.apparent_scratch,
-                    )
-                } else {
-                    f64::NAN
-                },
-                ..Diagnostics::default()
+                ..Diagnostics::with_suspension(SuspensionDiagnostics {
+                    particle_stress_xy,
+                    // Only on sampled steps: the rest are not recorded.
+                    apparent_solid_fraction: if step.is_multiple_of(self.sample_every) {
+                        let spheres = self.ibm.as_ref().map_or(&[][..], |ibm| ibm.spheres());
+                        solver.apparent_solid_fraction(
+                            self.immobile_rate,
+                            spheres,
+                            &mut self.apparent_scratch,
+                        )
+                    } else {
+                        f64::NAN
+                    },
+                    ..SuspensionDiagnostics::default()
+                })
             },
             stages,
         ))
