@@ -65,7 +65,7 @@ fn alpha_matches_brute_force_reference() {
 }
 
 /// The bands read their chords from one lattice shared by the three staggered components
-/// (`Lattice` in `solid_fraction.rs`); each point's `alpha` must be that of its own control
+/// (`Lattice` in `solid_fraction/band.rs`); each point's `alpha` must be that of its own control
 /// volume's lines, computed cell by cell (`cell_fraction`), to rounding (the line positions
 /// are formed differently: measured max 2.6e-15 here), no point twice, and every point with
 /// `alpha` above the same 1e-14 of the cell-by-cell reference must be in the band (the

@@ -1,0 +1,444 @@
+//! Solid volume fraction `alpha` of each sphere at each staggered velocity point (narrow band, periodic images), for the Kajishima (2001) body-force IBM.
+//!
+//! `alpha` of a point is the fraction of its control volume (a box of one cell, `dx dy dz`,
+//! centred on the staggered point) that lies inside the sphere. It is computed by sub-cell
+//! sampling in y and z (`n x n` lines per control volume) with the **exact** chord of the
+//! sphere along x on each line: `alpha = (1 / (n^2 dx)) sum_lines |[x0, x1] ∩ [-c, c]|`,
+//! `c = sqrt(a^2 - y^2 - z^2)`. Summed over a band this is a composite midpoint rule of
+//! the area integral of the chord, so `sum alpha dV` approaches the sphere volume quickly
+//! (measured: `tests/ibm_solid_fraction.rs`). Points whose control volume lies inside (its
+//! farthest corner within `a`) get 1, outside (its nearest point beyond `a`) are skipped,
+//! without sampling.
+//!
+//! The lines of the three staggered components lie on one lattice: the control volumes of
+//! `u`, `v` and `w` are offset by `h/2`, which is a whole number of line spacings `h/n` for
+//! even `n`. Each sphere's chords are computed once on that lattice (`Lattice`) and read
+//! by all three components: at d/h = 4.3 and `n` = 8 about 2 200 lattice lines per sphere
+//! (~930 of them meet it and take a square root) instead of ~5 000 chords of the rows that
+//! needed them. For odd `n` the lines of `v` (in y) and `w` (in z) fall half-way between
+//! those of `u`, so each component gets a lattice of its own, as many lines as its rows.
+//!
+//! The cells of one row along x share their lines, so the covered length of a cell is a
+//! difference of one sum at its two faces: `|[x0, x1] ∩ [-c, c]| = clamp(x1, -c, c) -
+//! clamp(x0, -c, c)`, and with `G(x) = sum_l clamp(x, -c_l, c_l)` the cell's fraction is
+//! `(G(x1) - G(x0)) / (n^2 dx)`. `G` needs no lines at a face next to a cell inside the
+//! sphere (every line covers the face: `n^2 x`) or next to one outside it (no line
+//! reaches past the face: `-C` on the left, `C` on the right, `C = sum_l c_l`), so a row
+//! takes `C` and the sums at the faces between two cut cells, all in one pass over its
+//! lines: on `configs/fig6_dispersed.toml` 3.4 sums of `n^2` lines per row instead of 3.7
+//! cut cells of `n^2` lines each with three more operations per line. The fractions are
+//! those of the cell-by-cell form [`cell_fraction`] to rounding (tests below).
+//!
+//! The two loops that take the time run 4 or 8 lines per instruction where the CPU has
+//! AVX2 or AVX-512 ([`crate::simd`], chosen at run time): the lattice's square roots, only
+//! for the lines of each row that can meet the sphere, and the face sums, added in the same
+//! order as the scalar code, so the bands are the same bit for bit whichever runs. Rows of
+//! cells that miss the sphere are skipped whole.
+//!
+//! Only the points within `a + h/2` of the centre in each direction are visited (the
+//! band), with indices wrapped in the periodic directions; `r` is the vector from the centre
+//! to the point's image nearest to it. With walls in y, points beyond the walls and the
+//! wall face of `v` (`j = 0`, always 0) are left out.
+//!
+//! Files: this one holds the API ([`SolidFraction`], [`BandPoint`]); `band.rs` the band of
+//! one sphere (lattice, rows, classes); `face_sums.rs` the face sums with their AVX2 and
+//! AVX-512 kernels; `reference.rs` the cell-by-cell reference ([`cell_fraction`]).
+
+use rayon::prelude::*;
+
+use crate::error::FluidError;
+use crate::grid::{Component, Grid};
+use crate::simd::{Level, multiversion};
+
+mod band;
+mod face_sums;
+mod reference;
+
+use band::*;
+use face_sums::*;
+pub use reference::cell_fraction;
+
+/// One staggered velocity point covered (partly) by one sphere.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BandPoint {
+    /// Velocity component: 0 (`u`), 1 (`v`) or 2 (`w`).
+    pub component: u8,
+    /// Flat index of the point in the component's field ([`Grid::index`]).
+    pub index: usize,
+    /// Solid volume fraction of the point's control volume, in (0, 1].
+    pub alpha: f64,
+    /// Vector from the sphere's centre to the point (nearest periodic image), m.
+    pub r: [f64; 3],
+}
+
+/// The band points of every sphere, recomputed as the spheres move without allocating
+/// (storage sized once for a number of spheres and a largest radius). The spheres are
+/// independent, so their bands are computed in parallel, each into its own storage.
+#[derive(Debug, Clone)]
+pub struct SolidFraction {
+    grid: Grid,
+    periodic: [bool; 3],
+    /// Sub-samples per direction (y and z) of a control volume.
+    samples: usize,
+    max_radius: f64,
+    /// Points one sphere can cover (the capacity of a band).
+    per_sphere: usize,
+    /// Per sphere: its band points, its chord lattice, and scratch for one row of cells
+    /// (the cells' classes and the faces' line sums).
+    pub(crate) bands: Vec<Band>,
+    /// The spheres of the last update: centre (m) and radius (m).
+    pub(crate) spheres: Vec<([f64; 3], f64)>,
+}
+
+/// What the band of one sphere depends on besides the sphere: the grid, its periodic
+/// directions and the sub-samples.
+#[derive(Debug, Clone)]
+pub(crate) struct BandGeometry {
+    grid: Grid,
+    periodic: [bool; 3],
+    samples: usize,
+}
+
+impl BandGeometry {
+    pub(crate) fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// Periodic in x, y, z.
+    pub(crate) fn periodic(&self) -> [bool; 3] {
+        self.periodic
+    }
+}
+
+/// The position `x` (m) wrapped into the box of `g` in its `periodic` directions, m.
+pub(crate) fn wrap(x: [f64; 3], g: &Grid, periodic: [bool; 3]) -> [f64; 3] {
+    let mut y = x;
+    for d in 0..3 {
+        if periodic[d] {
+            y[d] = x[d].rem_euclid(g.size[d]);
+        }
+    }
+    y
+}
+
+/// One sphere's band points and its scratch.
+#[derive(Debug, Clone)]
+pub(crate) struct Band {
+    /// The points of `u`, then those of `v`, then those of `w`.
+    points: Vec<BandPoint>,
+    /// Where the points of each component end in `points`.
+    ends: [usize; 3],
+    /// The cells of the row being visited: their offset in x (m) and [`Class`].
+    classes: Vec<(f64, Class)>,
+    /// The row's face offsets `|x|` (m) whose line sums are taken, and those sums (m).
+    faces: Vec<f64>,
+    sums: Vec<f64>,
+    /// The half-chords on the sphere's line lattice ([`Lattice`]), `z` fastest; 0 for a
+    /// line that misses the sphere.
+    lattice: Vec<f64>,
+}
+
+impl SolidFraction {
+    /// Storage for `count` spheres of radius at most `max_radius` (m) on `grid`, periodic in
+    /// x and z and, if `periodic_y`, in y; `samples` sub-samples per direction (>= 1).
+    /// Refuses spheres whose band would wrap onto itself (diameter + 2 cells > box).
+    pub fn new(
+        grid: &Grid,
+        periodic_y: bool,
+        count: usize,
+        max_radius: f64,
+        samples: usize,
+    ) -> Result<Self, FluidError> {
+        if !(max_radius.is_finite() && max_radius > 0.0) || samples == 0 {
+            return Err(FluidError::InvalidParams(format!(
+                "IBM: radius must be finite and > 0 m (got {max_radius}) and sub-samples >= 1 (got {samples})"
+            )));
+        }
+        let periodic = [true, periodic_y, true];
+        // The lattice numbers its lines in half spacings in i32 ([`half_chords`]).
+        let most_lines = grid.cells.iter().max().map_or(0, |&n| n)
+            + 2 * Self::span(grid, max_radius, 1).max(Self::span(grid, max_radius, 2))
+            + 2;
+        if most_lines.saturating_mul(samples).saturating_mul(2) >= i32::MAX as usize {
+            return Err(FluidError::InvalidParams(format!(
+                "IBM: {samples} sub-samples on {:?} cells number more lattice lines than the solid fraction handles",
+                grid.cells
+            )));
+        }
+        // Points of one component one sphere can cover, times three components.
+        let mut per_component = 1;
+        for d in 0..3 {
+            let span = Self::span(grid, max_radius, d);
+            if periodic[d] && span > grid.cells[d] {
+                return Err(FluidError::InvalidParams(format!(
+                    "IBM: a sphere of radius {max_radius:e} m spans {span} cells in direction {d}, \
+                     more than the {} of the periodic box",
+                    grid.cells[d]
+                )));
+            }
+            per_component *= span.min(grid.cells[d]);
+        }
+        let mut fraction = Self {
+            grid: grid.clone(),
+            periodic,
+            samples,
+            max_radius,
+            per_sphere: 3 * per_component,
+            bands: Vec::with_capacity(count),
+            spheres: Vec::with_capacity(count),
+        };
+        for _ in 0..count {
+            let band = fraction.new_band();
+            fraction.bands.push(band);
+        }
+        Ok(fraction)
+    }
+
+    /// Storage for the band of one sphere of radius up to the largest, allocated once: a
+    /// clone of a Vec keeps its length, not its capacity, so each band is built on its own.
+    pub(crate) fn new_band(&self) -> Band {
+        let samples = self.samples;
+        // Lattice lines per direction: the rows of the components sharing it, which are
+        // offset by half a cell, span at most `span + 1` rows of `samples` lines.
+        let lattice_len = |d: usize| (Self::span(&self.grid, self.max_radius, d) + 2) * samples;
+        Band {
+            points: Vec::with_capacity(self.per_sphere),
+            ends: [0; 3],
+            // A row's cells: one more than the span for a radius a rounding above the
+            // largest (`set_spheres` allows 1e-12); its faces' sums: `C` and at most one
+            // per cell.
+            classes: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0) + 1),
+            faces: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0) + 1),
+            sums: Vec::with_capacity(Self::span(&self.grid, self.max_radius, 0) + 1),
+            lattice: Vec::with_capacity(lattice_len(1) * lattice_len(2)),
+        }
+    }
+
+    /// The grid, periodic directions and sub-samples a band is computed with.
+    pub(crate) fn geometry(&self) -> BandGeometry {
+        BandGeometry {
+            grid: self.grid.clone(),
+            periodic: self.periodic,
+            samples: self.samples,
+        }
+    }
+
+    /// Largest number of points of one component a sphere of radius `a` covers in
+    /// direction `d`: those within `a + h/2` of the centre.
+    fn span(grid: &Grid, a: f64, d: usize) -> usize {
+        ((2.0 * a + grid.spacing[d]) / grid.spacing[d]).floor() as usize + 1
+    }
+
+    /// Number of spheres the storage holds.
+    pub fn count(&self) -> usize {
+        self.bands.len()
+    }
+
+    /// Largest radius the storage was sized for, m.
+    pub fn max_radius(&self) -> f64 {
+        self.max_radius
+    }
+
+    /// Recomputes the band of every sphere from `(centre (m), radius (m))`, one per sphere
+    /// (`spheres.len() == count`). Refuses a radius above the one the storage was sized for.
+    pub fn update(
+        &mut self,
+        spheres: impl ExactSizeIterator<Item = ([f64; 3], f64)>,
+    ) -> Result<(), FluidError> {
+        self.set_spheres(spheres)?;
+        self.compute();
+        Ok(())
+    }
+
+    /// Checks and keeps the spheres `(centre (m), radius (m))` of the next
+    /// [`Self::compute`] (or [`Self::compute_with`]); the bands are left as they are.
+    pub fn set_spheres(
+        &mut self,
+        spheres: impl ExactSizeIterator<Item = ([f64; 3], f64)>,
+    ) -> Result<(), FluidError> {
+        if spheres.len() != self.bands.len() {
+            return Err(FluidError::InvalidParams(format!(
+                "IBM: {} spheres given, storage sized for {}",
+                spheres.len(),
+                self.bands.len()
+            )));
+        }
+        self.spheres.clear();
+        for (p, (centre, radius)) in spheres.enumerate() {
+            if !(radius > 0.0 && radius <= self.max_radius * (1.0 + 1e-12)) {
+                return Err(FluidError::InvalidParams(format!(
+                    "IBM: sphere {p} has radius {radius:e} m; allowed (0, {:e}] m (the size the IBM storage was made for)",
+                    self.max_radius
+                )));
+            }
+            if !centre.iter().all(|x| x.is_finite()) {
+                return Err(FluidError::InvalidParams(format!(
+                    "IBM: sphere {p} has a non-finite centre {centre:?} m"
+                )));
+            }
+            self.spheres.push((centre, radius));
+        }
+        Ok(())
+    }
+
+    /// Computes the band of every sphere of the last [`Self::set_spheres`], in parallel
+    /// over the spheres.
+    pub fn compute(&mut self) {
+        let geometry = self.geometry();
+        self.bands
+            .par_iter_mut()
+            .zip(&self.spheres)
+            .for_each(|(band, &(centre, radius))| band.compute(&geometry, centre, radius));
+    }
+
+    /// The band points of sphere `p`: those of `u`, then `v`, then `w`.
+    pub fn points(&self, p: usize) -> &[BandPoint] {
+        &self.bands[p].points
+    }
+
+    /// The band points of sphere `p` of one velocity component (0: `u`, 1: `v`, 2: `w`).
+    pub fn component_points(&self, p: usize, component: usize) -> &[BandPoint] {
+        let b = &self.bands[p];
+        let start = if component == 0 {
+            0
+        } else {
+            b.ends[component - 1]
+        };
+        &b.points[start..b.ends[component]]
+    }
+
+    /// `sum alpha dV` of sphere `p` over the points of `component` (0, 1, 2), m^3: the
+    /// sphere's volume as the grid of that component sees it.
+    pub fn volume(&self, p: usize, component: u8) -> f64 {
+        self.points(p)
+            .iter()
+            .filter(|q| q.component == component)
+            .map(|q| q.alpha)
+            .sum::<f64>()
+            * self.grid.cell_volume()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd::each_level;
+
+    /// More lattice lines than the i32 numbering of [`half_chords`] holds are refused.
+    #[test]
+    fn a_lattice_beyond_i32_is_refused() {
+        let grid = Grid::new([3e-6; 3], [24, 24, 24]);
+        assert!(SolidFraction::new(&grid, false, 1, 0.27e-6, 8).is_ok());
+        let e = SolidFraction::new(&grid, false, 1, 0.27e-6, 1 << 26).unwrap_err();
+        assert!(e.to_string().contains("lattice lines"), "{e}");
+    }
+
+    /// Each band holds exactly the points the one-cell reference [`cell_fraction`] finds
+    /// covered, over every staggered point of the grid (nearest periodic image in x and z;
+    /// the walls in y: none beyond them, none on the wall face of `v`), with its fraction
+    /// to rounding: the face sums of [`Band::add`] leave out no cut cell and invent none.
+    /// Spheres on the seam, at a wall, between the lattice lines and centred on a face, with
+    /// even and odd line counts.
+    #[test]
+    fn bands_hold_exactly_the_covered_points_of_the_reference() {
+        let grid = Grid::new([3e-6; 3], [24, 24, 24]);
+        let h = grid.spacing;
+        let spheres = [
+            ([0.01e-6, 1.5e-6, 2.99e-6], 0.27e-6),
+            ([1.37e-6, 0.2e-6, 1.11e-6], 0.27e-6),
+            ([2.2e-6, 2.1e-6, 0.4e-6], 0.6e-6),
+            ([1.5e-6, 1.5e-6, 1.5e-6], 0.3e-6),
+            ([1.0e-6, 1.0e-6, 1.0e-6], 0.05e-6),
+        ];
+        for samples in [8, 5] {
+            let mut fraction = SolidFraction::new(&grid, false, spheres.len(), 0.6e-6, samples)
+                .expect("valid storage");
+            fraction.update(spheres.into_iter()).expect("valid spheres");
+            for (p, &(c, a)) in spheres.iter().enumerate() {
+                for (ci, comp) in [Component::U, Component::V, Component::W]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let o = grid.origin(comp);
+                    let mut want = std::collections::BTreeMap::new();
+                    for k in 0..24 {
+                        for j in 0..24 {
+                            if ci == 1 && j == 0 {
+                                continue;
+                            }
+                            for i in 0..24 {
+                                let x = [i, j, k].map(|q| q as f64);
+                                let mut r = [0, 1, 2].map(|d| o[d] + x[d] * h[d] - c[d]);
+                                for d in [0, 2] {
+                                    r[d] -= 3e-6 * (r[d] / 3e-6).round();
+                                }
+                                let alpha = cell_fraction(r, a, h, samples);
+                                if alpha > 1e-12 {
+                                    want.insert(grid.index(i, j, k), alpha);
+                                }
+                            }
+                        }
+                    }
+                    let got = fraction.component_points(p, ci);
+                    for q in got {
+                        let w = want.remove(&q.index).unwrap_or(0.0);
+                        assert!(
+                            (q.alpha - w).abs() <= 1e-12,
+                            "n {samples}, sphere {p}, component {ci}, point {}: {} against {w}",
+                            q.index,
+                            q.alpha
+                        );
+                    }
+                    assert!(
+                        want.is_empty(),
+                        "n {samples}, sphere {p}, component {ci}: covered points missing from the band: {want:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The bands of spheres at awkward places (across the periodic seam in x and z, at a
+    /// wall, tiny and large against a cell, with 8, 4, 16, 24 and 32 lines per direction,
+    /// which take one or both wide kernels (24: AVX-512 only; 32: more than one vector per
+    /// run in each), and 3 and 12, which take neither) are the same, bit for bit, with each
+    /// instruction set the CPU has, and each point's fraction is the one-cell reference's
+    /// [`cell_fraction`] to rounding.
+    #[test]
+    fn every_level_gives_the_same_fractions() {
+        let grid = Grid::new([3e-6; 3], [24, 24, 24]);
+        let spheres = [
+            ([0.01e-6, 1.5e-6, 2.99e-6], 0.27e-6),
+            ([1.37e-6, 0.2e-6, 1.11e-6], 0.27e-6),
+            ([2.2e-6, 2.1e-6, 0.4e-6], 0.6e-6),
+            ([1.0e-6, 1.0e-6, 1.0e-6], 0.05e-6),
+        ];
+        for samples in [8, 4, 3, 16, 12, 24, 32] {
+            let mut fraction = SolidFraction::new(&grid, false, spheres.len(), 0.6e-6, samples)
+                .expect("valid storage");
+            let points = each_level(
+                || {
+                    fraction.update(spheres.into_iter()).expect("valid spheres");
+                    (0..spheres.len())
+                        .map(|p| fraction.points(p).to_vec())
+                        .collect::<Vec<_>>()
+                },
+                &format!("{samples} lines per direction"),
+            );
+            for (p, &(_, a)) in spheres.iter().enumerate() {
+                assert!(points[p].len() > 3, "sphere {p} has a band");
+                for q in &points[p] {
+                    // The lattice places its lines by whole half-spacings from the centre,
+                    // the reference from the cell's corner: a few ulps apart.
+                    let want = cell_fraction(q.r, a, grid.spacing, samples);
+                    assert!(
+                        (q.alpha - want).abs() <= 1e-12,
+                        "sphere {p} at {:?}: {} against {want}",
+                        q.r,
+                        q.alpha
+                    );
+                }
+            }
+        }
+    }
+}
