@@ -3,7 +3,7 @@
 //! runs it alone.
 
 fn main() -> std::process::ExitCode {
-    fluid_program::process::use_main_thread_in_pool();
+    fluid_program::threads::use_main_thread_in_pool();
     slurry_kit::program::solver_main(&slurry_kit::program::SolverProgram {
         name: "fluid",
         about: "DNS fluid solver of slurry-cosim",

@@ -8,8 +8,6 @@
 //! and torque (N m).
 
 use std::path::Path;
-use std::sync::OnceLock;
-use std::thread::ThreadId;
 use std::time::Duration;
 
 use iceoryx2::prelude::Service;
@@ -23,9 +21,10 @@ use slurry_protocol::messages::{
 use slurry_protocol::serve::{EarlyPoll, Resume, SolverSide, serve};
 use slurry_protocol::wait::WaitPolicy;
 use slurry_protocol::{LinkError, RunId};
-use slurry_scene::config::{Config, Scheme, YBoundary as CfgY};
+use slurry_scene::config::{Config, YBoundary as CfgY};
 use slurry_scene::plan::Plan;
 
+use crate::threads::{join_pool, launch, prefetch_pays};
 use fluid::{
     BandPrefetch, Component, FluidParams, FluidSolver, Kajishima2001Ibm, PrefetchHooks, YBoundary,
 };
@@ -222,7 +221,7 @@ impl FluidSide {
         // worker (the others steal) instead of handing each loop over from this thread and
         // sleeping until it is done, a thread switch per loop (tens of loops per step, ~25 µs
         // each on the development VM: 40^3 step 3.9 -> 2.2 ms on one thread). The `fluid`
-        // program makes its main thread a worker ([`use_main_thread_in_pool`]); elsewhere
+        // program makes its main thread a worker ([`crate::threads::use_main_thread_in_pool`]); elsewhere
         // (the roles as threads of one process) the step is handed to the pool, without the
         // early poll, which cannot leave this thread.
         let d = if rayon::current_thread_index().is_some() {
@@ -303,59 +302,6 @@ impl FluidSide {
             },
             stages,
         ))
-    }
-}
-
-/// Whether the bands are computed ahead ([`BandPrefetch`]), and the fluid's pool leaves a
-/// core to the particle solver: with the parallel scheme, where the particle solver holds
-/// a core for a good part of each fluid step, its particles times sub-steps at least a
-/// tenth of the fluid's cells. There the fluid's second thread stalls behind it anyway
-/// (its parallel loops wait for a worker the particle solver has displaced), and the
-/// prefetch thread takes that core while the particle solver waits. Where the particle
-/// solver is light (ethylene glycol, n = 9) the fluid keeps every core and its bands in
-/// its parallel loops. Measured on the development VM (`docs/performance.md`, § The
-/// parallel scheme): `fig6_dispersed` (ratio 1.35) and `sec44_aggregates` (0.54) faster,
-/// the quickstart (0.02) slower with it.
-fn prefetch_pays(config: &Config, particles: usize) -> bool {
-    let Ok(plan) = Plan::new(config) else {
-        return false;
-    };
-    let cells: usize = config.domain.cells.iter().product();
-    config.coupling.scheme == Scheme::Parallel
-        && particles as f64 * plan.subcycles as f64 >= 0.1 * cells as f64
-}
-
-/// Starts the bands of the particles' kinematics `next` on the prefetch thread.
-fn launch(prefetch: &BandPrefetch, next: &[ParticleKinematics]) {
-    prefetch.launch(next.iter().map(|k| (k.position, k.radius)));
-}
-
-/// The thread [`use_main_thread_in_pool`] marked.
-static MAIN_THREAD: OnceLock<ThreadId> = OnceLock::new();
-
-/// Marks the calling thread (the `fluid` program's main thread, which serves the protocol)
-/// as the one that becomes worker 0 of the global rayon pool when the run is set up: the
-/// step then runs on it, with its parallel loops started from a worker, and it polls the
-/// link between its stages. Call before any parallel work.
-pub fn use_main_thread_in_pool() {
-    let _ = MAIN_THREAD.set(std::thread::current().id());
-}
-
-/// Builds the global rayon pool of `threads` workers (0: rayon's default, the cores or
-/// `RAYON_NUM_THREADS`) with the calling thread as worker 0, if it is the thread
-/// [`use_main_thread_in_pool`] marked and no pool exists yet; otherwise nothing.
-fn join_pool(threads: usize) {
-    if MAIN_THREAD.get() == Some(&std::thread::current().id())
-        && rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .use_current_thread()
-            .build_global()
-            .is_err()
-    {
-        eprintln!(
-            "fluid: the rayon pool existed before the handshake: the step is handed to it, \
-             without polling for the particles' next positions while it runs"
-        );
     }
 }
 
@@ -607,39 +553,4 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
         started.elapsed().as_secs_f64(),
         s.tau.last().copied().unwrap_or(f64::NAN)
     ))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn shipped(name: &str, scheme: &str) -> Config {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../configs")
-            .join(name);
-        Config::load(&path, &[format!("coupling.scheme=\"{scheme}\"")]).unwrap()
-    }
-
-    /// The rule of the bands computed ahead on the shipped scenes: on for the water scenes
-    /// with the parallel scheme (particles × sub-steps / cells 1.35 and 0.54), off for the
-    /// quickstart's ethylene glycol (0.02), where it made the parallel run slower, and off
-    /// with the serial scheme.
-    #[test]
-    fn the_prefetch_is_on_where_the_particle_solver_is_busy() {
-        for (name, particles, on) in [
-            ("fig6_dispersed.toml", 82, true),
-            ("sec44_aggregates.toml", 33, true),
-            ("quickstart.toml", 33, false),
-        ] {
-            assert_eq!(
-                prefetch_pays(&shipped(name, "parallel"), particles),
-                on,
-                "{name}"
-            );
-            assert!(
-                !prefetch_pays(&shipped(name, "serial"), particles),
-                "{name}"
-            );
-        }
-    }
 }
