@@ -103,6 +103,15 @@ impl Ibm {
     }
 }
 
+impl From<ViscousScheme> for Viscous {
+    fn from(scheme: ViscousScheme) -> Self {
+        match scheme {
+            ViscousScheme::CrankNicolson => Self::CrankNicolson,
+            ViscousScheme::AdamsBashforth2 => Self::AdamsBashforth2,
+        }
+    }
+}
+
 impl Viscous {
     /// The solver's scheme of this setting.
     pub fn scheme(self) -> ViscousScheme {

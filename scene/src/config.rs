@@ -62,12 +62,17 @@ pub struct Domain {
     pub y_boundary: YBoundary,
 }
 
+/// The box and grid of the fluid solver's defaults ([`fluid::FluidParams`], Table 1).
 impl Default for Domain {
     fn default() -> Self {
+        let p = fluid::FluidParams::default();
         Self {
-            size: [5e-6; 3],
-            cells: [40; 3],
-            y_boundary: YBoundary::Walls,
+            size: p.size,
+            cells: p.cells,
+            y_boundary: match p.y_boundary {
+                fluid::YBoundary::Walls => YBoundary::Walls,
+                fluid::YBoundary::Periodic => YBoundary::Periodic,
+            },
         }
     }
 }
@@ -93,13 +98,16 @@ pub struct Fluid {
     pub ibm: Ibm,
 }
 
+/// The material and the scheme are the fluid solver's defaults ([`fluid::FluidParams`],
+/// Table 1's ethylene glycol).
 impl Default for Fluid {
     fn default() -> Self {
+        let p = fluid::FluidParams::default();
         Self {
-            density: 1113.0,
-            viscosity: 21e-3,
-            body_force: [0.0; 3],
-            viscous: Viscous::CrankNicolson,
+            density: p.density,
+            viscosity: p.viscosity,
+            body_force: p.body_force,
+            viscous: Viscous::from(p.viscous),
             advection: Advection::Auto,
             ibm: Ibm::default(),
         }
