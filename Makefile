@@ -24,7 +24,7 @@ build: deps
 	$(CARGO) build --release -j$(JOBS)
 
 run: build
-	./target/release/slurry run configs/quickstart.toml --out $(OUT)
+	./target/release/slurry run configs/quickstart.toml --out $(OUT) --overwrite
 
 test: build
 	$(CARGO) test --release -j$(JOBS) --workspace

@@ -56,7 +56,11 @@ pub(crate) fn coupled_scene(
     let t0 = Instant::now();
     let cpu0 = children_cpu_seconds();
     let mut cmd = Command::new(exe);
-    cmd.arg("run").arg(&config).arg("--out").arg(&out);
+    cmd.arg("run")
+        .arg(&config)
+        .arg("--out")
+        .arg(&out)
+        .arg("--overwrite");
     for s in sets {
         if let Some(t) = s.strip_prefix("--transport=") {
             cmd.args(["--transport", t]);

@@ -8,6 +8,7 @@ mod conformance;
 mod driver;
 mod empirical;
 mod launch;
+mod out_dir;
 mod plot;
 mod restart;
 mod rheology;
@@ -81,6 +82,11 @@ enum Cmd {
         /// `fluid --replay` / `dem --replay`.
         #[arg(long, conflicts_with = "resume")]
         record: bool,
+        /// Replace the results of an earlier run in the output folder (without it a folder
+        /// that holds results is refused). A non-empty folder slurry did not write is
+        /// refused either way.
+        #[arg(long, conflicts_with = "resume")]
+        overwrite: bool,
         /// Do not spawn this solver: wait for it to be started by hand with
         /// `<program> --connect RUN_ID` (e.g. under a debugger). Repeatable.
         #[arg(long = "by-hand", value_enum)]
@@ -105,6 +111,9 @@ enum Cmd {
         /// How the roles talk.
         #[arg(long, value_enum, default_value = "shm")]
         transport: Transport,
+        /// Replace an earlier sweep in the output folder, all of it (its run folders too).
+        #[arg(long)]
+        overwrite: bool,
     },
     /// Drive a fluid program through fixed exchanges of the protocol and report pass or
     /// fail per check (docs/protocol.md); exit 0 if all pass.
@@ -180,6 +189,7 @@ fn main() -> ExitCode {
             out,
             resume,
             record,
+            overwrite,
             sets,
             transport,
             by_hand,
@@ -188,6 +198,7 @@ fn main() -> ExitCode {
                 transport,
                 by_hand,
                 record,
+                overwrite,
             };
             ExitCode::from(match (resume, config) {
                 (Some(dir), _) => run::run(&dir.join("config.toml"), &dir, &[], &how, true),
@@ -204,14 +215,23 @@ fn main() -> ExitCode {
             out,
             sets,
             transport,
-        } => ExitCode::from(sweep::sweep(&config, &vary, &out, &sets, |out, sets| {
-            let how = run::How {
-                transport,
-                by_hand: Vec::new(),
-                record: false,
-            };
-            run::run(&config, out, sets, &how, false)
-        })),
+            overwrite,
+        } => ExitCode::from(sweep::sweep(
+            &config,
+            &vary,
+            &out,
+            &sets,
+            overwrite,
+            |out, sets| {
+                let how = run::How {
+                    transport,
+                    by_hand: Vec::new(),
+                    record: false,
+                    overwrite: false,
+                };
+                run::run(&config, out, sets, &how, false)
+            },
+        )),
     }
 }
 

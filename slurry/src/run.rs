@@ -40,6 +40,8 @@ pub(crate) struct How {
     pub(crate) by_hand: Vec<SolverRole>,
     /// Record the trace.
     pub(crate) record: bool,
+    /// Replace the results already in the output folder (`--overwrite`).
+    pub(crate) overwrite: bool,
 }
 
 /// Runs one case into `out`, or with `resume` continues the run in `out` (`config_path`
@@ -91,7 +93,12 @@ pub(crate) fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, re
             }
         }
     };
-    if let Err(e) = prepare_out_dir(out).and_then(|()| check_free_space(out, &config, &plan)) {
+    let prepared = if resume {
+        prepare_out_dir(out)
+    } else {
+        crate::out_dir::prepare(out, crate::out_dir::Kind::Run, how.overwrite)
+    };
+    if let Err(e) = prepared.and_then(|()| check_free_space(out, &config, &plan)) {
         eprintln!("slurry: {e}");
         return EXIT_CONFIG;
     }
@@ -106,8 +113,6 @@ pub(crate) fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, re
             }
         }
     } else {
-        // A new run in an old folder: the old run's checkpoints must not be resumed into it.
-        let _ = std::fs::remove_dir_all(slurry_kit::checkpoint::root(out));
         if let Err(e) = std::fs::write(&config_file, config.to_toml()) {
             eprintln!("slurry: cannot write {}: {e}", config_file.display());
             return EXIT_CONFIG;

@@ -223,7 +223,11 @@ fn run_scene(scene: &Scene, base: &Path, dir: &Path, extra: &[String]) -> Outcom
         sets.push("particles.volume_fraction=0.05".into());
     }
     let mut cmd = Command::new(exe);
-    cmd.arg("run").arg(base).arg("--out").arg(&out);
+    cmd.arg("run")
+        .arg(base)
+        .arg("--out")
+        .arg(&out)
+        .arg("--overwrite");
     for s in &sets {
         cmd.args(["--set", s]);
     }

@@ -150,12 +150,14 @@ fn write_csv(path: &Path, keys: &[String], rows: &[Row]) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
-/// Runs the sweep; `run(dir, sets)` runs one case and returns its exit code.
+/// Runs the sweep; `run(dir, sets)` runs one case and returns its exit code. With
+/// `overwrite` an earlier sweep in `out` is replaced whole (its run folders too).
 pub fn sweep(
     config: &Path,
     vary: &[String],
     out: &Path,
     sets: &[String],
+    overwrite: bool,
     mut run: impl FnMut(&Path, &[String]) -> u8,
 ) -> u8 {
     // Each --vary is KEY=V1,V2,...; several are zipped (equal lengths): run i sets the i-th
@@ -210,11 +212,8 @@ pub fn sweep(
             }
         }
     }
-    if let Err(e) = std::fs::create_dir_all(out) {
-        eprintln!(
-            "slurry: cannot create the output folder {}: {e}",
-            out.display()
-        );
+    if let Err(e) = crate::out_dir::prepare(out, crate::out_dir::Kind::Sweep, overwrite) {
+        eprintln!("slurry: {e}");
         return EXIT_CONFIG;
     }
     eprintln!(

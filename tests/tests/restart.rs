@@ -383,8 +383,10 @@ fn resume_refusals() {
     let o = slurry(&["run", "--resume", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no checkpoint"));
-    // An edited config is refused.
+    // An edited config is refused (a new run, in a folder of its own: the killed run's
+    // folder holds results).
     let config = tiny_config(&dir, 0.5, "checkpoint_every = 20\n");
+    let out = dir.join("edited");
     let (mut child, run_id, pids) = start_run(&config, &out);
     while latest_checkpoint(&out).is_none() {
         std::thread::sleep(Duration::from_millis(20));

@@ -1,0 +1,134 @@
+//! The output folder of `slurry run` and `slurry sweep`: never written into while it holds
+//! results. A folder slurry writes carries a marker file naming what it holds; a folder
+//! with results is refused (exit 2) unless `--overwrite` replaces all of it, and
+//! `--overwrite` still refuses a non-empty folder slurry did not write.
+
+use std::path::Path;
+
+/// What a folder slurry writes holds: its marker file's name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// One run (`slurry run`).
+    Run,
+    /// A sweep of runs (`slurry sweep`).
+    Sweep,
+}
+
+impl Kind {
+    fn marker(self) -> &'static str {
+        match self {
+            Self::Run => ".slurry-run",
+            Self::Sweep => ".slurry-sweep",
+        }
+    }
+
+    fn command(self) -> &'static str {
+        match self {
+            Self::Run => "slurry run",
+            Self::Sweep => "slurry sweep",
+        }
+    }
+}
+
+/// Whether `dir` was written by slurry: it carries a marker, or (written before markers)
+/// it holds a run's `summary.json` or `config.toml`, or a sweep's `sweep.csv`.
+fn written_by_slurry(dir: &Path) -> bool {
+    [
+        Kind::Run.marker(),
+        Kind::Sweep.marker(),
+        "summary.json",
+        "config.toml",
+        "sweep.csv",
+    ]
+    .iter()
+    .any(|f| dir.join(f).exists())
+}
+
+/// Makes `out` ready for a new `kind` of output: created if missing; an empty folder is
+/// used as it is; a folder slurry wrote is refused, or with `overwrite` emptied first; a
+/// non-empty folder slurry did not write is refused either way. Then writes the marker
+/// and checks the folder is writable. The error says what to do (exit 2).
+pub fn prepare(out: &Path, kind: Kind, overwrite: bool) -> Result<(), String> {
+    let entries = match std::fs::read_dir(out) {
+        Ok(rd) => rd.filter_map(Result::ok).map(|e| e.file_name()).collect(),
+        Err(_) => Vec::new(),
+    };
+    if !entries.is_empty() {
+        let show = out.display();
+        if !written_by_slurry(out) {
+            let first = entries[0].to_string_lossy().into_owned();
+            return Err(format!(
+                "the output folder {show} is not empty and slurry did not write it (it holds \
+                 {first}, ...): choose another --out, or empty it yourself"
+            ));
+        }
+        if !overwrite {
+            return Err(format!(
+                "the output folder {show} holds the results of an earlier run: give \
+                 --overwrite to replace them, `slurry run --resume {show}` to continue an \
+                 interrupted run, or another --out"
+            ));
+        }
+        std::fs::remove_dir_all(out)
+            .map_err(|e| format!("cannot remove the old results in {show}: {e}"))?;
+    }
+    std::fs::create_dir_all(out)
+        .map_err(|e| format!("cannot create the output folder {}: {e}", out.display()))?;
+    std::fs::write(
+        out.join(kind.marker()),
+        format!("written by {}\n", kind.command()),
+    )
+    .map_err(|e| format!("the output folder {} is not writable: {e}", out.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("slurry-out-dir-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn a_new_or_empty_folder_is_used_and_marked() {
+        let d = scratch("new");
+        prepare(&d, Kind::Run, false).unwrap();
+        assert!(d.join(".slurry-run").exists());
+        let e = scratch("empty");
+        std::fs::create_dir_all(&e).unwrap();
+        prepare(&e, Kind::Sweep, false).unwrap();
+        assert!(e.join(".slurry-sweep").exists());
+        let _ = std::fs::remove_dir_all(d);
+        let _ = std::fs::remove_dir_all(e);
+    }
+
+    #[test]
+    fn results_are_refused_and_replaced_whole_only_with_overwrite() {
+        let d = scratch("results");
+        prepare(&d, Kind::Run, false).unwrap();
+        std::fs::write(d.join("summary.json"), "{}").unwrap();
+        std::fs::create_dir_all(d.join("checkpoints/step-00000010")).unwrap();
+        let e = prepare(&d, Kind::Run, false).unwrap_err();
+        assert!(e.contains("--overwrite") && e.contains("--resume"), "{e}");
+        assert!(d.join("summary.json").exists());
+        prepare(&d, Kind::Run, true).unwrap();
+        assert!(!d.join("summary.json").exists() && !d.join("checkpoints").exists());
+        assert!(d.join(".slurry-run").exists());
+        let _ = std::fs::remove_dir_all(d);
+    }
+
+    #[test]
+    fn a_folder_slurry_did_not_write_is_refused_even_with_overwrite() {
+        let d = scratch("foreign");
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("thesis.tex"), "precious").unwrap();
+        for overwrite in [false, true] {
+            let e = prepare(&d, Kind::Run, overwrite).unwrap_err();
+            assert!(e.contains("slurry did not write it"), "{e}");
+        }
+        assert!(d.join("thesis.tex").exists());
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
