@@ -13,11 +13,6 @@ const FLUID_S_PER_CELL_STEP: f64 = 135e-9;
 /// DLVO and the per-step exchange; same source).
 const DEM_S_PER_PARTICLE_STEP: f64 = 0.1e-6;
 
-/// The scene analysis of a coupled run, as the solvers will obey it.
-pub(crate) fn scene_decisions(c: &Config) -> Vec<slurry_scene::analysis::Decision> {
-    slurry_scene::analysis::decisions(c, true)
-}
-
 /// The text `slurry check` prints.
 pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> String {
     let mut s = String::new();
@@ -66,7 +61,7 @@ pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> 
         c.particles.arrangement,
         c.particles.motion
     );
-    let decisions = scene_decisions(c);
+    let decisions = slurry_scene::analysis::decisions(c, true);
     let dlvo_on = c.dlvo.enabled && !decisions.iter().any(|d| d.stage == "DLVO" && d.skipped);
     let _ = writeln!(
         s,

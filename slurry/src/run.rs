@@ -134,7 +134,7 @@ pub(crate) fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, re
     let run = RunId::generate();
     slurry_protocol::run_id::register_pid(&run, std::process::id());
     // What the scene analysis skips, on the same line (scripts read the run id off it).
-    let skipped: Vec<&str> = check::scene_decisions(&config)
+    let skipped: Vec<&str> = slurry_scene::analysis::decisions(&config, true)
         .into_iter()
         .filter(|d| d.skipped)
         .map(|d| d.stage)

@@ -198,7 +198,7 @@ impl Summary {
         let config_json = serde_json::to_value(config).unwrap_or(Value::Null);
         // The scene analysis, as the solvers obeyed it (once: the DLVO decision solves for
         // its cutoff).
-        let decisions = crate::check::scene_decisions(config);
+        let decisions = slurry_scene::analysis::decisions(config, true);
         let json = json!({
             "status": status,
             "relative_viscosity": num(v.map_or(f64::NAN, |v| v.relative)),
