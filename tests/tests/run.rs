@@ -267,6 +267,54 @@ fn coupled_run_with_lubrication() {
     assert!(eta > 1.0 && eta < 1.5, "eta_r = {eta}");
 }
 
+/// Each solver names its stages with Ready, and `summary.json` reports every stage's time
+/// under its solver's name (the fluid's forcing, the particles' DLVO), summing to no more
+/// than the solver's compute time.
+#[test]
+fn stage_times_are_reported_under_the_solvers_names() {
+    let (_, s) = run_tiny("stage_names", "shm");
+    let t = &s["timings_s"];
+    for (role, names) in [
+        (
+            "fluid",
+            &[
+                "advection",
+                "viscous",
+                "forcing",
+                "poisson",
+                "correct",
+                "diagnostics",
+            ][..],
+        ),
+        (
+            "dem",
+            &[
+                "neighbour_search",
+                "contacts",
+                "dlvo",
+                "drag",
+                "integration",
+            ][..],
+        ),
+    ] {
+        let stages = t["stages"][role]
+            .as_object()
+            .expect("a stages object per role");
+        let listed: Vec<&str> = stages.keys().map(String::as_str).collect();
+        assert_eq!(listed.len(), names.len(), "{role}: {listed:?}");
+        for n in names {
+            assert!(stages[*n].as_f64().is_some_and(|v| v >= 0.0), "{role}.{n}");
+        }
+        let sum: f64 = stages.values().filter_map(|v| v.as_f64()).sum();
+        let compute = t[format!("{role}_compute")].as_f64().unwrap();
+        assert!(
+            sum <= compute * (1.0 + 1e-9) + 1e-6,
+            "{role}: {sum} > {compute}"
+        );
+    }
+    assert!(t["stages"]["fluid"]["forcing"].as_f64().unwrap() > 0.0);
+}
+
 /// The in-process transport runs the same code on the same data: the
 /// physics values are bit-identical to the shared-memory run.
 #[test]
