@@ -54,10 +54,13 @@ pub(crate) fn skip_torque() -> Result<(Row, String), String> {
     c.particles.volume_fraction = Some(0.2);
     c.contact.friction = 0.0;
     let u = c.shear.rate * c.domain.size[1];
+    let dt = slurry_scene::plan::Plan::new(&c)
+        .map_err(|e| e.to_string())?
+        .dt_particle;
     let steps = 20_000;
     let mut run = |skip: bool| -> Result<(f64, Vec<[f64; 3]>, bool), String> {
         c.analysis.skip_unneeded = skip;
-        let mut s = dem_program::process::build(&c, [-0.5 * u, 0.5 * u], c.time.dt_particle, true)
+        let mut s = dem_program::process::build(&c, [-0.5 * u, 0.5 * u], dt, true)
             .map_err(|e| e.to_string())?;
         let t0 = Instant::now();
         s.advance(steps);

@@ -128,7 +128,9 @@ impl Particles {
         if p.volume_fraction.is_some() && p.count.is_some() {
             return Err(ConfigError::new(
                 "particles.count",
-                "give either particles.volume_fraction or particles.count, not both",
+                "give either particles.volume_fraction or particles.count, not both (to replace \
+                 the file's one from the command line, remove it with --unset, e.g. --unset \
+                 particles.volume_fraction --set particles.count=10)",
             ));
         }
         if let Some(phi) = p.volume_fraction {

@@ -5,7 +5,9 @@
 //! a relaxation of time tau (drag) is stable for dt < 2 tau. The solver refuses
 //! dt > dt_safety * (smallest bound).
 
+use crate::contact::ContactLaw;
 use crate::integrator::DemSolver;
+use crate::{DemParams, Dlvo, Particles};
 use std::f64::consts::PI;
 
 /// Time scales of the scene and the time-step bound they give.
@@ -46,9 +48,14 @@ fn damped_bound(omega: f64, beta: f64) -> f64 {
 
 impl StabilityReport {
     pub(crate) fn compute(s: &DemSolver) -> Self {
-        let p = &s.particles;
+        Self::of(&s.params, &s.particles)
+    }
+
+    /// The report of these parameters and particles, without building a solver (what
+    /// [`DemSolver::new`] checks `params.dt` against).
+    pub fn of(params: &DemParams, p: &Particles) -> Self {
         let n = p.len();
-        let dt = s.params.dt;
+        let dt = params.dt;
         let mut m_min = f64::INFINITY;
         let mut r_over_m = 0.0f64;
         for i in 0..n {
@@ -60,7 +67,7 @@ impl StabilityReport {
         }
         // Lightest pair (two smallest masses bound it by m_min/2); one particle: wall, m* = m.
         let m_star = if n >= 2 { 0.5 * m_min } else { m_min };
-        let law = &s.law;
+        let law = &ContactLaw::new(&params.contact);
         let wn = (law.kn / m_star).sqrt();
         let contact_period = 2.0 * PI / wn;
         let contact_duration = PI / (wn * (1.0 - law.beta_n * law.beta_n).sqrt());
@@ -88,7 +95,7 @@ impl StabilityReport {
                 ),
             ),
         ];
-        let (dlvo_stiffness, dlvo_period) = match &s.dlvo {
+        let (dlvo_stiffness, dlvo_period) = match &params.dlvo.as_ref().map(Dlvo::new) {
             Some(d) if n > 0 => {
                 let c = d.stiffness_per_radius();
                 let r_min = p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -106,7 +113,7 @@ impl StabilityReport {
             }
             _ => (0.0, f64::INFINITY),
         };
-        let drag_relaxation_time = s.params.stokes_drag.as_ref().map(|d| {
+        let drag_relaxation_time = params.stokes_drag.as_ref().map(|d| {
             let mut tau = f64::INFINITY;
             for i in 0..n {
                 let a = p.radius[i];
@@ -134,7 +141,7 @@ impl StabilityReport {
             dlvo_period,
             drag_relaxation_time,
             max_stable_dt,
-            recommended_max_dt: s.params.dt_safety * max_stable_dt,
+            recommended_max_dt: params.dt_safety * max_stable_dt,
             limiting,
         }
     }

@@ -332,6 +332,22 @@ impl FluidSolver {
         self.strain_rate_with(i, j, k, |i, j, k| self.cell_centre_velocity(i, j, k))
     }
 
+    /// The velocity at the centre of every cell, m/s, flat in the grid's order (`i`
+    /// fastest; [`crate::grid::Grid::index`]): what a viewer draws as one vector field
+    /// beside the staggered components.
+    pub fn cell_centre_velocities(&self) -> Vec<[f64; 3]> {
+        let [nx, ny, nz] = self.grid.cells;
+        let mut out = Vec::with_capacity(nx * ny * nz);
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    out.push(self.cell_centre_velocity(i, j, k));
+                }
+            }
+        }
+        out
+    }
+
     /// The velocity at the centre of cell `(i, j, k)`, m/s: the mean of the two faces of
     /// each component (`v` is 0 on the top wall).
     #[inline]

@@ -4,6 +4,7 @@
 //!   DIR`, `--replay TRACE`);
 //! - [`settings`]: the error and range checks every config section shares;
 //! - [`checkpoint`]: the atomic checkpoint layout and the state files of the three roles;
+//! - [`steplog`]: a solver program's log of its settings and step statistics;
 //! - [`output`], [`xdmf`]: HDF5 output in the layout of `docs/config.md` § Outputs, and
 //!   its ParaView index.
 
@@ -11,4 +12,5 @@ pub mod checkpoint;
 pub mod output;
 pub mod program;
 pub mod settings;
+pub mod steplog;
 pub mod xdmf;

@@ -68,6 +68,44 @@ pub struct Field<'a> {
     pub spacing: [f64; 3],
 }
 
+/// The unit of a dataset by its name, as its `units` attribute states it (UDUNITS
+/// spelling; "1" for a dimensionless number). Every dataset this module writes has one:
+/// a name not listed here is refused when written, so a new dataset cannot go out
+/// without its unit.
+pub fn units_of(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "time" => "s",
+        "wall_shear_stress" | "particle_stress_xy" | "interparticle_stress_xy" | "p" => "Pa",
+        "relative_viscosity" | "mean_coordination_number" | "apparent_solid_fraction" | "id" => "1",
+        "kinetic_energy_fluid" | "kinetic_energy_particles" => "J",
+        "max_divergence" => "1/s",
+        "coordination_histogram" => "particles",
+        "radius" | "position" => "m",
+        "velocity" | "u" | "v" | "w" => "m/s",
+        "angular_velocity" => "rad/s",
+        "force_hydro" => "N",
+        "torque_hydro" => "N m",
+        "config" => "none (TOML text)",
+        _ => return None,
+    })
+}
+
+/// Writes the `units` attribute of `d` (named `name`) from [`units_of`].
+fn set_units(d: &hdf5::Dataset, name: &str) -> Result<(), OutputError> {
+    let units = units_of(name)
+        .ok_or_else(|| OutputError(format!("dataset '{name}' has no unit in units_of")))?;
+    set_units_to(d, units)
+}
+
+/// Writes the `units` attribute of `d`.
+fn set_units_to(d: &hdf5::Dataset, units: &str) -> Result<(), OutputError> {
+    d.new_attr::<VarLenUnicode>()
+        .shape(())
+        .create("units")
+        .and_then(|a| a.write_scalar(&text(units)))
+        .map_err(err("writing a units attribute"))
+}
+
 /// The time series every `run.h5` holds (a contract: the README's Outputs).
 pub const TIMESERIES: [&str; 6] = [
     "time",
@@ -199,12 +237,15 @@ impl H5Writer {
 
     /// Writes `/config`: the resolved config as TOML text.
     pub fn write_config(&self, toml_text: &str) -> Result<(), OutputError> {
-        self.file
+        let d = self
+            .file
             .new_dataset::<VarLenUnicode>()
             .shape(())
             .create("config")
-            .and_then(|d| d.write_scalar(&text(toml_text)))
-            .map_err(err("writing /config"))
+            .map_err(err("writing /config"))?;
+        d.write_scalar(&text(toml_text))
+            .map_err(err("writing /config"))?;
+        set_units(&d, "config")
     }
 
     /// Writes `/provenance` with string attributes: program, version, git
@@ -257,10 +298,12 @@ impl H5Writer {
             .create_group("timeseries")
             .map_err(err("creating /timeseries"))?;
         for (name, data) in series {
-            g.new_dataset_builder()
+            let d = g
+                .new_dataset_builder()
                 .with_data(*data)
                 .create(*name)
                 .map_err(err("writing a time series"))?;
+            set_units(&d, name)?;
         }
         Ok(())
     }
@@ -279,25 +322,34 @@ impl H5Writer {
             .map_err(err("opening /timeseries"))?;
         let view = ndarray::ArrayView2::from_shape((rows.len(), W), rows.as_flattened())
             .map_err(|x| OutputError(format!("time series {name}: {x}")))?;
-        g.new_dataset_builder()
+        let d = g
+            .new_dataset_builder()
             .with_data(view)
             .create(name)
             .map_err(err("writing a time series"))?;
-        Ok(())
+        set_units(&d, name)
     }
 
-    /// Writes `/<group>/<name>` as a scalar dataset for each `(name, value)`.
-    pub fn write_scalars(&self, group: &str, values: &[(&str, f64)]) -> Result<(), OutputError> {
+    /// Writes `/<group>/<name>` as a scalar dataset for each `(name, value)`, all in
+    /// `units`.
+    pub fn write_scalars(
+        &self,
+        group: &str,
+        values: &[(&str, f64)],
+        units: &str,
+    ) -> Result<(), OutputError> {
         let g = self
             .file
             .create_group(group)
             .map_err(err("creating a group of scalars"))?;
         for (name, v) in values {
-            g.new_dataset::<f64>()
+            let d = g
+                .new_dataset::<f64>()
                 .shape(())
                 .create(*name)
-                .and_then(|d| d.write_scalar(v))
                 .map_err(err("writing a scalar"))?;
+            d.write_scalar(v).map_err(err("writing a scalar"))?;
+            set_units_to(&d, units)?;
         }
         Ok(())
     }
@@ -330,14 +382,18 @@ impl H5Writer {
     ) -> Result<(), OutputError> {
         let g = self.step_group("particles", step, time)?;
         let e = err("writing a particle snapshot");
-        g.new_dataset_builder()
+        let d = g
+            .new_dataset_builder()
             .with_data(p.id)
             .create("id")
             .map_err(&e)?;
-        g.new_dataset_builder()
+        set_units(&d, "id")?;
+        let d = g
+            .new_dataset_builder()
             .with_data(p.radius)
             .create("radius")
             .map_err(&e)?;
+        set_units(&d, "radius")?;
         for (name, v) in [
             ("position", p.position),
             ("velocity", p.velocity),
@@ -347,10 +403,12 @@ impl H5Writer {
         ] {
             let view = ndarray::ArrayView2::from_shape((v.len(), 3), v.as_flattened())
                 .map_err(|x| OutputError(format!("particle array {name}: {x}")))?;
-            g.new_dataset_builder()
+            let d = g
+                .new_dataset_builder()
                 .with_data(view)
                 .create(name)
                 .map_err(&e)?;
+            set_units(&d, name)?;
         }
         // On disk before the run goes on: a crash later leaves the file readable.
         self.file
@@ -384,8 +442,52 @@ impl H5Writer {
                     .and_then(|a| a.write_raw(&v[..]))
                     .map_err(&e)?;
             }
+            set_units(&d, f.name)?;
+            d.new_attr::<VarLenUnicode>()
+                .shape(())
+                .create("array_order")
+                .and_then(|a| a.write_scalar(&text("(z, y, x): C order, x fastest")))
+                .map_err(&e)?;
         }
         self.file.flush().map_err(err("flushing a field snapshot"))
+    }
+
+    /// Writes `/fields/<step>/<name>`, a vector per cell stored (nz, ny, nx, 3), with
+    /// `origin` and `spacing` (m) attributes, into the snapshot group [`Self::write_fields`]
+    /// made for `step`.
+    pub fn write_field_vectors(
+        &self,
+        step: u64,
+        name: &str,
+        data: &[[f64; 3]],
+        shape: [usize; 3],
+        origin: [f64; 3],
+        spacing: [f64; 3],
+    ) -> Result<(), OutputError> {
+        let e = err("writing a vector field");
+        let g = self.file.group(&format!("fields/{step:08}")).map_err(&e)?;
+        let [nx, ny, nz] = shape;
+        let view = ndarray::ArrayView4::from_shape((nz, ny, nx, 3), data.as_flattened())
+            .map_err(|x| OutputError(format!("vector field {name}: {x}")))?;
+        let d = g
+            .new_dataset_builder()
+            .with_data(view)
+            .create(name)
+            .map_err(&e)?;
+        for (k, v) in [("origin", origin), ("spacing", spacing)] {
+            d.new_attr::<f64>()
+                .shape(3)
+                .create(k)
+                .and_then(|a| a.write_raw(&v[..]))
+                .map_err(&e)?;
+        }
+        set_units(&d, name)?;
+        d.new_attr::<VarLenUnicode>()
+            .shape(())
+            .create("array_order")
+            .and_then(|a| a.write_scalar(&text("(z, y, x, component): C order, x fastest")))
+            .map_err(&e)?;
+        self.file.flush().map_err(err("flushing a vector field"))
     }
 
     /// Makes `/<name>` an external link to `/<name>` of `file` (a path

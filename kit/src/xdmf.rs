@@ -69,9 +69,15 @@ pub fn write_xdmf(
                 let g = f
                     .group(&format!("fields/{step}"))
                     .map_err(h5err("opening a field snapshot"))?;
-                for name in ["p", "u", "v", "w"] {
+                for name in ["p", "u", "v", "w", "velocity"] {
                     let Ok(d) = g.dataset(name) else { continue };
                     let shape = d.shape();
+                    // A vector per cell (nz, ny, nx, 3): the mesh is its first three axes.
+                    let (mesh, kind) = if shape.len() == 4 {
+                        (&shape[..3], "Vector")
+                    } else {
+                        (&shape[..], "Scalar")
+                    };
                     let origin: Vec<f64> = d
                         .attr("origin")
                         .and_then(|a| a.read_raw())
@@ -85,7 +91,7 @@ pub fn write_xdmf(
                     let _ = writeln!(
                         x,
                         "          <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"{}\"/>",
-                        dims(&shape)
+                        dims(mesh)
                     );
                     let _ = writeln!(x, "          <Geometry GeometryType=\"ORIGIN_DXDYDZ\">");
                     let _ = writeln!(
@@ -101,7 +107,7 @@ pub fn write_xdmf(
                     let _ = writeln!(x, "          </Geometry>");
                     let _ = writeln!(
                         x,
-                        "          <Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Node\">"
+                        "          <Attribute Name=\"{name}\" AttributeType=\"{kind}\" Center=\"Node\">"
                     );
                     let _ = writeln!(
                         x,

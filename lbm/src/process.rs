@@ -296,6 +296,12 @@ impl SolverSide for LbmSide {
             })
             .collect();
         out.write_fields(step, time, &fields)
+            .map_err(|e| e.to_string())?;
+        // The three components as one vector per node, for viewers.
+        let velocity: Vec<[f64; 3]> = (0..data[0].len())
+            .map(|i| [data[0][i], data[1][i], data[2][i]])
+            .collect();
+        out.write_field_vectors(step, "velocity", &velocity, p.cells, [0.5 * dx; 3], [dx; 3])
             .map_err(|e| e.to_string())
     }
 

@@ -164,12 +164,52 @@ impl<'de> Deserialize<'de> for Subcycles {
     }
 }
 
+/// `time.dt_particle`: a step in seconds, or "auto".
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParticleStep {
+    /// [`crate::plan::AUTO_DT_FRACTION`] of the largest step the particle solver accepts
+    /// for the scene (its velocity Verlet bound on the contact springs and the DLVO
+    /// stiffness, times its safety factor).
+    Auto,
+    /// This step, s.
+    Fixed(f64),
+}
+
+impl Serialize for ParticleStep {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Auto => s.serialize_str("auto"),
+            Self::Fixed(dt) => s.serialize_f64(*dt),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for ParticleStep {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Float(f64),
+            Int(i64),
+            Str(String),
+        }
+        match Raw::deserialize(d) {
+            Ok(Raw::Float(x)) => Ok(Self::Fixed(x)),
+            Ok(Raw::Int(n)) => Ok(Self::Fixed(n as f64)),
+            Ok(Raw::Str(s)) if s == "auto" => Ok(Self::Auto),
+            _ => Err(serde::de::Error::custom(
+                "dt_particle is a step in seconds (e.g. 1e-10) or \"auto\"",
+            )),
+        }
+    }
+}
+
 /// `[time]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Time {
-    /// Particle time step, s. Default 1e-10 (Table 1).
-    pub dt_particle: f64,
+    /// Particle time step, s, or "auto" ([`ParticleStep::Auto`]). Default 1e-10 (Table 1).
+    pub dt_particle: ParticleStep,
     /// Particle steps per fluid step. Default "auto".
     pub subcycles: Subcycles,
     /// Total strain rate·t (exclusive with `duration`). Default 2.
@@ -185,7 +225,7 @@ pub struct Time {
 impl Default for Time {
     fn default() -> Self {
         Self {
-            dt_particle: 1e-10,
+            dt_particle: ParticleStep::Fixed(1e-10),
             subcycles: Subcycles::Auto,
             duration_strain: None,
             duration: None,
@@ -377,6 +417,16 @@ impl Config {
     /// overrides by dotted path; VALUE is TOML (`0.2`, `[1,2,3]`, `"walls"`)
     /// or, if it does not parse as TOML, a bare string.
     pub fn load(path: &std::path::Path, sets: &[String]) -> Result<Self, ConfigError> {
+        Self::load_with(path, &[], sets)
+    }
+
+    /// [`Config::load`] that first removes the file's keys named in `unsets` (dotted
+    /// paths, `--unset KEY`), so that their defaults apply or `sets` give them anew.
+    pub fn load_with(
+        path: &std::path::Path,
+        unsets: &[String],
+        sets: &[String],
+    ) -> Result<Self, ConfigError> {
         let bytes = std::fs::read(path).map_err(|e| {
             ConfigError::new(
                 "",
@@ -393,11 +443,18 @@ impl Config {
                 ),
             )
         })?;
-        Self::parse(&text, sets)
+        Self::parse_with(&text, unsets, sets)
     }
 
     /// Parses, overrides and checks config text.
     pub fn parse(text: &str, sets: &[String]) -> Result<Self, ConfigError> {
+        Self::parse_with(text, &[], sets)
+    }
+
+    /// [`Config::parse`] that first removes the keys named in `unsets` from the text's
+    /// table; a key the text does not hold is an error (a misspelt key would otherwise be
+    /// ignored silently).
+    pub fn parse_with(text: &str, unsets: &[String], sets: &[String]) -> Result<Self, ConfigError> {
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
             let (key, line) = e
                 .span()
@@ -410,6 +467,9 @@ impl Config {
             };
             ConfigError::new(&key, format!("not valid TOML{at}: {}", e.message().trim()))
         })?;
+        for key in unsets {
+            apply_unset(&mut table, key)?;
+        }
         for set in sets {
             apply_set(&mut table, set)?;
         }
@@ -431,10 +491,10 @@ impl Config {
     /// Range checks of every value, section by section (each solver's own sections check
     /// themselves); the first problem found is returned.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let dx = self.validate_domain()?;
+        self.validate_domain()?;
         self.validate_fluid()?;
         self.validate_shear()?;
-        self.validate_particles(dx)?;
+        self.validate_particles()?;
         self.validate_time()?;
         self.validate_coupling()?;
         self.validate_output()
@@ -526,16 +586,27 @@ impl Config {
         Ok(())
     }
 
-    /// The particle solver's sections, and the particle size against the grid spacing `dx`
-    /// (m), the immersed boundary's limit.
-    fn validate_particles(&self, dx: f64) -> Result<(), ConfigError> {
+    /// The particle solver's sections.
+    fn validate_particles(&self) -> Result<(), ConfigError> {
         let d = &self.domain;
         self.particles.validate(&dem::settings::Space {
             size: d.size,
             y_walls: d.y_boundary == YBoundary::Walls,
         })?;
+        self.contact.validate(self.particles.diameter)?;
+        self.dlvo.validate()?;
+        Ok(())
+    }
+
+    /// The particle size against the grid spacing, the immersed boundary's limit: checked
+    /// where the particles meet the fluid (a coupled run, and the fluid solver with
+    /// particles), not by `Config::load`, so that `dem run` alone takes a config the grid
+    /// would not resolve.
+    pub fn validate_immersed_boundary(&self) -> Result<(), ConfigError> {
+        let d = &self.domain;
+        let dx = d.size[0] / d.cells[0] as f64;
         let p = &self.particles;
-        if p.diameter / dx < 3.0 {
+        if self.particle_count() > 0 && p.diameter / dx < 3.0 {
             return Err(ConfigError::new(
                 "particles.diameter",
                 format!(
@@ -546,8 +617,6 @@ impl Config {
                 ),
             ));
         }
-        self.contact.validate(self.particles.diameter)?;
-        self.dlvo.validate()?;
         Ok(())
     }
 
@@ -555,7 +624,9 @@ impl Config {
     fn validate_time(&self) -> Result<(), ConfigError> {
         let t = &self.time;
         let s = &self.shear;
-        in_range("time.dt_particle", t.dt_particle, 1e-15, 1e-3, "s")?;
+        if let ParticleStep::Fixed(dt) = t.dt_particle {
+            in_range("time.dt_particle", dt, 1e-15, 1e-3, "s")?;
+        }
         if let Subcycles::Fixed(n) = t.subcycles
             && n > 1_000_000
         {
@@ -568,7 +639,7 @@ impl Config {
             (Some(_), Some(_)) => {
                 return Err(ConfigError::new(
                     "time.duration",
-                    "give either time.duration_strain or time.duration, not both",
+                    "give either time.duration_strain or time.duration, not both (to replace the file's one from the command line, remove it with --unset, e.g. --unset time.duration_strain)",
                 ));
             }
             (Some(g), None) => {
@@ -662,7 +733,7 @@ impl Config {
             (Some(_), Some(_)) => {
                 return Err(ConfigError::new(
                     "output.snapshot_every",
-                    "give either output.snapshot_every_strain or output.snapshot_every, not both",
+                    "give either output.snapshot_every_strain or output.snapshot_every, not both (to replace the file's one from the command line, remove it with --unset)",
                 ));
             }
             (Some(g), None) => {
@@ -687,7 +758,8 @@ impl Config {
             return Err(ConfigError::new(
                 "time.average_from_strain",
                 format!(
-                    "{from} is not before the end of the run (strain {end}): the averaging window would be empty; allowed 0 <= average_from_strain < the run's strain"
+                    "{from} is not before the end of the run (strain {end}): the averaging window would be empty; allowed 0 <= average_from_strain < the run's strain: lower it (e.g. --set time.average_from_strain={}) or run longer (time.duration_strain above {from})",
+                    end / 2.0
                 ),
             ));
         }
@@ -724,6 +796,33 @@ impl Config {
 }
 
 /// Applies one `KEY=VALUE` override to the raw table.
+/// Removes the dotted `key` from `table` (`--unset KEY`).
+fn apply_unset(table: &mut toml::Table, key: &str) -> Result<(), ConfigError> {
+    let key = key.trim();
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(ConfigError::new(
+            key,
+            "--unset takes a dotted key path such as particles.volume_fraction",
+        ));
+    }
+    let absent = || {
+        ConfigError::new(
+            key,
+            "--unset: the config file does not set this key, so there is nothing to remove",
+        )
+    };
+    let mut cur = &mut *table;
+    for part in &parts[..parts.len() - 1] {
+        cur = cur
+            .get_mut(*part)
+            .and_then(toml::Value::as_table_mut)
+            .ok_or_else(absent)?;
+    }
+    cur.remove(parts[parts.len() - 1]).ok_or_else(absent)?;
+    Ok(())
+}
+
 fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), ConfigError> {
     let (key, value) = set.split_once('=').ok_or_else(|| {
         ConfigError::new(
@@ -767,7 +866,7 @@ mod tests {
         assert_eq!(c.domain.cells, [40, 40, 40]);
         assert_eq!(c.contact.normal_stiffness, 2000.0);
         assert_eq!(c.fluid.viscosity, 21e-3);
-        assert_eq!(c.time.dt_particle, 1e-10);
+        assert_eq!(c.time.dt_particle, ParticleStep::Fixed(1e-10));
     }
 
     #[test]
@@ -826,8 +925,9 @@ mod tests {
     }
 
     #[test]
-    fn particle_too_small_for_grid_is_refused() {
-        let e = Config::parse("[particles]\ndiameter = 0.2e-6\n", &[]).unwrap_err();
+    fn particle_too_small_for_grid_is_refused_where_it_meets_the_fluid() {
+        let c = Config::parse("[particles]\ndiameter = 0.2e-6\n", &[]).unwrap();
+        let e = c.validate_immersed_boundary().unwrap_err();
         assert_eq!(e.key, "particles.diameter");
         assert!(e.message.contains("d/dx >= 3"), "{e}");
     }
@@ -857,5 +957,24 @@ mod tests {
         let c = Config::parse("[time]\nsubcycles = 7\n", &[]).unwrap();
         let again = Config::parse(&c.to_toml(), &[]).unwrap();
         assert_eq!(c, again);
+    }
+
+    #[test]
+    fn unset_removes_a_file_key_and_refuses_one_it_lacks() {
+        let text = "[particles]\nvolume_fraction = 0.2\n";
+        let both = Config::parse(text, &["particles.count=10".into()]).unwrap_err();
+        assert!(both.to_string().contains("--unset"), "{both}");
+        let c = Config::parse_with(
+            text,
+            &["particles.volume_fraction".into()],
+            &["particles.count=10".into()],
+        )
+        .unwrap();
+        assert_eq!(c.particles.count, Some(10));
+        assert_eq!(c.particles.volume_fraction, None);
+        for absent in ["particles.count", "shear.rate", "particles..x"] {
+            let e = Config::parse_with(text, &[absent.into()], &[]).unwrap_err();
+            assert_eq!(e.key, absent, "{e}");
+        }
     }
 }

@@ -2,7 +2,7 @@
 //! bounds, snapshot cadence), computed once by the coupler and printed by
 //! `slurry check`.
 
-use crate::config::{Config, Subcycles, Viscous, YBoundary};
+use crate::config::{Config, DragClosure, ParticleStep, Subcycles, Viscous, YBoundary};
 use slurry_protocol::messages::{Scene, Text};
 
 /// A stability or accuracy bound on the fluid step, s.
@@ -57,10 +57,41 @@ const RESPONSE_TIME_FRACTION: f64 = 0.5;
 /// with the lag correction at its default: unstable at 1.12, stable at 1.17 (and at 1.17
 /// with φ = 0.25); 1.25 keeps a margin.
 const PARALLEL_MIN_DENSITY_RATIO: f64 = 1.25;
+/// `time.dt_particle = "auto"` takes this fraction of the largest step the particle
+/// solver accepts: the margin Table 1's 1e-10 s keeps for its 0.54 µm silica, whose
+/// largest accepted step is 2.27e-10 s (the normal contact spring's velocity Verlet bound
+/// times the solver's safety 0.5; `slurry check` prints it).
+pub const AUTO_DT_FRACTION: f64 = 0.44;
 /// Advective CFL number allowed for the fluid step.
 const CFL_MAX: f64 = 0.5;
 /// Fraction of the explicit viscous limit dx²/(6ν) used with AB2 viscous terms.
 const VISCOUS_FRACTION: f64 = 0.8;
+
+/// The particle step `time.dt_particle = "auto"` gives: [`AUTO_DT_FRACTION`] of the
+/// largest step the particle solver accepts for two particles of the config (the lightest
+/// pair bounds every contact), with DLVO counted whenever `dlvo.enabled` (whether or not
+/// the scene analysis later skips it, so the step is never refused) and the drag
+/// closure's relaxation time when `dem run` uses one. Without particles: Table 1's 1e-10 s.
+fn auto_dt_particle(config: &Config, particle_count: usize) -> f64 {
+    if particle_count == 0 {
+        return 1e-10;
+    }
+    let p = &config.particles;
+    let params = dem::DemParams {
+        contact: config.contact.params(),
+        dlvo: config.dlvo.enabled.then(|| config.dlvo.params()),
+        stokes_drag: (p.drag_closure == DragClosure::Stokes).then_some(dem::StokesDrag {
+            viscosity: config.fluid.viscosity,
+            shear_rate: config.shear.rate,
+        }),
+        ..dem::DemParams::default()
+    };
+    let mut pair = dem::Particles::with_capacity(2);
+    let r = 0.5 * p.diameter;
+    pair.push(r, p.density, [0.0; 3]);
+    pair.push(r, p.density, [4.0 * r, 0.0, 0.0]);
+    AUTO_DT_FRACTION * dem::StabilityReport::of(&params, &pair).recommended_max_dt
+}
 
 impl Plan {
     /// Resolves `config` (already validated). Fails with the bound named if a
@@ -112,7 +143,10 @@ impl Plan {
                 formula: "0.8 * dx^2 / (6 nu)",
             });
         }
-        let dt_particle = config.time.dt_particle;
+        let dt_particle = match config.time.dt_particle {
+            ParticleStep::Fixed(dt) => dt,
+            ParticleStep::Auto => auto_dt_particle(config, particle_count),
+        };
         let tightest = bounds
             .iter()
             .min_by(|a, b| a.dt_max.total_cmp(&b.dt_max))
@@ -143,6 +177,26 @@ impl Plan {
                 .min(1_000_000),
         };
         let dt_fluid = subcycles as f64 * dt_particle;
+        // One sub-step per fluid step is the least: a particle step above the tightest
+        // bound cannot be sub-cycled under it.
+        if let Some(b) = &tightest
+            && dt_fluid > b.dt_max * (1.0 + 1e-9)
+        {
+            let name = if config.time.dt_particle == ParticleStep::Auto {
+                "the particle step \"auto\" chose"
+            } else {
+                "the particle step"
+            };
+            return Err(crate::config::ConfigError {
+                key: "time.dt_particle".into(),
+                message: format!(
+                    "{name}, {dt_particle:e} s, is above the {} bound on the fluid step, {:e} s \
+                     ({}), so even one particle step per fluid step breaks it: lower \
+                     time.dt_particle to at most {:e} s, or the shear rate / wall speed",
+                    b.name, b.dt_max, b.formula, b.dt_max
+                ),
+            });
+        }
         let rate = config.shear.rate;
         let duration = match (config.time.duration, config.time.duration_strain) {
             (Some(t), _) => t,
@@ -180,7 +234,8 @@ impl Plan {
                 message: format!(
                     "{dt_particle:e} s is above the stable step of the normal contact spring, \
                      sqrt(m*/kn) = {dt_contact:e} s (kn = {} N/m, m* = m/2 = {:e} kg, contact \
-                     period {contact_period:e} s); allowed dt_particle <= {dt_contact:e} s",
+                     period {contact_period:e} s); allowed dt_particle <= {dt_contact:e} s, \
+                     or time.dt_particle = \"auto\"",
                     config.contact.normal_stiffness,
                     mass / 2.0
                 ),

@@ -1,8 +1,11 @@
 //! `slurry check`: the scene as it will run, its bounds and its cost.
 
 use std::fmt::Write;
+use std::path::Path;
 
-use slurry_scene::config::{Config, Viscous, YBoundary};
+use crate::validate::{self, Start};
+use crate::{EXIT_CONFIG, Transport};
+use slurry_scene::config::{Config, ParticleStep, Viscous, YBoundary};
 use slurry_scene::plan::Plan;
 
 /// Fluid cost per cell and step, s: 1.84 ms per 24³ step of the quickstart with its
@@ -12,6 +15,37 @@ const FLUID_S_PER_CELL_STEP: f64 = 135e-9;
 /// Particle cost per particle and sub-step, s (0.03–0.1 µs measured, with
 /// DLVO and the per-step exchange; same source).
 const DEM_S_PER_PARTICLE_STEP: f64 = 0.1e-6;
+
+/// `slurry check`: validates as `slurry run` would before its first step (the output
+/// folder too, given one), then prints the scene. Returns the exit code: 0, or 2 with the
+/// message `slurry run` would give.
+pub(crate) fn check(
+    config: &Path,
+    unsets: &[String],
+    sets: &[String],
+    out: Option<&Path>,
+    overwrite: bool,
+    transport: Transport,
+) -> u8 {
+    let start = Start {
+        transport,
+        by_hand: &[],
+    };
+    let valid = validate::validate(config, unsets, sets, &start).and_then(|v| match out {
+        Some(out) => validate::output_folder(out, overwrite, &v.config, &v.plan).map(|()| v),
+        None => Ok(v),
+    });
+    match valid {
+        Ok(v) => {
+            print!("{}", describe(&v.config, &v.plan, v.dem.as_ref()));
+            0
+        }
+        Err(e) => {
+            eprintln!("slurry: {e}");
+            EXIT_CONFIG
+        }
+    }
+}
 
 /// The text `slurry check` prints.
 pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> String {
@@ -84,8 +118,16 @@ pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> 
     }
     let _ = writeln!(
         s,
-        "time        dt_particle = {:e} s, subcycles n = {} ({}), dt_fluid = {:e} s",
+        "time        dt_particle = {:e} s{}, subcycles n = {} ({}), dt_fluid = {:e} s",
         plan.dt_particle,
+        if c.time.dt_particle == ParticleStep::Auto {
+            format!(
+                " (auto: {} of the largest step the particle solver accepts)",
+                slurry_scene::plan::AUTO_DT_FRACTION
+            )
+        } else {
+            String::new()
+        },
         plan.subcycles,
         match c.time.subcycles {
             slurry_scene::config::Subcycles::Auto => "auto",
@@ -183,6 +225,19 @@ pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> 
         fluid,
         dem
     );
+    let caveats = crate::caveats::predicted(c, plan);
+    if caveats.is_empty() {
+        let _ = writeln!(s, "caveats     none predicted");
+    } else {
+        let _ = writeln!(
+            s,
+            "caveats     {} predicted; the result will carry them (summary.json physics.caveats):",
+            caveats.len()
+        );
+        for cv in &caveats {
+            let _ = writeln!(s, "  warning: {}: {}", cv.tag, cv.text);
+        }
+    }
     s
 }
 
@@ -206,7 +261,8 @@ pub(crate) fn output_size(config: &Config, plan: &Plan) -> OutputSize {
         .checked_div(plan.snapshot_every_steps)
         .map_or(1, |n| n + 1);
     let fields = if config.output.fields {
-        4.0 * 8.0 * cells
+        // u, v, w, p and the cell-centred velocity vector.
+        7.0 * 8.0 * cells
     } else {
         0.0
     };

@@ -76,8 +76,9 @@ pub struct Record {
 
 /// What the loop reports as it goes (for a progress bar, and for a recorder of the trace).
 pub trait Observer {
-    /// Called after each macro step.
-    fn step_done(&mut self, step: u64, of: u64, time: f64);
+    /// Called after each macro step, with the record so far (its last sample is of this
+    /// step when the step recorded one).
+    fn step_done(&mut self, step: u64, of: u64, time: f64, record: &Record);
     /// A line for the user (waiting for a solver, ...).
     fn say(&mut self, line: &str);
     /// A command was sent to `role`.
@@ -478,7 +479,8 @@ fn drive_inner<S: Service>(
                 .coordination_histogram
                 .push(dem_ext.map_or([0; COORDINATION_BINS], |e| e.coordination_histogram));
         }
-        wire.observer.step_done(step, plan.macro_steps, time);
+        wire.observer
+            .step_done(step, plan.macro_steps, time, record);
         if checkpoint_due {
             checkpoint(&mut wire, step, time, checkpoints, &mut check, record)?;
             last_checkpoint = Some(step);

@@ -3,26 +3,29 @@
 //! coupling protocol; one file per command (`run.rs`, `check.rs`, `sweep.rs`, `stress.rs`,
 //! `conformance.rs`; `slurry bench` is the crate `slurry-bench`).
 
+mod caveats;
 mod check;
 mod conformance;
 mod driver;
 mod empirical;
+mod export;
 mod launch;
+mod log;
 mod out_dir;
 mod plot;
 mod restart;
 mod rheology;
 mod run;
+mod show;
 mod stress;
 mod summary;
 mod sweep;
+mod validate;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use slurry_scene::config::Config;
-use slurry_scene::plan::Plan;
 
 /// Exit code of a config or usage error.
 pub(crate) const EXIT_CONFIG: u8 = 2;
@@ -75,6 +78,10 @@ enum Cmd {
         /// Override a config key: KEY=VALUE (dotted path), repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Remove a key the config file sets (dotted path), so its default applies or a
+        /// --set gives it anew; repeatable.
+        #[arg(long = "unset", conflicts_with = "resume", value_name = "KEY")]
+        unsets: Vec<String>,
         /// How the roles talk.
         #[arg(long, value_enum, default_value = "shm")]
         transport: Transport,
@@ -100,14 +107,23 @@ enum Cmd {
         /// The key and its values: KEY=V1,V2,... (values are TOML; commas inside
         /// brackets belong to the value).
         /// Repeat --vary to change several keys together (zipped, equal counts).
-        #[arg(long, value_name = "KEY=V1,V2,...", required = true)]
+        #[arg(long, value_name = "KEY=V1,V2,...", required_unless_present = "grid")]
         vary: Vec<String>,
+        /// A key and its values to combine with every other run: the sweep is the
+        /// Cartesian product of the zipped --vary values and each --grid key. Repeatable.
+        /// The plot draws one series per combination of the --grid values.
+        #[arg(long, value_name = "KEY=V1,V2,...")]
+        grid: Vec<String>,
         /// Output folder (created).
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
         /// Override a config key for every run: KEY=VALUE, repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Remove a key the config file sets (dotted path), so its default applies or a
+        /// --set gives it anew; repeatable.
+        #[arg(long = "unset", value_name = "KEY")]
+        unsets: Vec<String>,
         /// How the roles talk.
         #[arg(long, value_enum, default_value = "shm")]
         transport: Transport,
@@ -146,13 +162,41 @@ enum Cmd {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
     },
-    /// Validate a config and print the scene as it will run.
+    /// One table of finished or interrupted runs: the config keys that differ between
+    /// them, eta_r with its error bar, caveats, status and wall time. A sweep's folder
+    /// stands for its runs.
+    Show {
+        /// Run folders (or sweep folders).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+    },
+    /// Write a run's time series and particle snapshots as CSV files into DIR/export/.
+    Export {
+        /// The run's folder (holding run.h5).
+        dir: PathBuf,
+    },
+    /// Validate a config as `slurry run` would before its first step (exit 2 on what it
+    /// would refuse), print the scene as it will run and warn of the caveats it will carry.
     Check {
         /// The config file (TOML).
         config: PathBuf,
         /// Override a config key: KEY=VALUE (dotted path), repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Remove a key the config file sets (dotted path), so its default applies or a
+        /// --set gives it anew; repeatable.
+        #[arg(long = "unset", value_name = "KEY")]
+        unsets: Vec<String>,
+        /// Also check this output folder as `slurry run --out DIR` would (refused if it
+        /// holds results, unless --overwrite; its free space).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// With --out: the run would replace the results in it.
+        #[arg(long, requires = "out")]
+        overwrite: bool,
+        /// How the roles would talk (which programs must exist).
+        #[arg(long, value_enum, default_value = "shm")]
+        transport: Transport,
     },
 }
 
@@ -177,13 +221,23 @@ fn main() -> ExitCode {
             &plot::pareto_plot,
         )),
         Cmd::Stress { out, sets } => ExitCode::from(stress::stress(&out, &sets)),
-        Cmd::Check { config, sets } => match load(&config, &sets) {
-            Ok((c, plan, dem)) => {
-                print!("{}", check::describe(&c, &plan, dem.as_ref()));
-                ExitCode::SUCCESS
-            }
-            Err(code) => code,
-        },
+        Cmd::Show { dirs } => ExitCode::from(show::show(&dirs)),
+        Cmd::Export { dir } => ExitCode::from(export::export(&dir)),
+        Cmd::Check {
+            config,
+            sets,
+            unsets,
+            out,
+            overwrite,
+            transport,
+        } => ExitCode::from(check::check(
+            &config,
+            &unsets,
+            &sets,
+            out.as_deref(),
+            overwrite,
+            transport,
+        )),
         Cmd::Run {
             config,
             out,
@@ -191,6 +245,7 @@ fn main() -> ExitCode {
             record,
             overwrite,
             sets,
+            unsets,
             transport,
             by_hand,
         } => {
@@ -201,10 +256,17 @@ fn main() -> ExitCode {
                 overwrite,
             };
             ExitCode::from(match (resume, config) {
-                (Some(dir), _) => run::run(&dir.join("config.toml"), &dir, &[], &how, true),
+                (Some(dir), _) => run::run(
+                    &dir.join("config.toml"),
+                    &dir,
+                    &run::NO_OVERRIDES,
+                    &how,
+                    true,
+                ),
                 (None, Some(config)) => {
                     let out = out.unwrap_or_else(|| PathBuf::from("out"));
-                    run::run(&config, &out, &sets, &how, false)
+                    let overrides = run::Overrides { unsets, sets };
+                    run::run(&config, &out, &overrides, &how, false)
                 }
                 (None, None) => EXIT_CONFIG,
             })
@@ -212,15 +274,22 @@ fn main() -> ExitCode {
         Cmd::Sweep {
             config,
             vary,
+            grid,
             out,
             sets,
+            unsets,
             transport,
             overwrite,
         } => ExitCode::from(sweep::sweep(
             &config,
             &vary,
+            &grid,
             &out,
-            &sets,
+            &run::Overrides {
+                unsets: unsets.clone(),
+                sets,
+            },
+            transport,
             overwrite,
             |out, sets| {
                 let how = run::How {
@@ -229,76 +298,12 @@ fn main() -> ExitCode {
                     record: false,
                     overwrite: false,
                 };
-                run::run(&config, out, sets, &how, false)
+                let overrides = run::Overrides {
+                    unsets: unsets.clone(),
+                    sets: sets.to_vec(),
+                };
+                run::run(&config, out, &overrides, &how, false)
             },
         )),
     }
-}
-
-/// Loads and resolves a config, and runs the particle solver's own checks on it
-/// ([`preflight`]); returns its stability report when it was built. Prints the error and
-/// returns exit code 2 on failure.
-pub(crate) fn load(
-    path: &Path,
-    sets: &[String],
-) -> Result<(Config, Plan, Option<dem::StabilityReport>), ExitCode> {
-    let fail = |e: slurry_scene::config::ConfigError| {
-        eprintln!("slurry: {e}");
-        ExitCode::from(EXIT_CONFIG)
-    };
-    let config = Config::load(path, sets).map_err(fail)?;
-    let plan = Plan::new(&config).map_err(fail)?;
-    match preflight(&config, &plan) {
-        Ok(dem) => Ok((config, plan, dem)),
-        Err((key, why)) => {
-            eprintln!(
-                "slurry: config error at '{key}': the particle solver refuses this scene: {why}"
-            );
-            Err(ExitCode::from(EXIT_CONFIG))
-        }
-    }
-}
-
-/// The particle solver's own checks of the scene, before any program starts: our `dem`
-/// is built here as it will be at its handshake (placement, the pair reach of the DLVO
-/// cutoff against the box, the time step against every force's time scale), so what it
-/// would refuse at start is a config error naming the key to change. Skipped (None) for
-/// another `coupling.dem_program`, whose checks we cannot know.
-fn preflight(
-    config: &Config,
-    plan: &Plan,
-) -> Result<Option<dem::StabilityReport>, (&'static str, String)> {
-    if config.coupling.dem_program != "dem" {
-        return Ok(None);
-    }
-    use dem::DemError;
-    use dem_program::process::BuildError;
-    let e = match dem_program::process::build(config, plan.wall_velocity, plan.dt_particle, false) {
-        Ok(solver) => return Ok(Some(solver.stability())),
-        Err(e) => e,
-    };
-    let key = match &e {
-        BuildError::Placement(_) => "particles.volume_fraction",
-        BuildError::Solver(DemError::DomainTooSmall(_)) => "domain.size",
-        BuildError::Solver(DemError::UnsafeTimeStep { .. }) => "time.dt_particle",
-        // The dem names its parameters by the config's section and key.
-        BuildError::Solver(DemError::InvalidParameter { name, .. })
-            if name.starts_with("contact.") =>
-        {
-            "contact"
-        }
-        BuildError::Solver(DemError::InvalidParameter { name, .. })
-            if name.starts_with("dlvo.") =>
-        {
-            "dlvo"
-        }
-        BuildError::Solver(DemError::InvalidParticles(_)) => "particles.positions",
-        BuildError::Solver(_) => "particles",
-    };
-    let hint = if key == "domain.size" {
-        " (the pair reach includes the DLVO cutoff, set by dlvo.cutoff_tolerance, dlvo.hamaker and dlvo.zeta_potential: enlarge the box or shorten the reach)"
-    } else {
-        ""
-    };
-    Err((key, format!("{e}{hint}")))
 }

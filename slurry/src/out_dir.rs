@@ -44,33 +44,50 @@ fn written_by_slurry(dir: &Path) -> bool {
     .any(|f| dir.join(f).exists())
 }
 
-/// Makes `out` ready for a new `kind` of output: created if missing; an empty folder is
-/// used as it is; a folder slurry wrote is refused, or with `overwrite` emptied first; a
-/// non-empty folder slurry did not write is refused either way. Then writes the marker
-/// and checks the folder is writable. The error says what to do (exit 2).
-pub fn prepare(out: &Path, kind: Kind, overwrite: bool) -> Result<(), String> {
-    let entries = match std::fs::read_dir(out) {
+/// Whether a new run or sweep may write into `out`: a missing or empty folder may be
+/// used; a folder slurry wrote only with `overwrite`; a non-empty folder slurry did not
+/// write never. Changes nothing (what `slurry check --out` reports). The error says what
+/// to do (exit 2).
+pub fn admissible(out: &Path, overwrite: bool) -> Result<(), String> {
+    let entries: Vec<_> = match std::fs::read_dir(out) {
         Ok(rd) => rd.filter_map(Result::ok).map(|e| e.file_name()).collect(),
+        Err(_) if out.exists() && !out.is_dir() => {
+            return Err(format!(
+                "the output folder {} is a file, not a folder: choose another --out",
+                out.display()
+            ));
+        }
         Err(_) => Vec::new(),
     };
-    if !entries.is_empty() {
-        let show = out.display();
-        if !written_by_slurry(out) {
-            let first = entries[0].to_string_lossy().into_owned();
-            return Err(format!(
-                "the output folder {show} is not empty and slurry did not write it (it holds \
-                 {first}, ...): choose another --out, or empty it yourself"
-            ));
-        }
-        if !overwrite {
-            return Err(format!(
-                "the output folder {show} holds the results of an earlier run: give \
-                 --overwrite to replace them, `slurry run --resume {show}` to continue an \
-                 interrupted run, or another --out"
-            ));
-        }
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let show = out.display();
+    if !written_by_slurry(out) {
+        let first = entries[0].to_string_lossy().into_owned();
+        return Err(format!(
+            "the output folder {show} is not empty and slurry did not write it (it holds \
+             {first}, ...): choose another --out, or empty it yourself"
+        ));
+    }
+    if !overwrite {
+        return Err(format!(
+            "the output folder {show} holds the results of an earlier run: give \
+             --overwrite to replace them, `slurry run --resume {show}` to continue an \
+             interrupted run, or another --out"
+        ));
+    }
+    Ok(())
+}
+
+/// Makes `out` ready for a new `kind` of output: refused as [`admissible`] says, a folder
+/// slurry wrote emptied first (with `overwrite`), created if missing. Then writes the
+/// marker and checks the folder is writable. The error says what to do (exit 2).
+pub fn prepare(out: &Path, kind: Kind, overwrite: bool) -> Result<(), String> {
+    admissible(out, overwrite)?;
+    if std::fs::read_dir(out).is_ok_and(|mut rd| rd.next().is_some()) {
         std::fs::remove_dir_all(out)
-            .map_err(|e| format!("cannot remove the old results in {show}: {e}"))?;
+            .map_err(|e| format!("cannot remove the old results in {}: {e}", out.display()))?;
     }
     std::fs::create_dir_all(out)
         .map_err(|e| format!("cannot create the output folder {}: {e}", out.display()))?;

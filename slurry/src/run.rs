@@ -8,9 +8,10 @@ use std::time::{Duration, Instant};
 
 use crate::driver::{Drive, Observer, drive, stop_quietly};
 use crate::launch::{self, BuiltInFluid, Programs, Solver, Solvers};
+use crate::log::say;
 use crate::{
-    EXIT_CONFIG, EXIT_FAILED, EXIT_INTERRUPTED, SolverRole, Transport, check, load, restart,
-    summary,
+    EXIT_CONFIG, EXIT_FAILED, EXIT_INTERRUPTED, SolverRole, Transport, check, restart, summary,
+    validate,
 };
 use iceoryx2::prelude::{Service, ipc, local};
 use slurry_protocol::link::{CouplerLink, Role, node_alive};
@@ -44,53 +45,59 @@ pub(crate) struct How {
     pub(crate) overwrite: bool,
 }
 
+/// The changes to a config file given on the command line.
+pub(crate) struct Overrides {
+    /// Keys of the file removed (`--unset KEY`), before the sets.
+    pub(crate) unsets: Vec<String>,
+    /// `KEY=VALUE` overrides (`--set`).
+    pub(crate) sets: Vec<String>,
+}
+
+/// The file as it is (a resume).
+pub(crate) const NO_OVERRIDES: Overrides = Overrides {
+    unsets: Vec::new(),
+    sets: Vec::new(),
+};
+
 /// Runs one case into `out`, or with `resume` continues the run in `out` (`config_path`
-/// is then its `config.toml`) from its latest checkpoint.
-pub(crate) fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, resume: bool) -> u8 {
+/// is then its `config.toml`) from its latest checkpoint. Everything that can be checked
+/// before a solver starts is checked first, as `slurry check` does
+/// ([`crate::validate`]); a problem there exits 2 with the output folder untouched.
+pub(crate) fn run(
+    config_path: &Path,
+    out: &Path,
+    overrides: &Overrides,
+    how: &How,
+    resume: bool,
+) -> u8 {
     let (transport, by_hand) = (how.transport, &how.by_hand[..]);
     if resume && !config_path.is_file() {
-        eprintln!(
+        say!(
             "slurry: cannot resume: {} is missing: is {} the folder of a run?",
             config_path.display(),
             out.display()
         );
         return EXIT_CONFIG;
     }
-    let (config, plan, _) = match load(config_path, sets) {
-        Ok(x) => x,
-        Err(_) => return EXIT_CONFIG,
-    };
-    if config.particles.drag_closure != slurry_scene::config::DragClosure::None {
-        eprintln!(
-            "slurry: config error at 'particles.drag_closure': a coupled run computes the hydrodynamic load itself; \
-             the drag closure is for `dem run` only: remove it or set \"none\""
-        );
-        return EXIT_CONFIG;
-    }
-    let programs = if transport == Transport::Shm {
-        // Without particles no particle process starts (scene analysis): its program is not
-        // needed (the name stays, for a --by-hand dem).
-        let dem = if slurry_scene::analysis::particle_process(&config).skipped {
-            Ok(PathBuf::from(&config.coupling.dem_program))
-        } else {
-            launch::find_program(&config.coupling.dem_program, "coupling.dem_program")
-        };
-        let fluid = launch::find_program(&config.coupling.fluid_program, "coupling.fluid_program");
-        match (dem, fluid) {
-            (Ok(d), Ok(f)) => Programs::Processes(d, f),
-            (Err(e), _) | (_, Err(e)) if by_hand.is_empty() => {
-                eprintln!("slurry: config error at {e}");
-                return EXIT_CONFIG;
+    let start = validate::Start { transport, by_hand };
+    let valid = validate::validate(config_path, &overrides.unsets, &overrides.sets, &start)
+        .and_then(|v| {
+            if resume {
+                Ok(v)
+            } else {
+                validate::output_folder(out, how.overwrite, &v.config, &v.plan).map(|()| v)
             }
-            (d, f) => Programs::Processes(d.unwrap_or_default(), f.unwrap_or_default()),
-        }
-    } else {
-        match launch::built_in_threads(&config) {
-            Ok(p) => p,
-            Err(e) => {
-                eprintln!("slurry: config error at {e}");
-                return EXIT_CONFIG;
-            }
+        });
+    let validate::Valid {
+        config,
+        plan,
+        programs,
+        ..
+    } = match valid {
+        Ok(v) => v,
+        Err(e) => {
+            say!("slurry: {e}");
+            return EXIT_CONFIG;
         }
     };
     let prepared = if resume {
@@ -98,23 +105,69 @@ pub(crate) fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, re
     } else {
         crate::out_dir::prepare(out, crate::out_dir::Kind::Run, how.overwrite)
     };
-    if let Err(e) = prepared.and_then(|()| check_free_space(out, &config, &plan)) {
-        eprintln!("slurry: {e}");
+    if let Err(e) = prepared
+        .and_then(|()| validate::free_space(out, &config, &plan))
+        .and_then(|()| crate::log::open(out, resume))
+    {
+        say!("slurry: {e}");
         return EXIT_CONFIG;
     }
+    let code = run_in(
+        config_path,
+        out,
+        overrides,
+        how,
+        resume,
+        config,
+        plan,
+        programs,
+    );
+    crate::log::close();
+    code
+}
+
+/// [`run`] once the output folder is ready and its log open.
+#[allow(clippy::too_many_arguments)]
+fn run_in(
+    config_path: &Path,
+    out: &Path,
+    overrides: &Overrides,
+    how: &How,
+    resume: bool,
+    config: Config,
+    plan: Plan,
+    programs: Programs,
+) -> u8 {
+    let transport = how.transport;
+    crate::log::file(&format!(
+        "slurry {} {}: {}{}{}",
+        env!("CARGO_PKG_VERSION"),
+        if resume { "resume" } else { "run" },
+        config_path.display(),
+        overrides
+            .unsets
+            .iter()
+            .map(|k| format!(" --unset {k}"))
+            .collect::<String>(),
+        overrides
+            .sets
+            .iter()
+            .map(|k| format!(" --set {k}"))
+            .collect::<String>()
+    ));
     let config_file = out.join("config.toml");
     let resumed = if resume {
         let text = std::fs::read_to_string(&config_file).unwrap_or_default();
         match resume_point(out, &text) {
             Ok(r) => Some(r),
             Err(e) => {
-                eprintln!("slurry: cannot resume: {e}");
+                say!("slurry: cannot resume: {e}");
                 return EXIT_CONFIG;
             }
         }
     } else {
         if let Err(e) = std::fs::write(&config_file, config.to_toml()) {
-            eprintln!("slurry: cannot write {}: {e}", config_file.display());
+            say!("slurry: cannot write {}: {e}", config_file.display());
             return EXIT_CONFIG;
         }
         None
@@ -129,7 +182,7 @@ pub(crate) fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, re
     let resumed_from = resumed.as_ref().map(|r| r.step);
     launch::install_signal_handlers();
     for id in slurry_protocol::run_id::remove_stale_runs() {
-        eprintln!("slurry: removed the shared memory left by crashed run {id}");
+        say!("slurry: removed the shared memory left by crashed run {id}");
     }
     let run = RunId::generate();
     slurry_protocol::run_id::register_pid(&run, std::process::id());
@@ -139,7 +192,7 @@ pub(crate) fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, re
         .filter(|d| d.skipped)
         .map(|d| d.stage)
         .collect();
-    eprintln!(
+    say!(
         "slurry: run {run}: {} particles, {} fluid steps of {:.3e} s, {} particle steps each{}{}",
         plan.particle_count,
         plan.macro_steps,
@@ -159,7 +212,7 @@ pub(crate) fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, re
         }
     );
     if config.coupling.scheme == slurry_scene::config::Scheme::Parallel && plan.particle_count > 0 {
-        eprintln!("slurry: coupling {}", check::scheme_line(&config));
+        say!("slurry: coupling {}", check::scheme_line(&config));
     }
     let start = resumed.map(|r| ((r.step, r.dir), r.record));
     let outcome = match transport {
@@ -211,29 +264,54 @@ pub(crate) fn run(config_path: &Path, out: &Path, sets: &[String], how: &How, re
         resume_command: format!("slurry run --resume {}", out.display()),
     });
     if let Err(e) = s.write(out, &config, &record) {
-        eprintln!("slurry: {e}");
+        say!("slurry: {e}");
+    }
+    if let Err(e) = s.write_timeseries_plot(out, &record) {
+        say!("slurry: {e}");
     }
     match error {
         None => {
-            eprintln!("{}", s.one_line());
-            eprintln!("{}", summary::Summary::stage_line(&record));
+            say!("{}", s.one_line());
+            say!("{}", summary::Summary::stage_line(&record));
             0
         }
         Some(LinkError::Interrupted) => {
-            eprintln!(
+            say!(
                 "slurry: interrupted after step {} of {}; the solvers were stopped; partial results in {}",
                 record.steps_done,
                 plan.macro_steps,
                 out.display()
             );
-            eprintln!("{}", resume_hint(out, checkpoints.last));
+            say!("{}", resume_hint(out, checkpoints.last));
             EXIT_INTERRUPTED
         }
         Some(e) => {
-            eprintln!("slurry: run failed: {e}");
-            eprintln!("{}", resume_hint(out, checkpoints.last));
+            say!("slurry: run failed: {e}");
+            say!("{}", resume_hint(out, checkpoints.last));
             EXIT_FAILED
         }
+    }
+}
+
+/// The mean instantaneous η_r of the samples in the configured averaging window so far
+/// (of all samples before the window opens), for the progress lines.
+fn running_eta(record: &crate::driver::Record, from: f64) -> String {
+    let pick = |from: f64| {
+        let v: Vec<f64> = record
+            .time
+            .iter()
+            .zip(&record.relative_viscosity)
+            .filter(|(t, x)| **t >= from && x.is_finite())
+            .map(|(_, x)| *x)
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    };
+    match pick(from) {
+        Some(m) => format!("{m:.4}"),
+        None => match pick(f64::NEG_INFINITY) {
+            Some(m) => format!("{m:.4} (before the averaging window)"),
+            None => "-".into(),
+        },
     }
 }
 
@@ -260,40 +338,6 @@ fn resume_point(out: &Path, config_toml: &str) -> Result<restart::Resumed, Strin
     restart::load(out, config_toml)
 }
 
-/// Refuses a run whose output would not fit on the output folder's file system
-/// ([`check::output_size`]).
-fn check_free_space(out: &Path, config: &Config, plan: &Plan) -> Result<(), String> {
-    let size = check::output_size(config, plan);
-    let free = free_bytes(out)?;
-    if size.total > free {
-        return Err(format!(
-            "the output folder {} has {:.1} MB free; this run writes about {:.1} MB ({} snapshots, checkpoints, time series): free space, write elsewhere (--out), or write fewer snapshots (output.snapshot_every_strain, output.fields = false)",
-            out.display(),
-            free / 1e6,
-            size.total / 1e6,
-            size.snapshots
-        ));
-    }
-    Ok(())
-}
-
-/// Bytes available to this user on the file system of `path`.
-fn free_bytes(path: &Path) -> Result<f64, String> {
-    use std::os::unix::ffi::OsStrExt;
-    let c = std::ffi::CString::new(path.as_os_str().as_bytes())
-        .map_err(|_| format!("{}: a path with a NUL byte", path.display()))?;
-    // SAFETY: statvfs writes into the zeroed struct we pass; the path is NUL-terminated.
-    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
-    if unsafe { libc::statvfs(c.as_ptr(), &mut st) } != 0 {
-        return Err(format!(
-            "cannot read the free space of {}: {}",
-            path.display(),
-            std::io::Error::last_os_error()
-        ));
-    }
-    Ok(st.f_bavail as f64 * st.f_frsize as f64)
-}
-
 /// Creates the output folder and proves it writable before any solver starts.
 fn prepare_out_dir(out: &Path) -> Result<(), String> {
     std::fs::create_dir_all(out)
@@ -309,6 +353,15 @@ struct Progress {
     bar: indicatif::ProgressBar,
     last_line: Instant,
     interactive: bool,
+    /// A thermo line every this many fluid steps (on a sampled step).
+    thermo_every: u64,
+    /// Shear rate, 1/s (the strain column and the running η_r's window).
+    shear_rate: f64,
+    /// Start of the configured averaging window, s (the running η_r).
+    average_from: f64,
+    /// When this session's stepping started, and its first step (the ETA).
+    started: Instant,
+    first_step: Option<u64>,
     /// The trace being recorded (`--record`), and its first write error.
     trace: Option<(slurry_protocol::trace::TraceWriter, Option<String>)>,
 }
@@ -361,8 +414,16 @@ impl Observer for Progress {
         });
     }
 
-    fn step_done(&mut self, step: u64, of: u64, time: f64) {
+    fn step_done(&mut self, step: u64, of: u64, time: f64, record: &crate::driver::Record) {
         self.bar.set_position(step);
+        let first = *self.first_step.get_or_insert(step.saturating_sub(1));
+        let sampled = record.time.last() == Some(&time);
+        if sampled && (step.is_multiple_of(self.thermo_every) || step == of) {
+            if record.time.len() == 1 || step <= first + self.thermo_every {
+                crate::log::file(crate::log::THERMO_HEADER);
+            }
+            crate::log::file(&crate::log::thermo_line(step, self.shear_rate, record));
+        }
         // Each step on disk: a crash keeps the trace up to it.
         if let Some((w, error)) = self.trace.as_mut()
             && error.is_none()
@@ -370,14 +431,23 @@ impl Observer for Progress {
             *error = w.flush().err();
         }
         if !self.interactive && (self.last_line.elapsed() > Duration::from_secs(10) || step == of) {
-            eprintln!("slurry: step {step}/{of}, t = {time:.4e} s");
+            let done = (step - first) as f64;
+            let eta = self.started.elapsed().as_secs_f64() * (of - step) as f64 / done.max(1.0);
+            say!(
+                "slurry: step {step}/{of}, strain {:.4}, t = {time:.4e} s, running eta_r {}, ETA {}",
+                time * self.shear_rate,
+                running_eta(record, self.average_from),
+                indicatif::HumanDuration(Duration::from_secs_f64(eta))
+            );
             self.last_line = Instant::now();
         }
     }
     fn say(&mut self, line: &str) {
-        self.bar.println(format!("slurry: {line}"));
-        if !self.interactive {
-            eprintln!("slurry: {line}");
+        if self.interactive {
+            self.bar.println(format!("slurry: {line}"));
+            crate::log::file(&format!("slurry: {line}"));
+        } else {
+            say!("slurry: {line}");
         }
     }
 }
@@ -437,7 +507,7 @@ fn run_with<S: Service + 'static>(
             } else {
                 "fluid"
             };
-            eprintln!("slurry: start the {name} solver by hand: {name} --connect {run}");
+            say!("slurry: start the {name} solver by hand: {name} --connect {run}");
         }
     }
     let out_abs = std::fs::canonicalize(out).unwrap_or_else(|_| out.to_owned());
@@ -460,6 +530,11 @@ fn run_with<S: Service + 'static>(
         bar,
         last_line: Instant::now(),
         interactive,
+        thermo_every: crate::log::thermo_every(plan.macro_steps, config.output.timeseries_every),
+        shear_rate: config.shear.rate,
+        average_from: plan.average_from,
+        started: Instant::now(),
+        first_step: None,
         trace,
     };
     let drive_args = Drive {
@@ -505,7 +580,7 @@ fn run_with<S: Service + 'static>(
         // The failing solver's exit is the error itself; one that had to be killed did not
         // obey the Stop after it, which is worth knowing.
         for p in problems.iter().filter(|p| p.ends_with("killed")) {
-            eprintln!("slurry: after the failure, {p} (it did not obey the Stop)");
+            say!("slurry: after the failure, {p} (it did not obey the Stop)");
         }
     }
     drop(link);

@@ -34,40 +34,13 @@ fn num(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
 }
 
-/// Known limits of the physics that apply to this run (docs/validation.md).
-fn caveats(
-    config: &Config,
-    plan: &Plan,
-    window: &Window,
-    decisions: &[slurry_scene::analysis::Decision],
-) -> Vec<String> {
+/// The caveats of this run: those its config predicts, and a drift only the run shows.
+fn caveats(config: &Config, plan: &Plan, window: &Window) -> Vec<crate::caveats::Caveat> {
     let mut c = Vec::new();
     if window.drifting {
-        c.push(
-            "the wall shear stress still drifts at the end of the run (the MSER-5 start-up cut sits at its limit, half the run): the microstructure has not reached a steady state; the viscosity is that of the second half and the error bar does not include the drift; run to a larger time.duration_strain"
-                .to_owned(),
-        );
+        c.push(crate::caveats::drifting());
     }
-    for d in decisions {
-        if d.skipped && d.approximation {
-            c.push(format!(
-                "{} skipped, an approximation: {}",
-                d.stage, d.reason
-            ));
-        }
-    }
-    if plan.particle_count > 0 && config.coupling.scheme == slurry_scene::config::Scheme::Parallel {
-        c.push(format!(
-            "parallel coupling scheme: the particles move with the previous fluid step's load, corrected by a linear drag (coupling.lag_drag_factor = {}); it agrees with the serial scheme within the error bar on dispersed scenes, and on aggregating ones within the spread that any perturbation of the trajectory gives (docs/performance.md), not bit for bit",
-            config.coupling.lag_drag_factor
-        ));
-    }
-    let d_over_dx = config.particles.diameter / plan.dx;
-    if plan.particle_count > 0 && d_over_dx < 6.0 {
-        c.push(format!(
-            "particles are {d_over_dx:.1} cells across: below d/h = 6 the IBM drag error exceeds a few percent (docs/validation.md)"
-        ));
-    }
+    c.extend(crate::caveats::predicted(config, plan));
     c
 }
 
@@ -199,6 +172,7 @@ impl Summary {
         // The scene analysis, as the solvers obeyed it (once: the DLVO decision solves for
         // its cutoff).
         let decisions = slurry_scene::analysis::decisions(config, true);
+        let caveats = caveats(config, plan, &window);
         let json = json!({
             "status": status,
             "relative_viscosity": num(v.map_or(f64::NAN, |v| v.relative)),
@@ -239,6 +213,9 @@ impl Summary {
                 "mori_ototake_052": num(empirical::mori_ototake(phi, 0.52)),
                 "mori_ototake_057": num(empirical::mori_ototake(phi, 0.57)),
                 "krieger_dougherty_064": num(empirical::krieger_dougherty(phi, 0.64)),
+                "eilers_064": num(empirical::eilers(phi, 0.64)),
+                "mooney_135": num(empirical::mooney(phi, 1.35)),
+                "thomas": num(empirical::thomas(phi)),
                 "mori_ototake_057_at_apparent_solid_fraction": num(empirical::mori_ototake(apparent_phi, 0.57)),
             },
             "run_id": run.as_str(),
@@ -277,7 +254,8 @@ impl Summary {
                     .collect::<Vec<_>>(),
                 "coupling_scheme": crate::check::scheme_line(config),
                 "viscous_diffusion_number": num(config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)),
-                "caveats": caveats(config, plan, &window, &decisions),
+                "caveats": caveats.iter().map(|c| c.text.as_str()).collect::<Vec<_>>(),
+                "caveat_tags": caveats.iter().map(|c| c.tag.as_str()).collect::<Vec<_>>(),
             },
             "config": config_json,
         });
@@ -305,14 +283,56 @@ impl Summary {
     pub fn one_line(&self) -> String {
         let j = &self.json;
         let f = |k: &str| j[k].as_f64().unwrap_or(f64::NAN);
+        let tags = crate::caveats::tags_of(j);
         format!(
-            "slurry: done: relative viscosity {:.6} ± {:.1e} (φ = {:.4}, {} particles, {} fluid steps, {:.1} s wall)",
+            "slurry: done: relative viscosity {:.6} ± {:.1e} (φ = {:.4}, {} particles, {} fluid steps, {:.1} s wall); caveats: {}",
             f("relative_viscosity"),
             f("relative_viscosity_stderr"),
             f("volume_fraction"),
             j["particle_count"],
             j["fluid_steps"],
-            f("wall_time_s")
+            f("wall_time_s"),
+            if tags == "none" {
+                tags
+            } else {
+                format!("{tags} (summary.json physics.caveats)")
+            }
+        )
+    }
+
+    /// Writes `timeseries.png` (and `.svg`) into `out`: the instantaneous η_r and the
+    /// coordination number against strain, the averaging window shaded (nothing without
+    /// samples).
+    pub fn write_timeseries_plot(&self, out: &Path, record: &Record) -> Result<(), String> {
+        if record.time.is_empty() {
+            return Ok(());
+        }
+        let j = &self.json;
+        let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+        let rate = f(&j["mean_shear_rate"]);
+        let strain: Vec<f64> = record.time.iter().map(|t| t * rate).collect();
+        let status = j["status"].as_str().unwrap_or("?");
+        crate::plot::timeseries_plot(
+            &out.join("timeseries.png"),
+            &crate::plot::TimeSeriesPlot {
+                title: format!(
+                    "run {}: φ = {:.3}, shear rate {:.1e} 1/s{}",
+                    j["run_id"].as_str().unwrap_or("?"),
+                    f(&j["volume_fraction"]),
+                    rate,
+                    if status == "ok" {
+                        ""
+                    } else {
+                        " (did not finish)"
+                    }
+                ),
+                strain: &strain,
+                eta: &record.relative_viscosity,
+                coordination: &record.mean_coordination_number,
+                window_start: f(&j["averaging"]["window_start_strain"]),
+                mean: f(&j["relative_viscosity"]),
+                stderr: f(&j["relative_viscosity_stderr"]),
+            },
         )
     }
 
@@ -393,7 +413,7 @@ impl Summary {
         // Per-stage wall-clock seconds summed over the run (fluid stages, then dem stages).
         let timings = Self::stage_times(record);
         let timings: Vec<(&str, f64)> = timings.iter().map(|(n, t)| (n.as_str(), *t)).collect();
-        h5.write_scalars("timings", &timings)?;
+        h5.write_scalars("timings", &timings, "s")?;
         for (group, file) in [("particles", "particles.h5"), ("fields", "fields.h5")] {
             if out.join(file).exists() {
                 h5.link_external(group, file)?;

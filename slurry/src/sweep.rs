@@ -5,11 +5,11 @@
 use std::path::{Path, PathBuf};
 
 use crate::empirical;
+use crate::run::Overrides;
+use crate::validate::{Start, validate};
 use serde_json::Value;
-use slurry_scene::config::Config;
-use slurry_scene::plan::Plan;
 
-use crate::plot::{Point, coordination_plot, viscosity_plot};
+use crate::plot::{Point, ViscosityPlot, coordination_plot, viscosity_plot};
 use crate::{EXIT_CONFIG, EXIT_FAILED, EXIT_INTERRUPTED};
 
 /// Splits `V1,V2,...` at the commas outside brackets and quotes, so TOML arrays such as
@@ -56,7 +56,12 @@ fn folder(i: usize, value: &str) -> String {
 
 /// One row of `sweep.csv`.
 struct Row {
+    /// The value of the first key (the plot's abscissa).
     value: String,
+    /// The values of the first key of each axis (the table's first column).
+    label: String,
+    /// The index of the run's values on the other axes (one plotted series each).
+    series: usize,
     /// The value of every varied key (the first is `value`).
     values: Vec<String>,
     dir: PathBuf,
@@ -75,6 +80,12 @@ impl Row {
             .as_ref()
             .and_then(|s| s["empirical"][key].as_f64())
             .unwrap_or(f64::NAN)
+    }
+    /// The run's caveat tags, `none` when it has none (empty without a summary).
+    fn caveats(&self) -> String {
+        self.summary
+            .as_ref()
+            .map_or_else(String::new, crate::caveats::tags_of)
     }
     fn status(&self) -> String {
         self.summary
@@ -102,8 +113,13 @@ const COLUMNS: &[&str] = &[
 
 const EMPIRICAL: &[&str] = &[
     "einstein",
+    "batchelor_green",
+    "mori_ototake_052",
     "mori_ototake_057",
     "krieger_dougherty_064",
+    "eilers_064",
+    "mooney_135",
+    "thomas",
     "mori_ototake_057_at_apparent_solid_fraction",
 ];
 
@@ -127,7 +143,7 @@ fn write_csv(path: &Path, keys: &[String], rows: &[Row]) -> Result<(), String> {
     for c in EMPIRICAL {
         text += &format!(",{c}");
     }
-    text += ",status,dir\n";
+    text += ",caveats,status,dir\n";
     for r in rows {
         text += &r
             .values
@@ -142,7 +158,8 @@ fn write_csv(path: &Path, keys: &[String], rows: &[Row]) -> Result<(), String> {
             text += &format!(",{}", r.empirical(c));
         }
         text += &format!(
-            ",{},{}\n",
+            ",{},{},{}\n",
+            csv_field(&r.caveats()),
             csv_field(&r.status()),
             csv_field(&r.dir.display().to_string())
         );
@@ -150,62 +167,145 @@ fn write_csv(path: &Path, keys: &[String], rows: &[Row]) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
-/// Runs the sweep; `run(dir, sets)` runs one case and returns its exit code. With
-/// `overwrite` an earlier sweep in `out` is replaced whole (its run folders too).
-pub fn sweep(
+/// One axis of a sweep: keys changed together (zipped `--vary`), or one `--grid` key.
+struct Axis {
+    keys: Vec<String>,
+    /// `values[i][k]`: the i-th value of key k.
+    values: Vec<Vec<String>>,
+}
+
+/// Parses `KEY=V1,V2,...` (`flag` names the option in errors).
+fn parse_list(v: &str, flag: &str) -> Result<(String, Vec<String>), String> {
+    let Some((key, list)) = v.split_once('=') else {
+        return Err(format!(
+            "{flag} '{v}': expected KEY=V1,V2,... (e.g. particles.volume_fraction=0.05,0.1)"
+        ));
+    };
+    let values = split_values(list);
+    if values.is_empty() {
+        return Err(format!("{flag} {key}: no values given"));
+    }
+    Ok((key.trim().to_owned(), values))
+}
+
+/// The axes of a sweep: the zipped `--vary` keys as one axis (first), then one axis per
+/// `--grid` key. The runs are their Cartesian product.
+fn axes(vary: &[String], grid: &[String]) -> Result<Vec<Axis>, String> {
+    let mut axes = Vec::new();
+    let mut zipped: Vec<(String, Vec<String>)> = Vec::new();
+    for v in vary {
+        zipped.push(parse_list(v, "--vary")?);
+    }
+    if let Some((key, first)) = zipped.first() {
+        if let Some((k, v)) = zipped.iter().find(|(_, v)| v.len() != first.len()) {
+            return Err(format!(
+                "--vary {k} has {} values and --vary {key} has {}: zipped keys need equal counts (--grid KEY=... gives every combination instead)",
+                v.len(),
+                first.len()
+            ));
+        }
+        axes.push(Axis {
+            keys: zipped.iter().map(|(k, _)| k.clone()).collect(),
+            values: (0..first.len())
+                .map(|i| zipped.iter().map(|(_, v)| v[i].clone()).collect())
+                .collect(),
+        });
+    }
+    for g in grid {
+        let (key, values) = parse_list(g, "--grid")?;
+        axes.push(Axis {
+            keys: vec![key],
+            values: values.into_iter().map(|v| vec![v]).collect(),
+        });
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for k in axes.iter().flat_map(|a| &a.keys) {
+        if !seen.insert(k.as_str()) {
+            return Err(format!("{k} is swept twice (in --vary or --grid)"));
+        }
+    }
+    if axes.is_empty() {
+        return Err("sweep needs --vary KEY=V1,V2,... or --grid KEY=V1,V2,...".into());
+    }
+    Ok(axes)
+}
+
+/// One run of a sweep: the value of each swept key (in the order of the axes' keys), and
+/// its series: the index of its values on every axis but the first (the plot's abscissa).
+struct Case {
+    values: Vec<String>,
+    series: usize,
+}
+
+/// The Cartesian product of the axes, the first axis fastest (one series after another).
+fn product(axes: &[Axis]) -> Vec<Case> {
+    let mut cases = vec![Case {
+        values: Vec::new(),
+        series: 0,
+    }];
+    for (n, axis) in axes.iter().enumerate().rev() {
+        let mut next = Vec::new();
+        for c in &cases {
+            for v in &axis.values {
+                let mut values = v.clone();
+                values.extend(c.values.iter().cloned());
+                next.push(Case {
+                    values,
+                    series: if n == 0 {
+                        c.series
+                    } else {
+                        c.series * axis.values.len()
+                            + axis.values.iter().position(|x| x == v).unwrap_or(0)
+                    },
+                });
+            }
+        }
+        cases = next;
+    }
+    cases
+}
+
+/// Runs the sweep; `run(dir, sets)` runs one case and returns its exit code. Every case is
+/// first checked as `slurry run` would check it ([`validate`]). With `overwrite` an
+/// earlier sweep in `out` is replaced whole (its run folders too).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn sweep(
     config: &Path,
     vary: &[String],
+    grid: &[String],
     out: &Path,
-    sets: &[String],
+    overrides: &Overrides,
+    transport: crate::Transport,
     overwrite: bool,
     mut run: impl FnMut(&Path, &[String]) -> u8,
 ) -> u8 {
-    // Each --vary is KEY=V1,V2,...; several are zipped (equal lengths): run i sets the i-th
-    // value of every key. The first key names the runs and is the plot's abscissa.
-    let mut varied: Vec<(String, Vec<String>)> = Vec::new();
-    for v in vary {
-        let Some((key, list)) = v.split_once('=') else {
-            eprintln!(
-                "slurry: --vary '{v}': expected KEY=V1,V2,... (e.g. particles.volume_fraction=0.05,0.1)"
-            );
-            return EXIT_CONFIG;
-        };
-        let values = split_values(list);
-        if values.is_empty() {
-            eprintln!("slurry: --vary {key}: no values given");
+    let axes = match axes(vary, grid) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("slurry: {e}");
             return EXIT_CONFIG;
         }
-        varied.push((key.trim().to_owned(), values));
-    }
-    let Some((key, values)) = varied.first().cloned() else {
-        eprintln!("slurry: sweep needs --vary KEY=V1,V2,...");
-        return EXIT_CONFIG;
     };
-    let key = key.as_str();
-    if let Some((k, v)) = varied.iter().find(|(_, v)| v.len() != values.len()) {
-        eprintln!(
-            "slurry: --vary {k} has {} values and --vary {key} has {}: zipped keys need equal counts",
-            v.len(),
-            values.len()
-        );
-        return EXIT_CONFIG;
-    }
-    let keys: Vec<String> = varied.iter().map(|(k, _)| k.clone()).collect();
+    let keys: Vec<String> = axes.iter().flat_map(|a| a.keys.clone()).collect();
+    let series_count: usize = axes[1..].iter().map(|a| a.values.len()).product();
     // Every case is checked before the first one starts.
     let mut cases = Vec::new();
-    for (i, v) in values.iter().enumerate() {
-        let mut s = sets.to_vec();
-        let mut all = Vec::new();
-        for (k, vs) in &varied {
-            s.push(format!("{k}={}", vs[i]));
-            all.push(vs[i].clone());
+    for (i, case) in product(&axes).into_iter().enumerate() {
+        let mut s = overrides.sets.clone();
+        for (k, v) in keys.iter().zip(&case.values) {
+            s.push(format!("{k}={v}"));
         }
-        match Config::load(config, &s).and_then(|c| Plan::new(&c).map(|p| (c, p))) {
-            Ok((_, plan)) => cases.push((i, v.clone(), all, s, plan)),
+        let start = Start {
+            transport,
+            by_hand: &[],
+        };
+        match validate(config, &overrides.unsets, &s, &start) {
+            Ok(valid) => cases.push((i, case, s, valid.plan)),
             Err(e) => {
-                let what: Vec<String> = varied
+                let what: Vec<String> = keys
                     .iter()
-                    .map(|(k, vs)| format!("{k} = {}", vs[i]))
+                    .zip(&case.values)
+                    .map(|(k, v)| format!("{k} = {v}"))
                     .collect();
                 eprintln!("slurry: sweep value {}: {e}", what.join(", "));
                 return EXIT_CONFIG;
@@ -217,7 +317,8 @@ pub fn sweep(
         return EXIT_CONFIG;
     }
     eprintln!(
-        "slurry: sweep of {key} over {} values into {}",
+        "slurry: sweep of {} over {} runs into {}",
+        keys.join(", "),
         cases.len(),
         out.display()
     );
@@ -225,12 +326,27 @@ pub fn sweep(
     let mut rows = Vec::new();
     let mut failed = 0;
     let mut interrupted = false;
-    for (n, (i, v, all, s, plan)) in cases.iter().enumerate() {
-        let dir = out.join(folder(*i, v));
+    // The first key of each axis names a run (its folder, its line of the table).
+    let firsts: Vec<usize> = axes
+        .iter()
+        .scan(0, |at, a| {
+            let first = *at;
+            *at += a.keys.len();
+            Some(first)
+        })
+        .collect();
+    for (n, (i, case, s, plan)) in cases.iter().enumerate() {
+        let label: Vec<&str> = firsts.iter().map(|&k| case.values[k].as_str()).collect();
+        let dir = out.join(folder(*i, &label.join("_")));
+        let what: Vec<String> = firsts
+            .iter()
+            .map(|&k| format!("{} = {}", keys[k], case.values[k]))
+            .collect();
         eprintln!(
-            "slurry: sweep {}/{}: {key} = {v} ({} particles, {} fluid steps) -> {}",
+            "slurry: sweep {}/{}: {} ({} particles, {} fluid steps) -> {}",
             n + 1,
             cases.len(),
+            what.join(", "),
             plan.particle_count,
             plan.macro_steps,
             dir.display()
@@ -240,8 +356,10 @@ pub fn sweep(
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok());
         rows.push(Row {
-            value: v.clone(),
-            values: all.clone(),
+            value: case.values[0].clone(),
+            label: label.join(", "),
+            values: case.values.clone(),
+            series: case.series,
             dir: dir.clone(),
             summary,
         });
@@ -258,28 +376,45 @@ pub fn sweep(
         eprintln!("slurry: {e}");
         return EXIT_FAILED;
     }
-    if let Err(e) = plots(out, &keys, &rows) {
+    if let Err(e) = plots(out, &keys, &rows, &series_names(&axes, series_count)) {
         eprintln!("slurry: {e}");
         return EXIT_FAILED;
     }
     eprintln!(
-        "slurry: sweep of {key}: {:.1} s wall",
+        "slurry: sweep of {}: {:.1} s wall",
+        keys.join(", "),
         started.elapsed().as_secs_f64()
     );
+    let key = firsts
+        .iter()
+        .map(|&k| keys[k].as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
     eprintln!(
-        "  {key:>28}  {:>10}  {:>9}  {:>10}  {:>6}  {:>6}  status",
+        "  {key:>28}  {:>10}  {:>9}  {:>10}  {:>6}  {:>6}  status; caveats",
         "eta_r", "stderr", "stresslet", "phi", "Z"
     );
     for r in &rows {
+        let caveats = r.caveats();
         eprintln!(
-            "  {:>28}  {:>10.5}  {:>9.2e}  {:>10.5}  {:>6.4}  {:>6.3}  {}",
-            r.value,
+            "  {:>28}  {:>10.5}{} {:>9.2e}  {:>10.5}  {:>6.4}  {:>6.3}  {}; caveats: {}",
+            r.label,
             r.f("relative_viscosity"),
+            if caveats == "none" { " " } else { "*" },
             r.f("relative_viscosity_stderr"),
             r.f("relative_viscosity_stresslet"),
             r.f("volume_fraction"),
             r.f("mean_coordination_number"),
-            r.status()
+            r.status(),
+            if caveats.is_empty() { "-" } else { &caveats }
+        );
+    }
+    if rows
+        .iter()
+        .any(|r| !matches!(r.caveats().as_str(), "none" | ""))
+    {
+        eprintln!(
+            "  * the run carries caveats (its summary.json physics.caveats says what they mean)"
         );
     }
     eprintln!("slurry: wrote {} and the plots beside it", csv.display());
@@ -293,7 +428,26 @@ pub fn sweep(
     }
 }
 
-fn plots(out: &Path, keys: &[String], rows: &[Row]) -> Result<(), String> {
+/// The name of each series: the values of the axes after the first (empty for one).
+fn series_names(axes: &[Axis], count: usize) -> Vec<String> {
+    if axes.len() < 2 {
+        return vec![String::new()];
+    }
+    (0..count)
+        .map(|mut s| {
+            let mut parts = Vec::new();
+            for a in axes[1..].iter().rev() {
+                let v = &a.values[s % a.values.len()];
+                s /= a.values.len();
+                parts.push(format!("{} = {}", a.keys[0], v[0]));
+            }
+            parts.reverse();
+            parts.join(", ")
+        })
+        .collect()
+}
+
+fn plots(out: &Path, keys: &[String], rows: &[Row], series: &[String]) -> Result<(), String> {
     let key = keys[0].as_str();
     let phi_axis = matches!(key, "particles.volume_fraction" | "particles.count");
     // A varied gap is plotted as the paper's Fig. 4 does: against D/L.
@@ -331,6 +485,8 @@ fn plots(out: &Path, keys: &[String], rows: &[Row]) -> Result<(), String> {
             y: r.f("relative_viscosity"),
             err: r.f("relative_viscosity_stderr"),
             y_stresslet: r.f("relative_viscosity_stresslet"),
+            caveats: !matches!(r.caveats().as_str(), "none" | ""),
+            series: r.series,
         })
         .collect();
     let mut reference = Vec::new();
@@ -359,13 +515,18 @@ fn plots(out: &Path, keys: &[String], rows: &[Row]) -> Result<(), String> {
     } else {
         key.to_owned()
     };
+    let title = format!("relative viscosity: {}", conditions(rows, keys));
     viscosity_plot(
         &out.join("sweep.png"),
-        &label,
-        &points,
-        phi_axis,
-        &reference,
-        log_x,
+        &ViscosityPlot {
+            title: title.clone(),
+            x_label: label,
+            points: &points,
+            phi_axis,
+            reference: &reference,
+            log_x,
+            series,
+        },
     )?;
     let dists: Vec<(String, Vec<f64>)> = rows
         .iter()
@@ -374,15 +535,56 @@ fn plots(out: &Path, keys: &[String], rows: &[Row]) -> Result<(), String> {
                 .as_array()?
                 .clone();
             Some((
-                format!("{key} = {}", r.value),
+                match series.get(r.series).filter(|s| !s.is_empty()) {
+                    Some(name) => format!("{key} = {}, {name}", r.value),
+                    None => format!("{key} = {}", r.value),
+                },
                 d.iter().map(|v| v.as_f64().unwrap_or(0.0)).collect(),
             ))
         })
         .collect();
     if !dists.is_empty() {
-        coordination_plot(&out.join("coordination.png"), &dists)?;
+        let title = format!("coordination numbers: {}", conditions(rows, keys));
+        coordination_plot(&out.join("coordination.png"), &title, &dists)?;
     }
     Ok(())
+}
+
+/// The conditions the runs share, for a plot's title: the particles, the fluid, the
+/// shear rate and the volume fraction, each where no varied key changes it.
+fn conditions(rows: &[Row], keys: &[String]) -> String {
+    let Some(c) = rows.iter().find_map(|r| r.summary.as_ref()) else {
+        return String::new();
+    };
+    let cfg = &c["config"];
+    let varied = |prefix: &str| keys.iter().any(|k| k.starts_with(prefix));
+    let mut parts = Vec::new();
+    let d = cfg["particles"]["diameter"].as_f64();
+    if let (false, Some(d)) = (varied("particles.diameter"), d) {
+        parts.push(format!("d = {:.3} µm", d * 1e6));
+    }
+    let phi = c["volume_fraction"].as_f64();
+    if let (false, Some(phi)) = (
+        varied("particles.volume_fraction") || varied("particles.count"),
+        phi,
+    ) {
+        parts.push(format!("φ = {phi:.3}"));
+    }
+    if let (false, Some(mu)) = (
+        varied("fluid.viscosity"),
+        cfg["fluid"]["viscosity"].as_f64(),
+    ) {
+        parts.push(format!("μ = {mu:.3e} Pa s"));
+    }
+    if let (false, Some(rate)) = (varied("shear.rate"), c["mean_shear_rate"].as_f64()) {
+        parts.push(format!("shear rate {rate:.1e} 1/s"));
+    }
+    let zeta = cfg["dlvo"]["zeta_potential"].as_f64();
+    let dlvo = cfg["dlvo"]["enabled"].as_bool() == Some(true);
+    if let (false, true, Some(z)) = (varied("dlvo.zeta_potential"), dlvo, zeta) {
+        parts.push(format!("ζ = {:.0} mV", z * 1e3));
+    }
+    parts.join(", ")
 }
 
 #[cfg(test)]

@@ -90,6 +90,17 @@ fn terminate((mut child, run_id, pids, out): (Child, String, Vec<i32>, std::path
         s["status"]
     );
     assert!(s["fluid_steps"].as_u64().unwrap() > 0);
+    // ParaView's index lists the snapshots written so far, fluid and particles alike.
+    let xdmf = std::fs::read_to_string(out.join("run.xdmf")).unwrap();
+    for (file, group, grid) in [
+        ("fields.h5", "fields", "<Grid Name=\"fluid "),
+        ("particles.h5", "particles", "<Grid Name=\"particles "),
+    ] {
+        let h5 = hdf5::File::open(out.join(file)).unwrap();
+        let written = h5.group(group).unwrap().member_names().unwrap().len();
+        assert!(written > 0, "{file}: no snapshot yet");
+        assert_eq!(xdmf.matches(grid).count(), written, "{file}: {xdmf}");
+    }
     assert_run_gone(&run_id, &pids);
 }
 

@@ -520,7 +520,12 @@ fn dem_alone_with_stokes_drag_follows_the_shear() {
         "--set",
         "particles.drag_closure=stokes",
     ]);
-    assert!(refused.status.success(), "check accepts the key");
+    // `slurry check` validates a coupled run, as `slurry run` does.
+    assert_eq!(
+        refused.status.code(),
+        Some(2),
+        "check refuses it as run does"
+    );
     let refused = slurry(&[
         "run",
         config.to_str().unwrap(),

@@ -42,9 +42,75 @@ fn sweep_runs_each_value_and_writes_csv_and_plots() {
         assert!(stresslet.is_finite());
         let dir = std::path::Path::new(v[col("dir")]);
         assert!(dir.join("summary.json").is_file());
+        // The run's caveats: the tiny scene's particles are 4.3 cells across.
+        assert!(v[col("caveats")].contains("d/Δ = 4.3"), "{line}");
+        assert!(is_png(&dir.join("timeseries.png")), "timeseries.png");
     }
-    assert!(is_png(&out.join("sweep.png")), "sweep.png");
-    assert!(is_png(&out.join("coordination.png")), "coordination.png");
+    // The table marks the points with caveats.
+    assert!(stderr.contains("* the run carries caveats"), "{stderr}");
+    for plot in ["sweep", "coordination"] {
+        assert!(is_png(&out.join(format!("{plot}.png"))), "{plot}.png");
+        let svg = std::fs::read_to_string(out.join(format!("{plot}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("</svg>"),
+            "{plot}.svg"
+        );
+    }
+}
+
+/// `--grid` combines its values with every value of the other axes: 2 shear rates × 2
+/// particle counts are 4 runs, each folder and row with its own pair, and the plot draws one
+/// series per count.
+#[test]
+fn grid_sweeps_the_cartesian_product() {
+    let dir = scratch("sweep_grid");
+    let config = tiny_config(&dir, 0.01, "");
+    let out = dir.join("out");
+    let o = slurry(&[
+        "sweep",
+        config.to_str().unwrap(),
+        "--vary",
+        "shear.rate=5e4,1e5",
+        "--grid",
+        "particles.count=3,5",
+        "--out",
+        out.to_str().unwrap(),
+        "--transport",
+        "local",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "sweep failed: {stderr}");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 5, "{csv}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(&header[..2], ["shear.rate", "particles.count"]);
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let mut pairs = Vec::new();
+    for line in &lines[1..] {
+        let v: Vec<&str> = line.split(',').collect();
+        assert_eq!(v[col("status")], "ok", "{line}");
+        let rate: f64 = v[col("mean_shear_rate")].parse().unwrap();
+        let n: u64 = v[col("particle_count")].parse().unwrap();
+        assert_eq!(v[0].parse::<f64>().unwrap(), rate);
+        assert_eq!(v[1].parse::<u64>().unwrap(), n);
+        pairs.push((v[0].to_owned(), n));
+    }
+    assert_eq!(
+        pairs,
+        [
+            ("5e4".into(), 3),
+            ("1e5".into(), 3),
+            ("5e4".into(), 5),
+            ("1e5".into(), 5)
+        ]
+    );
+    assert!(out.join("03_1e5_5").join("summary.json").is_file());
+    assert!(is_png(&out.join("sweep.png")));
+    let svg = std::fs::read_to_string(out.join("sweep.svg")).unwrap();
+    for series in ["particles.count = 3", "particles.count = 5"] {
+        assert!(svg.contains(series), "{series} in the legend");
+    }
 }
 
 /// Every value is checked before the first run: a bad one exits 2 naming the key and the

@@ -6,7 +6,7 @@ fn main() -> std::process::ExitCode {
     slurry_kit::program::solver_main(&slurry_kit::program::SolverProgram {
         name: "dem",
         about: "DEM particle solver of slurry-cosim",
-        connect: dem_program::process::connect_and_serve::<iceoryx2::prelude::ipc::Service>,
+        connect: dem_program::process::connect_and_serve_logged::<iceoryx2::prelude::ipc::Service>,
         load: |path, sets| {
             slurry_scene::config::Config::load(path, sets).map_err(|e| e.to_string())
         },

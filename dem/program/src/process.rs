@@ -8,6 +8,7 @@ use std::time::Duration;
 use iceoryx2::prelude::Service;
 use slurry_kit::checkpoint::{StateReader, StateWriter};
 use slurry_kit::output::{H5Writer, ParticleSnapshot, create_solo_run, finish_solo_run};
+use slurry_kit::steplog::StepLog;
 use slurry_protocol::link::{DemLink, Role};
 use slurry_protocol::messages::{
     COORDINATION_BINS, Command, CommandKind, Diagnostics, ParticleKinematics, ParticleLoad, Scene,
@@ -137,6 +138,11 @@ pub struct DemSide {
     /// The time series of a solo run (`dem run`); `None` in a coupled run, whose series
     /// the coupler records.
     series: Option<Series>,
+    /// The program's log of settings and step statistics (None as a thread of `slurry`,
+    /// whose terminal it would clutter).
+    log: Option<StepLog>,
+    /// Fluid steps of the run (the last one always logs).
+    macro_steps: u64,
 }
 
 /// The particle time series written by a solo run.
@@ -157,7 +163,65 @@ impl DemSide {
             torque: Vec::new(),
             out: None,
             series: None,
+            log: None,
+            macro_steps: 0,
         }
+    }
+
+    /// A side that logs its resolved settings and step statistics on stderr (the `dem`
+    /// program, whose stderr `slurry run` writes to `DIR/dem.log`).
+    pub fn logged() -> Self {
+        Self {
+            log: Some(StepLog::new("dem")),
+            ..Self::new()
+        }
+    }
+
+    /// The resolved settings, SI units, at the handshake.
+    fn log_settings(&self, config: &Config) {
+        let (Some(log), Some(s)) = (&self.log, &self.solver) else {
+            return;
+        };
+        let p = s.params();
+        let parts = s.particles();
+        log.line(&format!(
+            "{} particles, radius {:e} m, density {:e} kg/m^3; dt = {:e} s; box {:?} m, walls in y: {}, wall velocities {:?} m/s",
+            parts.len(),
+            parts.radius.first().copied().unwrap_or(f64::NAN),
+            parts.density.first().copied().unwrap_or(f64::NAN),
+            p.dt,
+            p.domain,
+            p.y_walls,
+            p.wall_velocity
+        ));
+        log.line(&format!("contact {:?}", p.contact));
+        match &p.dlvo {
+            Some(d) => log.line(&format!("DLVO on: {d:?}")),
+            None => log.line(&format!(
+                "DLVO off: {}",
+                if config.dlvo.enabled {
+                    slurry_scene::analysis::dlvo(config, false).reason
+                } else {
+                    "dlvo.enabled = false".into()
+                }
+            )),
+        }
+        log.line(&format!(
+            "rotation {}, contact search {}, neighbour skin {:e} m, coordination gap {:e} m, motion {:?}, coupling scheme {:?}",
+            if p.rotation { "on" } else { "off" },
+            if p.contact_search { "on" } else { "off" },
+            p.neighbour_skin,
+            p.coordination_gap,
+            config.particles.motion,
+            config.coupling.scheme
+        ));
+        let r = s.stability();
+        log.line(&format!(
+            "stability: largest accepted dt {:.4e} s ({:.0} % in use), limited by {}",
+            r.recommended_max_dt,
+            100.0 * p.dt / r.recommended_max_dt,
+            r.limiting
+        ));
     }
 
     fn solver(&self) -> &DemSolver {
@@ -226,6 +290,8 @@ impl SolverSide for DemSide {
             self.force.copy_from_slice(solver.external_force());
             self.torque.copy_from_slice(solver.external_torque());
         }
+        self.macro_steps = scene.macro_steps;
+        self.log_settings(&config);
         let n = self.solver().particles().len() as u64;
         if n != scene.particle_count {
             return Err(format!(
@@ -343,6 +409,24 @@ impl SolverSide for DemSide {
                 command.step, command.time, d.suspension.max_overlap
             ));
         }
+        if let Some(log) = &mut self.log {
+            let compute = Duration::from_secs_f64(stages.iter().sum());
+            if log.step(compute, command.step == self.macro_steps) {
+                let per_step = log.take_mean_step_s();
+                log.line(&format!(
+                    "step {}/{}, t = {:.5e} s: {} contacts, Z = {:.3}, max overlap {:.3e} m, KE {:.4e} J; {:.1} µs per fluid step ({} sub-steps)",
+                    command.step,
+                    self.macro_steps,
+                    command.time,
+                    d.suspension.contact_count,
+                    d.suspension.mean_coordination_number,
+                    d.suspension.max_overlap,
+                    d.kinetic_energy_particles,
+                    per_step * 1e6,
+                    command.substeps
+                ));
+            }
+        }
         if let Some(series) = &mut self.series {
             series.time.push(command.time);
             series.kinetic_energy.push(d.kinetic_energy_particles);
@@ -400,6 +484,17 @@ pub fn connect_and_serve<S: Service>(
 ) -> Result<(), LinkError> {
     let mut link = DemLink::<S>::connect(run, Role::Dem, policy, timeout)?;
     serve(&mut link, &mut DemSide::new())
+}
+
+/// [`connect_and_serve`] with the settings and step statistics logged on stderr (the
+/// `dem` program).
+pub fn connect_and_serve_logged<S: Service>(
+    run: &RunId,
+    policy: WaitPolicy,
+    timeout: Duration,
+) -> Result<(), LinkError> {
+    let mut link = DemLink::<S>::connect(run, Role::Dem, policy, timeout)?;
+    serve(&mut link, &mut DemSide::logged())
 }
 
 /// `dem run CONFIG --out DIR`: the particles alone, with no hydrodynamic

@@ -11,7 +11,8 @@ use slurry_scene::config::{Arrangement, Config};
 /// and whether the solver integrated rotation and searched pairs.
 fn trajectory(c: &Config, steps: usize) -> (Vec<u64>, bool, bool) {
     let u = c.shear.rate * c.domain.size[1];
-    let mut s = build(c, [-0.5 * u, 0.5 * u], c.time.dt_particle, true).unwrap();
+    let dt = slurry_scene::plan::Plan::new(c).unwrap().dt_particle;
+    let mut s = build(c, [-0.5 * u, 0.5 * u], dt, true).unwrap();
     s.advance(steps);
     let p = s.particles();
     let bits = p

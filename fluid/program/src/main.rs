@@ -7,7 +7,7 @@ fn main() -> std::process::ExitCode {
     slurry_kit::program::solver_main(&slurry_kit::program::SolverProgram {
         name: "fluid",
         about: "DNS fluid solver of slurry-cosim",
-        connect: fluid_program::process::connect_and_serve::<iceoryx2::prelude::ipc::Service>,
+        connect: fluid_program::process::connect_and_serve_logged::<iceoryx2::prelude::ipc::Service>,
         load: |path, sets| {
             slurry_scene::config::Config::load(path, sets).map_err(|e| e.to_string())
         },

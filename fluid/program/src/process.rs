@@ -13,6 +13,7 @@ use std::time::Duration;
 use iceoryx2::prelude::Service;
 use slurry_kit::checkpoint::{StateReader, StateWriter, read_loads, write_loads};
 use slurry_kit::output::{Field, H5Writer, create_solo_run, finish_solo_run};
+use slurry_kit::steplog::StepLog;
 use slurry_protocol::link::{FluidLink, Role};
 use slurry_protocol::messages::{
     Command, Diagnostics, MessageHeader, ParticleKinematics, ParticleLoad, Scene, StageTimes,
@@ -32,8 +33,40 @@ use fluid::{
 /// Builds the fluid solver of a config, started from the steady Couette
 /// profile between the walls (zero velocity when periodic).
 pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, String> {
+    let params = fluid_params(config, wall_velocity);
+    let mut solver = FluidSolver::new(&params).map_err(|e| e.to_string())?;
+    if params.y_boundary == YBoundary::Walls {
+        solver.set_linear_shear_profile();
+    }
+    Ok(solver)
+}
+
+/// The fluid solver's own checks of a scene, as its handshake would make them (the flow's
+/// parameters and, with particles, the immersed boundary's), without allocating the
+/// grid: what the fluid would refuse at start, `slurry check` and `slurry run` refuse
+/// before it starts.
+pub fn preflight(config: &Config, wall_velocity: [f64; 2], particles: usize) -> Result<(), String> {
+    let params = fluid_params(config, wall_velocity);
+    params.validate().map_err(|e| e.to_string())?;
+    if particles > 0 {
+        config
+            .validate_immersed_boundary()
+            .map_err(|e| e.to_string())?;
+        Kajishima2001Ibm::new(
+            &params,
+            particles,
+            0.5 * config.particles.diameter,
+            config.fluid.ibm.params(),
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// The fluid solver's parameters of a config.
+fn fluid_params(config: &Config, wall_velocity: [f64; 2]) -> FluidParams {
     let f = &config.fluid;
-    let params = FluidParams {
+    FluidParams {
         size: config.domain.size,
         cells: config.domain.cells,
         y_boundary: match config.domain.y_boundary {
@@ -46,12 +79,7 @@ pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, St
         body_force: f.body_force,
         viscous: f.viscous.scheme(),
         advection: !slurry_scene::analysis::advection(config).skipped,
-    };
-    let mut solver = FluidSolver::new(&params).map_err(|e| e.to_string())?;
-    if params.y_boundary == YBoundary::Walls {
-        solver.set_linear_shear_profile();
     }
-    Ok(solver)
 }
 
 /// The fluid solver's side of the protocol.
@@ -78,6 +106,10 @@ pub struct FluidSide {
     apparent_scratch: fluid::ApparentScratch,
     /// A fault to inject (tests of the failure handling).
     fault: Fault,
+    /// The program's log of settings and step statistics (None as a thread of `slurry`).
+    log: Option<StepLog>,
+    /// Fluid steps of the run (the last one always logs).
+    macro_steps: u64,
 }
 
 /// Fault injection for the tests of the failure handling: `SLURRY_FAULT=fluid-nan@STEP`
@@ -139,9 +171,42 @@ impl FluidSide {
             sample_every: 1,
             apparent_scratch: fluid::ApparentScratch::default(),
             fault: Fault::default(),
+            log: None,
+            macro_steps: 0,
         }
     }
 
+    /// A side that logs its resolved settings and step statistics on stderr (the `fluid`
+    /// program, whose stderr `slurry run` writes to `DIR/fluid.log`).
+    pub fn logged() -> Self {
+        Self {
+            log: Some(StepLog::new("fluid")),
+            ..Self::new()
+        }
+    }
+
+    /// The resolved settings, SI units, at the handshake.
+    fn log_settings(&self, config: &Config) {
+        let (Some(log), Some(s)) = (&self.log, &self.solver) else {
+            return;
+        };
+        log.line(&format!("{:?}", s.params()));
+        match &self.ibm {
+            Some(_) => log.line(&format!(
+                "immersed boundary (Kajishima 2001): {} spheres of radius {:e} m, {:?}",
+                self.ids.len(),
+                0.5 * config.particles.diameter,
+                config.fluid.ibm.params()
+            )),
+            None => log.line("no particles: no immersed boundary"),
+        }
+        log.line(&format!(
+            "{} threads in the pool; band prefetch {}; fields written: {}",
+            rayon::current_num_threads(),
+            if self.prefetch.is_some() { "on" } else { "off" },
+            self.fields
+        ));
+    }
     fn solver(&self) -> &FluidSolver {
         self.solver.as_ref().expect("hello comes first")
     }
@@ -153,6 +218,11 @@ impl FluidSide {
         particles: usize,
         out: Option<H5Writer>,
     ) -> Result<(), String> {
+        if particles > 0 {
+            config
+                .validate_immersed_boundary()
+                .map_err(|e| e.to_string())?;
+        }
         let solver = build(config, wall_velocity)?;
         self.immobile_rate = config.rheology.immobile_threshold * solver.params().mean_shear_rate();
         self.sample_every = config.output.timeseries_every.max(1);
@@ -263,6 +333,19 @@ impl FluidSide {
         ];
         let tau = 0.5 * (d.wall_shear_stress[0] + d.wall_shear_stress[1]);
         let rate = solver.params().mean_shear_rate();
+        if let Some(log) = &mut self.log
+            && log.step(started.elapsed(), step == self.macro_steps)
+        {
+            let per_step = log.take_mean_step_s();
+            log.line(&format!(
+                "step {step}/{}, t = {time:.5e} s: wall shear stress {tau:.5e} Pa, KE {:.4e} J, max divergence {:.3e} 1/s, CFL {:.3}; {:.2} ms per step",
+                self.macro_steps,
+                d.kinetic_energy,
+                d.max_divergence,
+                d.cfl,
+                per_step * 1e3
+            ));
+        }
         if let Some(series) = &mut self.series {
             series.time.push(time);
             series.tau.push(tau);
@@ -334,6 +417,8 @@ impl SolverSide for FluidSide {
         if s.size != scene.domain || s.cells.map(|c| c as u64) != scene.cells {
             return Err("the scene's domain differs from the config's".into());
         }
+        self.macro_steps = scene.macro_steps;
+        self.log_settings(&config);
         if let Some(r) = resume {
             let state = StateReader::open(&r.dir, "fluid", r.step)?;
             self.solver
@@ -474,7 +559,17 @@ impl SolverSide for FluidSide {
             spacing: g.spacing,
         });
         out.write_fields(step, time, &fields)
-            .map_err(|e| e.to_string())
+            .map_err(|e| e.to_string())?;
+        // One vector per cell centre beside the staggered components, for viewers.
+        out.write_field_vectors(
+            step,
+            "velocity",
+            &s.cell_centre_velocities(),
+            g.cells,
+            g.origin(Component::P),
+            g.spacing,
+        )
+        .map_err(|e| e.to_string())
     }
 
     fn finish(&mut self, _step: u64, _time: f64) -> Result<(), String> {
@@ -514,6 +609,17 @@ pub fn connect_and_serve<S: Service>(
 ) -> Result<(), LinkError> {
     let mut link = FluidLink::<S>::connect(run, Role::Fluid, policy, timeout)?;
     serve(&mut link, &mut FluidSide::new())
+}
+
+/// [`connect_and_serve`] with the settings and step statistics logged on stderr (the
+/// `fluid` program).
+pub fn connect_and_serve_logged<S: Service>(
+    run: &RunId,
+    policy: WaitPolicy,
+    timeout: Duration,
+) -> Result<(), LinkError> {
+    let mut link = FluidLink::<S>::connect(run, Role::Fluid, policy, timeout)?;
+    serve(&mut link, &mut FluidSide::logged())
 }
 
 /// `fluid run CONFIG --out DIR`: the fluid alone (particles absent) for the

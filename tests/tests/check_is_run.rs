@@ -1,0 +1,223 @@
+//! One validation path: what `slurry run` refuses before its first step, `slurry check`
+//! refuses with the same message and exit code 2, and a refused run leaves its output
+//! folder untouched. Also the overrides that compose (`--unset`, `time.dt_particle =
+//! "auto"`) and the caveats `slurry check` predicts.
+
+use slurry_tests::*;
+
+/// `slurry check` and `slurry run` on the same config and arguments: both exit 2 with the
+/// same message, and the run creates no output folder.
+fn both_refuse(name: &str, extra: &[&str], key: &str) {
+    let dir = scratch(name);
+    let config = tiny_config(&dir, 0.02, "");
+    let cfg = config.to_str().unwrap();
+    let out = dir.join("out");
+    let mut check = vec!["check", cfg];
+    check.extend(extra);
+    let c = slurry(&check);
+    let c_err = String::from_utf8_lossy(&c.stderr).into_owned();
+    assert_eq!(c.status.code(), Some(2), "check: {c_err}");
+    assert!(c_err.contains(key), "check names {key}: {c_err}");
+    let mut run = vec!["run", cfg, "--out", out.to_str().unwrap()];
+    run.extend(extra);
+    let r = slurry(&run);
+    let r_err = String::from_utf8_lossy(&r.stderr).into_owned();
+    assert_eq!(r.status.code(), Some(2), "run: {r_err}");
+    assert_eq!(c_err, r_err, "check and run say the same");
+    assert!(!out.exists(), "a refused run leaves no folder");
+}
+
+#[test]
+fn a_fluid_step_above_the_cfl_bound_is_refused_by_check_as_by_run() {
+    // At 1e9 1/s the CFL bound (2e-11 s) is below one particle step of 1e-10 s.
+    both_refuse(
+        "check_cfl",
+        &["--set", "shear.rate=1e9"],
+        "time.dt_particle",
+    );
+}
+
+#[test]
+fn a_missing_program_is_refused_by_check_as_by_run() {
+    both_refuse(
+        "check_program",
+        &["--set", "coupling.fluid_program=\"/nonexistent/fluid\""],
+        "coupling.fluid_program",
+    );
+}
+
+#[test]
+fn a_drag_closure_in_a_coupled_run_is_refused_by_check_as_by_run() {
+    both_refuse(
+        "check_drag",
+        &["--set", "particles.drag_closure=\"stokes\""],
+        "particles.drag_closure",
+    );
+}
+
+#[test]
+fn check_with_out_refuses_a_folder_run_would_refuse() {
+    let dir = scratch("check_out");
+    let config = tiny_config(&dir, 0.02, "");
+    let cfg = config.to_str().unwrap();
+    // The folder of the config: not written by slurry.
+    let o = slurry(&["check", cfg, "--out", dir.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("slurry did not write it"), "{err}");
+    let fresh = dir.join("fresh");
+    let o = slurry(&["check", cfg, "--out", fresh.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!fresh.exists(), "check creates nothing");
+}
+
+#[test]
+fn unset_removes_a_file_key_so_another_can_replace_it() {
+    let dir = scratch("check_unset");
+    // quickstart-like: the file gives volume_fraction.
+    let config = tiny_config(&dir, 0.02, "");
+    let text = std::fs::read_to_string(&config)
+        .unwrap()
+        .replace("count = 5", "volume_fraction = 0.05");
+    std::fs::write(&config, text).unwrap();
+    let cfg = config.to_str().unwrap();
+    let o = slurry(&["check", cfg, "--set", "particles.count=4"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--unset particles.volume_fraction"), "{err}");
+    let o = slurry(&[
+        "check",
+        cfg,
+        "--unset",
+        "particles.volume_fraction",
+        "--set",
+        "particles.count=4",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("particles   4 x d"), "{out}");
+    let o = slurry(&["check", cfg, "--unset", "particles.count"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nothing to remove"));
+}
+
+#[test]
+fn a_refused_average_start_says_what_to_set() {
+    let dir = scratch("check_average");
+    let config = tiny_config(&dir, 0.02, "");
+    let o = slurry(&[
+        "check",
+        config.to_str().unwrap(),
+        "--set",
+        "time.average_from_strain=0.05",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--set time.average_from_strain=0.01"), "{err}");
+}
+
+/// `time.dt_particle = "auto"`: 0.44 of the largest step the particle solver accepts.
+/// For Table 1's 0.54 µm silica (kn = 2000 N/m) that step is 2.27e-10 s, so auto gives
+/// 0.999e-10 s; for 0.3 µm particles, whose 1e-10 s default is refused, it gives a step
+/// the solver accepts, and the run goes.
+#[test]
+fn auto_particle_step_keeps_the_default_margin_and_fixes_small_particles() {
+    let dir = scratch("check_auto_dt");
+    let config = tiny_config(&dir, 0.005, "");
+    let cfg = config.to_str().unwrap();
+    let o = slurry(&["check", cfg, "--set", "time.dt_particle=\"auto\""]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dt: f64 = out
+        .split("dt_particle = ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{out}"));
+    // The contact bound sqrt(m*/kn) of two 0.54 µm silica spheres, times 0.44.
+    let m = 2500.0 * std::f64::consts::PI / 6.0 * 0.54e-6f64.powi(3);
+    let bound = (m / 2.0 / 2000.0f64).sqrt();
+    assert!(
+        (dt / (0.44 * bound) - 1.0).abs() < 1e-12,
+        "{dt} vs {}",
+        0.44 * bound
+    );
+    let small = [
+        "--set",
+        "particles.diameter=0.3e-6",
+        "--set",
+        "domain.cells=[24,24,24]",
+    ];
+    let mut args = vec!["check", cfg];
+    args.extend(small);
+    let o = slurry(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("time.dt_particle = \"auto\""), "{err}");
+    let out = dir.join("out");
+    let mut sets = small.to_vec();
+    sets.extend(["--set", "time.dt_particle=\"auto\""]);
+    let sets: Vec<&str> = sets.chunks(2).map(|c| c[1]).collect();
+    let s = run_ok(&config, &out, "local", &sets);
+    assert_eq!(s["status"], "ok");
+    assert!(s["dt_particle_s"].as_f64().unwrap() < 1e-10);
+}
+
+/// `slurry check` warns of the caveats the run will carry: the tiny scene's particles are
+/// 4.3 cells across and 0.27 of the gap.
+#[test]
+fn check_warns_of_the_predictable_caveats() {
+    let dir = scratch("check_caveats");
+    let config = tiny_config(&dir, 0.02, "");
+    let o = slurry(&["check", config.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success());
+    for tag in ["warning: d/Δ = 4.3", "warning: D/L = 0.27"] {
+        assert!(out.contains(tag), "{tag}: {out}");
+    }
+    let o = slurry(&[
+        "check",
+        config.to_str().unwrap(),
+        "--set",
+        "domain.size=[4e-6,4e-6,4e-6]",
+        "--set",
+        "domain.cells=[64,64,64]",
+        "--set",
+        "time.duration_strain=1.0",
+        "--set",
+        "particles.count=1",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.contains("warning: d/Δ"), "{out}");
+    assert!(!out.contains("warning: D/L"), "{out}");
+}
+
+/// `dem run` checks what the particle solver needs, not the fluid's grid: particles one
+/// cell across are refused by a coupled run (the immersed boundary needs d/Δ ≥ 3) and run
+/// alone.
+#[test]
+fn dem_alone_does_not_check_the_fluid_grid() {
+    let dir = scratch("check_dem_alone");
+    let config = tiny_config(&dir, 0.005, "");
+    let coarse = ["--set", "domain.cells=[4,4,4]"];
+    let mut args = vec!["check", config.to_str().unwrap()];
+    args.extend(coarse);
+    let o = slurry(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("'particles.diameter'") && err.contains("d/dx >= 3"),
+        "{err}"
+    );
+    let out = dir.join("dem");
+    let mut args = vec![
+        "run",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(coarse);
+    let o = program("dem", &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -1,0 +1,176 @@
+//! What a run leaves for its user to find again: the last line naming the caveats,
+//! `slurry.log` with the terminal's lines and the thermo table, the solvers' logs with
+//! their settings and step statistics, a `units` attribute on every HDF5 dataset,
+//! `slurry show` over runs and `slurry export` to CSV.
+
+use std::path::Path;
+
+use slurry_tests::*;
+
+/// Every dataset under `group`, by path.
+fn datasets(group: &hdf5::Group, prefix: &str, into: &mut Vec<(String, hdf5::Dataset)>) {
+    for name in group.member_names().unwrap() {
+        let path = format!("{prefix}/{name}");
+        if let Ok(d) = group.dataset(&name) {
+            into.push((path, d));
+        } else if let Ok(g) = group.group(&name) {
+            datasets(&g, &path, into);
+        }
+    }
+}
+
+fn units(d: &hdf5::Dataset) -> Option<String> {
+    d.attr("units")
+        .ok()?
+        .read_scalar::<hdf5::types::VarLenUnicode>()
+        .ok()
+        .map(|s| s.as_str().to_owned())
+}
+
+fn run_once(dir: &Path, sets: &[&str]) -> (std::path::PathBuf, String) {
+    let config = tiny_config(dir, 0.02, "");
+    let out = dir.join("out");
+    let (_, stderr) = run_ok_logged(&config, &out, "shm", sets);
+    (out, stderr)
+}
+
+#[test]
+fn the_run_folder_holds_the_logs_and_every_dataset_has_its_unit() {
+    let dir = scratch("run_folder_logs");
+    let (out, stderr) = run_once(&dir, &[]);
+    // The last line names the caveats: the tiny scene's particles are 4.3 cells across.
+    let done = stderr
+        .lines()
+        .find(|l| l.starts_with("slurry: done:"))
+        .unwrap_or_else(|| panic!("{stderr}"));
+    assert!(
+        done.contains("caveats: ") && done.contains("d/Δ = 4.3"),
+        "{done}"
+    );
+    // slurry.log: the terminal's lines, and the thermo table from the first sample to the
+    // last step.
+    let log = std::fs::read_to_string(out.join("slurry.log")).unwrap();
+    assert!(log.contains(done), "{log}");
+    assert!(log.contains("slurry: run "), "{log}");
+    let header = log
+        .lines()
+        .filter(|l| l.starts_with("thermo      step"))
+        .count();
+    assert_eq!(header, 1, "{log}");
+    let s = summary(&out);
+    let steps = s["fluid_steps"].as_u64().unwrap();
+    let thermo: Vec<Vec<&str>> = log
+        .lines()
+        .filter(|l| l.starts_with("thermo ") && !l.starts_with("thermo      step"))
+        .map(|l| l.split_whitespace().collect())
+        .collect();
+    assert!(thermo.len() >= 10, "{log}");
+    let last = thermo.last().unwrap();
+    assert_eq!(last[1].parse::<u64>().unwrap(), steps, "{log}");
+    // strain = t * rate, and eta_r = tau / (mu rate) on every line.
+    for row in &thermo {
+        let strain: f64 = row[2].parse().unwrap();
+        let t: f64 = row[3].parse().unwrap();
+        assert!((strain - t * 1e5).abs() < 1e-4, "{row:?}");
+        let tau: f64 = row[4].parse().unwrap();
+        let eta: f64 = row[5].parse().unwrap();
+        assert!((eta - tau / (0.021 * 1e5)).abs() < 1e-4 * eta, "{row:?}");
+    }
+    // The solvers' logs: settings at the start, a statistics line at the last step.
+    let dem = std::fs::read_to_string(out.join("dem.log")).unwrap();
+    assert!(
+        dem.contains("dem: 5 particles") && dem.contains("dem: stability:"),
+        "{dem}"
+    );
+    assert!(dem.contains(&format!("dem: step {steps}/{steps}")), "{dem}");
+    let fluid = std::fs::read_to_string(out.join("fluid.log")).unwrap();
+    assert!(
+        fluid.contains("fluid: FluidParams") && fluid.contains("immersed boundary"),
+        "{fluid}"
+    );
+    assert!(
+        fluid.contains(&format!("fluid: step {steps}/{steps}")),
+        "{fluid}"
+    );
+    // Every dataset of run.h5 (with particles.h5 and fields.h5 linked in) has a unit.
+    let file = hdf5::File::open(out.join("run.h5")).unwrap();
+    let mut all = Vec::new();
+    datasets(&file, "", &mut all);
+    for group in ["/timeseries/wall_shear_stress", "/particles/", "/fields/"] {
+        assert!(
+            all.iter().any(|(p, _)| p.starts_with(group)),
+            "{group} in run.h5"
+        );
+    }
+    for (path, d) in &all {
+        let u = units(d).unwrap_or_else(|| panic!("{path} has no units attribute"));
+        if path.ends_with("/wall_shear_stress") || path.ends_with("/p") {
+            assert_eq!(u, "Pa", "{path}");
+        }
+        if path.ends_with("/position") {
+            assert_eq!(u, "m", "{path}");
+        }
+    }
+}
+
+#[test]
+fn show_tabulates_what_differs_and_export_writes_csv() {
+    let dir = scratch("run_folder_show");
+    let config = tiny_config(&dir, 0.02, "");
+    let a = dir.join("a");
+    let b = dir.join("b");
+    let sa = run_ok(&config, &a, "local", &[]);
+    let sb = run_ok(&config, &b, "local", &["shear.rate=5e4"]);
+    let o = slurry(&["show", a.to_str().unwrap(), b.to_str().unwrap()]);
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 3, "{table}");
+    // The one key that differs is a column; the rest are not.
+    assert!(
+        lines[0].contains("shear.rate") && !lines[0].contains("domain.cells"),
+        "{table}"
+    );
+    for (line, s) in lines[1..].iter().zip([&sa, &sb]) {
+        let eta = format!("{:.5}", s["relative_viscosity"].as_f64().unwrap());
+        assert!(line.contains(&eta) && line.contains(" ok "), "{line}");
+        assert!(line.contains("d/Δ = 4.3"), "{line}");
+    }
+    let o = slurry(&["show", dir.join("nothing").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+
+    let o = slurry(&["export", a.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ts = std::fs::read_to_string(a.join("export/timeseries.csv")).unwrap();
+    let rows: Vec<&str> = ts.lines().collect();
+    assert!(
+        rows[0].starts_with("time [s],wall_shear_stress [Pa],relative_viscosity [1]"),
+        "{}",
+        rows[0]
+    );
+    let file = hdf5::File::open(a.join("run.h5")).unwrap();
+    let tau = file
+        .dataset("timeseries/wall_shear_stress")
+        .unwrap()
+        .read_raw::<f64>()
+        .unwrap();
+    assert_eq!(rows.len(), tau.len() + 1);
+    // Full precision: the CSV gives back the HDF5 values bit for bit.
+    for (row, t) in rows[1..].iter().zip(&tau) {
+        let v: f64 = row.split(',').nth(1).unwrap().parse().unwrap();
+        assert_eq!(v.to_bits(), t.to_bits(), "{row}");
+    }
+    let snaps: Vec<_> = std::fs::read_dir(a.join("export"))
+        .unwrap()
+        .filter_map(Result::ok)
+        .filter(|e| e.file_name().to_string_lossy().starts_with("particles_"))
+        .collect();
+    let steps = file.group("particles").unwrap().member_names().unwrap();
+    assert_eq!(snaps.len(), steps.len());
+    let p = std::fs::read_to_string(snaps[0].path()).unwrap();
+    assert!(
+        p.starts_with("id,time [s],radius [m],x [m],y [m],z [m],vx [m/s]"),
+        "{p}"
+    );
+    assert_eq!(p.lines().count(), 6, "five particles and the header: {p}");
+}
