@@ -104,6 +104,12 @@ impl DemSolver {
         self.virial_samples = r.u64("virial_samples")?;
         self.steps = r.u64("steps")?;
         self.time = r.f64("time")?;
+        // A state saved after a changed step no longer has time = steps * dt.
+        self.time_base = if self.time == self.steps as f64 * self.params.dt {
+            (0.0, 0)
+        } else {
+            (self.time, self.steps)
+        };
         if let Some(l) = &mut self.lag {
             l.v_ref = r.rows("lag_v_ref", Some(n))?;
             l.w_ref = r.rows("lag_w_ref", Some(n))?;

@@ -56,6 +56,9 @@ pub struct DemSolver {
     pub(crate) law: ContactLaw,
     pub(crate) dlvo: Option<Dlvo>,
     pub(crate) time: f64,
+    /// Time and step count where the step last changed ([`DemSolver::advance_with`]):
+    /// `time = t0 + (steps - n0) dt`.
+    pub(crate) time_base: (f64, u64),
     pub(crate) steps: u64,
     timers: StageTimers,
     timing: bool,
@@ -143,6 +146,7 @@ impl DemSolver {
             virial_samples: 0,
             dlvo,
             time: 0.0,
+            time_base: (0.0, 0),
             steps: 0,
             timers: StageTimers::default(),
             timing: true,
@@ -258,8 +262,10 @@ impl DemSolver {
             }
         }
         self.steps += 1;
-        // steps * dt rather than a running sum: no roundoff drift over 1e7 steps.
-        self.time = self.steps as f64 * dt;
+        // steps * dt rather than a running sum: no roundoff drift over 1e7 steps (counted
+        // from where the step last changed, `time_base`).
+        let (t0, n0) = self.time_base;
+        self.time = t0 + (self.steps - n0) as f64 * dt;
         self.timers.integration += clock.lap();
         self.timers.steps += 1;
     }
@@ -271,9 +277,31 @@ impl DemSolver {
         }
     }
 
+    /// Advances `n` particle steps of `dt` (s), then goes on with the step of the
+    /// parameters: for a shorter last step that ends a run on its duration. A `dt` above
+    /// the parameters' step is refused (the stability check was made for that one).
+    pub fn advance_with(&mut self, n: usize, dt: f64) {
+        let own = self.params.dt;
+        if dt == own || !(dt > 0.0 && dt < own) {
+            self.advance(n);
+            return;
+        }
+        self.time_base = (self.time, self.steps);
+        self.params.dt = dt;
+        self.advance(n);
+        self.params.dt = own;
+        self.time_base = (self.time, self.steps);
+    }
+
     /// The particle state.
     pub fn particles(&self) -> &Particles {
         &self.particles
+    }
+
+    /// Time integral since the start of the force the particles exert on wall 0 (y = 0) and
+    /// wall 1 (y = Ly), N s (contacts and DLVO).
+    pub fn wall_impulse(&self) -> [[f64; 3]; 2] {
+        self.wall_impulse
     }
 
     /// The parameters in use.

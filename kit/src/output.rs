@@ -75,7 +75,11 @@ pub struct Field<'a> {
 pub fn units_of(name: &str) -> Option<&'static str> {
     Some(match name {
         "time" => "s",
-        "wall_shear_stress" | "particle_stress_xy" | "interparticle_stress_xy" | "p" => "Pa",
+        "wall_shear_stress"
+        | "wall_contact_stress"
+        | "particle_stress_xy"
+        | "interparticle_stress_xy"
+        | "p" => "Pa",
         "relative_viscosity" | "mean_coordination_number" | "apparent_solid_fraction" | "id" => "1",
         "kinetic_energy_fluid" | "kinetic_energy_particles" => "J",
         "max_divergence" => "1/s",

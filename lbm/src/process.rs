@@ -164,6 +164,10 @@ impl SolverSide for LbmSide {
         let config = Config::load(Path::new(scene.config_path.as_str()), &[]).ok();
         self.fields = config.as_ref().is_none_or(|c| c.output.fields);
         refuse_stokes_mode(config.as_ref())?;
+        if let Some(c) = &config {
+            c.validate_fluid_grid(scene.particle_count > 0)
+                .map_err(|e| e.to_string())?;
+        }
         self.setup(
             params_of_scene(scene),
             scene.dt_fluid,
@@ -353,6 +357,9 @@ fn refuse_stokes_mode(config: Option<&Config>) -> Result<(), String> {
 /// `fluid-lbm run CONFIG --out DIR`: the fluid alone, no particles; writes `DIR/run.h5`.
 pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<String, String> {
     refuse_stokes_mode(Some(config))?;
+    config
+        .validate_fluid_grid(false)
+        .map_err(|e| e.to_string())?;
     let plan = Plan::new(config).map_err(|e| e.to_string())?;
     let params = LbmParams {
         size: config.domain.size,

@@ -286,7 +286,10 @@ impl StatusKind {
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 #[type_name("slurry.Diagnostics.v4")]
 pub struct Diagnostics {
-    /// Area-averaged shear stress mu du/dy at the wall y = 0 and y = Ly, Pa (fluid).
+    /// Area-averaged shear stress at the wall y = 0 and y = Ly, Pa, positive where the
+    /// Couette flow drags the wall: the fluid's mu du/dy; the particle solver's the x-force
+    /// of its contacts and interaction forces on the walls over the step per wall area (the
+    /// top wall's with the sign turned). The coupler adds the two.
     pub wall_shear_stress: [f64; 2],
     /// Kinetic energy of the fluid, J (fluid).
     pub kinetic_energy_fluid: f64,

@@ -156,9 +156,13 @@ pub fn remove_stale_runs() -> Vec<String> {
         let pid_file = entry.path().join("pids");
         let alive = std::fs::read_to_string(&pid_file)
             .map(|s| {
-                s.split_whitespace()
+                let pids: Vec<i32> = s
+                    .split_whitespace()
                     .filter_map(|p| p.parse::<i32>().ok())
-                    .any(process_alive)
+                    .collect();
+                // An empty file is being written right now ([`register_pid`] creates it,
+                // then writes the pid): keep it.
+                pids.is_empty() || pids.into_iter().any(process_alive)
             })
             // A run without a pid file yet is being set up right now: keep it.
             .unwrap_or(true);
@@ -228,14 +232,20 @@ mod tests {
         // pid 0x7fff_fff0 does not exist on Linux (pid_max <= 2^22).
         register_pid(&dead, 0x7fff_fff0);
         register_pid(&live, std::process::id());
+        // A pid file created but not yet written: a run being set up, kept.
+        let starting = RunId::generate();
+        std::fs::create_dir_all(starting.iox_root()).unwrap();
+        std::fs::write(starting.iox_root().join("pids"), "").unwrap();
         let shm = std::path::Path::new(SHM_DIR).join(format!("{}test", dead.shm_prefix()));
         std::fs::write(&shm, b"x").unwrap();
         let cleaned = remove_stale_runs();
         assert!(cleaned.contains(&dead.as_str().to_owned()), "{cleaned:?}");
         assert!(!cleaned.contains(&live.as_str().to_owned()));
+        assert!(!cleaned.contains(&starting.as_str().to_owned()));
         assert!(dead.leftovers().is_empty(), "{:?}", dead.leftovers());
-        assert!(live.iox_root().exists());
+        assert!(live.iox_root().exists() && starting.iox_root().exists());
         live.remove_leftovers();
+        starting.remove_leftovers();
     }
 
     #[test]

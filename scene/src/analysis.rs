@@ -292,6 +292,52 @@ pub fn dlvo(config: &Config, alone: bool) -> Decision {
     }
 }
 
+/// The dimensionless groups of a scene (DESIGN.md's definitions). Where the Stokes and
+/// Reynolds numbers are small, η_r depends on the Mason number, φ, the ratios of the
+/// interaction ranges to the particle size and the structure alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Groups {
+    /// Shear drag over the bond: `6 π μ a² γ̇ / F_att`, `F_att` the largest attractive
+    /// pair force of two particles (reduced radius a/2) at gaps from the clamp gap to the
+    /// cutoff. None without an attraction (DLVO off, or repulsive at every gap).
+    pub mason: Option<f64>,
+    /// The largest attractive pair force, N (None without one).
+    pub bond_force: Option<f64>,
+    /// Particle inertia over viscous drag: `2 ρ_p a² γ̇ / (9 μ)`.
+    pub stokes: f64,
+    /// The particle Reynolds number of the advection rule, `ρ (γ̇ a + |v|) a / μ`
+    /// ([`scene_reynolds`]); None where a body force drives a flow of unknown speed.
+    pub reynolds: Option<f64>,
+}
+
+/// Gaps at which [`groups`] looks for the largest attraction, log-spaced from the clamp
+/// gap to the cutoff.
+const BOND_SCAN_POINTS: usize = 4000;
+
+/// The [`Groups`] of a scene.
+pub fn groups(config: &Config) -> Groups {
+    let p = &config.particles;
+    let f = &config.fluid;
+    let a = 0.5 * p.diameter;
+    let rate = config.shear.rate.abs();
+    let bond_force = config.dlvo.enabled.then(|| {
+        let m = dem::Dlvo::new(&config.dlvo.params());
+        let (h0, h1) = (m.min_gap, m.cutoff_gap.max(m.min_gap * (1.0 + 1e-9)));
+        (0..BOND_SCAN_POINTS)
+            .map(|i| h0 * (h1 / h0).powf(i as f64 / (BOND_SCAN_POINTS - 1) as f64))
+            .map(|h| -m.force(h.min(h1 * (1.0 - 1e-12)), 0.5 * a))
+            .fold(0.0, f64::max)
+    });
+    let bond_force = bond_force.filter(|&b| b > 0.0);
+    let drag = 6.0 * std::f64::consts::PI * f.viscosity * a * a * rate;
+    Groups {
+        mason: bond_force.map(|b| drag / b),
+        bond_force,
+        stokes: 2.0 * p.density * a * a * rate / (9.0 * f.viscosity),
+        reynolds: scene_reynolds(config).ok().map(|(re_p, _)| re_p),
+    }
+}
+
 /// The decisions of a scene, in the order `slurry check` prints them (`coupled`: a coupled
 /// run, else a solver alone); the solvers obey the same functions.
 pub fn decisions(config: &Config, coupled: bool) -> Vec<Decision> {
@@ -406,5 +452,30 @@ mod tests {
         assert!(contact_search(&c).skipped);
         c.particles.count = Some(2);
         assert!(!contact_search(&c).skipped);
+    }
+
+    /// Without a double layer (ζ = 0) the bond is eq. (1)'s van der Waals force at the
+    /// clamp, A a / (12 h_min²) for two spheres of radius a, and Ma = 6πμa²γ̇ / F_b; with
+    /// one, the strongest net attraction, at least that at the clamp. With DLVO off there
+    /// is no Mason number.
+    #[test]
+    fn mason_number_is_drag_over_the_strongest_attraction() {
+        let water = "[fluid]\ndensity = 997.0\nviscosity = 0.89e-3\n[shear]\nrate = 1e3\n\
+                     [dlvo]\nhamaker = 1.42e-20\nrelative_permittivity = 78.5\n";
+        let c = Config::parse(&format!("{water}zeta_potential = 0.0\n"), &[]).unwrap();
+        let g = groups(&c);
+        let a = 0.27e-6;
+        let vdw = 1.42e-20 * a / (12.0 * 15e-9f64.powi(2));
+        let bond = g.bond_force.unwrap();
+        assert!((bond / vdw - 1.0).abs() < 1e-12, "{bond} vs {vdw}");
+        let drag = 6.0 * std::f64::consts::PI * 0.89e-3 * a * a * 1e3;
+        assert!((g.mason.unwrap() / (drag / vdw) - 1.0).abs() < 1e-12);
+        assert!((g.stokes - 2.0 * 2500.0 * a * a * 1e3 / (9.0 * 0.89e-3)).abs() < 1e-15);
+        let c = Config::parse(&format!("{water}zeta_potential = -0.01\n"), &[]).unwrap();
+        let m = dem::Dlvo::new(&c.dlvo.params());
+        let bond = groups(&c).bond_force.unwrap();
+        assert!(bond >= -m.force(m.min_gap, 0.5 * a) && bond < vdw, "{bond}");
+        let off = Config::parse("[dlvo]\nenabled = false\n", &[]).unwrap();
+        assert_eq!(groups(&off).mason, None);
     }
 }

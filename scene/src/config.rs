@@ -500,8 +500,9 @@ impl Config {
         self.validate_output()
     }
 
-    /// `[domain]`; returns the (uniform) grid spacing, m.
-    fn validate_domain(&self) -> Result<f64, ConfigError> {
+    /// `[domain]`: the box and the ranges of its cell counts (the grid's own needs in
+    /// [`Config::validate_fluid_grid`]).
+    fn validate_domain(&self) -> Result<(), ConfigError> {
         let d = &self.domain;
         for (i, axis) in ["x", "y", "z"].iter().enumerate() {
             positive(
@@ -535,20 +536,7 @@ impl Config {
                 ),
             ));
         }
-        let dx = [0, 1, 2].map(|i| d.size[i] / d.cells[i] as f64);
-        let (lo, hi) = dx
-            .iter()
-            .fold((f64::MAX, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
-        if hi / lo > 1.0 + 1e-9 {
-            return Err(ConfigError::new(
-                "domain.cells",
-                format!(
-                    "the grid must be uniform (cubic cells): spacings are {:.4e}, {:.4e}, {:.4e} m; choose cells proportional to size",
-                    dx[0], dx[1], dx[2]
-                ),
-            ));
-        }
-        Ok(dx[0])
+        Ok(())
     }
 
     /// `[fluid]`: the material here, the solver's own settings in [`Ibm::validate`].
@@ -598,15 +586,28 @@ impl Config {
         Ok(())
     }
 
-    /// The particle size against the grid spacing, the immersed boundary's limit: checked
-    /// where the particles meet the fluid (a coupled run, and the fluid solver with
-    /// particles), not by `Config::load`, so that `dem run` alone takes a config the grid
-    /// would not resolve.
-    pub fn validate_immersed_boundary(&self) -> Result<(), ConfigError> {
+    /// What the fluid's grid needs: cubic cells, and with `particles` (the immersed
+    /// boundary's spheres) particles at least 3 cells across. Checked where the fluid runs
+    /// (a coupled run, and the fluid programs), not by `Config::load`, so that `dem run`
+    /// alone takes a config whose grid it never uses.
+    pub fn validate_fluid_grid(&self, particles: bool) -> Result<(), ConfigError> {
         let d = &self.domain;
-        let dx = d.size[0] / d.cells[0] as f64;
+        let spacing = [0, 1, 2].map(|i| d.size[i] / d.cells[i] as f64);
+        let (lo, hi) = spacing
+            .iter()
+            .fold((f64::MAX, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        if hi / lo > 1.0 + 1e-9 {
+            return Err(ConfigError::new(
+                "domain.cells",
+                format!(
+                    "the grid must be uniform (cubic cells): spacings are {:.4e}, {:.4e}, {:.4e} m; choose cells proportional to size",
+                    spacing[0], spacing[1], spacing[2]
+                ),
+            ));
+        }
+        let dx = spacing[0];
         let p = &self.particles;
-        if self.particle_count() > 0 && p.diameter / dx < 3.0 {
+        if particles && p.diameter / dx < 3.0 {
             return Err(ConfigError::new(
                 "particles.diameter",
                 format!(
@@ -758,8 +759,13 @@ impl Config {
             return Err(ConfigError::new(
                 "time.average_from_strain",
                 format!(
-                    "{from} is not before the end of the run (strain {end}): the averaging window would be empty; allowed 0 <= average_from_strain < the run's strain: lower it (e.g. --set time.average_from_strain={}) or run longer (time.duration_strain above {from})",
-                    end / 2.0
+                    "{from} is not before the end of the run (strain {end}): the averaging window would be empty; allowed 0 <= average_from_strain < the run's strain: lower it (e.g. --set time.average_from_strain={}) or run longer ({})",
+                    end / 2.0,
+                    if self.time.duration.is_some() {
+                        format!("time.duration above {:e} s", from / self.shear.rate)
+                    } else {
+                        format!("time.duration_strain above {from}")
+                    }
                 ),
             ));
         }
@@ -927,7 +933,7 @@ mod tests {
     #[test]
     fn particle_too_small_for_grid_is_refused_where_it_meets_the_fluid() {
         let c = Config::parse("[particles]\ndiameter = 0.2e-6\n", &[]).unwrap();
-        let e = c.validate_immersed_boundary().unwrap_err();
+        let e = c.validate_fluid_grid(true).unwrap_err();
         assert_eq!(e.key, "particles.diameter");
         assert!(e.message.contains("d/dx >= 3"), "{e}");
     }

@@ -31,11 +31,22 @@ pub struct Plan {
     pub dt_fluid: f64,
     /// Number of fluid (macro) steps.
     pub macro_steps: u64,
-    /// Simulated time, s.
+    /// Simulated time, s: the configured duration exactly (the last fluid step shortened
+    /// to fit, [`Plan::last_dt_fluid`]), or a whole number of fluid steps with a fluid
+    /// program that advances only those.
     pub duration: f64,
+    /// Length of the last fluid step, s: `duration - (macro_steps - 1) dt_fluid`, at most
+    /// `dt_fluid`.
+    pub last_dt_fluid: f64,
+    /// Particle sub-steps of the last fluid step: the fewest of at most `dt_particle`,
+    /// all of `last_dt_fluid / last_subcycles`.
+    pub last_subcycles: u64,
+    /// Interval between snapshots, s (None: the final state only).
+    pub snapshot_interval: Option<f64>,
     /// Start of the averaging window, s.
     pub average_from: f64,
-    /// Snapshot every this many macro steps (0: final state only).
+    /// About this many macro steps between snapshots (0: final state only), for the
+    /// output estimate; [`Plan::is_snapshot`] decides.
     pub snapshot_every_steps: u64,
     /// Number of particles.
     pub particle_count: usize,
@@ -62,6 +73,9 @@ const PARALLEL_MIN_DENSITY_RATIO: f64 = 1.25;
 /// largest accepted step is 2.27e-10 s (the normal contact spring's velocity Verlet bound
 /// times the solver's safety 0.5; `slurry check` prints it).
 pub const AUTO_DT_FRACTION: f64 = 0.44;
+/// Fluid programs that advance only whole steps of the handshake's `dt_fluid`: a run on
+/// them ends after a whole number of fluid steps, not on the configured duration.
+pub const WHOLE_STEPS_ONLY: [&str; 1] = ["fluid-lbm"];
 /// Advective CFL number allowed for the fluid step.
 const CFL_MAX: f64 = 0.5;
 /// Fraction of the explicit viscous limit dx²/(6ν) used with AB2 viscous terms.
@@ -203,7 +217,27 @@ impl Plan {
             (None, Some(g)) => g / rate,
             (None, None) => 2.0 / rate,
         };
-        let macro_steps = (duration / dt_fluid).ceil().max(1.0) as u64;
+        // Whole fluid steps up to the duration, less one part in 1e9 (rounding); the last
+        // one shortened to end on the duration, except for a fluid program that advances
+        // only whole steps of the handshake's dt_fluid (the lattice Boltzmann solver's
+        // lattice steps).
+        let macro_steps = (duration / dt_fluid * (1.0 - 1e-9)).ceil().max(1.0) as u64;
+        let remainder = duration - (macro_steps - 1) as f64 * dt_fluid;
+        let program = std::path::Path::new(&config.coupling.fluid_program)
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or_default();
+        let shorten = !WHOLE_STEPS_ONLY.contains(&program);
+        let (duration, last_dt_fluid) = if shorten && remainder < dt_fluid * (1.0 - 1e-9) {
+            (duration, remainder)
+        } else {
+            (macro_steps as f64 * dt_fluid, dt_fluid)
+        };
+        let last_subcycles = if last_dt_fluid < dt_fluid {
+            (last_dt_fluid / dt_particle * (1.0 - 1e-9)).ceil().max(1.0) as u64
+        } else {
+            subcycles
+        };
         let average_from = if rate > 0.0 {
             config.time.average_from_strain / rate
         } else {
@@ -265,6 +299,9 @@ impl Plan {
             dt_fluid,
             macro_steps,
             duration,
+            last_dt_fluid,
+            last_subcycles,
+            snapshot_interval,
             average_from,
             snapshot_every_steps,
             particle_count,
@@ -280,10 +317,60 @@ impl Plan {
             .min_by(|a, b| a.dt_max.total_cmp(&b.dt_max))
     }
 
-    /// Whether macro step `step` (1-based) writes a snapshot (the last always does).
+    /// Simulated time at the end of macro step `step`, s (0 at the start).
+    pub fn time_at(&self, step: u64) -> f64 {
+        if step >= self.macro_steps && self.last_dt_fluid < self.dt_fluid {
+            self.duration
+        } else {
+            step as f64 * self.dt_fluid
+        }
+    }
+
+    /// The fluid step of macro step `step`, s.
+    pub fn fluid_dt(&self, step: u64) -> f64 {
+        if step == self.macro_steps {
+            self.last_dt_fluid
+        } else {
+            self.dt_fluid
+        }
+    }
+
+    /// The particle step and the number of them in macro step `step`.
+    pub fn particle_dt(&self, step: u64) -> (f64, u64) {
+        if step == self.macro_steps && self.last_dt_fluid < self.dt_fluid {
+            (
+                self.last_dt_fluid / self.last_subcycles as f64,
+                self.last_subcycles,
+            )
+        } else {
+            (self.dt_particle, self.subcycles)
+        }
+    }
+
+    /// Particle steps taken through macro step `steps`.
+    pub fn particle_steps_through(&self, steps: u64) -> u64 {
+        let whole = steps.min(self.macro_steps.saturating_sub(1)) * self.subcycles;
+        if steps >= self.macro_steps {
+            whole + self.last_subcycles
+        } else {
+            whole
+        }
+    }
+
+    /// Whether macro step `step` (1-based) writes a snapshot: the first step at or after
+    /// each multiple of the snapshot interval (to one part in 1e9), and the last step.
+    /// Output settings pick steps only; they never change a step.
     pub fn is_snapshot(&self, step: u64) -> bool {
-        step == self.macro_steps
-            || (self.snapshot_every_steps > 0 && step.is_multiple_of(self.snapshot_every_steps))
+        if step == self.macro_steps {
+            return true;
+        }
+        match self.snapshot_interval {
+            Some(t) if step > 0 => {
+                let k = |s: u64| (self.time_at(s) / t * (1.0 + 1e-9)).floor();
+                k(step) > k(step - 1)
+            }
+            _ => false,
+        }
     }
 
     /// The handshake scene for the solvers.
@@ -347,5 +434,65 @@ mod tests {
         // strain 1 at 1e5 1/s = 1e-5 s; dt_f = 5e-10 s -> 20000 steps
         assert_eq!(p.macro_steps, 20_000);
         assert!(p.is_snapshot(p.macro_steps));
+    }
+
+    /// `time.duration = 3e-6` with dt_f = 9e-10 s: 3334 steps, the last one 3e-10 s of
+    /// three particle steps, ending on 3e-6 s, not 3.0006e-6 s.
+    #[test]
+    fn the_last_fluid_step_ends_on_the_duration() {
+        let c = Config::parse("[time]\nduration = 3e-6\naverage_from_strain = 0.1\n", &[]).unwrap();
+        let p = Plan::new(&c).unwrap();
+        assert_eq!((p.subcycles, p.macro_steps), (9, 3334));
+        assert!(
+            (p.last_dt_fluid - 3e-10).abs() < 1e-20,
+            "{}",
+            p.last_dt_fluid
+        );
+        assert_eq!(p.last_subcycles, 3);
+        assert_eq!(p.time_at(p.macro_steps), 3e-6);
+        assert_eq!(p.time_at(3333), 3333.0 * 9e-10);
+        let (dt, n) = p.particle_dt(p.macro_steps);
+        assert_eq!(n, 3);
+        assert!((dt - 1e-10).abs() < 1e-22);
+        assert_eq!(p.particle_dt(1), (1e-10, 9));
+        assert_eq!(p.particle_steps_through(p.macro_steps), 3333 * 9 + 3);
+        // A whole number of steps is not shortened; the lattice Boltzmann solver advances
+        // whole steps only.
+        let c =
+            Config::parse("[time]\nduration = 9e-7\naverage_from_strain = 0.01\n", &[]).unwrap();
+        let p = Plan::new(&c).unwrap();
+        assert_eq!((p.macro_steps, p.last_dt_fluid), (1000, p.dt_fluid));
+        let c = Config::parse(
+            "[time]\nduration = 3e-6\naverage_from_strain = 0.1\n[coupling]\nfluid_program = \"fluid-lbm\"\n",
+            &[],
+        )
+        .unwrap();
+        let p = Plan::new(&c).unwrap();
+        assert_eq!((p.macro_steps, p.last_dt_fluid), (3334, p.dt_fluid));
+        assert_eq!(p.time_at(p.macro_steps), 3334.0 * 9e-10);
+    }
+
+    /// Snapshots every 1e-7 s with dt_f = 9e-10 s: at the first step at or after each
+    /// multiple (112, 223, 334, ...), never drifting from the requested times.
+    #[test]
+    fn snapshots_land_on_the_first_step_at_or_after_each_time() {
+        let c = Config::parse(
+            "[time]\nduration = 3e-6\naverage_from_strain = 0.1\n[output]\nsnapshot_every = 1e-7\n",
+            &[],
+        )
+        .unwrap();
+        let p = Plan::new(&c).unwrap();
+        let steps: Vec<u64> = (1..=p.macro_steps).filter(|&s| p.is_snapshot(s)).collect();
+        assert_eq!(steps.len(), 30, "{steps:?}");
+        assert_eq!(&steps[..3], [112, 223, 334]);
+        for (k, s) in steps.iter().enumerate() {
+            let want = (k + 1) as f64 * 1e-7;
+            let t = p.time_at(*s);
+            assert!(
+                t >= want * (1.0 - 1e-9) && t - want < p.dt_fluid,
+                "{k}: {t}"
+            );
+        }
+        assert_eq!(*steps.last().unwrap(), p.macro_steps);
     }
 }

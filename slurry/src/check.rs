@@ -107,6 +107,24 @@ pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> 
             "none (no particles)"
         }
     );
+    if plan.particle_count > 0 {
+        let g = slurry_scene::analysis::groups(c);
+        let _ = writeln!(
+            s,
+            "numbers     Mason Ma = 6 pi mu a^2 gamma_dot / F_bond = {}; Stokes St = 2 rho_p a^2 gamma_dot / (9 mu) = {:.3e}; particle Reynolds Re = {}",
+            match (g.mason, g.bond_force) {
+                (Some(ma), Some(f)) => format!(
+                    "{ma:.3e} (F_bond = {f:.3e} N, the strongest pair attraction from the clamp gap on; aggregates break above Ma ~ 1)"
+                ),
+                _ => "none (no attraction)".into(),
+            },
+            g.stokes,
+            g.reynolds.map_or(
+                "unknown (a body force drives the flow)".into(),
+                |r| format!("{r:.3e}")
+            )
+        );
+    }
     let _ = writeln!(s, "coupling    {}", scheme_line(c));
     let _ = writeln!(
         s,
@@ -137,10 +155,18 @@ pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> 
     );
     let _ = writeln!(
         s,
-        "            {} fluid steps, {} particle steps, {:e} s simulated; averaging from {:e} s",
+        "            {} fluid steps, {} particle steps, {:e} s simulated{}; averaging from {:e} s",
         plan.macro_steps,
-        plan.macro_steps * plan.subcycles,
+        plan.particle_steps_through(plan.macro_steps),
         plan.duration,
+        if plan.last_dt_fluid < plan.dt_fluid {
+            format!(
+                " (the last fluid step {:.4e} s, of {} particle steps, to end on the duration)",
+                plan.last_dt_fluid, plan.last_subcycles
+            )
+        } else {
+            String::new()
+        },
         plan.average_from
     );
     let _ = writeln!(s, "bounds on dt_fluid:");
@@ -267,8 +293,8 @@ pub(crate) fn output_size(config: &Config, plan: &Plan) -> OutputSize {
         0.0
     };
     let per_snapshot = fields + 8.0 * 17.0 * particles;
-    // The time series: 10 f64 and 16 u32 per sample (in run.h5 and in each checkpoint).
-    let series = 150.0 * (plan.macro_steps / config.output.timeseries_every.max(1)) as f64;
+    // The time series: 11 f64 and 16 u32 per sample (in run.h5 and in each checkpoint).
+    let series = 152.0 * (plan.macro_steps / config.output.timeseries_every.max(1)) as f64;
     // Fluid state: u, v, w, p and the AB2 history (7 arrays); the DEM's is ~60 values per
     // particle plus its pair list.
     let checkpoint = 7.0 * 8.0 * cells + 8.0 * 100.0 * particles + series;

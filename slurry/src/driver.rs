@@ -39,8 +39,10 @@ use slurry_scene::plan::Plan;
 pub struct Record {
     /// Simulated time, s.
     pub time: Vec<f64>,
-    /// Mean of both walls' shear stress, Pa.
+    /// Mean of both walls' shear stress, Pa: the fluid's and the particles' contacts'.
     pub wall_shear_stress: Vec<f64>,
+    /// The particles' part of it (contact and DLVO forces on the walls), Pa.
+    pub wall_contact_stress: Vec<f64>,
     /// Instantaneous relative viscosity τ_w / (γ̇ μ) (NaN without shear).
     pub relative_viscosity: Vec<f64>,
     /// Fluid kinetic energy, J.
@@ -301,7 +303,7 @@ fn drive_inner<S: Service>(
 ) -> Result<(), LinkError> {
     let plan = run.plan;
     let start = run.resume.as_ref().map_or(0, |(step, _)| *step);
-    let start_time = start as f64 * plan.dt_fluid;
+    let start_time = plan.time_at(start);
     let resume_path = match &run.resume {
         Some((_, dir)) => path_text(dir)?,
         None => Text::default(),
@@ -370,7 +372,7 @@ fn drive_inner<S: Service>(
             kind: CommandKind::Advance as u32,
             snapshot: u32::from(plan.is_snapshot(step)),
             step,
-            time: step as f64 * plan.dt_fluid,
+            time: plan.time_at(step),
             dt,
             substeps,
             input_step,
@@ -379,9 +381,11 @@ fn drive_inner<S: Service>(
         // The fluid with the kinematics of step - 1; the particles with its load of this
         // step (serial) or of step - 1 (parallel: both compute at once).
         let dem_input = if run.parallel { step - 1 } else { step };
+        // The last step may be shorter, to end on the configured duration.
+        let (dt_particle, substeps) = plan.particle_dt(step);
         [
-            command(plan.dt_fluid, 1, step - 1),
-            command(plan.dt_particle, plan.subcycles, dem_input),
+            command(plan.fluid_dt(step), 1, step - 1),
+            command(dt_particle, substeps, dem_input),
         ]
     };
     // Step `sent` is the newest whose Advances are out. Those of the next `ahead` steps go
@@ -421,7 +425,7 @@ fn drive_inner<S: Service>(
             check()?;
             last_check = std::time::Instant::now();
         }
-        let time = step as f64 * plan.dt_fluid;
+        let time = plan.time_at(step);
         if sent < step {
             send_step(&mut wire, step)?;
             sent = step;
@@ -447,8 +451,14 @@ fn drive_inner<S: Service>(
             // The study's quantities, where the solver filled them in the layout we know.
             let (fluid_ext, dem_ext) =
                 (fluid.diagnostics.suspension(), dem.diagnostics.suspension());
-            let tau = 0.5
-                * (fluid.diagnostics.wall_shear_stress[0] + fluid.diagnostics.wall_shear_stress[1]);
+            // The fluid's viscous stress on the walls plus what the particles' contact and
+            // DLVO forces exert on them (0 from a particle solver that does not report it).
+            let mean = |d: &slurry_protocol::messages::Diagnostics| {
+                0.5 * (d.wall_shear_stress[0] + d.wall_shear_stress[1])
+            };
+            let contact = mean(&dem.diagnostics);
+            let tau = mean(&fluid.diagnostics) + contact;
+            record.wall_contact_stress.push(contact);
             record.time.push(time);
             record.wall_shear_stress.push(tau);
             record.relative_viscosity.push(if run.shear_rate > 0.0 {
@@ -487,7 +497,7 @@ fn drive_inner<S: Service>(
         }
     }
     let end = record.steps_done.max(start);
-    let end_time = end as f64 * plan.dt_fluid;
+    let end_time = plan.time_at(end);
     let mut check = || peers.check();
     // Not again if the last step was just checkpointed: writing it anew would first
     // remove the only checkpoint there is.

@@ -3,6 +3,8 @@
 //! coupling protocol; one file per command (`run.rs`, `check.rs`, `sweep.rs`, `stress.rs`,
 //! `conformance.rs`; `slurry bench` is the crate `slurry-bench`).
 
+#![recursion_limit = "256"]
+
 mod caveats;
 mod check;
 mod conformance;
@@ -114,6 +116,12 @@ enum Cmd {
         /// The plot draws one series per combination of the --grid values.
         #[arg(long, value_name = "KEY=V1,V2,...")]
         grid: Vec<String>,
+        /// Run each point with N particle seeds (particles.seed, seed + 1, ...), each in
+        /// DIR/<point>/seed_<seed>/; sweep.csv gives their mean, spread and standard error,
+        /// DIR/runs.csv every run (an aggregating suspension's trajectories diverge, so one
+        /// run's own error bar understates the uncertainty).
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        seeds: u64,
         /// Output folder (created).
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
@@ -275,6 +283,7 @@ fn main() -> ExitCode {
             config,
             vary,
             grid,
+            seeds,
             out,
             sets,
             unsets,
@@ -291,6 +300,7 @@ fn main() -> ExitCode {
             },
             transport,
             overwrite,
+            seeds,
             |out, sets| {
                 let how = run::How {
                     transport,

@@ -27,6 +27,8 @@ pub struct Point {
     pub caveats: bool,
     /// Its series (an index into [`ViscosityPlot::series`]).
     pub series: usize,
+    /// With seed ensembles, each seed's value (the point is their mean); empty otherwise.
+    pub members: Vec<f64>,
 }
 
 /// The empirical curves drawn against φ (the rest are columns of `sweep.csv`).
@@ -345,6 +347,14 @@ where
         }))
         .map_err(&e)?;
     chart
+        .draw_series(pts.iter().flat_map(|q| {
+            q.members
+                .iter()
+                .filter(|m| m.is_finite())
+                .map(move |m| Circle::new((tx(q.x), *m), 2, RGBColor(120, 120, 120).filled()))
+        }))
+        .map_err(&e)?;
+    chart
         .draw_series(
             pts.iter()
                 .filter(|q| q.caveats)
@@ -371,6 +381,15 @@ where
         },
         Mark::Dot(if many { BLACK } else { SIM }),
     ));
+    if let Some(q) = pts.iter().find(|q| !q.members.is_empty()) {
+        legend.push((
+            format!(
+                "each of the {} seeds (the circle: their mean ± its standard error over the seeds)",
+                q.members.len()
+            ),
+            Mark::Dot(RGBColor(120, 120, 120)),
+        ));
+    }
     if pts.iter().any(|q| q.y_stresslet.is_finite()) {
         legend.push((
             "simulated, stresslet cross-check (drawn right of its point)".into(),

@@ -11,10 +11,11 @@ use slurry_kit::checkpoint::{self, CheckpointError, StateReader, StateWriter};
 use slurry_protocol::messages::COORDINATION_BINS;
 
 /// The names of the record's time series in `coupler.h5`, with their data.
-fn series(r: &Record) -> [(&'static str, &Vec<f64>); 10] {
+fn series(r: &Record) -> [(&'static str, &Vec<f64>); 11] {
     [
         ("time", &r.time),
         ("wall_shear_stress", &r.wall_shear_stress),
+        ("wall_contact_stress", &r.wall_contact_stress),
         ("relative_viscosity", &r.relative_viscosity),
         ("kinetic_energy_fluid", &r.kinetic_energy_fluid),
         ("kinetic_energy_particles", &r.kinetic_energy_particles),
@@ -56,6 +57,7 @@ fn load_record(rd: &StateReader) -> Result<Record, CheckpointError> {
     let mut next = || it.next().unwrap_or_default();
     r.time = next();
     r.wall_shear_stress = next();
+    r.wall_contact_stress = next();
     r.relative_viscosity = next();
     r.kinetic_energy_fluid = next();
     r.kinetic_energy_particles = next();

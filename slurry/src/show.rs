@@ -98,14 +98,25 @@ fn runs_of(dir: &Path) -> Vec<PathBuf> {
     if dir.join("config.toml").is_file() || dir.join("summary.json").is_file() {
         return vec![dir.to_owned()];
     }
-    let mut runs: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|rd| {
-            rd.filter_map(Result::ok)
-                .map(|e| e.path())
-                .filter(|p| p.join("config.toml").is_file())
-                .collect()
+    let children = |d: &Path| -> Vec<PathBuf> {
+        std::fs::read_dir(d)
+            .map(|rd| rd.filter_map(Result::ok).map(|e| e.path()).collect())
+            .unwrap_or_default()
+    };
+    // A sweep's point folders, or with seeds their seed_<n> folders.
+    let mut runs: Vec<PathBuf> = children(dir)
+        .into_iter()
+        .flat_map(|p| {
+            if p.join("config.toml").is_file() {
+                vec![p]
+            } else {
+                children(&p)
+                    .into_iter()
+                    .filter(|q| q.join("config.toml").is_file())
+                    .collect()
+            }
         })
-        .unwrap_or_default();
+        .collect();
     runs.sort();
     runs
 }
@@ -208,6 +219,48 @@ fn table(runs: &[Shown]) -> String {
     let mut s = line(&header);
     for r in &rows {
         s += &line(r);
+    }
+    s + &ensembles(runs, &keys)
+}
+
+/// Runs that differ only in `particles.seed` are a seed ensemble: a line each with the
+/// mean η_r, its standard error over the seeds and their spread.
+fn ensembles(runs: &[Shown], keys: &[String]) -> String {
+    const SEED: &str = "particles.seed";
+    if !keys.iter().any(|k| k == SEED) {
+        return String::new();
+    }
+    let others: Vec<&String> = keys.iter().filter(|k| *k != SEED).collect();
+    let mut groups: BTreeMap<Vec<String>, Vec<f64>> = BTreeMap::new();
+    for r in runs {
+        let id: Vec<String> = others
+            .iter()
+            .map(|k| format!("{k} = {}", r.keys.get(*k).map_or("-", String::as_str)))
+            .collect();
+        groups
+            .entry(id)
+            .or_default()
+            .push(r.f("relative_viscosity"));
+    }
+    let mut s = String::new();
+    for (id, etas) in groups {
+        let v: Vec<f64> = etas.into_iter().filter(|x| x.is_finite()).collect();
+        if v.len() < 2 {
+            continue;
+        }
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let spread = (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)).sqrt();
+        s += &format!(
+            "seed ensemble{}: eta_r {mean:.5} ± {:.1e} (standard error over {} seeds; spread {spread:.1e})\n",
+            if id.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", id.join(", "))
+            },
+            spread / n.sqrt(),
+            v.len()
+        );
     }
     s
 }

@@ -92,6 +92,14 @@ fn window(config: &Config, plan: &Plan, record: &Record) -> Window {
     }
 }
 
+/// Whether a series is stationary by the run's own criterion: it holds at least four
+/// MSER-5 batches and its MSER-5 start-up cut leaves more than half of it (a cut at the
+/// search limit, half the series, means it still drifts).
+fn stationary_series(series: &[f64]) -> bool {
+    let batches = series.len() / MSER_BATCH;
+    batches >= 4 && mser_truncation(series) < batches / 2 * MSER_BATCH
+}
+
 /// Mean over the samples at or after `from` of the finite values of `x` (NaN if none).
 fn window_mean(time: &[f64], x: &[f64], from: f64) -> f64 {
     let (sum, n) = time
@@ -173,6 +181,7 @@ impl Summary {
         // its cutoff).
         let decisions = slurry_scene::analysis::decisions(config, true);
         let caveats = caveats(config, plan, &window);
+        let groups = slurry_scene::analysis::groups(config);
         let json = json!({
             "status": status,
             "relative_viscosity": num(v.map_or(f64::NAN, |v| v.relative)),
@@ -183,8 +192,14 @@ impl Summary {
             "particle_count": plan.particle_count,
             "wall_time_s": num(wall_time_s),
             "fluid_steps": record.steps_done,
-            "particle_steps": record.steps_done * plan.subcycles,
+            "particle_steps": plan.particle_steps_through(record.steps_done),
             "mean_coordination_number": num(coordination),
+            "stationary": stationary_series(&record.wall_shear_stress)
+                && stationary_series(&record.mean_coordination_number),
+            "mason_number": groups.mason.map_or(Value::Null, num),
+            "bond_force_n": groups.bond_force.map_or(Value::Null, num),
+            "stokes_number": num(groups.stokes),
+            "reynolds_number": groups.reynolds.map_or(Value::Null, num),
             "relative_viscosity_stresslet": num(stresslet.map_or(f64::NAN, |v| 1.0 + v.relative)),
             "relative_viscosity_stresslet_stderr": num(stresslet.map_or(f64::NAN, |v| v.relative_stderr)),
             "relative_viscosity_interparticle": num(interparticle.map_or(f64::NAN, |v| v.relative)),
@@ -400,6 +415,7 @@ impl Summary {
         h5.write_timeseries(&[
             ("time", &record.time),
             ("wall_shear_stress", &record.wall_shear_stress),
+            ("wall_contact_stress", &record.wall_contact_stress),
             ("relative_viscosity", &record.relative_viscosity),
             ("kinetic_energy_fluid", &record.kinetic_energy_fluid),
             ("kinetic_energy_particles", &record.kinetic_energy_particles),

@@ -64,34 +64,95 @@ struct Row {
     series: usize,
     /// The value of every varied key (the first is `value`).
     values: Vec<String>,
+    /// The point's folder: its run's, or with seeds the one holding a run per seed.
     dir: PathBuf,
-    summary: Option<Value>,
+    /// The runs of the point, one per seed: the seed, the run's folder, its summary.
+    runs: Vec<(u64, PathBuf, Option<Value>)>,
+}
+
+/// Mean and sample standard deviation of the finite values (NaN where none, or fewer than
+/// two for the deviation).
+fn mean_spread(x: impl Iterator<Item = f64>) -> (f64, f64) {
+    let v: Vec<f64> = x.filter(|x| x.is_finite()).collect();
+    let n = v.len() as f64;
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = v.iter().sum::<f64>() / n;
+    let spread = if v.len() < 2 {
+        f64::NAN
+    } else {
+        (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)).sqrt()
+    };
+    (mean, spread)
 }
 
 impl Row {
+    /// The first run's summary (the config and what does not change with the seed).
+    fn summary(&self) -> Option<&Value> {
+        self.runs.iter().find_map(|(_, _, s)| s.as_ref())
+    }
+    fn values_of<'a>(
+        &'a self,
+        get: impl Fn(&Value) -> Option<f64> + 'a,
+    ) -> impl Iterator<Item = f64> + 'a {
+        self.runs
+            .iter()
+            .map(move |(_, _, s)| s.as_ref().and_then(&get).unwrap_or(f64::NAN))
+    }
+    /// The mean over the seeds of a summary value (the value itself for one seed).
     fn f(&self, key: &str) -> f64 {
-        self.summary
-            .as_ref()
-            .and_then(|s| s[key].as_f64())
-            .unwrap_or(f64::NAN)
+        mean_spread(self.values_of(|s| s[key].as_f64())).0
+    }
+    /// The sample standard deviation over the seeds of a summary value (NaN for one).
+    fn spread(&self, key: &str) -> f64 {
+        mean_spread(self.values_of(|s| s[key].as_f64())).1
+    }
+    /// The standard error over the seeds of the mean of a summary value (NaN for one).
+    fn seed_stderr(&self, key: &str) -> f64 {
+        self.spread(key) / (self.runs.len() as f64).sqrt()
     }
     fn empirical(&self, key: &str) -> f64 {
-        self.summary
-            .as_ref()
-            .and_then(|s| s["empirical"][key].as_f64())
-            .unwrap_or(f64::NAN)
+        mean_spread(self.values_of(|s| s["empirical"][key].as_f64())).0
     }
-    /// The run's caveat tags, `none` when it has none (empty without a summary).
+    /// The caveat tags of the point's runs, each once, `none` when they have none (empty
+    /// without a summary).
     fn caveats(&self) -> String {
-        self.summary
-            .as_ref()
-            .map_or_else(String::new, crate::caveats::tags_of)
+        let mut tags: Vec<String> = Vec::new();
+        for (_, _, s) in &self.runs {
+            let Some(s) = s else { continue };
+            let t = crate::caveats::tags_of(s);
+            for tag in t.split("; ").filter(|t| *t != "none") {
+                if !tags.iter().any(|x| x == tag) {
+                    tags.push(tag.to_owned());
+                }
+            }
+        }
+        if self.summary().is_none() {
+            String::new()
+        } else if tags.is_empty() {
+            "none".into()
+        } else {
+            tags.join("; ")
+        }
     }
+    /// `ok` when every run is, else the first problem and how many runs had one.
     fn status(&self) -> String {
-        self.summary
-            .as_ref()
-            .and_then(|s| s["status"].as_str().map(str::to_owned))
-            .unwrap_or_else(|| "no summary.json".to_owned())
+        let statuses: Vec<String> = self
+            .runs
+            .iter()
+            .map(|(_, _, s)| {
+                s.as_ref()
+                    .and_then(|s| s["status"].as_str().map(str::to_owned))
+                    .unwrap_or_else(|| "no summary.json".to_owned())
+            })
+            .collect();
+        let bad: Vec<&String> = statuses.iter().filter(|s| *s != "ok").collect();
+        match (bad.first(), self.runs.len()) {
+            (None, _) => "ok".into(),
+            (Some(first), 1) => (*first).clone(),
+            (Some(first), n) => format!("{} of {n} seeds: {first}", bad.len()),
+        }
     }
 }
 
@@ -143,7 +204,7 @@ fn write_csv(path: &Path, keys: &[String], rows: &[Row]) -> Result<(), String> {
     for c in EMPIRICAL {
         text += &format!(",{c}");
     }
-    text += ",caveats,status,dir\n";
+    text += ",seeds,relative_viscosity_seed_spread,relative_viscosity_seed_stderr,mean_coordination_number_seed_spread,caveats,status,dir\n";
     for r in rows {
         text += &r
             .values
@@ -157,6 +218,13 @@ fn write_csv(path: &Path, keys: &[String], rows: &[Row]) -> Result<(), String> {
         for c in EMPIRICAL {
             text += &format!(",{}", r.empirical(c));
         }
+        text += &format!(
+            ",{},{},{},{}",
+            r.runs.len(),
+            r.spread("relative_viscosity"),
+            r.seed_stderr("relative_viscosity"),
+            r.spread("mean_coordination_number")
+        );
         text += &format!(
             ",{},{},{}\n",
             csv_field(&r.caveats()),
@@ -277,8 +345,13 @@ pub(crate) fn sweep(
     overrides: &Overrides,
     transport: crate::Transport,
     overwrite: bool,
+    seeds: u64,
     mut run: impl FnMut(&Path, &[String]) -> u8,
 ) -> u8 {
+    if seeds == 0 {
+        eprintln!("slurry: --seeds 0: allowed 1 or more (particle seeds per point)");
+        return EXIT_CONFIG;
+    }
     let axes = match axes(vary, grid) {
         Ok(a) => a,
         Err(e) => {
@@ -300,7 +373,10 @@ pub(crate) fn sweep(
             by_hand: &[],
         };
         match validate(config, &overrides.unsets, &s, &start) {
-            Ok(valid) => cases.push((i, case, s, valid.plan)),
+            Ok(valid) => {
+                let seed = valid.config.particles.seed;
+                cases.push((i, case, s, valid.plan, seed));
+            }
             Err(e) => {
                 let what: Vec<String> = keys
                     .iter()
@@ -335,46 +411,101 @@ pub(crate) fn sweep(
             Some(first)
         })
         .collect();
-    for (n, (i, case, s, plan)) in cases.iter().enumerate() {
+    let total = cases.len() as u64 * seeds;
+    let mut n = 0;
+    'points: for (i, case, s, plan, base_seed) in &cases {
         let label: Vec<&str> = firsts.iter().map(|&k| case.values[k].as_str()).collect();
         let dir = out.join(folder(*i, &label.join("_")));
         let what: Vec<String> = firsts
             .iter()
             .map(|&k| format!("{} = {}", keys[k], case.values[k]))
             .collect();
-        eprintln!(
-            "slurry: sweep {}/{}: {} ({} particles, {} fluid steps) -> {}",
-            n + 1,
-            cases.len(),
-            what.join(", "),
-            plan.particle_count,
-            plan.macro_steps,
-            dir.display()
-        );
-        let code = run(&dir, s);
-        let summary = std::fs::read_to_string(dir.join("summary.json"))
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok());
+        let mut runs = Vec::new();
+        // Seeds base, base + 1, ...: the config's own seed first.
+        for seed in (0..seeds).map(|k| base_seed.wrapping_add(k)) {
+            n += 1;
+            let (run_dir, sets) = if seeds > 1 {
+                let mut sets = s.clone();
+                sets.push(format!("particles.seed={seed}"));
+                (dir.join(format!("seed_{seed}")), sets)
+            } else {
+                (dir.clone(), s.clone())
+            };
+            eprintln!(
+                "slurry: sweep {n}/{total}: {}{} ({} particles, {} fluid steps) -> {}",
+                what.join(", "),
+                if seeds > 1 {
+                    format!(", particles.seed = {seed}")
+                } else {
+                    String::new()
+                },
+                plan.particle_count,
+                plan.macro_steps,
+                run_dir.display()
+            );
+            if seeds > 1
+                && let Err(e) = std::fs::create_dir_all(&dir)
+            {
+                eprintln!("slurry: cannot create {}: {e}", dir.display());
+                return EXIT_FAILED;
+            }
+            let code = run(&run_dir, &sets);
+            let summary = std::fs::read_to_string(run_dir.join("summary.json"))
+                .ok()
+                .and_then(|t| serde_json::from_str(&t).ok());
+            runs.push((seed, run_dir, summary));
+            if code == EXIT_INTERRUPTED {
+                interrupted = true;
+            }
+            if code != 0 && code != EXIT_INTERRUPTED {
+                failed += 1;
+            }
+            if interrupted {
+                break;
+            }
+        }
         rows.push(Row {
             value: case.values[0].clone(),
             label: label.join(", "),
             values: case.values.clone(),
             series: case.series,
-            dir: dir.clone(),
-            summary,
+            dir,
+            runs,
         });
-        if code == EXIT_INTERRUPTED {
-            interrupted = true;
-            break;
-        }
-        if code != 0 {
-            failed += 1;
+        if interrupted {
+            break 'points;
         }
     }
     let csv = out.join("sweep.csv");
     if let Err(e) = write_csv(&csv, &keys, &rows) {
         eprintln!("slurry: {e}");
         return EXIT_FAILED;
+    }
+    if seeds > 1 {
+        // Every run on its own row too, with its seed.
+        let mut run_keys = keys.clone();
+        run_keys.push("particles.seed".into());
+        let per_run: Vec<Row> = rows
+            .iter()
+            .flat_map(|r| {
+                r.runs.iter().map(|(seed, dir, summary)| {
+                    let mut values = r.values.clone();
+                    values.push(seed.to_string());
+                    Row {
+                        value: r.value.clone(),
+                        label: r.label.clone(),
+                        values,
+                        series: r.series,
+                        dir: dir.clone(),
+                        runs: vec![(*seed, dir.clone(), summary.clone())],
+                    }
+                })
+            })
+            .collect();
+        if let Err(e) = write_csv(&out.join("runs.csv"), &run_keys, &per_run) {
+            eprintln!("slurry: {e}");
+            return EXIT_FAILED;
+        }
     }
     if let Err(e) = plots(out, &keys, &rows, &series_names(&axes, series_count)) {
         eprintln!("slurry: {e}");
@@ -394,14 +525,24 @@ pub(crate) fn sweep(
         "  {key:>28}  {:>10}  {:>9}  {:>10}  {:>6}  {:>6}  status; caveats",
         "eta_r", "stderr", "stresslet", "phi", "Z"
     );
+    if seeds > 1 {
+        eprintln!(
+            "  (the mean over {seeds} particle seeds; stderr is the standard error of that mean over the seeds, the spread in sweep.csv, each run in runs.csv)"
+        );
+    }
     for r in &rows {
         let caveats = r.caveats();
+        let err = if r.runs.len() > 1 {
+            r.seed_stderr("relative_viscosity")
+        } else {
+            r.f("relative_viscosity_stderr")
+        };
         eprintln!(
             "  {:>28}  {:>10.5}{} {:>9.2e}  {:>10.5}  {:>6.4}  {:>6.3}  {}; caveats: {}",
             r.label,
             r.f("relative_viscosity"),
             if caveats == "none" { " " } else { "*" },
-            r.f("relative_viscosity_stderr"),
+            err,
             r.f("relative_viscosity_stresslet"),
             r.f("volume_fraction"),
             r.f("mean_coordination_number"),
@@ -421,7 +562,8 @@ pub(crate) fn sweep(
     if interrupted {
         EXIT_INTERRUPTED
     } else if failed > 0 {
-        eprintln!("slurry: {failed} of {} runs failed", rows.len());
+        let runs: usize = rows.iter().map(|r| r.runs.len()).sum();
+        eprintln!("slurry: {failed} of {runs} runs failed");
         EXIT_FAILED
     } else {
         0
@@ -483,7 +625,18 @@ fn plots(out: &Path, keys: &[String], rows: &[Row], series: &[String]) -> Result
         .map(|(r, &x)| Point {
             x,
             y: r.f("relative_viscosity"),
-            err: r.f("relative_viscosity_stderr"),
+            // With seeds, the standard error of the ensemble mean (each trajectory's own
+            // block-averaged error understates it where trajectories diverge).
+            err: if r.runs.len() > 1 {
+                r.seed_stderr("relative_viscosity")
+            } else {
+                r.f("relative_viscosity_stderr")
+            },
+            members: if r.runs.len() > 1 {
+                r.values_of(|s| s["relative_viscosity"].as_f64()).collect()
+            } else {
+                Vec::new()
+            },
             y_stresslet: r.f("relative_viscosity_stresslet"),
             caveats: !matches!(r.caveats().as_str(), "none" | ""),
             series: r.series,
@@ -531,15 +684,31 @@ fn plots(out: &Path, keys: &[String], rows: &[Row], series: &[String]) -> Result
     let dists: Vec<(String, Vec<f64>)> = rows
         .iter()
         .filter_map(|r| {
-            let d = r.summary.as_ref()?["coordination_distribution"]
-                .as_array()?
-                .clone();
+            // The mean over the seeds of each bin.
+            let per_run: Vec<Vec<f64>> = r
+                .runs
+                .iter()
+                .filter_map(|(_, _, s)| {
+                    let a = s.as_ref()?["coordination_distribution"].as_array()?.clone();
+                    Some(a.iter().map(|v| v.as_f64().unwrap_or(0.0)).collect())
+                })
+                .collect();
+            let bins = per_run.iter().map(Vec::len).max()?;
+            let d: Vec<f64> = (0..bins)
+                .map(|k| {
+                    per_run
+                        .iter()
+                        .map(|v| v.get(k).copied().unwrap_or(0.0))
+                        .sum::<f64>()
+                        / per_run.len() as f64
+                })
+                .collect();
             Some((
                 match series.get(r.series).filter(|s| !s.is_empty()) {
                     Some(name) => format!("{key} = {}, {name}", r.value),
                     None => format!("{key} = {}", r.value),
                 },
-                d.iter().map(|v| v.as_f64().unwrap_or(0.0)).collect(),
+                d,
             ))
         })
         .collect();
@@ -553,7 +722,7 @@ fn plots(out: &Path, keys: &[String], rows: &[Row], series: &[String]) -> Result
 /// The conditions the runs share, for a plot's title: the particles, the fluid, the
 /// shear rate and the volume fraction, each where no varied key changes it.
 fn conditions(rows: &[Row], keys: &[String]) -> String {
-    let Some(c) = rows.iter().find_map(|r| r.summary.as_ref()) else {
+    let Some(c) = rows.iter().find_map(Row::summary) else {
         return String::new();
     };
     let cfg = &c["config"];

@@ -41,7 +41,9 @@ pub(crate) fn validate(
 ) -> Result<Valid, String> {
     let at = |e: slurry_scene::config::ConfigError| e.to_string();
     let config = Config::load_with(path, unsets, sets).map_err(at)?;
-    config.validate_immersed_boundary().map_err(at)?;
+    config
+        .validate_fluid_grid(config.particle_count() > 0)
+        .map_err(at)?;
     let plan = Plan::new(&config).map_err(at)?;
     if config.particles.drag_closure != DragClosure::None {
         return Err(

@@ -228,7 +228,7 @@ pub fn alive(pid: i32) -> bool {
 }
 
 /// The contract keys of `summary.json`.
-pub const SUMMARY_KEYS: [&str; 12] = [
+pub const SUMMARY_KEYS: [&str; 16] = [
     "relative_viscosity",
     "relative_viscosity_stderr",
     "apparent_viscosity",
@@ -241,6 +241,10 @@ pub const SUMMARY_KEYS: [&str; 12] = [
     "mean_coordination_number",
     "status",
     "config",
+    "mason_number",
+    "stokes_number",
+    "reynolds_number",
+    "stationary",
 ];
 
 /// Starts `slurry ARGS` with stderr drained in the background; returns the child, its run

@@ -194,8 +194,8 @@ fn check_warns_of_the_predictable_caveats() {
 }
 
 /// `dem run` checks what the particle solver needs, not the fluid's grid: particles one
-/// cell across are refused by a coupled run (the immersed boundary needs d/Δ ≥ 3) and run
-/// alone.
+/// cell across, or cells that are not cubes, are refused by a coupled run (the immersed
+/// boundary needs d/Δ ≥ 3, the fluid a uniform grid) and run alone.
 #[test]
 fn dem_alone_does_not_check_the_fluid_grid() {
     let dir = scratch("check_dem_alone");

@@ -60,10 +60,15 @@ fn coupled_run_writes_summary_and_h5() {
         "eta_r from stresslets = {eta_s}"
     );
     assert!(s["relative_viscosity_stderr"].as_f64().unwrap() < 0.05);
-    // strain 0.05 at 1e5 1/s = 5e-7 s; n = 9 sub-steps of 1e-10 s (τ_p/2 bound)
+    // strain 0.05 at 1e5 1/s = 5e-7 s; n = 9 sub-steps of 1e-10 s (τ_p/2 bound): 556 fluid
+    // steps, the last one shortened to 5 sub-steps so that the run ends on 5e-7 s, 5000
+    // particle steps in all.
     let fluid_steps = s["fluid_steps"].as_u64().unwrap();
     assert_eq!(fluid_steps, (5e-7f64 / 9e-10).ceil() as u64);
-    assert_eq!(s["particle_steps"].as_u64().unwrap(), 9 * fluid_steps);
+    assert_eq!(
+        s["particle_steps"].as_u64().unwrap(),
+        9 * (fluid_steps - 1) + 5
+    );
     let phi = s["volume_fraction"].as_f64().unwrap();
     let expect = 5.0 * std::f64::consts::PI / 6.0 * 0.54e-6f64.powi(3) / 8e-18;
     assert!((phi - expect).abs() < 1e-12, "{phi} vs {expect}");
@@ -183,10 +188,8 @@ fn coupled_run_writes_summary_and_h5() {
     assert!(steps.len() >= 2, "snapshots: {steps:?}");
     let last = particles.group(steps.last().unwrap()).unwrap();
     let t: f64 = last.attr("time").unwrap().read_scalar().unwrap();
-    assert!(
-        (t - fluid_steps as f64 * 9e-10).abs() < 1e-15,
-        "final snapshot time {t}"
-    );
+    // The run ends on its duration, 5e-7 s.
+    assert_eq!(t, 5e-7, "final snapshot time {t}");
     for name in [
         "position",
         "velocity",

@@ -174,3 +174,91 @@ fn show_tabulates_what_differs_and_export_writes_csv() {
     );
     assert_eq!(p.lines().count(), 6, "five particles and the header: {p}");
 }
+
+/// `time.duration` is honoured exactly (the last fluid step shortened), snapshots land on
+/// the first step at or after each requested time with that step's time, and output
+/// settings never change the trajectory: the same run with snapshots every 5e-8 s and
+/// with the final state only ends bit for bit the same.
+#[test]
+fn the_run_ends_on_its_duration_and_snapshots_do_not_change_it() {
+    let dir = scratch("run_folder_duration");
+    let config = tiny_config(&dir, 0.02, "");
+    let run = |name: &str, snapshots: &[&str]| {
+        let out = dir.join(name);
+        let mut args = vec![
+            "run",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--transport",
+            "local",
+            "--unset",
+            "time.duration_strain",
+            "--unset",
+            "output.snapshot_every_strain",
+            "--set",
+            "time.duration=2.05e-7",
+        ];
+        args.extend(snapshots);
+        let o = slurry(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let every = run("every", &["--set", "output.snapshot_every=5e-8"]);
+    let last = run("last", &[]);
+    let s = summary(&every);
+    // 2.05e-7 s of 9e-10 s steps: 227 whole ones and a last one of 7e-10 s (7 sub-steps).
+    assert_eq!(s["fluid_steps"], 228);
+    assert_eq!(s["particle_steps"], 227 * 9 + 7);
+    let h5 = hdf5::File::open(every.join("run.h5")).unwrap();
+    let time = h5
+        .dataset("timeseries/time")
+        .unwrap()
+        .read_raw::<f64>()
+        .unwrap();
+    assert_eq!(*time.last().unwrap(), 2.05e-7);
+    let particles = h5.group("particles").unwrap();
+    let mut steps = particles.member_names().unwrap();
+    steps.sort();
+    let times: Vec<f64> = steps
+        .iter()
+        .map(|s| {
+            particles
+                .group(s)
+                .unwrap()
+                .attr("time")
+                .unwrap()
+                .read_scalar()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(times.len(), 5, "{times:?}");
+    for (k, t) in times[..4].iter().enumerate() {
+        let want = (k + 1) as f64 * 5e-8;
+        assert!(
+            *t >= want * (1.0 - 1e-9) && t - want < 9e-10,
+            "snapshot {k} at {t}"
+        );
+    }
+    assert_eq!(times[4], 2.05e-7);
+    let final_state = |out: &Path| {
+        let h5 = hdf5::File::open(out.join("run.h5")).unwrap();
+        let g = h5.group("particles").unwrap();
+        let mut steps = g.member_names().unwrap();
+        steps.sort();
+        let last = g.group(steps.last().unwrap()).unwrap();
+        let bits = |name: &str| -> Vec<u64> {
+            let v: Vec<f64> = last.dataset(name).unwrap().read_raw().unwrap();
+            v.iter().map(|x| x.to_bits()).collect()
+        };
+        (bits("position"), bits("velocity"))
+    };
+    assert_eq!(final_state(&every), final_state(&last));
+    assert_eq!(
+        s["relative_viscosity"].as_f64().unwrap().to_bits(),
+        summary(&last)["relative_viscosity"]
+            .as_f64()
+            .unwrap()
+            .to_bits()
+    );
+}

@@ -225,3 +225,69 @@ fn wall_stress_equals_fluid_plus_particle_stress() {
         "wall {wall} vs stress balance {balance} (interparticle {inter})"
     );
 }
+
+/// `--seeds 2`: each point runs with the config's seed and the next, in its own folder;
+/// `sweep.csv` gives their mean and spread, `runs.csv` each run, `slurry show` the
+/// ensemble.
+#[test]
+fn seed_ensembles_give_the_mean_and_the_spread() {
+    let dir = scratch("sweep_seeds");
+    let config = tiny_config(&dir, 0.01, "");
+    let out = dir.join("out");
+    let o = slurry(&[
+        "sweep",
+        config.to_str().unwrap(),
+        "--vary",
+        "shear.rate=1e5",
+        "--seeds",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+        "--transport",
+        "local",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "sweep failed: {stderr}");
+    // The tiny config's seed is 3.
+    let eta: Vec<f64> = [3, 4]
+        .iter()
+        .map(|seed| {
+            let s = summary(&out.join("00_1e5").join(format!("seed_{seed}")));
+            assert_eq!(s["config"]["particles"]["seed"], *seed);
+            s["relative_viscosity"].as_f64().unwrap()
+        })
+        .collect();
+    assert_ne!(eta[0], eta[1], "two seeds, two trajectories");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 2, "{csv}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let v: Vec<&str> = lines[1].split(',').collect();
+    assert_eq!(v[col("seeds")], "2");
+    let mean: f64 = v[col("relative_viscosity")].parse().unwrap();
+    assert!(
+        (mean - 0.5 * (eta[0] + eta[1])).abs() < 1e-15,
+        "{mean} vs {eta:?}"
+    );
+    let spread: f64 = v[col("relative_viscosity_seed_spread")].parse().unwrap();
+    let want = (eta[0] - eta[1]).abs() / 2f64.sqrt();
+    assert!(
+        (spread - want).abs() < 1e-12 * want.max(1e-12),
+        "{spread} vs {want}"
+    );
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 3, "{runs}");
+    assert!(
+        runs.lines()
+            .next()
+            .unwrap()
+            .starts_with("shear.rate,particles.seed,")
+    );
+    let o = slurry(&["show", out.to_str().unwrap()]);
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        table.contains("seed ensemble") && table.contains("over 2 seeds"),
+        "{table}"
+    );
+}

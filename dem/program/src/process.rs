@@ -370,8 +370,11 @@ impl SolverSide for DemSide {
         // (parallel, where setup switched the correction on).
         solver.set_lagged_load(&self.force, &self.torque);
         solver.reset_timers();
+        let impulse_before = solver.wall_impulse();
         if !self.fixed {
-            solver.advance(command.substeps as usize);
+            // The command's step: the run's dt_particle, or a shorter one for the last
+            // fluid step, which ends on the configured duration.
+            solver.advance_with(command.substeps as usize, command.dt);
             if let Some(bad) = solver.first_non_finite() {
                 return Err(format!(
                     "step {} (t = {:e} s): particle state became non-finite (diverged): {bad}",
@@ -390,9 +393,20 @@ impl SolverSide for DemSide {
             0.0,
         ];
         let virial = solver.take_mean_pair_virial_xy();
-        let volume: f64 = solver.params().domain.iter().product();
+        let domain = solver.params().domain;
+        let y_walls = solver.params().y_walls;
+        let impulse_after = solver.wall_impulse();
+        let volume: f64 = domain.iter().product();
         let mut d = self.diagnostics();
         d.suspension.interparticle_stress_xy = -virial / volume;
+        if y_walls && !self.fixed {
+            d.wall_shear_stress = wall_shear_stress(
+                impulse_before,
+                impulse_after,
+                command.substeps as f64 * command.dt,
+                domain[0] * domain[2],
+            );
+        }
         // A blow-up that stays finite: spheres passing through each other.
         let r_min = self
             .solver()
@@ -486,6 +500,24 @@ pub fn connect_and_serve<S: Service>(
     serve(&mut link, &mut DemSide::new())
 }
 
+/// The shear stress the particles' contact and DLVO forces exert on the walls over a
+/// step of length `span` (s), Pa, from the walls' impulses before and after it (N s) and
+/// the wall area (m²), in the fluid's convention (`Diagnostics::wall_shear_stress`): at
+/// y = 0 the x-force on the wall, at y = Ly minus it, per area, so that the coupler adds
+/// the two roles' values.
+fn wall_shear_stress(
+    before: [[f64; 3]; 2],
+    after: [[f64; 3]; 2],
+    span: f64,
+    area: f64,
+) -> [f64; 2] {
+    if span <= 0.0 {
+        return [0.0; 2];
+    }
+    let mean_x = |w: usize| (after[w][0] - before[w][0]) / span;
+    [mean_x(0) / area, -mean_x(1) / area]
+}
+
 /// [`connect_and_serve`] with the settings and step statistics logged on stderr (the
 /// `dem` program).
 pub fn connect_and_serve_logged<S: Service>(
@@ -520,12 +552,13 @@ pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<Stri
         .collect();
     let started = std::time::Instant::now();
     for step in 1..=plan.macro_steps {
+        let (dt, substeps) = plan.particle_dt(step);
         let command = Command {
             kind: CommandKind::Advance as u32,
             step,
-            time: step as f64 * plan.dt_fluid,
-            dt: plan.dt_particle,
-            substeps: plan.subcycles,
+            time: plan.time_at(step),
+            dt,
+            substeps,
             input_step: step,
             scene,
             path: Text::default(),
@@ -559,4 +592,21 @@ pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<Stri
         d.suspension.mean_coordination_number,
         d.suspension.max_overlap
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    /// A particle that drags the bottom wall along +x and the top wall along −x (as the
+    /// fluid of a Couette cell does) gives a positive stress at both, as the fluid's.
+    #[test]
+    fn wall_stress_follows_the_fluid_convention() {
+        let before = [[0.0, 5.0, 0.0], [0.0; 3]];
+        let after = [[4e-10, 5.0, 0.0], [-6e-10, 0.0, 0.0]];
+        let s = super::wall_shear_stress(before, after, 2e-10, 1e-12);
+        assert!(
+            (s[0] / 2e12 - 1.0).abs() < 1e-12 && (s[1] / 3e12 - 1.0).abs() < 1e-12,
+            "{s:?}"
+        );
+        assert_eq!(super::wall_shear_stress(before, after, 0.0, 1.0), [0.0; 2]);
+    }
 }

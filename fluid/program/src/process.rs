@@ -48,10 +48,10 @@ pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, St
 pub fn preflight(config: &Config, wall_velocity: [f64; 2], particles: usize) -> Result<(), String> {
     let params = fluid_params(config, wall_velocity);
     params.validate().map_err(|e| e.to_string())?;
+    config
+        .validate_fluid_grid(particles > 0)
+        .map_err(|e| e.to_string())?;
     if particles > 0 {
-        config
-            .validate_immersed_boundary()
-            .map_err(|e| e.to_string())?;
         Kajishima2001Ibm::new(
             &params,
             particles,
@@ -218,11 +218,9 @@ impl FluidSide {
         particles: usize,
         out: Option<H5Writer>,
     ) -> Result<(), String> {
-        if particles > 0 {
-            config
-                .validate_immersed_boundary()
-                .map_err(|e| e.to_string())?;
-        }
+        config
+            .validate_fluid_grid(particles > 0)
+            .map_err(|e| e.to_string())?;
         let solver = build(config, wall_velocity)?;
         self.immobile_rate = config.rheology.immobile_threshold * solver.params().mean_shear_rate();
         self.sample_every = config.output.timeseries_every.max(1);
@@ -632,8 +630,8 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
     side.setup(config, plan.wall_velocity, 0, Some(h5))?;
     let started = std::time::Instant::now();
     for step in 1..=plan.macro_steps {
-        let time = step as f64 * plan.dt_fluid;
-        side.step(step, plan.dt_fluid, time, None)?;
+        let time = plan.time_at(step);
+        side.step(step, plan.fluid_dt(step), time, None)?;
         if plan.is_snapshot(step) {
             side.snapshot(step, time)?;
         }
