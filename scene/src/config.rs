@@ -220,6 +220,17 @@ pub struct Time {
     pub duration: Option<f64>,
     /// Strain at which the averaging window starts. Default 0.5.
     pub average_from_strain: f64,
+    /// Stop at a steady state instead of at the duration, which is then the maximum:
+    /// the first check, past `steady_min_strain`, at which the wall stress and the
+    /// coordination number are both stationary and η_r's relative standard error is below
+    /// `steady_stderr`. Default false.
+    pub until_steady: bool,
+    /// Strain before which a steady state is not looked for. Default 5.
+    pub steady_min_strain: f64,
+    /// Relative standard error of η_r a steady state needs. Default 0.01.
+    pub steady_stderr: f64,
+    /// Strain between two checks of the steady state. Default 0.5.
+    pub steady_check_every_strain: f64,
 }
 
 impl Default for Time {
@@ -230,6 +241,10 @@ impl Default for Time {
             duration_strain: None,
             duration: None,
             average_from_strain: 0.5,
+            until_steady: false,
+            steady_min_strain: 5.0,
+            steady_stderr: 0.01,
+            steady_check_every_strain: 0.5,
         }
     }
 }
@@ -625,6 +640,37 @@ impl Config {
     fn validate_time(&self) -> Result<(), ConfigError> {
         let t = &self.time;
         let s = &self.shear;
+        if t.until_steady {
+            if s.rate <= 0.0 {
+                return Err(ConfigError::new(
+                    "time.until_steady",
+                    "a steady state under shear needs shear.rate > 0",
+                ));
+            }
+            in_range(
+                "time.steady_min_strain",
+                t.steady_min_strain,
+                0.0,
+                1e6,
+                "(strain)",
+            )?;
+            // Below 1e-6 the blocking analysis cannot resolve the error of any run that
+            // fits the step limits (1e12 samples would be needed for a noise of order 1).
+            in_range(
+                "time.steady_stderr",
+                t.steady_stderr,
+                1e-6,
+                0.5,
+                "(relative)",
+            )?;
+            in_range(
+                "time.steady_check_every_strain",
+                t.steady_check_every_strain,
+                1e-6,
+                1e6,
+                "(strain)",
+            )?;
+        }
         if let ParticleStep::Fixed(dt) = t.dt_particle {
             in_range("time.dt_particle", dt, 1e-15, 1e-3, "s")?;
         }
@@ -755,6 +801,15 @@ impl Config {
             (None, None) => 2.0,
         };
         let from = self.time.average_from_strain;
+        if self.time.until_steady && self.time.steady_min_strain >= end {
+            return Err(ConfigError::new(
+                "time.steady_min_strain",
+                format!(
+                    "{} is not below the maximum strain of the run ({end}, the duration with time.until_steady): lower it or raise the duration",
+                    self.time.steady_min_strain
+                ),
+            ));
+        }
         if self.shear.rate > 0.0 && from >= end {
             return Err(ConfigError::new(
                 "time.average_from_strain",

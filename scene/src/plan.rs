@@ -55,6 +55,27 @@ pub struct Plan {
     /// Contact period 2π√(m*/kn) of two equal particles, s (informational: the
     /// particle solver checks dt_particle against it).
     pub contact_period: f64,
+    /// With `time.until_steady`: when the coupler looks for a steady state.
+    pub steady: Option<SteadyChecks>,
+}
+
+/// When a run that stops at a steady state (`time.until_steady`) checks for one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteadyChecks {
+    /// The first step checked (the one at `time.steady_min_strain`, or the next check
+    /// after it).
+    pub first_step: u64,
+    /// Steps between checks.
+    pub every_steps: u64,
+    /// The relative standard error of η_r a steady state needs.
+    pub stderr: f64,
+}
+
+impl SteadyChecks {
+    /// Whether step `step` is checked.
+    pub fn at(&self, step: u64) -> bool {
+        step >= self.first_step && (step - self.first_step).is_multiple_of(self.every_steps)
+    }
 }
 
 /// Safety factor on the particle response time: the load is held over a fluid
@@ -291,6 +312,15 @@ impl Plan {
                 ),
             });
         }
+        let t = &config.time;
+        let steady = (t.until_steady && rate > 0.0).then(|| {
+            let steps = |strain: f64| (strain / rate / dt_fluid).ceil().max(1.0) as u64;
+            SteadyChecks {
+                first_step: steps(t.steady_min_strain),
+                every_steps: steps(t.steady_check_every_strain),
+                stderr: t.steady_stderr,
+            }
+        });
         Ok(Self {
             dx,
             wall_velocity,
@@ -307,6 +337,7 @@ impl Plan {
             particle_count,
             bounds,
             contact_period,
+            steady,
         })
     }
 

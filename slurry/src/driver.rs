@@ -69,6 +69,9 @@ pub struct Record {
     pub stages: [StageTimes; 2],
     /// The names of those stages, as each solver gave them with `Ready`.
     pub stage_names: [Vec<String>; 2],
+    /// The step at which a steady state was found (`time.until_steady`); the run then
+    /// ended one step later.
+    pub steady_at_step: Option<u64>,
     /// Macro steps completed.
     pub steps_done: u64,
     /// The last status received from the fluid and from the particles:
@@ -193,6 +196,9 @@ pub struct Drive<'a> {
     /// Resume: the checkpoint's step and folder (the record passed to [`drive`] must be
     /// the one saved with it). None: start at step 0.
     pub resume: Option<(u64, PathBuf)>,
+    /// With `time.until_steady`: whether the record so far has reached a steady state
+    /// (checked at the plan's `steady` steps).
+    pub steady: Option<&'a dyn Fn(&Record) -> bool>,
 }
 
 fn expect(role: Role, s: &Status, want: StatusKind, step: u64) -> Result<(), LinkError> {
@@ -367,10 +373,13 @@ fn drive_inner<S: Service>(
     let check_every = Duration::from_millis(100);
     let mut last_check = std::time::Instant::now();
     let mut interrupted = false;
+    // The last step of the run: the plan's, or the one after a steady state was found.
+    let last = std::cell::Cell::new(plan.macro_steps);
+    let steady_at = |s: u64| run.steady.is_some() && plan.steady.is_some_and(|c| c.at(s));
     let advance = |step: u64| {
         let command = |dt: f64, substeps: u64, input_step: u64| Command {
             kind: CommandKind::Advance as u32,
-            snapshot: u32::from(plan.is_snapshot(step)),
+            snapshot: u32::from(plan.is_snapshot(step) || step == last.get()),
             step,
             time: plan.time_at(step),
             dt,
@@ -415,7 +424,9 @@ fn drive_inner<S: Service>(
         wire.send(Role::Fluid, fluid)?;
         wire.send(Role::Dem, dem)
     };
-    for step in start + 1..=plan.macro_steps {
+    let mut step = start;
+    while step < last.get() {
+        step += 1;
         if sent < step && peers.interrupted() {
             interrupted = true;
             break;
@@ -433,7 +444,8 @@ fn drive_inner<S: Service>(
         let checkpoint_due = checkpoint_at(step);
         if !peers.interrupted() {
             let ahead = ahead(step);
-            while sent < (step + ahead).min(plan.macro_steps) && !checkpoint_at(sent) {
+            while sent < (step + ahead).min(last.get()) && !checkpoint_at(sent) && !steady_at(sent)
+            {
                 send_step(&mut wire, sent + 1)?;
                 sent += 1;
             }
@@ -447,7 +459,7 @@ fn drive_inner<S: Service>(
         accumulate(record, 0, &fluid.timings);
         accumulate(record, 1, &dem.timings);
         record.steps_done = step;
-        if step % run.sample_every == 0 || step == plan.macro_steps {
+        if step.is_multiple_of(run.sample_every) || step == last.get() || steady_at(step) {
             // The study's quantities, where the solver filled them in the layout we know.
             let (fluid_ext, dem_ext) =
                 (fluid.diagnostics.suspension(), dem.diagnostics.suspension());
@@ -489,8 +501,17 @@ fn drive_inner<S: Service>(
                 .coordination_histogram
                 .push(dem_ext.map_or([0; COORDINATION_BINS], |e| e.coordination_histogram));
         }
-        wire.observer
-            .step_done(step, plan.macro_steps, time, record);
+        // A steady state found here: one more step, with the final snapshot, ends the run
+        // (this step's Advances went out without it).
+        if steady_at(step) && step < last.get() && run.steady.is_some_and(|steady| steady(record)) {
+            record.steady_at_step = Some(step);
+            last.set(step + 1);
+            wire.observer.say(&format!(
+                "steady state at strain {:.3} (step {step}): the run ends after the next step",
+                time * run.shear_rate
+            ));
+        }
+        wire.observer.step_done(step, last.get(), time, record);
         if checkpoint_due {
             checkpoint(&mut wire, step, time, checkpoints, &mut check, record)?;
             last_checkpoint = Some(step);

@@ -537,6 +537,7 @@ fn run_with<S: Service + 'static>(
         first_step: None,
         trace,
     };
+    let steady = |r: &crate::driver::Record| summary::steady(config, plan, r);
     let drive_args = Drive {
         plan,
         scene,
@@ -547,6 +548,9 @@ fn run_with<S: Service + 'static>(
         parallel: config.coupling.scheme == slurry_scene::config::Scheme::Parallel,
         checkpoint_every: config.output.checkpoint_every,
         resume: start.as_ref().map(|(at, _)| at.clone()),
+        steady: plan
+            .steady
+            .map(|_| &steady as &dyn Fn(&crate::driver::Record) -> bool),
     };
     if let Some(((step, _), _)) = &start {
         progress.bar.set_position(*step);

@@ -100,6 +100,30 @@ fn stationary_series(series: &[f64]) -> bool {
     batches >= 4 && mser_truncation(series) < batches / 2 * MSER_BATCH
 }
 
+/// Whether the record so far is a steady state by the run's criterion
+/// (`time.until_steady`): the wall stress and the coordination number both stationary
+/// ([`stationary_series`]) and η_r's relative standard error over the averaging window
+/// below `time.steady_stderr`.
+pub fn steady(config: &Config, plan: &Plan, record: &Record) -> bool {
+    let Some(checks) = plan.steady else {
+        return false;
+    };
+    if !stationary_series(&record.wall_shear_stress)
+        || !stationary_series(&record.mean_coordination_number)
+    {
+        return false;
+    }
+    let w = window(config, plan, record);
+    let v = viscosity(
+        &record.time,
+        &record.wall_shear_stress,
+        w.start,
+        config.shear.rate,
+        config.fluid.viscosity,
+    );
+    v.is_some_and(|v| v.relative_stderr < checks.stderr * v.relative)
+}
+
 /// Mean over the samples at or after `from` of the finite values of `x` (NaN if none).
 fn window_mean(time: &[f64], x: &[f64], from: f64) -> f64 {
     let (sum, n) = time
@@ -196,6 +220,19 @@ impl Summary {
             "mean_coordination_number": num(coordination),
             "stationary": stationary_series(&record.wall_shear_stress)
                 && stationary_series(&record.mean_coordination_number),
+            "steady_state": {
+                "until_steady": config.time.until_steady,
+                "found_at_strain": record.steady_at_step.map_or(Value::Null, |s| num(plan.time_at(s) * rate)),
+                "ended_at_strain": num(plan.time_at(record.steps_done) * rate),
+                "criterion": if config.time.until_steady {
+                    format!(
+                        "from strain {} on, every {} strain: the wall stress and the coordination number stationary (MSER-5 cut within the first half) and the relative standard error of eta_r below {}",
+                        config.time.steady_min_strain, config.time.steady_check_every_strain, config.time.steady_stderr
+                    )
+                } else {
+                    "time.until_steady = false: the run goes to its duration".to_owned()
+                },
+            },
             "mason_number": groups.mason.map_or(Value::Null, num),
             "bond_force_n": groups.bond_force.map_or(Value::Null, num),
             "stokes_number": num(groups.stokes),
@@ -300,13 +337,26 @@ impl Summary {
         let f = |k: &str| j[k].as_f64().unwrap_or(f64::NAN);
         let tags = crate::caveats::tags_of(j);
         format!(
-            "slurry: done: relative viscosity {:.6} ± {:.1e} (φ = {:.4}, {} particles, {} fluid steps, {:.1} s wall); caveats: {}",
+            "slurry: done: relative viscosity {:.6} ± {:.1e} (φ = {:.4}, {} particles, {} fluid steps, {:.1} s wall){}; caveats: {}",
             f("relative_viscosity"),
             f("relative_viscosity_stderr"),
             f("volume_fraction"),
             j["particle_count"],
             j["fluid_steps"],
             f("wall_time_s"),
+            match (
+                j["steady_state"]["until_steady"].as_bool(),
+                j["steady_state"]["found_at_strain"].as_f64(),
+            ) {
+                (Some(true), Some(g)) => format!("; steady state at strain {g:.3}"),
+                (Some(true), None) => format!(
+                    "; NO steady state by the maximum strain {:.3}",
+                    j["steady_state"]["ended_at_strain"]
+                        .as_f64()
+                        .unwrap_or(f64::NAN)
+                ),
+                _ => String::new(),
+            },
             if tags == "none" {
                 tags
             } else {

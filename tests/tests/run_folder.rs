@@ -262,3 +262,75 @@ fn the_run_ends_on_its_duration_and_snapshots_do_not_change_it() {
             .to_bits()
     );
 }
+
+/// `time.until_steady`: the run stops one step after the first check, past the minimum
+/// strain, at which the wall stress and Z are stationary and η_r's error is below the
+/// target, with the final snapshot there; with an unreachable target it runs to the
+/// maximum and says so. Bad targets are refused (exit 2) naming the key.
+#[test]
+fn a_run_stops_at_a_steady_state_or_says_it_found_none() {
+    let dir = scratch("run_folder_steady");
+    let config = tiny_config(&dir, 0.2, "");
+    let run = |name: &str, stderr: &str| {
+        let out = dir.join(name);
+        let target = format!("time.steady_stderr={stderr}");
+        let o = slurry(&[
+            "run",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--transport",
+            "local",
+            "--set",
+            "time.until_steady=true",
+            "--set",
+            "time.steady_min_strain=0.02",
+            "--set",
+            "time.steady_check_every_strain=0.01",
+            "--set",
+            &target,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        (summary(&out), err, out)
+    };
+    let (s, err, out) = run("steady", "0.01");
+    let found = s["steady_state"]["found_at_strain"].as_f64().unwrap();
+    assert!((0.02..0.2).contains(&found), "{found}");
+    let steps = s["fluid_steps"].as_u64().unwrap();
+    assert!(steps < 2223, "stopped early: {steps}");
+    assert_eq!(s["stationary"], true);
+    assert!(err.contains("steady state at strain"), "{err}");
+    let h5 = hdf5::File::open(out.join("run.h5")).unwrap();
+    let snaps = h5.group("particles").unwrap().member_names().unwrap();
+    assert!(
+        snaps.contains(&format!("{steps:08}")),
+        "final snapshot: {snaps:?}"
+    );
+    let (s, err, _) = run("unreachable", "1e-6");
+    assert_eq!(
+        s["steady_state"]["found_at_strain"],
+        serde_json::Value::Null
+    );
+    assert_eq!(s["fluid_steps"], 2223);
+    assert!(
+        err.contains("NO steady state by the maximum strain"),
+        "{err}"
+    );
+    for (set, key) in [
+        ("time.steady_stderr=0", "time.steady_stderr"),
+        ("time.steady_min_strain=0.5", "time.steady_min_strain"),
+    ] {
+        let o = slurry(&[
+            "check",
+            config.to_str().unwrap(),
+            "--set",
+            "time.until_steady=true",
+            "--set",
+            set,
+        ]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(e.contains(key), "{e}");
+    }
+}
