@@ -117,7 +117,7 @@ enum Cmd {
         #[arg(long, value_name = "KEY=V1,V2,...")]
         grid: Vec<String>,
         /// Run each point with N particle seeds (particles.seed, seed + 1, ...), each in
-        /// DIR/<point>/seed_<seed>/; sweep.csv gives their mean, spread and standard error,
+        /// DIR/POINT/seed_SEED/; sweep.csv gives their mean, spread and standard error,
         /// DIR/runs.csv every run (an aggregating suspension's trajectories diverge, so one
         /// run's own error bar understates the uncertainty).
         #[arg(long, value_name = "N", default_value_t = 1)]
