@@ -8,13 +8,59 @@ use crate::{EXIT_CONFIG, Transport};
 use slurry_scene::config::{Config, ParticleStep, Viscous, YBoundary};
 use slurry_scene::plan::Plan;
 
-/// Fluid cost per cell and step, s: 1.84 ms per 24³ step of the quickstart with its
-/// 33 particles (immersed boundary included), 1.55 ms per bare 40³ AB2 step on two threads,
-/// measured on the development VM (`docs/performance.md`); only for the estimate.
-const FLUID_S_PER_CELL_STEP: f64 = 135e-9;
-/// Particle cost per particle and sub-step, s (0.03–0.1 µs measured, with
-/// DLVO and the per-step exchange; same source).
-const DEM_S_PER_PARTICLE_STEP: f64 = 0.1e-6;
+/// The cost model of `slurry check`'s estimate, fitted to six scenes measured on the
+/// development VM (2 cores; `docs/performance.md` § The cost estimate): the quickstart,
+/// `fig6_dispersed`, `fig6_agglomerated` at its 24³ box and at Table 1's 40 × 40 × 80,
+/// a particle-free 40³ box and `fig5_concentration` at φ = 0.3. Within 20 % of each
+/// one's wall time. Only for the estimate.
+mod cost {
+    /// Fluid time per cell and fluid step, s (the particle-free 40³ step: 2.4 ms).
+    pub const FLUID_PER_CELL: f64 = 38e-9;
+    /// Immersed-boundary time per particle and fluid step, s (4–20 µs measured at
+    /// d/Δ = 4.3; 12 µs fits the water scenes best).
+    pub const FLUID_PER_PARTICLE: f64 = 12e-6;
+    /// Particle time per particle and sub-step, s, without neighbours in reach.
+    pub const DEM_PER_PARTICLE: f64 = 45e-9;
+    /// Particle time per neighbour within the pair reach, per particle and sub-step, s
+    /// (the DLVO pairs dominate: 13 neighbours in the agglomerated scenes' 0.47 µm
+    /// cutoff cost 170 ns).
+    pub const DEM_PER_NEIGHBOUR: f64 = 13e-9;
+    /// Start-up and shut-down of a run (programs, handshake, output), s.
+    pub const FIXED: f64 = 0.5;
+}
+
+/// The estimated wall time of a run, s: (fluid, particles, total). The serial scheme adds
+/// the two; the parallel one overlaps them.
+pub(crate) fn cost_estimate(c: &Config, plan: &Plan) -> (f64, f64, f64) {
+    let cells: f64 = c.domain.cells.iter().map(|&n| n as f64).product();
+    let n = plan.particle_count as f64;
+    let fluid =
+        plan.macro_steps as f64 * (cells * cost::FLUID_PER_CELL + n * cost::FLUID_PER_PARTICLE);
+    // Neighbours per particle within the pair reach: the contact diameter plus the DLVO
+    // cutoff (where DLVO is computed) plus the list's skin, at the mean number density.
+    let a = 0.5 * c.particles.diameter;
+    let dlvo = !slurry_scene::analysis::dlvo(c, false).skipped;
+    let cutoff = if dlvo {
+        dem::Dlvo::new(&c.dlvo.params()).cutoff_gap
+    } else {
+        0.0
+    };
+    let reach = 2.0 * a + cutoff + dem::DemParams::default().neighbour_skin;
+    let volume: f64 = c.domain.size.iter().product();
+    let neighbours =
+        n / volume * 4.0 / 3.0 * std::f64::consts::PI * (reach.powi(3) - (2.0 * a).powi(3));
+    let dem = plan.particle_steps_through(plan.macro_steps) as f64
+        * n
+        * (cost::DEM_PER_PARTICLE + neighbours * cost::DEM_PER_NEIGHBOUR);
+    let overlapped = c.coupling.scheme == slurry_scene::config::Scheme::Parallel && n > 0.0;
+    let total = cost::FIXED
+        + if overlapped {
+            fluid.max(dem)
+        } else {
+            fluid + dem
+        };
+    (fluid, dem, total)
+}
 
 /// `slurry check`: validates as `slurry run` would before its first step (the output
 /// folder too, given one), then prints the scene. Returns the exit code: 0, or 2 with the
@@ -51,7 +97,6 @@ pub(crate) fn check(
 pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> String {
     let mut s = String::new();
     let d = &c.domain;
-    let cells: usize = d.cells.iter().product();
     let volume: f64 = d.size.iter().product();
     let phi = plan.particle_count as f64 * std::f64::consts::PI / 6.0
         * c.particles.diameter.powi(3)
@@ -240,16 +285,18 @@ pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> 
         },
         size.checkpoint / 1e6
     );
-    let fluid = plan.macro_steps as f64 * cells as f64 * FLUID_S_PER_CELL_STEP;
-    let dem = (plan.macro_steps * plan.subcycles) as f64
-        * plan.particle_count as f64
-        * DEM_S_PER_PARTICLE_STEP;
+    let (fluid, dem, total) = cost_estimate(c, plan);
     let _ = writeln!(
         s,
-        "cost        about {:.0} s here (fluid {:.0} s + particles {:.0} s; rough)",
-        fluid + dem,
+        "cost        about {} here (fluid {:.1} s, particles {:.1} s, {}; within ~20 % on the scenes of docs/performance.md, 2 cores)",
+        human_seconds(total),
         fluid,
-        dem
+        dem,
+        if c.coupling.scheme == slurry_scene::config::Scheme::Parallel {
+            "overlapped by the parallel scheme"
+        } else {
+            "one after the other"
+        }
     );
     let caveats = crate::caveats::predicted(c, plan);
     if caveats.is_empty() {
@@ -265,6 +312,19 @@ pub fn describe(c: &Config, plan: &Plan, dem: Option<&dem::StabilityReport>) -> 
         }
     }
     s
+}
+
+/// Seconds as "12 s", "3.4 min" or "2.1 h".
+fn human_seconds(t: f64) -> String {
+    if t < 10.0 {
+        format!("{t:.1} s")
+    } else if t < 120.0 {
+        format!("{t:.0} s")
+    } else if t < 7200.0 {
+        format!("{:.1} min", t / 60.0)
+    } else {
+        format!("{:.1} h", t / 3600.0)
+    }
 }
 
 /// What a run writes, estimated from the grid and the particle count (bytes).
