@@ -292,7 +292,7 @@ pub fn dlvo(config: &Config, alone: bool) -> Decision {
     }
 }
 
-/// The dimensionless groups of a scene (DESIGN.md's definitions). Where the Stokes and
+/// The dimensionless groups of a scene (`summary.json`'s definitions). Where the Stokes and
 /// Reynolds numbers are small, η_r depends on the Mason number, φ, the ratios of the
 /// interaction ranges to the particle size and the structure alone.
 #[derive(Debug, Clone, Copy, PartialEq)]
