@@ -279,18 +279,27 @@ impl DemSolver {
 
     /// Advances `n` particle steps of `dt` (s), then goes on with the step of the
     /// parameters: for a shorter last step that ends a run on its duration. A `dt` above
-    /// the parameters' step is refused (the stability check was made for that one).
-    pub fn advance_with(&mut self, n: usize, dt: f64) {
+    /// the parameters' step by more than rounding (1e-9) is refused, since the stability
+    /// check was made for that step; one within rounding of it counts as it.
+    pub fn advance_with(&mut self, n: usize, dt: f64) -> Result<(), DemError> {
         let own = self.params.dt;
-        if dt == own || !(dt > 0.0 && dt < own) {
+        if !(dt > 0.0 && dt <= own * (1.0 + 1e-9)) {
+            return Err(DemError::UnsafeTimeStep {
+                dt,
+                max_dt: own,
+                bound: "the step the solver was checked and set up for".into(),
+            });
+        }
+        if (dt / own - 1.0).abs() <= 1e-9 {
             self.advance(n);
-            return;
+            return Ok(());
         }
         self.time_base = (self.time, self.steps);
         self.params.dt = dt;
         self.advance(n);
         self.params.dt = own;
         self.time_base = (self.time, self.steps);
+        Ok(())
     }
 
     /// The particle state.

@@ -360,7 +360,10 @@ pub fn run_alone(config: &Config, _config_path: &Path, out: &Path) -> Result<Str
     config
         .validate_fluid_grid(false)
         .map_err(|e| e.to_string())?;
-    let plan = Plan::new(config).map_err(|e| e.to_string())?;
+    // The plan of this program, whose lattice advances whole fluid steps only.
+    let mut own = config.clone();
+    own.coupling.fluid_program = "fluid-lbm".into();
+    let plan = Plan::new(&own).map_err(|e| e.to_string())?;
     let params = LbmParams {
         size: config.domain.size,
         cells: config.domain.cells,

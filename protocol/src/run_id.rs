@@ -161,8 +161,17 @@ pub fn remove_stale_runs() -> Vec<String> {
                     .filter_map(|p| p.parse::<i32>().ok())
                     .collect();
                 // An empty file is being written right now ([`register_pid`] creates it,
-                // then writes the pid): keep it.
-                pids.is_empty() || pids.into_iter().any(process_alive)
+                // then writes the pid): keep it, unless it stayed empty for a minute (its
+                // run died in between).
+                if pids.is_empty() {
+                    std::fs::metadata(&pid_file)
+                        .and_then(|m| m.modified())
+                        .ok()
+                        .and_then(|t| t.elapsed().ok())
+                        .is_none_or(|age| age < std::time::Duration::from_secs(60))
+                } else {
+                    pids.into_iter().any(process_alive)
+                }
             })
             // A run without a pid file yet is being set up right now: keep it.
             .unwrap_or(true);

@@ -856,7 +856,6 @@ impl Config {
     }
 }
 
-/// Applies one `KEY=VALUE` override to the raw table.
 /// Removes the dotted `key` from `table` (`--unset KEY`).
 fn apply_unset(table: &mut toml::Table, key: &str) -> Result<(), ConfigError> {
     let key = key.trim();
@@ -884,6 +883,7 @@ fn apply_unset(table: &mut toml::Table, key: &str) -> Result<(), ConfigError> {
     Ok(())
 }
 
+/// Applies one `KEY=VALUE` override to the raw table.
 fn apply_set(table: &mut toml::Table, set: &str) -> Result<(), ConfigError> {
     let (key, value) = set.split_once('=').ok_or_else(|| {
         ConfigError::new(

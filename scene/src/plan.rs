@@ -314,7 +314,12 @@ impl Plan {
         }
         let t = &config.time;
         let steady = (t.until_steady && rate > 0.0).then(|| {
-            let steps = |strain: f64| (strain / rate / dt_fluid).ceil().max(1.0) as u64;
+            // On the sampling grid, so that a check sees a sample of its own step and the
+            // series stay evenly spaced.
+            let every = config.output.timeseries_every.max(1);
+            let steps = |strain: f64| {
+                ((strain / rate / dt_fluid).ceil().max(1.0) as u64).div_ceil(every) * every
+            };
             SteadyChecks {
                 first_step: steps(t.steady_min_strain),
                 every_steps: steps(t.steady_check_every_strain),

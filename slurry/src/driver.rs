@@ -417,7 +417,7 @@ fn drive_inner<S: Service>(
         )
     };
     let checkpoint_at = |s: u64| {
-        run.checkpoint_every > 0 && s.is_multiple_of(run.checkpoint_every) && s < plan.macro_steps
+        run.checkpoint_every > 0 && s.is_multiple_of(run.checkpoint_every) && s < last.get()
     };
     let send_step = |wire: &mut Wire<'_, S>, step: u64| -> Result<(), LinkError> {
         let [fluid, dem] = advance(step);
@@ -459,7 +459,7 @@ fn drive_inner<S: Service>(
         accumulate(record, 0, &fluid.timings);
         accumulate(record, 1, &dem.timings);
         record.steps_done = step;
-        if step.is_multiple_of(run.sample_every) || step == last.get() || steady_at(step) {
+        if step.is_multiple_of(run.sample_every) || step == last.get() {
             // The study's quantities, where the solver filled them in the layout we know.
             let (fluid_ext, dem_ext) =
                 (fluid.diagnostics.suspension(), dem.diagnostics.suspension());

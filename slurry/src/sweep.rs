@@ -108,9 +108,14 @@ impl Row {
     fn spread(&self, key: &str) -> f64 {
         mean_spread(self.values_of(|s| s[key].as_f64())).1
     }
-    /// The standard error over the seeds of the mean of a summary value (NaN for one).
+    /// The standard error over the seeds of the mean of a summary value (NaN for one),
+    /// over the runs that gave one.
     fn seed_stderr(&self, key: &str) -> f64 {
-        self.spread(key) / (self.runs.len() as f64).sqrt()
+        let n = self
+            .values_of(|s| s[key].as_f64())
+            .filter(|x| x.is_finite())
+            .count();
+        self.spread(key) / (n as f64).sqrt()
     }
     fn empirical(&self, key: &str) -> f64 {
         mean_spread(self.values_of(|s| s["empirical"][key].as_f64())).0
@@ -577,13 +582,13 @@ fn series_names(axes: &[Axis], count: usize) -> Vec<String> {
     }
     (0..count)
         .map(|mut s| {
+            // [`product`] makes the second axis the lowest digit of a series' index.
             let mut parts = Vec::new();
-            for a in axes[1..].iter().rev() {
+            for a in &axes[1..] {
                 let v = &a.values[s % a.values.len()];
                 s /= a.values.len();
                 parts.push(format!("{} = {}", a.keys[0], v[0]));
             }
-            parts.reverse();
             parts.join(", ")
         })
         .collect()
@@ -759,6 +764,19 @@ fn conditions(rows: &[Row], keys: &[String]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two `--grid` axes after the zipped one: every run's series is named by its own
+    /// values on them.
+    #[test]
+    fn series_are_named_by_their_values() {
+        let axes = super::axes(&["a=1,2".into()], &["b=x,y".into(), "c=p,q,r".into()]).unwrap();
+        let names = series_names(&axes, 6);
+        for case in product(&axes) {
+            let want = format!("b = {}, c = {}", case.values[1], case.values[2]);
+            assert_eq!(names[case.series], want, "{:?}", case.values);
+        }
+        assert_eq!(product(&axes).len(), 12);
+    }
 
     #[test]
     fn values_split_outside_brackets() {

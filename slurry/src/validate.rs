@@ -55,7 +55,7 @@ pub(crate) fn validate(
     let dem = dem_preflight(&config, &plan).map_err(|(key, why)| {
         format!("config error at '{key}': the particle solver refuses this scene: {why}")
     })?;
-    if config.coupling.fluid_program == "fluid" {
+    if program_is(&config.coupling.fluid_program, "fluid") {
         fluid_program::process::preflight(&config, plan.wall_velocity, plan.particle_count)
             .map_err(|why| {
                 format!("config error at 'fluid': the fluid solver refuses this scene: {why}")
@@ -68,6 +68,13 @@ pub(crate) fn validate(
         dem,
         programs,
     })
+}
+
+/// Whether the program a config names (a name or a path) is our `name`, by its file name.
+fn program_is(program: &str, name: &str) -> bool {
+    std::path::Path::new(program)
+        .file_name()
+        .is_some_and(|f| f == name)
 }
 
 /// The programs a run starts: for `--transport shm` found on disk (beside slurry or on
@@ -102,7 +109,7 @@ fn dem_preflight(
     config: &Config,
     plan: &Plan,
 ) -> Result<Option<dem::StabilityReport>, (&'static str, String)> {
-    if config.coupling.dem_program != "dem" {
+    if !program_is(&config.coupling.dem_program, "dem") {
         return Ok(None);
     }
     use dem::DemError;

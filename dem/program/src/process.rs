@@ -374,7 +374,9 @@ impl SolverSide for DemSide {
         if !self.fixed {
             // The command's step: the run's dt_particle, or a shorter one for the last
             // fluid step, which ends on the configured duration.
-            solver.advance_with(command.substeps as usize, command.dt);
+            solver
+                .advance_with(command.substeps as usize, command.dt)
+                .map_err(|e| format!("step {}: {e}", command.step))?;
             if let Some(bad) = solver.first_non_finite() {
                 return Err(format!(
                     "step {} (t = {:e} s): particle state became non-finite (diverged): {bad}",
@@ -583,10 +585,11 @@ pub fn run_alone(config: &Config, config_path: &Path, out: &Path) -> Result<Stri
     .map_err(|e| e.to_string())?;
     let d = side.diagnostics();
     Ok(format!(
-        "dem: {} particles, {} steps of {:e} s in {:.1} s; final kinetic energy {:.4e} J, mean coordination {:.3}, max overlap {:.3e} m",
+        "dem: {} particles, {} steps of at most {:e} s ({:e} s) in {:.1} s; final kinetic energy {:.4e} J, mean coordination {:.3}, max overlap {:.3e} m",
         side.output_count(),
-        plan.macro_steps * plan.subcycles,
+        plan.particle_steps_through(plan.macro_steps),
         plan.dt_particle,
+        plan.duration,
         started.elapsed().as_secs_f64(),
         d.kinetic_energy_particles,
         d.suspension.mean_coordination_number,
