@@ -47,6 +47,23 @@ pub fn blocked_mean(x: &[f64]) -> MeanError {
     }
 }
 
+/// Mean and sample standard deviation of the finite values (NaN where none, or fewer than
+/// two for the deviation).
+pub fn mean_spread(x: impl Iterator<Item = f64>) -> (f64, f64) {
+    let v: Vec<f64> = x.filter(|x| x.is_finite()).collect();
+    let n = v.len() as f64;
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = v.iter().sum::<f64>() / n;
+    let spread = if v.len() < 2 {
+        f64::NAN
+    } else {
+        (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)).sqrt()
+    };
+    (mean, spread)
+}
+
 /// Batch size of [`mser_truncation`] (MSER-5).
 pub const MSER_BATCH: usize = 5;
 
@@ -141,6 +158,15 @@ mod tests {
     /// level; here a constant-plus-alternating series has a known mean and a
     /// zero error once pairs are averaged, and the max over levels keeps the
     /// first level's value 1/√(n)·σ.
+    /// The mean and the sample standard deviation (n - 1) of the finite values.
+    #[test]
+    fn mean_and_spread_skip_what_is_not_finite() {
+        let (m, s) = mean_spread([1.0, 2.0, f64::NAN, 3.0].into_iter());
+        assert_eq!((m, s), (2.0, 1.0));
+        assert!(mean_spread([4.0].into_iter()).1.is_nan());
+        assert!(mean_spread(std::iter::empty()).0.is_nan());
+    }
+
     #[test]
     fn blocked_error_of_known_series() {
         let x: Vec<f64> = (0..64)

@@ -244,13 +244,11 @@ fn ensembles(runs: &[Shown], keys: &[String]) -> String {
     }
     let mut s = String::new();
     for (id, etas) in groups {
-        let v: Vec<f64> = etas.into_iter().filter(|x| x.is_finite()).collect();
-        if v.len() < 2 {
+        let count = etas.iter().filter(|x| x.is_finite()).count();
+        if count < 2 {
             continue;
         }
-        let n = v.len() as f64;
-        let mean = v.iter().sum::<f64>() / n;
-        let spread = (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)).sqrt();
+        let (mean, spread) = crate::rheology::mean_spread(etas.into_iter());
         s += &format!(
             "seed ensemble{}: eta_r {mean:.5} ± {:.1e} (standard error over {} seeds; spread {spread:.1e})\n",
             if id.is_empty() {
@@ -258,8 +256,8 @@ fn ensembles(runs: &[Shown], keys: &[String]) -> String {
             } else {
                 format!(" {}", id.join(", "))
             },
-            spread / n.sqrt(),
-            v.len()
+            spread / (count as f64).sqrt(),
+            count
         );
     }
     s

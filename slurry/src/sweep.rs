@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::empirical;
+use crate::rheology::mean_spread;
 use crate::run::Overrides;
 use crate::validate::{Start, validate};
 use serde_json::Value;
@@ -68,23 +69,6 @@ struct Row {
     dir: PathBuf,
     /// The runs of the point, one per seed: the seed, the run's folder, its summary.
     runs: Vec<(u64, PathBuf, Option<Value>)>,
-}
-
-/// Mean and sample standard deviation of the finite values (NaN where none, or fewer than
-/// two for the deviation).
-fn mean_spread(x: impl Iterator<Item = f64>) -> (f64, f64) {
-    let v: Vec<f64> = x.filter(|x| x.is_finite()).collect();
-    let n = v.len() as f64;
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let mean = v.iter().sum::<f64>() / n;
-    let spread = if v.len() < 2 {
-        f64::NAN
-    } else {
-        (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)).sqrt()
-    };
-    (mean, spread)
 }
 
 impl Row {

@@ -47,6 +47,18 @@ fn the_run_folder_holds_the_logs_and_every_dataset_has_its_unit() {
         done.contains("caveats: ") && done.contains("d/Δ = 4.3"),
         "{done}"
     );
+    // Without a terminal, progress lines give the strain, the running η_r and the ETA (at
+    // least the one of the last step).
+    let progress = stderr
+        .lines()
+        .rfind(|l| l.starts_with("slurry: step "))
+        .unwrap_or_else(|| panic!("{stderr}"));
+    assert!(
+        progress.contains("strain 0.0200")
+            && progress.contains("running eta_r 1.")
+            && progress.contains("ETA"),
+        "{progress}"
+    );
     // slurry.log: the terminal's lines, and the thermo table from the first sample to the
     // last step.
     let log = std::fs::read_to_string(out.join("slurry.log")).unwrap();
