@@ -100,6 +100,7 @@ impl DemSolver {
         }
         l.x_build = r.rows("list_build_position", Some(n))?;
         l.builds = r.u64("list_builds")?;
+        l.find_near(&self.particles.radius);
         self.wall_history = r
             .rows::<6>("wall_history", Some(n))?
             .into_iter()

@@ -177,7 +177,9 @@ pub(crate) fn pair_contacts(
     let n = s.x.len();
     for i in 0..n {
         let (xi, ri) = (s.x[i], s.r[i]);
-        for p in list.start[i]..list.start[i + 1] {
+        // Only near pairs can touch; the others' histories stay zero.
+        for q in list.near_start[i]..list.near_start[i + 1] {
+            let p = list.near[q] as usize;
             let j = list.partner[p] as usize;
             let d = domain.min_image_wrapped(xi, s.x[j]);
             let dist2 = dot(d, d);

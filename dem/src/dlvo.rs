@@ -42,6 +42,9 @@ pub struct Dlvo {
     edl_prefactor: f64,
     /// Cutoff gap beyond which the DLVO force is neglected, m.
     pub cutoff_gap: f64,
+    /// Whether the double-layer force is computed: false where it is negligible next to
+    /// the van der Waals force ([`DlvoParams::skip_negligible_double_layer`]).
+    pub double_layer: bool,
 }
 
 impl Dlvo {
@@ -68,9 +71,22 @@ impl Dlvo {
             min_gap: p.min_gap,
             edl_prefactor,
             cutoff_gap: f64::INFINITY,
+            double_layer: true,
         };
         m.cutoff_gap = m.cutoff_for(p.cutoff_tolerance);
+        m.double_layer =
+            !(p.skip_negligible_double_layer && m.double_layer_share() < p.cutoff_tolerance);
         m
+    }
+
+    /// Largest ratio of the double-layer force to the van der Waals force over the gaps
+    /// h >= min_gap (infinite without van der Waals). The ratio, `6 h^2 edl(0) exp(-kappa h)
+    /// / A`, peaks at kappa h = 2, so the largest is at h = max(min_gap, 2 / kappa).
+    pub fn double_layer_share(&self) -> f64 {
+        let h = self.min_gap.max(2.0 / self.kappa);
+        let edl = self.edl_force_unclamped(h, 1.0);
+        let vdw = self.vdw_force_unclamped(h, 1.0).abs();
+        if edl == 0.0 { 0.0 } else { edl / vdw }
     }
 
     /// Debye length 1/kappa, m.
@@ -101,15 +117,32 @@ impl Dlvo {
     }
 
     /// Total DLVO force (N, positive = repulsive) at gap `h` (m, may be negative = overlap) with
-    /// the clamp h -> max(h, min_gap) and zero beyond the cutoff gap.
+    /// the clamp h -> max(h, min_gap) and zero beyond the cutoff gap (without the double
+    /// layer where [`Self::double_layer`] is false).
     #[inline]
     pub fn force(&self, h: f64, r_red: f64) -> f64 {
+        if self.double_layer {
+            self.force_of::<true>(h, r_red)
+        } else {
+            self.force_of::<false>(h, r_red)
+        }
+    }
+
+    /// [`Self::force`] with (`EDL`) or without the double layer: the pair loop picks one
+    /// once, so that its body has no branch or call for it.
+    #[inline(always)]
+    pub(crate) fn force_of<const EDL: bool>(&self, h: f64, r_red: f64) -> f64 {
         if h >= self.cutoff_gap {
             return 0.0;
         }
         let h = h.max(self.min_gap);
         let h2 = h * h;
-        r_red * (self.edl_prefactor * (-self.kappa * h).exp() - self.hamaker / (6.0 * h2))
+        let edl = if EDL {
+            self.edl_prefactor * (-self.kappa * h).exp()
+        } else {
+            0.0
+        };
+        r_red * (edl - self.hamaker / (6.0 * h2))
     }
 
     /// DLVO energy (J) consistent with [`Dlvo::force`] (F = -dV/dh): the unclamped energy for
@@ -119,7 +152,14 @@ impl Dlvo {
         if h >= self.cutoff_gap {
             return 0.0;
         }
-        let v = |g: f64| self.vdw_energy_unclamped(g, r_red) + self.edl_energy_unclamped(g, r_red);
+        let edl = |g: f64| {
+            if self.double_layer {
+                self.edl_energy_unclamped(g, r_red)
+            } else {
+                0.0
+            }
+        };
+        let v = |g: f64| self.vdw_energy_unclamped(g, r_red) + edl(g);
         if h >= self.min_gap {
             v(h)
         } else {
@@ -182,25 +222,58 @@ pub(crate) fn pair_dlvo(
     f: &mut [[f64; 3]],
     virial_xy: &mut f64,
 ) {
+    if m.double_layer {
+        pairs::<true>(m, domain, list, x, r, f, virial_xy);
+    } else {
+        pairs::<false>(m, domain, list, x, r, f, virial_xy);
+    }
+}
+
+/// [`pair_dlvo`] with (`EDL`) or without the double layer. Per pair it evaluates
+/// [`Dlvo::force`] divided by the centre distance, arranged for one division:
+/// `F / dist = r_i r_j (6 h^2 edl(h) - A) / ((r_i + r_j) 6 h^2 dist)` with the clamped gap
+/// h (equal to `force(h, R) / dist` up to rounding). Pairs beyond the cutoff are skipped by
+/// their distance. Particle i's force is summed in a register (its partners j are all
+/// greater than i, so no update in its loop touches it): the same operations in the same
+/// order as adding into `f[i]`.
+#[inline(always)]
+fn pairs<const EDL: bool>(
+    m: &Dlvo,
+    domain: &crate::geometry::Domain,
+    list: &crate::neighbour::NeighbourList,
+    x: &[[f64; 3]],
+    r: &[f64],
+    f: &mut [[f64; 3]],
+    virial_xy: &mut f64,
+) {
     use crate::vec3::{add_assign, dot, scale, sub_assign};
     for i in 0..x.len() {
         let (xi, ri) = (x[i], r[i]);
+        let mut fi = f[i];
         for p in list.start[i]..list.start[i + 1] {
             let j = list.partner[p] as usize;
+            let rj = r[j];
             let d = domain.min_image_wrapped(xi, x[j]);
-            let rs = ri + r[j];
+            let rs = ri + rj;
             let reach = rs + m.cutoff_gap;
             let dist2 = dot(d, d);
             if dist2 >= reach * reach {
                 continue;
             }
             let dist = dist2.sqrt();
-            let fm = m.force(dist - rs, reduced_radius(ri, r[j]));
-            let fj = scale(d, fm / dist);
+            let h = (dist - rs).max(m.min_gap);
+            let h6 = 6.0 * h * h;
+            let num = if EDL {
+                h6 * m.edl_prefactor * (-m.kappa * h).exp() - m.hamaker
+            } else {
+                -m.hamaker
+            };
+            let fj = scale(d, ri * rj * num / (rs * h6 * dist));
             *virial_xy += d[0] * fj[1];
             add_assign(&mut f[j], fj);
-            sub_assign(&mut f[i], fj);
+            sub_assign(&mut fi, fj);
         }
+        f[i] = fi;
     }
 }
 
@@ -220,6 +293,7 @@ mod tests {
             min_gap: 15e-9,
             cutoff_tolerance: 1e-3,
             force_scale: 1.0,
+            skip_negligible_double_layer: false,
         })
     }
 

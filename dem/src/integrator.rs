@@ -149,6 +149,10 @@ impl DemSolver {
         if rolling.is_some() {
             list.keep_rolling_history();
         }
+        // The stages acting on touching, bonded or lubricated pairs visit the pairs near
+        // enough for all of them.
+        let bond_gap = rolling.as_ref().map_or(0.0, |law| law.bond_gap());
+        list.set_near_gap(bond_gap.max(lubrication_range));
         let inv_mass = (0..n).map(|i| 1.0 / particles.mass(i)).collect();
         let inv_inertia = (0..n).map(|i| 1.0 / particles.inertia(i)).collect();
         let mut s = Self {

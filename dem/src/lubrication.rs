@@ -191,8 +191,9 @@ pub(crate) fn lubricate(
     let reach = p.normal_activation_gap.max(p.tangential_activation_gap);
     for i in 0..x.len() {
         let (xi, ri) = (x[i], r[i]);
-        for q in list.start[i]..list.start[i + 1] {
-            let j = list.partner[q] as usize;
+        // The near pairs of the list reach the activation gaps.
+        for &q in &list.near[list.near_start[i]..list.near_start[i + 1]] {
+            let j = list.partner[q as usize] as usize;
             let rj = r[j];
             let d = domain.min_image_wrapped(xi, x[j]);
             let dist2 = dot(d, d);

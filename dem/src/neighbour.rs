@@ -48,6 +48,14 @@ pub struct NeighbourList {
     new_roll: Vec<[f64; 4]>,
     pub(crate) x_build: Vec<[f64; 3]>,
     pub(crate) builds: u64,
+    /// Surface gap within which a pair is "near" (contacts, bonds), m: at most `range`.
+    near_gap: f64,
+    /// CSR offsets into `near`: the near pairs of i are `near[near_start[i]..near_start[i + 1]]`.
+    pub(crate) near_start: Vec<usize>,
+    /// List positions (indices into `partner`) of the pairs within `near_gap + skin` of
+    /// touching at the last build, in list order: until the next build no other pair can
+    /// come within `near_gap`, so a stage acting only there need visit no other pair.
+    pub(crate) near: Vec<u32>,
 }
 
 impl NeighbourList {
@@ -103,7 +111,42 @@ impl NeighbourList {
             new_roll: Vec::new(),
             x_build: vec![[f64::INFINITY; 3]; n],
             builds: 0,
+            near_gap: 0.0,
+            near_start: vec![0; n + 1],
+            near: Vec::with_capacity(n),
         })
+    }
+
+    /// Sets the surface gap of the near pairs (m, within the interaction range): the
+    /// stages that act only on touching or bonded pairs visit those ([`Self::near`] after
+    /// the next build).
+    pub(crate) fn set_near_gap(&mut self, gap: f64) {
+        assert!(
+            (0.0..=self.range).contains(&gap),
+            "the near gap {gap} m lies outside the listed range {} m",
+            self.range
+        );
+        self.near_gap = gap;
+    }
+
+    /// Recomputes the near pairs from the build positions: at each build, and after a
+    /// checkpoint restores a list.
+    pub(crate) fn find_near(&mut self, r: &[f64]) {
+        self.near.clear();
+        for i in 0..self.start.len() - 1 {
+            self.near_start[i] = self.near.len();
+            let (xi, ri) = (self.x_build[i], r[i]);
+            for p in self.start[i]..self.start[i + 1] {
+                let j = self.partner[p] as usize;
+                let d = self.domain.min_image_wrapped(xi, self.x_build[j]);
+                let cut = ri + r[j] + self.near_gap + self.skin;
+                if dot(d, d) < cut * cut {
+                    self.near.push(p as u32);
+                }
+            }
+        }
+        let n = self.start.len() - 1;
+        self.near_start[n] = self.near.len();
     }
 
     /// Keeps a rolling and twisting displacement per pair from now on, carried over at
@@ -278,6 +321,7 @@ impl NeighbourList {
         std::mem::swap(&mut self.history, &mut self.new_history);
         std::mem::swap(&mut self.roll, &mut self.new_roll);
         self.x_build.copy_from_slice(x);
+        self.find_near(r);
         self.builds += 1;
     }
 

@@ -81,6 +81,11 @@ pub struct DlvoParams {
     /// a scene at a higher shear rate with its surface forces scaled by the same factor,
     /// which keeps the Mason number (the scene's `shear.similarity_factor`).
     pub force_scale: f64,
+    /// Leaves the double-layer force out where it is negligible: where at every gap from
+    /// the clamp gap on it is below `cutoff_tolerance` times the van der Waals force at
+    /// that gap ([`crate::Dlvo::double_layer_share`]), the relative error the cutoff
+    /// already makes. Default true; the scene's `analysis.skip_unneeded` sets it.
+    pub skip_negligible_double_layer: bool,
 }
 
 impl Default for DlvoParams {
@@ -95,6 +100,7 @@ impl Default for DlvoParams {
             min_gap: 15e-9,
             cutoff_tolerance: 1e-3,
             force_scale: 1.0,
+            skip_negligible_double_layer: true,
         }
     }
 }

@@ -90,6 +90,11 @@ impl RollingLaw {
         })
     }
 
+    /// Surface gap below which a non-touching pair is bonded, m.
+    pub fn bond_gap(&self) -> f64 {
+        self.bond_gap
+    }
+
     /// Rolling and twisting torques of one bonded pair: updates the displacements `h`
     /// (rolling xyz, twisting; m) and returns the torque on i (that on j is its negative),
     /// N m. `n` unit normal i -> j, `rr` reduced radius (m), `load` the sliders' normal load
@@ -187,7 +192,10 @@ pub(crate) fn pair_rolling(
 ) {
     for i in 0..s.x.len() {
         let (xi, ri) = (s.x[i], s.r[i]);
-        for p in list.start[i]..list.start[i + 1] {
+        // Only near pairs (within the bond gap, `NeighbourList::set_near_gap`) can be
+        // bonded; the others' displacements stay zero.
+        for q in list.near_start[i]..list.near_start[i + 1] {
+            let p = list.near[q] as usize;
             let j = list.partner[p] as usize;
             let rj = s.r[j];
             let d = domain.min_image_wrapped(xi, s.x[j]);

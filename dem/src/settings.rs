@@ -558,6 +558,7 @@ impl Dlvo {
             min_gap: self.min_gap,
             cutoff_tolerance: self.cutoff_tolerance,
             force_scale: self.force_scale,
+            skip_negligible_double_layer: true,
         }
     }
 }

@@ -78,6 +78,57 @@ fn pair_forces_against_closed_form() {
     }
 }
 
+/// A screened double layer (pH 1.1: 0.079 mol/L, Debye length 1.1 nm; at most 1e-4 of the
+/// attraction from the clamp gap on) is left out: the solver's pair force is then the van der
+/// Waals closed form (1e-9 relative), within the cutoff tolerance (1e-3) of the full one;
+/// with the skip off it is the full closed form. An unscreened one (1 mM) is kept.
+#[test]
+fn negligible_double_layer_is_left_out() {
+    let acid = DlvoParams {
+        hamaker: 1.42e-20,
+        zeta_potential: -0.01,
+        ionic_strength: 0.079,
+        relative_permittivity: 78.4,
+        ..DlvoParams::default()
+    };
+    let m = dem::Dlvo::new(&acid);
+    let share = m.double_layer_share();
+    assert!(
+        !m.double_layer && share > 1e-5 && share < 1e-3,
+        "share {share:e}"
+    );
+    let full = DlvoParams {
+        skip_negligible_double_layer: false,
+        ..acid
+    };
+    assert!(dem::Dlvo::new(&full).double_layer);
+    let unscreened = DlvoParams {
+        ionic_strength: 1e-3,
+        ..acid
+    };
+    assert!(dem::Dlvo::new(&unscreened).double_layer);
+    let r = [0.27e-6, 0.5e-6];
+    for gap in [5e-9, 15e-9, 30e-9, 100e-9] {
+        let vdw_only = DlvoParams {
+            zeta_potential: 0.0,
+            ..acid
+        };
+        let want = closed_form(&vdw_only, r[0], r[1], gap);
+        let f = scene(acid, r, gap).forces()[1][0];
+        assert!(
+            (f / want - 1.0).abs() < 1e-9,
+            "gap {gap:e}: {f:e} vs {want:e}"
+        );
+        let exact = closed_form(&acid, r[0], r[1], gap);
+        assert!((f - exact).abs() < 1e-3 * want.abs(), "gap {gap:e}");
+        let f_full = scene(full, r, gap).forces()[1][0];
+        assert!(
+            (f_full / exact - 1.0).abs() < 1e-9,
+            "gap {gap:e}: {f_full:e} vs {exact:e}"
+        );
+    }
+}
+
 /// The paper's 64 pi equal-sphere form for the EDL term at 20 nm, literally.
 #[test]
 fn paper_eq2_equal_spheres() {

@@ -273,7 +273,7 @@ pub fn dlvo(config: &Config, alone: bool) -> Decision {
             "no hydrodynamic force to compare with (dem run without the drag closure)".into(),
         );
     }
-    let m = dem::Dlvo::new(&v.params());
+    let m = dem::Dlvo::new(&config.dlvo_params());
     let a = 0.5 * config.particles.diameter;
     let h = m.min_gap;
     let f_max = m.vdw_force_unclamped(h, a).abs() + m.edl_force_unclamped(h, a).abs();
@@ -289,6 +289,39 @@ pub fn dlvo(config: &Config, alone: bool) -> Decision {
         decision(true, format!("{what}, below {DLVO_NEGLIGIBLE:e}"))
     } else {
         decision(false, format!("{what}, not below {DLVO_NEGLIGIBLE:e}"))
+    }
+}
+
+/// Whether the particle solver computes the double-layer force of the DLVO law (asked only
+/// where DLVO itself is computed). It is left out where it is below `dlvo.cutoff_tolerance`
+/// times the van der Waals force at every gap from the clamp gap on, the relative error the
+/// cutoff already makes (`dem::Dlvo::double_layer_share`): a screened double layer, as at
+/// pH 1.1 (Debye length 1.1 nm, 1e-4 of the attraction at the 15 nm clamp), costs an
+/// exponential per pair and step for nothing. `dem::Dlvo::new` decides by the same rule.
+pub fn double_layer(config: &Config) -> Decision {
+    let stage = "double layer";
+    if !config.analysis.skip_unneeded {
+        return Decision::keep(stage, "analysis.skip_unneeded = false".into());
+    }
+    let m = dem::Dlvo::new(&config.dlvo_params());
+    let share = m.double_layer_share();
+    let tol = config.dlvo.cutoff_tolerance;
+    let what = format!(
+        "at most {share:.2e} of the van der Waals force at any gap from the clamp on \
+         (Debye length {:.2e} m)",
+        m.debye_length()
+    );
+    if m.double_layer {
+        Decision::keep(
+            stage,
+            format!("{what}, not below dlvo.cutoff_tolerance = {tol:e}"),
+        )
+    } else {
+        Decision::skip(
+            stage,
+            format!("{what}, below dlvo.cutoff_tolerance = {tol:e}"),
+            true,
+        )
     }
 }
 
@@ -321,7 +354,7 @@ pub fn groups(config: &Config) -> Groups {
     let a = 0.5 * p.diameter;
     let rate = config.shear.rate.abs();
     let bond_force = config.dlvo.enabled.then(|| {
-        let m = dem::Dlvo::new(&config.dlvo.params());
+        let m = dem::Dlvo::new(&config.dlvo_params());
         let (h0, h1) = (m.min_gap, m.cutoff_gap.max(m.min_gap * (1.0 + 1e-9)));
         (0..BOND_SCAN_POINTS)
             .map(|i| h0 * (h1 / h0).powf(i as f64 / (BOND_SCAN_POINTS - 1) as f64))
@@ -348,7 +381,12 @@ pub fn decisions(config: &Config, coupled: bool) -> Vec<Decision> {
         contact_search(config),
     ];
     if config.particle_count() > 0 {
-        d.push(dlvo(config, !coupled));
+        let forces = dlvo(config, !coupled);
+        let computed = !forces.skipped;
+        d.push(forces);
+        if computed {
+            d.push(double_layer(config));
+        }
     }
     d
 }
@@ -472,7 +510,7 @@ mod tests {
         assert!((g.mason.unwrap() / (drag / vdw) - 1.0).abs() < 1e-12);
         assert!((g.stokes - 2.0 * 2500.0 * a * a * 1e3 / (9.0 * 0.89e-3)).abs() < 1e-15);
         let c = Config::parse(&format!("{water}zeta_potential = -0.01\n"), &[]).unwrap();
-        let m = dem::Dlvo::new(&c.dlvo.params());
+        let m = dem::Dlvo::new(&c.dlvo_params());
         let bond = groups(&c).bond_force.unwrap();
         assert!(bond >= -m.force(m.min_gap, 0.5 * a) && bond < vdw, "{bond}");
         let off = Config::parse("[dlvo]\nenabled = false\n", &[]).unwrap();

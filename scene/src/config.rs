@@ -957,6 +957,16 @@ impl Config {
         Ok(())
     }
 
+    /// The DLVO law's parameters as the particle solver uses them: the `[dlvo]` section's,
+    /// with a negligible double layer left out unless `analysis.skip_unneeded = false`
+    /// ([`crate::analysis::double_layer`]).
+    pub fn dlvo_params(&self) -> dem::DlvoParams {
+        dem::DlvoParams {
+            skip_negligible_double_layer: self.analysis.skip_unneeded,
+            ..self.dlvo.params()
+        }
+    }
+
     /// The target volume fraction or count, resolved to a count.
     pub fn particle_count(&self) -> usize {
         let p = &self.particles;

@@ -114,7 +114,7 @@ fn auto_dt_particle(config: &Config, particle_count: usize) -> f64 {
     let p = &config.particles;
     let params = dem::DemParams {
         contact: config.contact.params(),
-        dlvo: config.dlvo.enabled.then(|| config.dlvo.params()),
+        dlvo: config.dlvo.enabled.then(|| config.dlvo_params()),
         stokes_drag: (p.drag_closure == DragClosure::Stokes).then_some(dem::StokesDrag {
             viscosity: config.fluid.viscosity,
             shear_rate: config.shear.rate,

@@ -22,9 +22,9 @@ mod cost {
     /// Particle time per particle and sub-step, s, without neighbours in reach.
     pub const DEM_PER_PARTICLE: f64 = 45e-9;
     /// Particle time per neighbour within the pair reach, per particle and sub-step, s
-    /// (the DLVO pairs dominate: 13 neighbours in the agglomerated scenes' 0.47 µm
-    /// cutoff cost 170 ns).
-    pub const DEM_PER_NEIGHBOUR: f64 = 13e-9;
+    /// (the DLVO pairs dominate: 14 neighbours in the agglomerated scenes' 0.47 µm
+    /// cutoff cost 70 ns).
+    pub const DEM_PER_NEIGHBOUR: f64 = 5e-9;
     /// Start-up and shut-down of a run (programs, handshake, output), s.
     pub const FIXED: f64 = 0.5;
 }
@@ -41,7 +41,7 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan) -> (f64, f64, f64) {
     let a = 0.5 * c.particles.diameter;
     let dlvo = !slurry_scene::analysis::dlvo(c, false).skipped;
     let cutoff = if dlvo {
-        dem::Dlvo::new(&c.dlvo.params()).cutoff_gap
+        dem::Dlvo::new(&c.dlvo_params()).cutoff_gap
     } else {
         0.0
     };

@@ -61,7 +61,6 @@ pub fn build(
     alone: bool,
 ) -> Result<DemSolver, BuildError> {
     let c = &config.contact;
-    let v = &config.dlvo;
     let y_walls = config.domain.y_boundary == YBoundary::Walls;
     let params = DemParams {
         domain: config.domain.size,
@@ -69,7 +68,7 @@ pub fn build(
         wall_velocity,
         dt,
         contact: c.params(),
-        dlvo: (!slurry_scene::analysis::dlvo(config, alone).skipped).then(|| v.params()),
+        dlvo: (!slurry_scene::analysis::dlvo(config, alone).skipped).then(|| config.dlvo_params()),
         coordination_gap: c.coordination_gap,
         // The activation gaps in cells of the scene's fluid grid (for `dem run` alone, the
         // grid the config names).
