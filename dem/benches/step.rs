@@ -57,7 +57,8 @@ fn scene(n: usize, extra: Extra) -> DemSolver {
         Extra::DlvoLubrication => {
             params.lubrication = Some(dem::LubricationParams {
                 viscosity: 21e-3,
-                normal_activation_gap: 0.125e-6 * 2.0 / 3.0,
+                normal_activation_gap: 0.125e-6 * 2.0,
+                normal_offset: 0.125e-6 * 0.45,
                 tangential_activation_gap: 0.125e-6 * 0.5,
                 min_gap: 15e-9,
             })

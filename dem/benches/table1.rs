@@ -16,7 +16,7 @@
 //! ```
 //!
 //! `rolling` adds rolling and twisting resistance (k = 1 N/m, μ = 0.1), `lubrication` the
-//! lubrication correction (water, Table 1's grid: activation gaps 2/3 and 1/2 of 0.125 µm),
+//! lubrication correction (water, Table 1's grid, the default gaps),
 //! for the cost each adds. With `--lammps DIR` it writes the scene after the warm-up (positions, velocities, spins)
 //! as a LAMMPS data file (atom_style sphere) and the pair force and energy of the DLVO model
 //! as a LAMMPS `pair_style table` file (keyword DLVO, centre distance 0.5 µm to the cut-off,
@@ -77,7 +77,8 @@ fn params(extra: Extra) -> DemParams {
         Extra::Lubrication => {
             p.lubrication = Some(dem::LubricationParams {
                 viscosity: 0.89e-3,
-                normal_activation_gap: 0.125e-6 * 2.0 / 3.0,
+                normal_activation_gap: 0.125e-6 * 2.0,
+                normal_offset: 0.125e-6 * 0.45,
                 tangential_activation_gap: 0.125e-6 * 0.5,
                 min_gap: 15e-9,
             })

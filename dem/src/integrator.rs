@@ -343,6 +343,38 @@ impl DemSolver {
         self.timers.steps += 1;
     }
 
+    /// Prescribed motion: `n` steps of `dt` (s) in which every particle moves at its
+    /// present velocity, x += v dt, its velocity and spin kept whatever the forces (the
+    /// resistance of a sphere moving at a known speed). The neighbour list follows and the
+    /// forces are evaluated at each step's positions, so the diagnostics hold; none of
+    /// them is integrated.
+    pub fn drift_with(&mut self, n: usize, dt: f64) {
+        for _ in 0..n {
+            let p = &mut self.particles;
+            let mut moved = false;
+            for (i, (x, v)) in p.position.iter_mut().zip(&p.velocity).enumerate() {
+                for k in 0..3 {
+                    x[k] += v[k] * dt;
+                }
+                self.domain.wrap(x);
+                moved |= self.params.contact_search && self.list.moved_too_far(i, *x);
+            }
+            if moved {
+                self.list
+                    .build(&self.particles.position, &self.particles.radius);
+            }
+            self.v_pred.copy_from_slice(&self.particles.velocity);
+            self.w_pred
+                .copy_from_slice(&self.particles.angular_velocity);
+            self.force.copy_from_slice(&self.ext_force);
+            self.torque.copy_from_slice(&self.ext_torque);
+            self.compute_forces(dt);
+            self.steps += 1;
+            self.time += dt;
+            self.time_base = (self.time, self.steps);
+        }
+    }
+
     /// Advances `n` particle steps.
     pub fn advance(&mut self, n: usize) {
         for _ in 0..n {

@@ -51,17 +51,17 @@ use crate::walls::wall_overlap;
 use std::f64::consts::PI;
 
 /// The normal squeeze coefficient beta, N s/m, of reduced radius `a_star` (m) at gap `h`
-/// (m): `6 pi mu a*^2 (1/max(h, h_min) - 1/h_c)` below the activation gap, else 0.
+/// (m): `6 pi mu a*^2 (g(max(h, h_min)) - g(h_c))` below the activation gap h_c, else 0,
+/// with `g(h) = 1/h - 1/(h + delta)` the squeeze the grid misses (delta the offset of the
+/// gap it resolves, [`LubricationParams::normal_offset`]).
 #[inline]
 pub fn normal_coefficient(p: &LubricationParams, a_star: f64, h: f64) -> f64 {
-    if h >= p.normal_activation_gap {
+    let hc = p.normal_activation_gap;
+    if h >= hc {
         return 0.0;
     }
-    6.0 * PI
-        * p.viscosity
-        * a_star
-        * a_star
-        * (1.0 / h.max(p.min_gap) - 1.0 / p.normal_activation_gap)
+    let g = |h: f64| 1.0 / h - 1.0 / (h + p.normal_offset);
+    6.0 * PI * p.viscosity * a_star * a_star * (g(h.max(p.min_gap)) - g(hc))
 }
 
 /// The shear terms' logarithm `ln(h_c / max(h, h_min))` below the tangential activation
@@ -344,6 +344,7 @@ mod tests {
         LubricationParams {
             viscosity: 1e-3,
             normal_activation_gap: 100e-9,
+            normal_offset: f64::INFINITY,
             tangential_activation_gap: 60e-9,
             min_gap: 10e-9,
         }
@@ -365,6 +366,21 @@ mod tests {
         assert_eq!(
             normal_coefficient(&p, a, -5e-9),
             normal_coefficient(&p, a, 10e-9)
+        );
+        // With a resolved-gap offset delta: the squeeze of h less that of h + delta, less
+        // its value at the activation gap.
+        let delta = 30e-9;
+        let q = LubricationParams {
+            normal_offset: delta,
+            ..p
+        };
+        let g = |h: f64| 1.0 / h - 1.0 / (h + delta);
+        let want = 6.0 * PI * 1e-3 * a * a * (g(50e-9) - g(100e-9));
+        assert!((normal_coefficient(&q, a, 50e-9) / want - 1.0).abs() < 1e-14);
+        assert_eq!(normal_coefficient(&q, a, 100e-9), 0.0);
+        assert_eq!(
+            normal_coefficient(&q, a, 1e-9),
+            normal_coefficient(&q, a, 10e-9)
         );
     }
 

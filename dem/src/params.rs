@@ -127,9 +127,14 @@ pub struct StokesDrag {
 pub struct LubricationParams {
     /// Fluid dynamic viscosity mu, Pa s.
     pub viscosity: f64,
-    /// Gap below which the normal squeeze term acts, m (the part of the squeeze film the
-    /// grid misses: a fraction of its spacing).
+    /// Gap below which the normal squeeze term acts, m (a few grid spacings: where the
+    /// grid's share of the squeeze film stops resolving it).
     pub normal_activation_gap: f64,
+    /// Offset δ of the gap the grid resolves, m: the immersed boundary gives about the
+    /// squeeze resistance of a gap h + δ, so the correction adds that of h less that of
+    /// h + δ (an infinite offset gives the published form, the squeeze term less its value
+    /// at the activation gap alone).
+    pub normal_offset: f64,
     /// Gap below which the tangential and rotational terms act, m.
     pub tangential_activation_gap: f64,
     /// Saturation gap, m: below it (overlaps included) the terms keep their value at this gap.

@@ -32,6 +32,11 @@ pub enum Motion {
     Free,
     /// Held in place (verification).
     Fixed,
+    /// Moving at their initial velocities and spins (`particles.velocities` and
+    /// `angular_velocities` of a `"list"` arrangement) whatever the forces: the fluid's
+    /// resistance to a sphere moving at a known speed (verification). Positions advance
+    /// by v dt each particle step; no force is integrated.
+    Prescribed,
 }
 
 /// `[particles]`.
@@ -60,7 +65,7 @@ pub struct Particles {
     pub aggregate_size: usize,
     /// Seed of the random arrangement. Default 1.
     pub seed: u64,
-    /// Free or fixed. Default free.
+    /// Free, fixed or prescribed. Default free.
     pub motion: Motion,
     /// Hydrodynamics of `dem run` (particles alone): none, or the Stokes
     /// drag of the imposed linear shear flow, an approximation. Default none.
@@ -395,9 +400,15 @@ impl Contact {
 pub struct Lubrication {
     /// Whether it acts. Default false.
     pub enabled: bool,
-    /// Gap below which the normal squeeze term acts, in fluid cells. Default 2/3 (waLBerla
-    /// MESA-PD's normal cut-off).
+    /// Gap below which the normal squeeze term acts, in fluid cells. Default 2.
     pub normal_activation_cells: f64,
+    /// Offset of the gap the grid resolves, in fluid cells: the immersed boundary gives
+    /// about the squeeze resistance of a gap wider by this, and the correction adds the
+    /// difference. Default 0.45, calibrated against the exact resistance of a sphere
+    /// approaching a wall and of two approaching spheres at d/Δ = 4.3 and 6.5
+    /// (`docs/validation.md`); `inf` gives the published form (the squeeze term less its
+    /// value at the activation gap).
+    pub normal_offset_cells: f64,
     /// Gap below which the tangential and rotational terms act, in fluid cells. Default 0.5
     /// (MESA-PD's tangential cut-off).
     pub tangential_activation_cells: f64,
@@ -410,7 +421,8 @@ impl Default for Lubrication {
     fn default() -> Self {
         Self {
             enabled: false,
-            normal_activation_cells: 2.0 / 3.0,
+            normal_activation_cells: 2.0,
+            normal_offset_cells: 0.45,
             tangential_activation_cells: 0.5,
             min_gap: 15e-9,
         }
@@ -431,6 +443,15 @@ impl Lubrication {
             ),
         ] {
             in_range(key, v, 0.01, 10.0, "cells")?;
+        }
+        if !(self.normal_offset_cells > 0.0) {
+            return Err(ConfigError::new(
+                "lubrication.normal_offset_cells",
+                format!(
+                    "{}: allowed > 0 (cells; inf for the published form)",
+                    self.normal_offset_cells
+                ),
+            ));
         }
         in_range("lubrication.min_gap", self.min_gap, 1e-12, 1e-6, "m")?;
         let smallest = self
@@ -458,6 +479,7 @@ impl Lubrication {
         self.enabled.then_some(crate::LubricationParams {
             viscosity,
             normal_activation_gap: self.normal_activation_cells * cell,
+            normal_offset: self.normal_offset_cells * cell,
             tangential_activation_gap: self.tangential_activation_cells * cell,
             min_gap: self.min_gap,
         })

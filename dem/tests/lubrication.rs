@@ -18,8 +18,9 @@ const MU: f64 = 21e-3;
 fn lubrication() -> LubricationParams {
     LubricationParams {
         viscosity: MU,
-        // 2/3 and 1/2 of Table 1's 0.125 µm grid spacing.
-        normal_activation_gap: 0.125e-6 * 2.0 / 3.0,
+        // The defaults at Table 1's 0.125 µm grid spacing.
+        normal_activation_gap: 0.125e-6 * 2.0,
+        normal_offset: 0.125e-6 * 0.45,
         tangential_activation_gap: 0.125e-6 * 0.5,
         min_gap: 15e-9,
     }

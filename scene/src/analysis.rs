@@ -183,6 +183,13 @@ pub fn torque(config: &Config, coupled: bool) -> Decision {
     if p.motion == Motion::Fixed {
         return Decision::skip(STAGE, "the particles are held fixed".into(), false);
     }
+    if p.motion == Motion::Prescribed {
+        return Decision::skip(
+            STAGE,
+            "the particles move as prescribed: no force or torque is integrated".into(),
+            false,
+        );
+    }
     if coupled {
         return Decision::keep(STAGE, "the fluid exerts a torque on free particles".into());
     }

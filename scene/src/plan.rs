@@ -59,6 +59,11 @@ pub struct Plan {
     pub steady: Option<SteadyChecks>,
 }
 
+/// Samples the blocking analysis needs to resolve a standard error: two levels of at
+/// least 8 blocks (`slurry::rheology::blocked_mean` stops below 8), the coarser one with
+/// blocks of two samples.
+pub const STEADY_MIN_SAMPLES: u64 = 16;
+
 /// When a run that stops at a steady state (`time.until_steady`) checks for one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SteadyChecks {
@@ -326,6 +331,27 @@ impl Plan {
                 stderr: t.steady_stderr,
             }
         });
+        if steady.is_some() {
+            // The samples a steady check can use at the maximum strain: the averaging
+            // window's, of which the stationarity test keeps at least half.
+            let every = config.output.timeseries_every.max(1);
+            let window = ((duration - average_from).max(0.0) / dt_fluid).round();
+            let usable = (window / every as f64 / 2.0).floor() as u64;
+            if usable < STEADY_MIN_SAMPLES {
+                return Err(crate::config::ConfigError {
+                    key: "output.timeseries_every".into(),
+                    message: format!(
+                        "{every} fluid steps: with time.until_steady the wall-stress series \
+                         holds only {usable} usable samples by the maximum strain (half the \
+                         averaging window's), and the blocking analysis needs at least \
+                         {STEADY_MIN_SAMPLES} to resolve any standard error, so no \
+                         time.steady_stderr target could be met; allowed: \
+                         output.timeseries_every <= {}, or a longer time.duration_strain",
+                        (window / 2.0 / STEADY_MIN_SAMPLES as f64).floor().max(1.0)
+                    ),
+                });
+            }
+        }
         Ok(Self {
             dx,
             wall_velocity,
@@ -470,6 +496,36 @@ mod tests {
         // strain 1 at 1e5 1/s = 1e-5 s; dt_f = 5e-10 s -> 20000 steps
         assert_eq!(p.macro_steps, 20_000);
         assert!(p.is_snapshot(p.macro_steps));
+    }
+
+    /// A steady-state search whose series could never hold enough samples for the blocking
+    /// analysis is refused up front, naming the sampling key; a dense enough one passes.
+    /// Strain 6 at 1e5 1/s with n = 5: 120 000 fluid steps, the window from strain 1.
+    #[test]
+    fn a_steady_state_search_needs_samples_to_block() {
+        let toml = |every: u64| {
+            format!(
+                "[time]
+subcycles = 5
+duration_strain = 6.0
+average_from_strain = 1.0
+                 until_steady = true
+steady_min_strain = 5.0
+[output]
+timeseries_every = {every}
+"
+            )
+        };
+        // 100 000 window steps: half of them at one sample per 3125 steps is 16 samples.
+        assert!(Plan::new(&Config::parse(&toml(3125), &[]).unwrap()).is_ok());
+        let e = Plan::new(&Config::parse(&toml(3200), &[]).unwrap()).unwrap_err();
+        assert_eq!(e.key, "output.timeseries_every");
+        assert!(
+            e.message.contains("15 usable samples")
+                && e.message.contains("output.timeseries_every <= 3125"),
+            "{}",
+            e.message
+        );
     }
 
     /// `time.duration = 3e-6` with dt_f = 9e-10 s: 3334 steps, the last one 3e-10 s of

@@ -27,6 +27,32 @@ pub fn bin(name: &str) -> PathBuf {
     p
 }
 
+/// The particle snapshots `slurry export` wrote into `export`, in step order: each a row per
+/// particle of its CSV columns (id, time, radius, x, y, z, v (3), w (3), the fluid's force
+/// (3), its torque (3)).
+pub fn exported_snapshots(export: &Path) -> Vec<Vec<Vec<f64>>> {
+    let mut files: Vec<_> = std::fs::read_dir(export)
+        .expect("the export folder")
+        .map(|e| e.expect("a folder entry").path())
+        .filter(|p| {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+            name.starts_with("particles_") && name.ends_with(".csv")
+        })
+        .collect();
+    files.sort();
+    files
+        .iter()
+        .map(|f| {
+            std::fs::read_to_string(f)
+                .expect("a snapshot")
+                .lines()
+                .skip(1)
+                .map(|l| l.split(',').map(|x| x.parse().expect("a number")).collect())
+                .collect()
+        })
+        .collect()
+}
+
 /// A fresh, empty scratch folder under the target folder.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = bin_dir().join("e2e-scratch").join(name);

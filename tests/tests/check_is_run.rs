@@ -27,6 +27,91 @@ fn both_refuse(name: &str, extra: &[&str], key: &str) {
     assert!(!out.exists(), "a refused run leaves no folder");
 }
 
+/// The first shell word of `s`: up to a blank, or the whole of a quoted one unquoted.
+fn shell_word(s: &str) -> String {
+    match s.chars().next() {
+        Some(q @ ('\'' | '"')) => s[1..].split(q).next().unwrap_or_default().to_owned(),
+        _ => s.split_whitespace().next().unwrap_or_default().to_owned(),
+    }
+}
+
+/// `V1,V2,...` split at the commas outside brackets and quotes, as `slurry sweep` does.
+fn toml_values(list: &str) -> Vec<String> {
+    let (mut out, mut cur, mut depth, mut quoted) = (Vec::new(), String::new(), 0, false);
+    for ch in list.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            '[' if !quoted => depth += 1,
+            ']' if !quoted => depth -= 1,
+            ',' if depth == 0 && !quoted => {
+                out.push(std::mem::take(&mut cur));
+                continue;
+            }
+            _ => {}
+        }
+        cur.push(ch);
+    }
+    out.push(cur);
+    out
+}
+
+/// Every shipped config is valid as shipped, and so is every point of the sweep its header
+/// names (the `--vary` lists of the Table 1 studies zip a rate with its similarity factor).
+#[test]
+fn every_shipped_config_and_its_sweep_points_check() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 10, "{names:?}");
+    let mut points = 0;
+    for config in &names {
+        let cfg = config.to_str().unwrap();
+        let o = slurry(&["check", cfg]);
+        assert!(
+            o.status.success(),
+            "{cfg}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        // The sweep command of the header: its --vary lists, zipped.
+        let text = std::fs::read_to_string(config)
+            .unwrap()
+            .replace("\\\n#", "");
+        let lists: Vec<(String, Vec<String>)> = text
+            .split("--vary ")
+            .skip(1)
+            .filter_map(|v| {
+                let v = shell_word(v);
+                let (key, values) = v.split_once('=')?;
+                Some((key.to_owned(), toml_values(values)))
+            })
+            .collect();
+        let Some(n) = lists.first().map(|l| l.1.len()) else {
+            continue;
+        };
+        for i in 0..n {
+            let mut args = vec!["check".to_owned(), cfg.to_owned()];
+            for (key, values) in &lists {
+                args.push("--set".into());
+                args.push(format!("{key}={}", values[i]));
+            }
+            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+            let o = slurry(&args);
+            assert!(
+                o.status.success(),
+                "{args:?}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            points += 1;
+        }
+    }
+    // fig3-5 and fig8 (3-4 points each), fig6's three Table 1 studies (5, 5, 4), sec44.
+    assert!(points >= 25, "{points} sweep points checked");
+}
+
 #[test]
 fn a_fluid_step_above_the_cfl_bound_is_refused_by_check_as_by_run() {
     // At 1e9 1/s the CFL bound (2e-11 s) is below one particle step of 1e-10 s.

@@ -11,27 +11,9 @@ use std::f64::consts::PI;
 /// The relative position (x, y) of the second particle to the first (periodic in x), the
 /// spins about z and the time of each snapshot, from `slurry export`'s CSV files.
 fn orbit(export: &std::path::Path, lx: f64) -> Vec<(f64, f64, f64, f64, f64)> {
-    let mut files: Vec<_> = std::fs::read_dir(export)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| {
-            p.file_name()
-                .unwrap()
-                .to_str()
-                .unwrap()
-                .starts_with("particles_")
-        })
-        .collect();
-    files.sort();
-    files
+    exported_snapshots(export)
         .iter()
-        .map(|f| {
-            let text = std::fs::read_to_string(f).unwrap();
-            let rows: Vec<Vec<f64>> = text
-                .lines()
-                .skip(1)
-                .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-                .collect();
+        .map(|rows| {
             let (a, b) = (&rows[0], &rows[1]);
             let mut dx = b[3] - a[3];
             dx -= lx * (dx / lx).round();

@@ -111,9 +111,12 @@ fn coupled_run_writes_summary_and_h5() {
             "advection",
             "torque",
             "contact search",
-            "DLVO"
+            "DLVO",
+            "double layer"
         ]
     );
+    // The glycol's double layer at 1 mM is what keeps the particles apart: computed.
+    assert_eq!(analysis[5]["skipped"], false, "{}", analysis[5]);
     let advection = &analysis[1];
     assert!(
         advection["skipped"] == true && advection["approximation"] == true,

@@ -137,6 +137,8 @@ fn histogram_bins(h: &[usize]) -> [u32; COORDINATION_BINS] {
 pub struct DemSide {
     solver: Option<DemSolver>,
     fixed: bool,
+    /// `particles.motion = "prescribed"`: the particles drift at their initial velocities.
+    prescribed: bool,
     force: Vec<[f64; 3]>,
     torque: Vec<[f64; 3]>,
     out: Option<H5Writer>,
@@ -164,6 +166,7 @@ impl DemSide {
         Self {
             solver: None,
             fixed: false,
+            prescribed: false,
             force: Vec::new(),
             torque: Vec::new(),
             out: None,
@@ -258,6 +261,7 @@ impl DemSide {
         let mut solver = build(config, wall_velocity, dt, alone)?;
         let n = solver.particles().len();
         self.fixed = config.particles.motion == Motion::Fixed;
+        self.prescribed = config.particles.motion == Motion::Prescribed;
         self.force = vec![[0.0; 3]; n];
         self.torque = vec![[0.0; 3]; n];
         // A solo run (`dem run`) has no fluid, so no lagged load.
@@ -384,7 +388,9 @@ impl SolverSide for DemSide {
         solver.set_lagged_load(&self.force, &self.torque);
         solver.reset_timers();
         let impulse_before = solver.wall_impulse();
-        if !self.fixed {
+        if self.prescribed {
+            solver.drift_with(command.substeps as usize, command.dt);
+        } else if !self.fixed {
             // The command's step: the run's dt_particle, or a shorter one for the last
             // fluid step, which ends on the configured duration.
             solver
@@ -414,7 +420,7 @@ impl SolverSide for DemSide {
         let volume: f64 = domain.iter().product();
         let mut d = self.diagnostics();
         d.suspension.interparticle_stress_xy = -virial / volume;
-        if y_walls && !self.fixed {
+        if y_walls && !self.fixed && !self.prescribed {
             d.wall_shear_stress = wall_shear_stress(
                 impulse_before,
                 impulse_after,
