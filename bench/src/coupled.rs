@@ -135,5 +135,6 @@ fields = false
 checkpoint_every = 0
 "#;
 
-/// The scene of the scheme comparison: the paper's Fig. 6 water scene as shipped.
-pub(crate) const WATER: &str = include_str!("../../configs/fig6_dispersed.toml");
+/// The scene of the scheme comparison: the paper's Fig. 6 dispersed water scene in its
+/// reduced box (82 particles, n = 227 sub-steps).
+pub(crate) const WATER: &str = include_str!("../../configs/fig6_dispersed_3um.toml");

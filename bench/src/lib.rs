@@ -15,7 +15,7 @@
 //!   against Einstein's 1 + 2.5 φ;
 //! - `transport`: the same coupled run over `--transport local` (threads), for the cost of
 //!   the process split;
-//! - `scheme`: the Fig. 6 water scene (`configs/fig6_dispersed.toml`) with the serial and
+//! - `scheme`: the Fig. 6 water scene (`configs/fig6_dispersed_3um.toml`) with the serial and
 //!   the parallel coupling scheme: wall time, and η_r against the serial scheme's;
 //! - `skip_*`: each skip of the scene analysis (`slurry_scene::analysis`) against the same run
 //!   computing everything: the time saved, and how far the answer moves (against its error

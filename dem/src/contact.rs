@@ -161,7 +161,9 @@ pub(crate) struct State<'a> {
 
 /// Contact forces and torques of all listed pairs, added to `f` (N) and `t` (N m). Pairs not
 /// overlapping get their tangential history cleared (the contact has ended). `virial_xy`
-/// gains Σ d_x F_y over the pairs (d = x_j − x_i, F the force on j; N m).
+/// gains the symmetric Σ ½(d_x F_y + d_y F_x) over the pairs (d = x_j − x_i, F the force
+/// on j; N m): the fluid's stresslets are symmetric too, and the antisymmetric parts, the
+/// friction's couples, balance the particles' torques.
 #[allow(clippy::too_many_arguments)] // the solver's arrays, passed apart to borrow them apart
 pub(crate) fn pair_contacts(
     law: &ContactLaw,
@@ -216,7 +218,7 @@ pub(crate) fn pair_contacts(
                 dt,
             );
             let fj = add(scale(nrm, c.normal), c.tangential);
-            *virial_xy += d[0] * fj[1];
+            *virial_xy += 0.5 * (d[0] * fj[1] + d[1] * fj[0]);
             add_assign(&mut f[j], fj);
             sub_assign(&mut f[i], fj);
             // Torque on i: (l_i n) x (-F_t); on j: (-l_j n) x F_t.

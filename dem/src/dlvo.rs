@@ -212,7 +212,9 @@ pub fn reduced_radius(ri: f64, rj: f64) -> f64 {
 }
 
 /// DLVO forces of all listed pairs within the cutoff, added to `f` (N). Central forces: no
-/// torque. `virial_xy` gains Σ d_x F_y over the pairs (d = x_j − x_i, F the force on j).
+/// torque. `virial_xy` gains Σ d_x F_y over the pairs (d = x_j − x_i, F the force on j),
+/// which for a central force is the symmetric ½(d_x F_y + d_y F_x). The sphere–plate forces
+/// ([`crate::walls::wall_dlvo`]) are normal to the walls and add nothing.
 pub(crate) fn pair_dlvo(
     m: &Dlvo,
     domain: &crate::geometry::Domain,

@@ -50,7 +50,7 @@ pub struct DemSolver {
     pub(crate) wall_history: Vec<[[f64; 3]; 2]>,
     pub(crate) wall_force: [[f64; 3]; 2],
     pub(crate) wall_impulse: [[f64; 3]; 2],
-    /// Σ d_x F_y of the pair forces (contacts + DLVO), summed over the force evaluations
+    /// Σ ½(d_x F_y + d_y F_x) of the pair and wall forces, summed over the force evaluations
     /// since the last [`DemSolver::take_mean_pair_virial_xy`], N m.
     pub(crate) pair_virial_xy: f64,
     /// Force evaluations summed in `pair_virial_xy`.
@@ -428,8 +428,10 @@ impl DemSolver {
         self.time
     }
 
-    /// Mean over the force evaluations since the last call of Σ_pairs d_x F_y (d = x_j − x_i,
-    /// F the contact + DLVO force on j), N m, and restarts the mean. The interparticle part of
+    /// Mean over the force evaluations since the last call of the symmetric
+    /// Σ ½(d_x F_y + d_y F_x) over the pairs (d = x_j − x_i, F the contact, DLVO and
+    /// lubrication force on j) and the particles' forces from the walls (d from the wall to
+    /// the centre), N m, and restarts the mean. The interparticle part of
     /// the particle stress is σ_xy = −(1/V) of it (Love–Weber / Batchelor 1977): positive for
     /// repulsion along the compressional axis of the shear.
     pub fn take_mean_pair_virial_xy(&mut self) -> f64 {
@@ -645,6 +647,7 @@ impl DemSolver {
                 &mut self.torque,
                 &mut self.wall_force,
                 dt,
+                &mut self.pair_virial_xy,
             );
         }
         self.timers.contacts += clock.lap();

@@ -167,8 +167,9 @@ fn pair_tangential_resistance(mu: f64, a1: f64, kappa: f64, l: f64) -> [[f64; 4]
 /// normal relative velocity u = (v_j - v_i).e, u' = u / (1 + beta dt (1/m_i + 1/m_j)), and
 /// per tangential direction the relative velocity and the two spins (a 3 x 3 system); the
 /// impulses then go to each particle in proportion to its inverse mass, so momentum is
-/// kept. Adds the mean force over the step to `wall_force[w]` (N, on wall w) and Σ d_x F_y
-/// of the pairs to `virial_xy` (N m; F the mean force on j).
+/// kept. Adds the mean force over the step to `wall_force[w]` (N, on wall w) and the
+/// symmetric Σ ½(d_x F_y + d_y F_x) of the pairs and the walls to `virial_xy` (N m; F the
+/// mean force on j, a wall standing at the foot of its particle's normal).
 #[allow(clippy::too_many_arguments)] // the solver's arrays, passed apart to borrow them apart
 pub(crate) fn lubricate(
     p: &LubricationParams,
@@ -248,7 +249,7 @@ pub(crate) fn lubricate(
             add_assign(&mut v[i], scale(impulse, inv_m[i]));
             sub_assign(&mut v[j], scale(impulse, inv_m[j]));
             // The mean force on j is -impulse / dt.
-            *virial_xy -= d[0] * impulse[1] / dt;
+            *virial_xy -= 0.5 * (d[0] * impulse[1] + d[1] * impulse[0]) / dt;
         }
     }
     let Some((ly, wall_velocity)) = walls else {
@@ -297,6 +298,9 @@ pub(crate) fn lubricate(
             }
             add_assign(&mut v[i], scale(impulse, inv_m[i]));
             sub_assign(&mut wall_force[wall], scale(impulse, 1.0 / dt));
+            // The wall as the pair's other member, at the foot of the particle's normal.
+            let d_y = x[i][1] - if wall == 0 { 0.0 } else { ly };
+            *virial_xy += 0.5 * d_y * impulse[0] / dt;
         }
     }
 }

@@ -21,6 +21,8 @@ pub fn wall_overlap(w: usize, y: f64, r: f64, ly: f64) -> ([f64; 3], f64) {
 
 /// Wall contact forces and torques, added to `f` (N) and `t` (N m); `wall_force[w]` receives
 /// the force on wall w (N). `wall_velocity` m/s (x-velocities of the walls), `ly` m.
+/// `virial_xy` gains each contact's ½ d_y F_x, as a pair's (d from the wall to the
+/// particle's centre, F the force on the particle; N m).
 pub(crate) fn wall_contacts(
     law: &ContactLaw,
     ly: f64,
@@ -31,6 +33,7 @@ pub(crate) fn wall_contacts(
     t: &mut [[f64; 3]],
     wall_force: &mut [[f64; 3]; 2],
     dt: f64,
+    virial_xy: &mut f64,
 ) {
     for i in 0..s.x.len() {
         for w in 0..2 {
@@ -51,6 +54,11 @@ pub(crate) fn wall_contacts(
             add_assign(&mut wall_force[w], fw);
             sub_assign(&mut f[i], fw);
             sub_assign(&mut t[i], scale(cross(nrm, c.tangential), l));
+            // The wall as the pair's other member, at the foot of the particle's normal:
+            // d = (0, y - y_wall, 0), the force on the particle -fw (a tangential one only
+            // has a share: d_x = 0).
+            let d_y = s.x[i][1] - if w == 0 { 0.0 } else { ly };
+            *virial_xy -= 0.5 * d_y * fw[0];
         }
     }
 }

@@ -2,7 +2,8 @@
 //! held back by a steady load X along −x below the Coulomb limit, the particle comes to
 //! move with the wall, and then by its force balance the wall carries exactly −X in x and
 //! the pressing load in y, whatever the contact law's springs and dashpots. The coupler
-//! adds that, per wall area, to the fluid's wall shear stress.
+//! adds that, per wall area, to the fluid's wall shear stress; the particle stress counts
+//! the wall force's virial.
 
 mod common;
 
@@ -42,9 +43,19 @@ fn a_particle_held_on_a_moving_wall_transmits_its_load() {
     // damped contact periods are ~1e-9 s; 2e5 steps are 2e-5 s.
     s.advance(200_000);
     let before = s.diagnostics().wall_impulse;
+    let _ = s.take_mean_pair_virial_xy();
     let steps = 20_000;
     s.advance(steps);
     let after = s.diagnostics().wall_impulse;
+    // The wall as the contact's other member, at the foot of the particle's normal: the
+    // symmetric virial ½ d_y F_x with d_y the centre's height and F_x = X the wall's
+    // force on the particle, which enters the interparticle stress like a pair's.
+    let virial = s.take_mean_pair_virial_xy();
+    let want = 0.5 * s.particles().position[0][1] * x_load;
+    assert!(
+        (virial / want - 1.0).abs() < 1e-6,
+        "wall virial {virial:e} vs {want:e}"
+    );
     let span = steps as f64 * 1e-10;
     let mean = |k: usize| (after[0][k] - before[0][k]) / span;
     assert!(

@@ -1,5 +1,5 @@
 //! Criterion benchmark of the immersed boundary's solid fraction (`SolidFraction::update`,
-//! the `Band::add` of `perf` profiles): the 82 spheres of `configs/fig6_dispersed.toml`
+//! the `Band::add` of `perf` profiles): the 82 spheres of `configs/fig6_dispersed_3um.toml`
 //! (d = 0.54 µm, 24³ cells of 0.125 µm, 8 × 8 lines per control volume) at random places,
 //! moved a little each iteration as in a coupled run.
 #![allow(missing_docs)] // criterion_group!/criterion_main! generate undocumented items

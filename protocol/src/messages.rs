@@ -349,8 +349,10 @@ pub struct SuspensionDiagnostics {
     /// the cells whose local strain rate is below the immobile threshold
     /// times the mean shear rate (fluid).
     pub apparent_solid_fraction: f64,
-    /// Interparticle part of the particle shear stress, −(1/V) Σ_pairs d_x F_y over contact
-    /// and DLVO forces, averaged over the step's sub-steps, Pa (particles).
+    /// Interparticle part of the particle shear stress, the symmetric
+    /// −(1/V) Σ ½(d_x F_y + d_y F_x) over the contact, DLVO and lubrication forces of the
+    /// pairs and of the particles with the walls, averaged over the step's sub-steps, Pa
+    /// (particles).
     pub interparticle_stress_xy: f64,
 }
 

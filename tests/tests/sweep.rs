@@ -193,11 +193,11 @@ fn block_aggregate_shows_in_the_coordination_histogram() {
 
 /// The stress balance (Batchelor 1970; 1977): the mean wall shear stress is μγ̇ plus the
 /// particle stress, the hydrodynamic stresslets plus the interparticle (contact + DLVO)
-/// forces −(1/V) Σ d_x F_y. A charged slurry in water (ζ = −100 mV, 1 mM: a double-layer
+/// forces −(1/V) Σ ½(d_x F_y + d_y F_x). A charged slurry in water (ζ = −100 mV, 1 mM: a double-layer
 /// repulsion of ~1e-10 N reaching tens of nm) at φ ≈ 0.2 makes the interparticle part large
 /// (the electroviscous effect); the two routes must still agree. Tolerance 1 %: the balance
 /// holds for time averages, and this run is short (measured: 0.05 % over strain 0.15 at
-/// φ = 0.25 in configs/fig6_dispersed.toml).
+/// φ = 0.25 in configs/fig6_dispersed_3um.toml).
 #[test]
 fn wall_stress_equals_fluid_plus_particle_stress() {
     let dir = scratch("stress_balance");

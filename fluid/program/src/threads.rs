@@ -84,7 +84,7 @@ mod tests {
     #[test]
     fn the_prefetch_is_on_where_the_particle_solver_is_busy() {
         for (name, particles, on) in [
-            ("fig6_dispersed.toml", 82, true),
+            ("fig6_dispersed_3um.toml", 82, true),
             ("sec44_aggregates.toml", 33, true),
             ("quickstart.toml", 33, false),
         ] {

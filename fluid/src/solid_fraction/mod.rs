@@ -25,7 +25,7 @@
 //! sphere (every line covers the face: `n^2 x`) or next to one outside it (no line
 //! reaches past the face: `-C` on the left, `C` on the right, `C = sum_l c_l`), so a row
 //! takes `C` and the sums at the faces between two cut cells, all in one pass over its
-//! lines: on `configs/fig6_dispersed.toml` 3.4 sums of `n^2` lines per row instead of 3.7
+//! lines: on `configs/fig6_dispersed_3um.toml` 3.4 sums of `n^2` lines per row instead of 3.7
 //! cut cells of `n^2` lines each with three more operations per line. The fractions are
 //! those of the cell-by-cell form [`cell_fraction`] to rounding (tests below).
 //!
