@@ -191,7 +191,8 @@ fn check_prints_the_rolling_springs_bound() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.contains("contact (rolling)"), "{out}");
     // And what the lubrication correction does, in metres of the scene's grid (16 cells of
-    // 0.125 µm: 2/3 and 1/2 of a cell).
+    // 0.125 µm: the normal term from two cells with an offset of 0.45 cells, the tangential
+    // ones from half a cell).
     let o = slurry(&[
         "check",
         config.to_str().unwrap(),
@@ -200,7 +201,10 @@ fn check_prints_the_rolling_springs_bound() {
     ]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
-        out.contains("lubrication on (normal below 8.333e-8 m, tangential below 6.250e-8 m"),
+        out.contains(
+            "lubrication on (normal below 2.500e-7 m, the grid resolving a gap 5.625e-8 m wider; \
+             tangential below 6.250e-8 m"
+        ),
         "{out}"
     );
 }
