@@ -199,10 +199,10 @@ fn pair_energy(s: &DemSolver) -> f64 {
     for i in 0..p.len() {
         for j in i + 1..p.len() {
             let mut d2 = 0.0;
-            for k in 0..3 {
+            for (k, l) in DOMAIN.iter().enumerate() {
                 let mut d = p.position[j][k] - p.position[i][k];
                 if k != 1 {
-                    d -= DOMAIN[k] * (d / DOMAIN[k]).round();
+                    d -= l * (d / l).round();
                 }
                 d2 += d * d;
             }

@@ -444,7 +444,7 @@ impl Lubrication {
         ] {
             in_range(key, v, 0.01, 10.0, "cells")?;
         }
-        if !(self.normal_offset_cells > 0.0) {
+        if self.normal_offset_cells.is_nan() || self.normal_offset_cells <= 0.0 {
             return Err(ConfigError::new(
                 "lubrication.normal_offset_cells",
                 format!(
