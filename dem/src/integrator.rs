@@ -346,8 +346,9 @@ impl DemSolver {
     /// Prescribed motion: `n` steps of `dt` (s) in which every particle moves at its
     /// present velocity, x += v dt, its velocity and spin kept whatever the forces (the
     /// resistance of a sphere moving at a known speed). The neighbour list follows and the
-    /// forces are evaluated at each step's positions, so the diagnostics hold; none of
-    /// them is integrated.
+    /// contact and DLVO forces are evaluated at each step's positions (the diagnostics);
+    /// none is integrated, and the lubrication correction, an update of the velocities,
+    /// is not applied (nor in the interparticle stress).
     pub fn drift_with(&mut self, n: usize, dt: f64) {
         for _ in 0..n {
             let p = &mut self.particles;

@@ -130,7 +130,9 @@ impl NeighbourList {
     }
 
     /// Recomputes the near pairs from the build positions: at each build, and after a
-    /// checkpoint restores a list.
+    /// checkpoint restores a list. The others' tangential histories and rolling
+    /// displacements are zeroed, as a visit would zero them (a pair that jumped from
+    /// touching to beyond the near reach within the rebuild's step keeps none).
     pub(crate) fn find_near(&mut self, r: &[f64]) {
         self.near.clear();
         for i in 0..self.start.len() - 1 {
@@ -142,6 +144,11 @@ impl NeighbourList {
                 let cut = ri + r[j] + self.near_gap + self.skin;
                 if dot(d, d) < cut * cut {
                     self.near.push(p as u32);
+                } else {
+                    self.history[p] = [0.0; 3];
+                    if self.keep_roll {
+                        self.roll[p] = [0.0; 4];
+                    }
                 }
             }
         }

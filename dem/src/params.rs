@@ -308,6 +308,12 @@ impl DemParams {
                 l.min_gap,
                 "> 0 m",
             )?;
+            check(
+                l.normal_offset > 0.0,
+                "lubrication.normal_offset",
+                l.normal_offset,
+                "> 0 m (infinite: the published form)",
+            )?;
             for (gap, what) in [
                 (l.normal_activation_gap, "lubrication.normal_activation_gap"),
                 (

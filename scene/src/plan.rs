@@ -333,21 +333,26 @@ impl Plan {
         });
         if steady.is_some() {
             // The samples a steady check can use at the maximum strain: the averaging
-            // window's, of which the stationarity test keeps at least half.
-            let every = config.output.timeseries_every.max(1);
+            // window's, and with the MSER start-up rule at least those past the cut, which
+            // the stationarity test keeps within the first half of the series.
+            let every = config.output.timeseries_every.max(1) as f64;
             let window = ((duration - average_from).max(0.0) / dt_fluid).round();
-            let usable = (window / every as f64 / 2.0).floor() as u64;
+            let reach = match config.rheology.startup {
+                crate::config::Startup::Fixed => window,
+                crate::config::Startup::Mser => window.min(0.5 * (duration / dt_fluid).round()),
+            };
+            let usable = (reach / every).floor() as u64;
             if usable < STEADY_MIN_SAMPLES {
                 return Err(crate::config::ConfigError {
                     key: "output.timeseries_every".into(),
                     message: format!(
                         "{every} fluid steps: with time.until_steady the wall-stress series \
-                         holds only {usable} usable samples by the maximum strain (half the \
-                         averaging window's), and the blocking analysis needs at least \
-                         {STEADY_MIN_SAMPLES} to resolve any standard error, so no \
-                         time.steady_stderr target could be met; allowed: \
-                         output.timeseries_every <= {}, or a longer time.duration_strain",
-                        (window / 2.0 / STEADY_MIN_SAMPLES as f64).floor().max(1.0)
+                         is sure of only {usable} samples in its averaging window by the \
+                         maximum strain, fewer than the {STEADY_MIN_SAMPLES} of two blocking \
+                         levels, so the steady-state test could not judge \
+                         time.steady_stderr; allowed: output.timeseries_every <= {}, or a \
+                         longer time.duration_strain",
+                        (reach / STEADY_MIN_SAMPLES as f64).floor().max(1.0)
                     ),
                 });
             }
@@ -500,7 +505,8 @@ mod tests {
 
     /// A steady-state search whose series could never hold enough samples for the blocking
     /// analysis is refused up front, naming the sampling key; a dense enough one passes.
-    /// Strain 6 at 1e5 1/s with n = 5: 120 000 fluid steps, the window from strain 1.
+    /// Strain 6 at 1e5 1/s with n = 5: 120 000 fluid steps, the window from strain 1
+    /// (100 000 steps), of which the MSER rule is sure of the last 60 000.
     #[test]
     fn a_steady_state_search_needs_samples_to_block() {
         let toml = |every: u64| {
@@ -516,16 +522,19 @@ timeseries_every = {every}
 "
             )
         };
-        // 100 000 window steps: half of them at one sample per 3125 steps is 16 samples.
-        assert!(Plan::new(&Config::parse(&toml(3125), &[]).unwrap()).is_ok());
-        let e = Plan::new(&Config::parse(&toml(3200), &[]).unwrap()).unwrap_err();
+        // 60 000 steps at one sample per 3750 steps is 16 samples.
+        assert!(Plan::new(&Config::parse(&toml(3750), &[]).unwrap()).is_ok());
+        let e = Plan::new(&Config::parse(&toml(3800), &[]).unwrap()).unwrap_err();
         assert_eq!(e.key, "output.timeseries_every");
         assert!(
-            e.message.contains("15 usable samples")
-                && e.message.contains("output.timeseries_every <= 3125"),
+            e.message.contains("only 15 samples")
+                && e.message.contains("output.timeseries_every <= 3750"),
             "{}",
             e.message
         );
+        // With the fixed start-up rule the whole window counts: 100 000 / 3800 = 26.
+        let fixed = format!("{}[rheology]\nstartup = \"fixed\"\n", toml(3800));
+        assert!(Plan::new(&Config::parse(&fixed, &[]).unwrap()).is_ok());
     }
 
     /// `time.duration = 3e-6` with dt_f = 9e-10 s: 3334 steps, the last one 3e-10 s of
