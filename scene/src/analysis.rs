@@ -402,6 +402,31 @@ pub fn decisions(config: &Config, coupled: bool) -> Vec<Decision> {
 mod tests {
     use super::*;
 
+    /// The screened double layer of the pH 1.1 water scenes is left out, and computed with
+    /// `analysis.skip_unneeded = false`; the glycol's at 1 mM is kept; and the solver's
+    /// parameters follow the same decision.
+    #[test]
+    fn a_screened_double_layer_is_left_out_unless_asked_for() {
+        let acid = "[fluid]\ndensity = 997.0\nviscosity = 0.89e-3\n[dlvo]\nhamaker = 1.42e-20\n\
+                    zeta_potential = -0.01\nionic_strength = 0.079\nrelative_permittivity = 78.4\n";
+        let c = Config::parse(acid, &[]).unwrap();
+        let d = double_layer(&c);
+        assert!(d.skipped && d.approximation, "{}", d.reason);
+        assert!(!dem::Dlvo::new(&c.dlvo_params()).double_layer);
+        let all =
+            Config::parse(&format!("{acid}[analysis]\nskip_unneeded = false\n"), &[]).unwrap();
+        assert!(!double_layer(&all).skipped);
+        assert!(dem::Dlvo::new(&all.dlvo_params()).double_layer);
+        assert!(!double_layer(&quickstart()).skipped);
+        // A non-positive resolved-gap offset of the lubrication is refused by name.
+        let e = Config::parse(
+            "[lubrication]\nenabled = true\nnormal_offset_cells = 0.0\n",
+            &[],
+        )
+        .unwrap_err();
+        assert_eq!(e.key, "lubrication.normal_offset_cells", "{e}");
+    }
+
     fn quickstart() -> Config {
         let mut c = Config::default();
         c.domain.size = [3e-6; 3];
