@@ -2,8 +2,9 @@
 //! (`configs/jeffery_doublet.toml`: d/Δ = 8, its ends four diameters from the walls,
 //! Mason number 0.0086) turns as one body in a Jeffery orbit. A touching doublet moves as
 //! a prolate spheroid of effective aspect ratio r_e ≈ 2, whose orbit in the flow-gradient
-//! plane has the period T = 2π (r_e + 1/r_e) / γ̇ = 15.7 / γ̇; the axis passes 90° to the
-//! flow at T/4 and 3T/4, so their difference is half the period. Measured 15.61 (−0.6 %).
+//! plane has the period T = 2π (r_e + 1/r_e) / γ̇ = 15.7 / γ̇. The doublet starts across
+//! the flow, at 90°, turns through the aligned orientation (where it is slowest) and is
+//! at 90° again after half a period, whatever r_e.
 
 use slurry_tests::*;
 use std::f64::consts::PI;
@@ -28,8 +29,8 @@ fn a_rigid_doublet_turns_in_a_jeffery_orbit() {
     let out = dir.join("run");
     let config =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/jeffery_doublet.toml");
-    // To strain 12: past the second crossing of 90 degrees (at 3T/4 = 11.8).
-    run_ok(&config, &out, "shm", &["time.duration_strain=12.0"]);
+    // To strain 8.6: past the return to 90 degrees (at T/2 = 7.85; r_e up to 2.3).
+    run_ok(&config, &out, "shm", &["time.duration_strain=8.6"]);
     let o = slurry(&["export", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let snaps = orbit(&out.join("export"), 4.32e-6);
@@ -59,12 +60,18 @@ fn a_rigid_doublet_turns_in_a_jeffery_orbit() {
             })
             .expect("the axis crosses it")
     };
-    let (first, second) = (crossing(-0.5 * PI), crossing(-1.5 * PI));
-    let period = 2.0 * (second - first);
+    // The first snapshot is at strain 0.05, where it has turned by about 0.8 x 0.05 rad.
+    assert!(
+        angle[0] < 0.5 * PI && angle[0] > 0.5 * PI - 0.1,
+        "starts across the flow: {}",
+        angle[0]
+    );
+    let back = crossing(-0.5 * PI);
+    let period = 2.0 * back;
     let r_e = 2.0;
     let jeffery = 2.0 * PI * (r_e + 1.0 / r_e);
     println!(
-        "crossings of 90 degrees at strain {first:.3} and {second:.3}: period {period:.3} (Jeffery, r_e = 2: {jeffery:.3})"
+        "at 90 degrees at strain 0 and again at {back:.3}: period {period:.3} (Jeffery, r_e = 2: {jeffery:.3})"
     );
     assert!(
         (period / jeffery - 1.0).abs() < 0.05,
