@@ -61,6 +61,7 @@ fn scene(n: usize, extra: Extra) -> DemSolver {
                 normal_offset: 0.125e-6 * 0.45,
                 tangential_activation_gap: 0.125e-6 * 0.5,
                 min_gap: 15e-9,
+                gap_tolerance: 1e-3,
             })
         }
         Extra::DlvoRolling => {

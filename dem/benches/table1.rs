@@ -11,13 +11,13 @@
 //! machine is factored out) per step, and the stage timers of one more block.
 //!
 //! ```sh
-//! cargo bench -p dem --bench table1 -- [REPS=5] [STEPS=5000] [rolling|lubrication]
+//! cargo bench -p dem --bench table1 -- [REPS=5] [STEPS=5000] [rolling|lubrication|lubrication-plain]
 //! cargo bench -p dem --bench table1 -- --lammps DIR   # writes DIR/table1.data, DIR/dlvo.table
 //! ```
 //!
 //! `rolling` adds rolling and twisting resistance (k = 1 N/m, μ = 0.1), `lubrication` the
-//! lubrication correction (water, Table 1's grid, the default gaps),
-//! for the cost each adds. With `--lammps DIR` it writes the scene after the warm-up (positions, velocities, spins)
+//! lubrication correction (water, Table 1's grid, the default gaps and gap tolerance),
+//! `lubrication-plain` the same evaluated every step, for the cost each adds. With `--lammps DIR` it writes the scene after the warm-up (positions, velocities, spins)
 //! as a LAMMPS data file (atom_style sphere) and the pair force and energy of the DLVO model
 //! as a LAMMPS `pair_style table` file (keyword DLVO, centre distance 0.5 µm to the cut-off,
 //! from `dem::Dlvo`, the clamp included), so that both codes run the same scene.
@@ -52,7 +52,11 @@ const TABLE_POINTS: usize = 20_000;
 enum Extra {
     None,
     Rolling,
-    Lubrication,
+    /// The correction with its kept pair coefficients (gap tolerance 1e-3), or evaluated
+    /// every step (the plain reference).
+    Lubrication {
+        plain: bool,
+    },
 }
 
 fn params(extra: Extra) -> DemParams {
@@ -74,13 +78,14 @@ fn params(extra: Extra) -> DemParams {
             (c.rolling_stiffness, c.rolling_friction) = (1.0, 0.1);
             (c.twisting_stiffness, c.twisting_friction) = (1.0, 0.1);
         }
-        Extra::Lubrication => {
+        Extra::Lubrication { plain } => {
             p.lubrication = Some(dem::LubricationParams {
                 viscosity: 0.89e-3,
                 normal_activation_gap: 0.125e-6 * 2.0,
                 normal_offset: 0.125e-6 * 0.45,
                 tangential_activation_gap: 0.125e-6 * 0.5,
                 min_gap: 15e-9,
+                gap_tolerance: if plain { 0.0 } else { 1e-3 },
             })
         }
     }
@@ -243,8 +248,9 @@ fn main() {
     let extra = match args.get(2).map(String::as_str) {
         None => Extra::None,
         Some("rolling") => Extra::Rolling,
-        Some("lubrication") => Extra::Lubrication,
-        Some(other) => panic!("{other}: expected rolling or lubrication"),
+        Some("lubrication") => Extra::Lubrication { plain: false },
+        Some("lubrication-plain") => Extra::Lubrication { plain: true },
+        Some(other) => panic!("{other}: expected rolling, lubrication or lubrication-plain"),
     };
     let mut s = scene(extra);
     let (mut wall, mut cpu) = (Vec::new(), Vec::new());
@@ -270,7 +276,8 @@ fn main() {
         match extra {
             Extra::None => "",
             Extra::Rolling => " with rolling resistance",
-            Extra::Lubrication => " with lubrication",
+            Extra::Lubrication { plain: false } => " with lubrication",
+            Extra::Lubrication { plain: true } => " with lubrication evaluated every step",
         },
         s.particles().len(),
         s.neighbour_list().pair_count(),
@@ -280,10 +287,11 @@ fn main() {
     println!("us per step, {reps} x {steps} steps: wall {}", fmt(&wall));
     println!("us per step, {reps} x {steps} steps: cpu  {}", fmt(&cpu));
     println!(
-        "stages, us per step: neighbour {:.1}, contacts {:.1}, dlvo {:.1}, integration {:.1}, total {:.1}",
+        "stages, us per step: neighbour {:.1}, contacts {:.1}, dlvo {:.1}, lubrication {:.1}, integration {:.1}, total {:.1}",
         per(t.neighbour),
         per(t.contacts),
         per(t.dlvo),
+        per(t.lubrication),
         per(t.integration),
         per(t.total())
     );

@@ -8,12 +8,16 @@
 //! next rebuild), the wall contact history, force and impulse, the pair-virial sums, and
 //! the step count (time = steps × dt), and with a load correction on (the parallel
 //! scheme's lag correction, the serial scheme's drag response) its reference velocities
-//! ([`crate::integrator::LagCorrection`]). The rest (inverse masses, the contact law, the
+//! ([`crate::integrator::LagCorrection`]), and with the lubrication correction's kept
+//! coefficients each pair's evaluated geometry and displacement since
+//! ([`crate::lubrication_pairs`]). The rest (inverse masses, the contact law, the
 //! DLVO tables, scratch) follows from the parameters.
 
 use slurry_kit::checkpoint::{CheckpointError, StateReader, StateWriter};
 
 use crate::integrator::DemSolver;
+use crate::lubrication::Inertia;
+use crate::lubrication_pairs::LubricationPairs;
 
 impl DemSolver {
     /// Writes the state into `w` (SI units; one dataset per array, vectors flattened).
@@ -57,6 +61,13 @@ impl DemSolver {
             w.rows("lag_w_ref", &l.w_ref)?;
             w.rows("lag_v_start", &l.v_start)?;
             w.rows("lag_w_start", &l.w_start)?;
+        }
+        if let Some(pairs) = &self.lub_pairs {
+            if let Some((build, rows)) = pairs.state() {
+                w.u64("lubrication_pairs_build", build)?;
+                w.rows("lubrication_pairs", &rows)?;
+            }
+            w.rows("lubrication_walls", &pairs.wall_state())?;
         }
         w.f64("time", self.time)
     }
@@ -124,6 +135,40 @@ impl DemSolver {
             l.w_ref = r.rows("lag_w_ref", Some(n))?;
             l.v_start = r.rows("lag_v_start", Some(n))?;
             l.w_start = r.rows("lag_w_start", Some(n))?;
+        }
+        if let (Some(pairs), Some(l)) = (&mut self.lub_pairs, &self.params.lubrication) {
+            // Without the kept coefficients (a checkpoint of an older version) they are
+            // evaluated afresh at the next step.
+            *pairs = LubricationPairs::new();
+            let mass = Inertia {
+                inv_m: &self.inv_mass,
+                inv_i: self.params.rotation.then_some(&self.inv_inertia[..]),
+            };
+            if r.has("lubrication_walls") {
+                let rows = r.rows::<2>("lubrication_walls", None)?;
+                if rows.is_empty() || rows.len() == n {
+                    pairs.restore_walls(
+                        l,
+                        &rows,
+                        &self.particles.radius,
+                        self.params.domain[1],
+                        mass,
+                        self.params.dt,
+                    );
+                }
+            }
+            if r.has("lubrication_pairs") {
+                let rows = r.rows::<6>("lubrication_pairs", None)?;
+                pairs.restore(
+                    l,
+                    &self.list,
+                    r.u64("lubrication_pairs_build")?,
+                    &rows,
+                    &self.particles.radius,
+                    mass,
+                    self.params.dt,
+                );
+            }
         }
         Ok(())
     }

@@ -18,7 +18,8 @@ use crate::dlvo::{Dlvo, pair_dlvo};
 use crate::drag::stokes_drag;
 use crate::error::DemError;
 use crate::geometry::Domain;
-use crate::lubrication::lubricate;
+use crate::lubrication::{Inertia, lubricate};
+use crate::lubrication_pairs::LubricationPairs;
 use crate::neighbour::{NeighbourList, check_reach};
 use crate::params::DemParams;
 use crate::particles::Particles;
@@ -68,6 +69,9 @@ pub struct DemSolver {
     timing: bool,
     /// The lagged load's linear correction (the parallel coupling scheme), if on.
     pub(crate) lag: Option<LagCorrection>,
+    /// The lubrication correction's kept pair coefficients, with a positive
+    /// `gap_tolerance` (none: evaluated every step).
+    pub(crate) lub_pairs: Option<LubricationPairs>,
 }
 
 /// Linear correction of an external load computed from other kinematics than the present
@@ -149,10 +153,11 @@ impl DemSolver {
         if rolling.is_some() {
             list.keep_rolling_history();
         }
-        // The stages acting on touching, bonded or lubricated pairs visit the pairs near
-        // enough for all of them.
+        // The stages acting on touching or bonded pairs visit the pairs near enough for
+        // them, the lubrication correction those within its activation gaps.
         let bond_gap = rolling.as_ref().map_or(0.0, |law| law.bond_gap());
-        list.set_near_gap(bond_gap.max(lubrication_range));
+        list.set_near_gap(bond_gap);
+        list.set_wide_gap(lubrication_range);
         let inv_mass = (0..n).map(|i| 1.0 / particles.mass(i)).collect();
         let inv_inertia = (0..n).map(|i| 1.0 / particles.inertia(i)).collect();
         let mut s = Self {
@@ -183,7 +188,13 @@ impl DemSolver {
             timers: StageTimers::default(),
             timing: true,
             lag: None,
+            lub_pairs: None,
         };
+        s.lub_pairs = s
+            .params
+            .lubrication
+            .filter(|l| l.gap_tolerance > 0.0)
+            .map(|_| LubricationPairs::new());
         let rep = s.stability();
         if s.params.dt > rep.recommended_max_dt {
             return Err(DemError::UnsafeTimeStep {
@@ -306,28 +317,51 @@ impl DemSolver {
         self.compute_forces(dt);
         let mut clock = Clock::start(self.timing);
         self.half_kick(dt);
+        self.timers.integration += clock.lap();
         if let Some(l) = &self.params.lubrication
             && self.params.contact_search
         {
             let p = &mut self.particles;
-            lubricate(
-                l,
-                &self.domain,
-                &self.list,
-                self.params
-                    .y_walls
-                    .then_some((self.params.domain[1], self.params.wall_velocity)),
-                &p.position,
-                &p.radius,
-                &self.inv_mass,
+            let mass = Inertia {
+                inv_m: &self.inv_mass,
                 // Without rotation the spins are held: no inverse inertia.
-                self.params.rotation.then_some(&self.inv_inertia[..]),
-                &mut p.velocity,
-                &mut p.angular_velocity,
-                dt,
-                &mut self.wall_force,
-                &mut self.pair_virial_xy,
-            );
+                inv_i: self.params.rotation.then_some(&self.inv_inertia[..]),
+            };
+            let walls = self
+                .params
+                .y_walls
+                .then_some((self.params.domain[1], self.params.wall_velocity));
+            match &mut self.lub_pairs {
+                Some(pairs) => pairs.lubricate(
+                    l,
+                    &self.domain,
+                    &self.list,
+                    walls,
+                    &p.position,
+                    &p.radius,
+                    mass,
+                    &mut p.velocity,
+                    &mut p.angular_velocity,
+                    dt,
+                    &mut self.wall_force,
+                    &mut self.pair_virial_xy,
+                ),
+                None => lubricate(
+                    l,
+                    &self.domain,
+                    &self.list,
+                    walls,
+                    &p.position,
+                    &p.radius,
+                    mass,
+                    &mut p.velocity,
+                    &mut p.angular_velocity,
+                    dt,
+                    &mut self.wall_force,
+                    &mut self.pair_virial_xy,
+                ),
+            }
+            self.timers.lubrication += clock.lap();
         }
         for w in 0..2 {
             for k in 0..3 {

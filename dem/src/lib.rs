@@ -23,6 +23,7 @@ pub mod error;
 pub mod geometry;
 pub mod integrator;
 pub mod lubrication;
+mod lubrication_pairs;
 pub mod neighbour;
 pub mod params;
 pub mod particles;

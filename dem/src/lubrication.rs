@@ -160,16 +160,162 @@ fn pair_tangential_resistance(mu: f64, a1: f64, kappa: f64, l: f64) -> [[f64; 4]
     ]
 }
 
-/// The lubrication correction of a step of `dt` (s): implicit updates of the velocities
-/// `v` (m/s) and spins `w` (rad/s) at the end of the step, pair by pair, then particle by
-/// wall ([`crate::lubrication`]); `inv_i` the inverse inertias, None where the spins are
-/// held. Each block is solved in the pair's own unknowns: the
-/// normal relative velocity u = (v_j - v_i).e, u' = u / (1 + beta dt (1/m_i + 1/m_j)), and
-/// per tangential direction the relative velocity and the two spins (a 3 x 3 system); the
-/// impulses then go to each particle in proportion to its inverse mass, so momentum is
-/// kept. Adds the mean force over the step to `wall_force[w]` (N, on wall w) and the
-/// symmetric Σ ½(d_x F_y + d_y F_x) of the pairs and the walls to `virial_xy` (N m; F the
-/// mean force on j, a wall standing at the foot of its particle's normal).
+/// The coefficients of one pair's implicit update over a step: what its geometry, the
+/// particles' masses and the step decide, before any velocity is read.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct PairUpdate {
+    /// Unit vector from i to j.
+    pub e: [f64; 3],
+    /// Normal impulse on i per unit relative normal velocity (v_j - v_i).e, N s/(m/s):
+    /// `beta dt / (1 + beta dt (1/m_i + 1/m_j))` (0 beyond the normal activation gap).
+    pub normal: f64,
+    /// Whether the tangential terms act (below their activation gap).
+    pub sheared: bool,
+}
+
+/// The tangential block of a [`PairUpdate`]: in each of two tangential directions t (with
+/// b = e x t) the same 3 x 3 system in the relative velocity along t and the spins about b.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct ShearUpdate {
+    /// The two tangential directions t and the two b = e x t.
+    pub t: [[f64; 3]; 2],
+    pub b: [[f64; 3]; 2],
+    /// Inverse of `1 + dt W R` in the unknowns (u, w_i.b, w_j.b).
+    pub inv: [[f64; 3]; 3],
+    /// The tangential force on i in those unknowns, N per (m/s, rad/s, rad/s).
+    pub force: [f64; 3],
+}
+
+/// The masses the pair update reads, and which spins are held.
+#[derive(Clone, Copy)]
+pub(crate) struct Inertia<'a> {
+    pub inv_m: &'a [f64],
+    /// None where the spins are held (no rotation): infinitely inert.
+    pub inv_i: Option<&'a [f64]>,
+}
+
+impl Inertia<'_> {
+    #[inline]
+    fn inv_i(&self, k: usize) -> f64 {
+        self.inv_i.map_or(0.0, |a| a[k])
+    }
+}
+
+/// The update of pair (i, j) with centre vector `d` (from i to j, minimum image, m) over a
+/// step of `dt` (s); None where the gap is beyond both activation gaps. Each block is
+/// solved in the pair's own unknowns: the normal relative velocity u = (v_j - v_i).e,
+/// u' = u / (1 + beta dt (1/m_i + 1/m_j)), and per tangential direction the relative
+/// velocity and the two spins (a 3 x 3 system).
+#[allow(clippy::too_many_arguments)] // the pair, its geometry and the step
+#[inline]
+pub(crate) fn pair_update(
+    p: &LubricationParams,
+    d: [f64; 3],
+    i: usize,
+    j: usize,
+    ri: f64,
+    rj: f64,
+    mass: Inertia,
+    dt: f64,
+) -> Option<(PairUpdate, ShearUpdate)> {
+    let reach = p.normal_activation_gap.max(p.tangential_activation_gap);
+    let dist2 = dot(d, d);
+    let cut = ri + rj + reach;
+    if dist2 >= cut * cut {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let h = dist - ri - rj;
+    let e = scale(d, 1.0 / dist);
+    let wij = mass.inv_m[i] + mass.inv_m[j];
+    let beta = normal_coefficient(p, ri * rj / (ri + rj), h);
+    let normal = if beta > 0.0 {
+        beta * dt / (1.0 + beta * dt * wij)
+    } else {
+        0.0
+    };
+    let l = log_factor(p, h);
+    let mut shear = ShearUpdate::default();
+    if l > 0.0 {
+        let q3 = pair_tangential_rows(p.viscosity, ri, rj / ri, l);
+        let (ii, ij) = (mass.inv_i(i), mass.inv_i(j));
+        let m = [
+            [
+                1.0 + dt * wij * q3[0][0],
+                dt * wij * q3[0][1],
+                dt * wij * q3[0][2],
+            ],
+            [
+                -dt * ii * q3[1][0],
+                1.0 - dt * ii * q3[1][1],
+                -dt * ii * q3[1][2],
+            ],
+            [
+                -dt * ij * q3[2][0],
+                -dt * ij * q3[2][1],
+                1.0 - dt * ij * q3[2][2],
+            ],
+        ];
+        let t = tangents(e);
+        shear = ShearUpdate {
+            t,
+            b: t.map(|t| cross(e, t)),
+            inv: inverse3(m),
+            force: q3[0],
+        };
+    }
+    Some((
+        PairUpdate {
+            e,
+            normal,
+            sheared: l > 0.0,
+        },
+        shear,
+    ))
+}
+
+/// Applies a pair's update to the velocities `v` and spins `w` of i and j (`rel` = v_j -
+/// v_i, m/s); returns the impulse on i, N s (that on j is its negative). The impulses go
+/// to each particle in proportion to its inverse mass, so momentum is kept.
+#[allow(clippy::too_many_arguments)] // the pair, its update and the solver's arrays
+#[inline]
+pub(crate) fn apply_pair(
+    u: &PairUpdate,
+    shear: &ShearUpdate,
+    i: usize,
+    j: usize,
+    rel: [f64; 3],
+    inv_m: &[f64],
+    v: &mut [[f64; 3]],
+    w: &mut [[f64; 3]],
+    dt: f64,
+) -> [f64; 3] {
+    let mut impulse = scale(u.e, u.normal * dot(rel, u.e));
+    if u.sheared {
+        for (t, b) in shear.t.into_iter().zip(shear.b) {
+            let y0 = [dot(rel, t), dot(w[i], b), dot(w[j], b)];
+            let y = shear
+                .inv
+                .map(|row| row[0] * y0[0] + row[1] * y0[1] + row[2] * y0[2]);
+            let f = shear.force[0] * y[0] + shear.force[1] * y[1] + shear.force[2] * y[2];
+            impulse = add(impulse, scale(t, f * dt));
+            add_assign(&mut w[i], scale(b, y[1] - y0[1]));
+            add_assign(&mut w[j], scale(b, y[2] - y0[2]));
+        }
+    }
+    add_assign(&mut v[i], scale(impulse, inv_m[i]));
+    sub_assign(&mut v[j], scale(impulse, inv_m[j]));
+    impulse
+}
+
+/// The lubrication correction of a step of `dt` (s), every pair's coefficients evaluated
+/// from the present positions (the plain reference of
+/// [`crate::lubrication_pairs::LubricationPairs`]): implicit updates of the velocities `v`
+/// (m/s) and spins `w` (rad/s) at the end of the step, pair by pair in list order
+/// ([`pair_update`], [`apply_pair`]), then particle by wall ([`lubricate_walls`]). Adds
+/// the mean force over the step to `wall_force[w]` (N, on wall w) and the symmetric
+/// Σ ½(d_x F_y + d_y F_x) of the pairs and the walls to `virial_xy` (N m; F the mean
+/// force on j, a wall standing at the foot of its particle's normal).
 #[allow(clippy::too_many_arguments)] // the solver's arrays, passed apart to borrow them apart
 pub(crate) fn lubricate(
     p: &LubricationParams,
@@ -178,131 +324,184 @@ pub(crate) fn lubricate(
     walls: Option<(f64, [f64; 2])>,
     x: &[[f64; 3]],
     r: &[f64],
-    inv_m: &[f64],
-    inv_i: Option<&[f64]>,
+    mass: Inertia,
     v: &mut [[f64; 3]],
     w: &mut [[f64; 3]],
     dt: f64,
     wall_force: &mut [[f64; 3]; 2],
     virial_xy: &mut f64,
 ) {
-    let mu = p.viscosity;
-    // Held spins (no rotation) are infinitely inert.
-    let inv_i = |k: usize| inv_i.map_or(0.0, |a| a[k]);
-    let reach = p.normal_activation_gap.max(p.tangential_activation_gap);
     for i in 0..x.len() {
-        let (xi, ri) = (x[i], r[i]);
-        // The near pairs of the list reach the activation gaps.
-        for &q in &list.near[list.near_start[i]..list.near_start[i + 1]] {
+        // The wide-near pairs of the list reach the activation gaps.
+        for &q in &list.wide[list.wide_start[i]..list.wide_start[i + 1]] {
             let j = list.partner[q as usize] as usize;
-            let rj = r[j];
-            let d = domain.min_image_wrapped(xi, x[j]);
-            let dist2 = dot(d, d);
-            let cut = ri + rj + reach;
-            if dist2 >= cut * cut {
+            let d = domain.min_image_wrapped(x[i], x[j]);
+            let Some((u, shear)) = pair_update(p, d, i, j, r[i], r[j], mass, dt) else {
                 continue;
-            }
-            let dist = dist2.sqrt();
-            let h = dist - ri - rj;
-            let e = scale(d, 1.0 / dist);
-            let wij = inv_m[i] + inv_m[j];
-            // The impulse on i (that on j is its negative), N s.
-            let mut impulse = [0.0; 3];
-            let beta = normal_coefficient(p, ri * rj / (ri + rj), h);
-            if beta > 0.0 {
-                let u = dot(sub(v[j], v[i]), e);
-                impulse = scale(e, beta * dt * u / (1.0 + beta * dt * wij));
-            }
-            let l = log_factor(p, h);
-            if l > 0.0 {
-                let q3 = pair_tangential_rows(mu, ri, rj / ri, l);
-                let (ii, ij) = (inv_i(i), inv_i(j));
-                let m = [
-                    [
-                        1.0 + dt * wij * q3[0][0],
-                        dt * wij * q3[0][1],
-                        dt * wij * q3[0][2],
-                    ],
-                    [
-                        -dt * ii * q3[1][0],
-                        1.0 - dt * ii * q3[1][1],
-                        -dt * ii * q3[1][2],
-                    ],
-                    [
-                        -dt * ij * q3[2][0],
-                        -dt * ij * q3[2][1],
-                        1.0 - dt * ij * q3[2][2],
-                    ],
-                ];
-                // The same system in both tangential directions.
-                let inv = inverse3(m);
-                for t in tangents(e) {
-                    let b = cross(e, t);
-                    let y0 = [dot(sub(v[j], v[i]), t), dot(w[i], b), dot(w[j], b)];
-                    let y = inv.map(|row| row[0] * y0[0] + row[1] * y0[1] + row[2] * y0[2]);
-                    let f = q3[0][0] * y[0] + q3[0][1] * y[1] + q3[0][2] * y[2];
-                    impulse = add(impulse, scale(t, f * dt));
-                    add_assign(&mut w[i], scale(b, y[1] - y0[1]));
-                    add_assign(&mut w[j], scale(b, y[2] - y0[2]));
-                }
-            }
-            add_assign(&mut v[i], scale(impulse, inv_m[i]));
-            sub_assign(&mut v[j], scale(impulse, inv_m[j]));
+            };
+            let impulse = apply_pair(&u, &shear, i, j, sub(v[j], v[i]), mass.inv_m, v, w, dt);
             // The mean force on j is -impulse / dt.
             *virial_xy -= 0.5 * (d[0] * impulse[1] + d[1] * impulse[0]) / dt;
         }
     }
-    let Some((ly, wall_velocity)) = walls else {
-        return;
+    if let Some(walls) = walls {
+        lubricate_walls(p, walls, x, r, mass, v, w, dt, wall_force, virial_xy);
+    }
+}
+
+/// The coefficients of one particle's implicit update against a wall over a step, as
+/// [`PairUpdate`] and [`ShearUpdate`] for a pair: the wall is infinitely inert and does not
+/// spin, so the tangential block is 2 x 2 in the relative velocity along t and the spin
+/// about b.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct WallUpdate {
+    /// Unit normal from the particle to the wall.
+    pub e: [f64; 3],
+    /// Normal impulse on the particle per unit relative normal velocity (u_wall - v).e,
+    /// N s/(m/s): `beta dt / (1 + beta dt / m)`.
+    pub normal: f64,
+    /// Whether the tangential terms act.
+    pub sheared: bool,
+    /// The two tangential directions t and b = e x t.
+    pub t: [[f64; 3]; 2],
+    pub b: [[f64; 3]; 2],
+    /// Inverse of the 2 x 2 system in (u, w.b).
+    pub inv: [[f64; 2]; 2],
+    /// The tangential force on the particle in those unknowns.
+    pub force: [f64; 2],
+}
+
+/// The update of particle i (radius `ri`) against wall `wall` (0 at y = 0, 1 at y = `ly`)
+/// at height `y` over a step of `dt`; None beyond both activation gaps. In each
+/// tangential direction F = A u - B w, T = C u - D w with u = (u_wall - v).t, w = w.b:
+/// u' = u - dt F / m, w' = w + dt T / I, solved for (u', w').
+#[allow(clippy::too_many_arguments)] // the particle, its wall and the step
+#[inline]
+pub(crate) fn wall_update(
+    p: &LubricationParams,
+    wall: usize,
+    y: f64,
+    ri: f64,
+    ly: f64,
+    i: usize,
+    mass: Inertia,
+    dt: f64,
+) -> Option<WallUpdate> {
+    let reach = p.normal_activation_gap.max(p.tangential_activation_gap);
+    let (e, overlap) = wall_overlap(wall, y, ri, ly);
+    let h = -overlap;
+    if h >= reach {
+        return None;
+    }
+    let im = mass.inv_m[i];
+    let beta = normal_coefficient(p, ri, h);
+    let mut u = WallUpdate {
+        e,
+        normal: if beta > 0.0 {
+            beta * dt / (1.0 + beta * dt * im)
+        } else {
+            0.0
+        },
+        ..WallUpdate::default()
     };
-    let c = WALL_SHEAR_COEFFICIENTS;
-    for i in 0..x.len() {
-        let ri = r[i];
-        for wall in 0..2 {
-            let (e, overlap) = wall_overlap(wall, x[i][1], ri, ly);
-            let h = -overlap;
-            if h >= reach {
-                continue;
-            }
-            let uw = [wall_velocity[wall], 0.0, 0.0];
-            let mut impulse = [0.0; 3];
-            let beta = normal_coefficient(p, ri, h);
-            if beta > 0.0 {
-                let u = dot(sub(uw, v[i]), e);
-                impulse = scale(e, beta * dt * u / (1.0 + beta * dt * inv_m[i]));
-            }
-            let l = log_factor(p, h);
-            if l > 0.0 {
-                // F = A u - B w, T = C u - D w with u = (uw - v).t, w = w.b: u' = u - dt F / m,
-                // w' = w + dt T / I, solved for (u', w').
-                let pl = PI * mu * l;
-                let (a, bb) = (6.0 * pl * ri * c[0], 6.0 * pl * ri * ri * c[2]);
-                let (cc, dd) = (8.0 * pl * ri * ri * c[1], 8.0 * pl * ri * ri * ri * c[3]);
-                let (im, ii) = (inv_m[i], inv_i(i));
-                let m = [
-                    [1.0 + dt * im * a, -dt * im * bb],
-                    [-dt * ii * cc, 1.0 + dt * ii * dd],
-                ];
-                let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-                for t in tangents(e) {
-                    let b = cross(e, t);
-                    let y0 = [dot(sub(uw, v[i]), t), dot(w[i], b)];
-                    let y = [
-                        (y0[0] * m[1][1] - m[0][1] * y0[1]) / det,
-                        (m[0][0] * y0[1] - m[1][0] * y0[0]) / det,
-                    ];
-                    let f = a * y[0] - bb * y[1];
-                    impulse = add(impulse, scale(t, f * dt));
-                    add_assign(&mut w[i], scale(b, y[1] - y0[1]));
-                }
-            }
-            add_assign(&mut v[i], scale(impulse, inv_m[i]));
-            sub_assign(&mut wall_force[wall], scale(impulse, 1.0 / dt));
-            // The wall as the pair's other member, at the foot of the particle's normal.
-            let d_y = x[i][1] - if wall == 0 { 0.0 } else { ly };
-            *virial_xy += 0.5 * d_y * impulse[0] / dt;
+    let l = log_factor(p, h);
+    if l > 0.0 {
+        let c = WALL_SHEAR_COEFFICIENTS;
+        let pl = PI * p.viscosity * l;
+        let (a, bb) = (6.0 * pl * ri * c[0], 6.0 * pl * ri * ri * c[2]);
+        let (cc, dd) = (8.0 * pl * ri * ri * c[1], 8.0 * pl * ri * ri * ri * c[3]);
+        let ii = mass.inv_i(i);
+        let m = [
+            [1.0 + dt * im * a, -dt * im * bb],
+            [-dt * ii * cc, 1.0 + dt * ii * dd],
+        ];
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let t = tangents(e);
+        u.sheared = true;
+        u.t = t;
+        u.b = t.map(|t| cross(e, t));
+        u.inv = [
+            [m[1][1] / det, -m[0][1] / det],
+            [-m[1][0] / det, m[0][0] / det],
+        ];
+        u.force = [a, -bb];
+    }
+    Some(u)
+}
+
+/// Applies a wall update to particle i's velocity and spin (the wall moving at `uw`, m/s);
+/// returns the impulse on the particle, N s.
+#[inline]
+pub(crate) fn apply_wall(
+    u: &WallUpdate,
+    uw: [f64; 3],
+    i: usize,
+    inv_m: &[f64],
+    v: &mut [[f64; 3]],
+    w: &mut [[f64; 3]],
+    dt: f64,
+) -> [f64; 3] {
+    let rel = sub(uw, v[i]);
+    let mut impulse = scale(u.e, u.normal * dot(rel, u.e));
+    if u.sheared {
+        for (t, b) in u.t.into_iter().zip(u.b) {
+            let y0 = [dot(rel, t), dot(w[i], b)];
+            let y = [
+                u.inv[0][0] * y0[0] + u.inv[0][1] * y0[1],
+                u.inv[1][0] * y0[0] + u.inv[1][1] * y0[1],
+            ];
+            let f = u.force[0] * y[0] + u.force[1] * y[1];
+            impulse = add(impulse, scale(t, f * dt));
+            add_assign(&mut w[i], scale(b, y[1] - y0[1]));
         }
     }
+    add_assign(&mut v[i], scale(impulse, inv_m[i]));
+    impulse
+}
+
+/// The sphere–wall part of [`lubricate`] (`walls`: the gap Ly and the two walls' x
+/// velocities), evaluated from the present positions ([`wall_update`], [`apply_wall`]).
+#[allow(clippy::too_many_arguments)] // the solver's arrays, passed apart to borrow them apart
+pub(crate) fn lubricate_walls(
+    p: &LubricationParams,
+    (ly, wall_velocity): (f64, [f64; 2]),
+    x: &[[f64; 3]],
+    r: &[f64],
+    mass: Inertia,
+    v: &mut [[f64; 3]],
+    w: &mut [[f64; 3]],
+    dt: f64,
+    wall_force: &mut [[f64; 3]; 2],
+    virial_xy: &mut f64,
+) {
+    for i in 0..x.len() {
+        for wall in 0..2 {
+            let Some(u) = wall_update(p, wall, x[i][1], r[i], ly, i, mass, dt) else {
+                continue;
+            };
+            let uw = [wall_velocity[wall], 0.0, 0.0];
+            let impulse = apply_wall(&u, uw, i, mass.inv_m, v, w, dt);
+            wall_impulse(wall, x[i][1], ly, impulse, dt, wall_force, virial_xy);
+        }
+    }
+}
+
+/// Books a particle's impulse `impulse` (N s) from wall `wall` over a step: the mean force
+/// on the wall, and the virial of the wall as the pair's other member, at the foot of the
+/// particle's normal (`y` its height).
+#[inline]
+pub(crate) fn wall_impulse(
+    wall: usize,
+    y: f64,
+    ly: f64,
+    impulse: [f64; 3],
+    dt: f64,
+    wall_force: &mut [[f64; 3]; 2],
+    virial_xy: &mut f64,
+) {
+    sub_assign(&mut wall_force[wall], scale(impulse, 1.0 / dt));
+    let d_y = y - if wall == 0 { 0.0 } else { ly };
+    *virial_xy += 0.5 * d_y * impulse[0] / dt;
 }
 
 /// Force and torque of the correction on sphere 1 (radius `a1`) at given velocities, N
@@ -351,6 +550,7 @@ mod tests {
             normal_offset: f64::INFINITY,
             tangential_activation_gap: 60e-9,
             min_gap: 10e-9,
+            gap_tolerance: 0.0,
         }
     }
 

@@ -56,6 +56,14 @@ pub struct NeighbourList {
     /// touching at the last build, in list order: until the next build no other pair can
     /// come within `near_gap`, so a stage acting only there need visit no other pair.
     pub(crate) near: Vec<u32>,
+    /// Surface gap within which a pair is "wide-near" (the lubrication correction), m: at
+    /// most `range`.
+    wide_gap: f64,
+    /// CSR offsets into `wide`, as `near_start` into `near`.
+    pub(crate) wide_start: Vec<usize>,
+    /// List positions of the pairs within `wide_gap + skin` of touching at the last build,
+    /// in list order.
+    pub(crate) wide: Vec<u32>,
 }
 
 impl NeighbourList {
@@ -114,6 +122,9 @@ impl NeighbourList {
             near_gap: 0.0,
             near_start: vec![0; n + 1],
             near: Vec::with_capacity(n),
+            wide_gap: 0.0,
+            wide_start: vec![0; n + 1],
+            wide: Vec::new(),
         })
     }
 
@@ -129,20 +140,34 @@ impl NeighbourList {
         self.near_gap = gap;
     }
 
-    /// Recomputes the near pairs from the build positions: at each build, and after a
-    /// checkpoint restores a list. The others' tangential histories and rolling
+    /// Sets the surface gap of the wide-near pairs (m, within the interaction range): the
+    /// lubrication correction visits those ([`Self::wide`] after the next build).
+    pub(crate) fn set_wide_gap(&mut self, gap: f64) {
+        assert!(
+            (0.0..=self.range).contains(&gap),
+            "the wide gap {gap} m lies outside the listed range {} m",
+            self.range
+        );
+        self.wide_gap = gap;
+    }
+
+    /// Recomputes the near and wide-near pairs from the build positions: at each build, and
+    /// after a checkpoint restores a list. The others' tangential histories and rolling
     /// displacements are zeroed, as a visit would zero them (a pair that jumped from
     /// touching to beyond the near reach within the rebuild's step keeps none).
     pub(crate) fn find_near(&mut self, r: &[f64]) {
         self.near.clear();
+        self.wide.clear();
         for i in 0..self.start.len() - 1 {
             self.near_start[i] = self.near.len();
+            self.wide_start[i] = self.wide.len();
             let (xi, ri) = (self.x_build[i], r[i]);
             for p in self.start[i]..self.start[i + 1] {
                 let j = self.partner[p] as usize;
                 let d = self.domain.min_image_wrapped(xi, self.x_build[j]);
+                let d2 = dot(d, d);
                 let cut = ri + r[j] + self.near_gap + self.skin;
-                if dot(d, d) < cut * cut {
+                if d2 < cut * cut {
                     self.near.push(p as u32);
                 } else {
                     self.history[p] = [0.0; 3];
@@ -150,10 +175,15 @@ impl NeighbourList {
                         self.roll[p] = [0.0; 4];
                     }
                 }
+                let wide = ri + r[j] + self.wide_gap + self.skin;
+                if self.wide_gap > 0.0 && d2 < wide * wide {
+                    self.wide.push(p as u32);
+                }
             }
         }
         let n = self.start.len() - 1;
         self.near_start[n] = self.near.len();
+        self.wide_start[n] = self.wide.len();
     }
 
     /// Keeps a rolling and twisting displacement per pair from now on, carried over at

@@ -139,6 +139,9 @@ pub struct LubricationParams {
     pub tangential_activation_gap: f64,
     /// Saturation gap, m: below it (overlaps included) the terms keep their value at this gap.
     pub min_gap: f64,
+    /// Relative change of a pair's gap within which its coefficients are kept from step to
+    /// step (`crate::lubrication_pairs`); 0 evaluates them every step (the plain path).
+    pub gap_tolerance: f64,
 }
 
 /// All parameters of the particle solver.
@@ -313,6 +316,12 @@ impl DemParams {
                 "lubrication.normal_offset",
                 l.normal_offset,
                 "> 0 m (infinite: the published form)",
+            )?;
+            check(
+                (0.0..=0.1).contains(&l.gap_tolerance),
+                "lubrication.gap_tolerance",
+                l.gap_tolerance,
+                "0 ..= 0.1 (0: evaluated every step)",
             )?;
             for (gap, what) in [
                 (l.normal_activation_gap, "lubrication.normal_activation_gap"),

@@ -415,6 +415,10 @@ pub struct Lubrication {
     /// Saturation gap, m: closer surfaces (overlaps included) keep the value at this gap.
     /// Default 15 nm (the DLVO clamp gap of the paper).
     pub min_gap: f64,
+    /// Relative change of a pair's gap within which its coefficients are kept from step to
+    /// step (re-evaluated from the positions beyond it). Default 1e-3; 0 evaluates them
+    /// at every step.
+    pub gap_tolerance: f64,
 }
 
 impl Default for Lubrication {
@@ -425,6 +429,7 @@ impl Default for Lubrication {
             normal_offset_cells: 0.45,
             tangential_activation_cells: 0.5,
             min_gap: 15e-9,
+            gap_tolerance: 1e-3,
         }
     }
 }
@@ -454,6 +459,15 @@ impl Lubrication {
             ));
         }
         in_range("lubrication.min_gap", self.min_gap, 1e-12, 1e-6, "m")?;
+        if !(0.0..=0.1).contains(&self.gap_tolerance) {
+            return Err(ConfigError::new(
+                "lubrication.gap_tolerance",
+                format!(
+                    "{}: allowed 0 ..= 0.1 (a relative gap change; 0 evaluates every step)",
+                    self.gap_tolerance
+                ),
+            ));
+        }
         let smallest = self
             .normal_activation_cells
             .min(self.tangential_activation_cells)
@@ -482,6 +496,7 @@ impl Lubrication {
             normal_offset: self.normal_offset_cells * cell,
             tangential_activation_gap: self.tangential_activation_cells * cell,
             min_gap: self.min_gap,
+            gap_tolerance: self.gap_tolerance,
         })
     }
 }

@@ -13,6 +13,8 @@ pub struct StageTimers {
     pub dlvo: Duration,
     /// Stokes-drag closure (zero when off).
     pub drag: Duration,
+    /// Lubrication correction (zero when off).
+    pub lubrication: Duration,
     /// Velocity Verlet kicks and drift, external load, periodic wrapping.
     pub integration: Duration,
     /// Number of steps timed.
@@ -22,6 +24,6 @@ pub struct StageTimers {
 impl StageTimers {
     /// Sum of all stages.
     pub fn total(&self) -> Duration {
-        self.neighbour + self.contacts + self.dlvo + self.drag + self.integration
+        self.neighbour + self.contacts + self.dlvo + self.drag + self.lubrication + self.integration
     }
 }

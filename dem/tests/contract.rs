@@ -5,10 +5,14 @@ use dem::arrangement::{Amount, Region, random};
 use dem::{DemParams, DemSolver};
 
 fn sheared(seed: u64) -> DemSolver {
-    sheared_with(seed, dem::ContactParams::default())
+    sheared_with(seed, dem::ContactParams::default(), None)
 }
 
-fn sheared_with(seed: u64, contact: dem::ContactParams) -> DemSolver {
+fn sheared_with(
+    seed: u64,
+    contact: dem::ContactParams,
+    lubrication: Option<dem::LubricationParams>,
+) -> DemSolver {
     let domain = [3e-6, 3e-6, 3e-6];
     let mut p = random(
         &Region::new(domain, true),
@@ -29,6 +33,7 @@ fn sheared_with(seed: u64, contact: dem::ContactParams) -> DemSolver {
     let mut params = DemParams {
         domain,
         contact,
+        lubrication,
         ..DemParams::default()
     };
     params.wall_velocity = params.couette_wall_velocity(1e5);
@@ -130,6 +135,8 @@ enum Extra {
     DragResponse,
     /// Rolling and twisting resistance (their displacements carried per pair).
     Rolling,
+    /// The lubrication correction (its kept pair coefficients carried).
+    Lubrication,
 }
 
 /// Macro steps of 10 sub-steps with a new external load each (as in a coupled run;
@@ -163,7 +170,16 @@ fn solver(extra: Extra) -> DemSolver {
     } else {
         dem::ContactParams::default()
     };
-    let mut s = sheared_with(5, contact);
+    // Ethylene glycol on Table 1's grid, the default gaps and gap tolerance.
+    let lubrication = (extra == Extra::Lubrication).then_some(dem::LubricationParams {
+        viscosity: 21e-3,
+        normal_activation_gap: 0.25e-6,
+        normal_offset: 0.125e-6 * 0.45,
+        tangential_activation_gap: 62.5e-9,
+        min_gap: 15e-9,
+        gap_tolerance: 1e-3,
+    });
+    let mut s = sheared_with(5, contact, lubrication);
     match extra {
         Extra::Lag => s.enable_lag_correction(3.0, 21e-3),
         Extra::DragResponse => s.enable_drag_response(1.0, 21e-3),
@@ -176,10 +192,16 @@ fn solver(extra: Extra) -> DemSolver {
 /// bitwise the state of the uninterrupted solver: a dense sheared slurry with DLVO, so
 /// contacts with tangential history, list rebuilds and wall contacts are all carried; with
 /// a load correction on, its reference velocities; with rolling resistance, the pairs'
-/// rolling and twisting displacements.
+/// rolling and twisting displacements; with lubrication, its kept pair coefficients.
 #[test]
 fn restored_solver_continues_bitwise() {
-    for extra in [Extra::None, Extra::Lag, Extra::DragResponse, Extra::Rolling] {
+    for extra in [
+        Extra::None,
+        Extra::Lag,
+        Extra::DragResponse,
+        Extra::Rolling,
+        Extra::Lubrication,
+    ] {
         restored_solver_continues_bitwise_with(extra);
     }
 }

@@ -23,6 +23,7 @@ fn lubrication() -> LubricationParams {
         normal_offset: 0.125e-6 * 0.45,
         tangential_activation_gap: 0.125e-6 * 0.5,
         min_gap: 15e-9,
+        gap_tolerance: 1e-3,
     }
 }
 
@@ -161,4 +162,59 @@ fn a_sphere_pushed_along_a_wall_slides_and_rolls_at_the_films_steady_state() {
     // The wall carries the push: the force on wall 0 is F along x.
     let on_wall = s.diagnostics().wall_force[0][0];
     assert!((on_wall / force - 1.0).abs() < 1e-6, "{on_wall:e}");
+}
+
+/// The kept pair coefficients (`lubrication.gap_tolerance` = 1e-3) against the plain
+/// evaluation at every step (0): a random φ = 0.3 slurry between sheared walls, started
+/// with speeds of a 1e4 1/s shear, the pair and wall terms all acting. The coefficients
+/// are within 1e-3 of the plain ones, so the velocities the correction changes (by its
+/// own size, at most the speeds themselves) differ by at most about 1e-3 of the speeds.
+#[test]
+fn kept_coefficients_follow_the_plain_evaluation() {
+    use dem::arrangement::{Amount, Region, random};
+    let run = |gap_tolerance: f64| {
+        let domain = [3e-6, 3e-6, 3e-6];
+        let mut p = random(
+            &Region::new(domain, true),
+            R,
+            RHO,
+            Amount::VolumeFraction(0.3),
+            3,
+        )
+        .unwrap();
+        let mut rng = dem::rng::Rng::new(4);
+        for v in p.velocity.iter_mut() {
+            *v = [
+                rng.uniform(-0.03, 0.03),
+                rng.uniform(-0.03, 0.03),
+                rng.uniform(-0.03, 0.03),
+            ];
+        }
+        let mut params = collision_params(ContactParams::default(), 1e-10, true);
+        params.domain = domain;
+        params.wall_velocity = params.couette_wall_velocity(1e4);
+        params.lubrication = Some(LubricationParams {
+            gap_tolerance,
+            ..lubrication()
+        });
+        let mut s = DemSolver::new(params, p).unwrap();
+        s.advance(3000);
+        let v = s.particles().velocity.clone();
+        let w = s.particles().angular_velocity.clone();
+        (v, w, s.take_mean_pair_virial_xy())
+    };
+    let (v0, w0, s0) = run(0.0);
+    let (v1, w1, s1) = run(1e-3);
+    let max = |a: &[[f64; 3]]| a.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let diff = |a: &[[f64; 3]], b: &[[f64; 3]]| {
+        a.iter()
+            .flatten()
+            .zip(b.iter().flatten())
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    };
+    let (dv, dw) = (diff(&v0, &v1) / max(&v0), diff(&w0, &w1) / max(&w0));
+    let ds = (s1 / s0 - 1.0).abs();
+    println!("kept against plain: velocities {dv:.2e}, spins {dw:.2e}, pair virial {ds:.2e}");
+    assert!(dv < 1e-3 && dw < 1e-3 && ds < 1e-3, "{dv:e} {dw:e} {ds:e}");
+    assert!(dv > 0.0, "the kept path is its own");
 }

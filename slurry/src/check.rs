@@ -195,8 +195,19 @@ pub fn describe(
     let dx = c.domain.size[0] / c.domain.cells[0] as f64;
     let lubrication = match c.lubrication.params(c.fluid.viscosity, dx) {
         Some(l) => format!(
-            "lubrication on (normal below {:.3e} m, the grid resolving a gap {:.3e} m wider; tangential below {:.3e} m; saturated at {:.1e} m; implicit at every particle step)",
-            l.normal_activation_gap, l.normal_offset, l.tangential_activation_gap, l.min_gap
+            "lubrication on (normal below {:.3e} m, the grid resolving a gap {:.3e} m wider; tangential below {:.3e} m; saturated at {:.1e} m; implicit at every particle step, {})",
+            l.normal_activation_gap,
+            l.normal_offset,
+            l.tangential_activation_gap,
+            l.min_gap,
+            if l.gap_tolerance > 0.0 {
+                format!(
+                    "each pair's coefficients kept while its gap changes by less than {:e} of itself",
+                    l.gap_tolerance
+                )
+            } else {
+                "each pair's coefficients evaluated every step".into()
+            }
         ),
         None => "lubrication off".into(),
     };

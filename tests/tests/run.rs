@@ -321,6 +321,7 @@ fn stage_times_are_reported_under_the_solvers_names() {
                 "dlvo",
                 "drag",
                 "integration",
+                "lubrication",
             ][..],
         ),
     ] {

@@ -333,6 +333,7 @@ impl SolverSide for DemSide {
             "dlvo",
             "drag",
             "integration",
+            "lubrication",
         ]
     }
 
@@ -411,7 +412,7 @@ impl SolverSide for DemSide {
             t.dlvo.as_secs_f64(),
             t.drag.as_secs_f64(),
             t.integration.as_secs_f64(),
-            0.0,
+            t.lubrication.as_secs_f64(),
         ];
         let virial = solver.take_mean_pair_virial_xy();
         let domain = solver.params().domain;
