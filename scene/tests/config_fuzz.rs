@@ -10,7 +10,7 @@ use slurry_scene::plan::Plan;
 const SEEDS: [&str; 3] = [
     include_str!("../../configs/quickstart.toml"),
     include_str!("../../configs/fig6_agglomerated.toml"),
-    include_str!("../../configs/sec44_aggregates.toml"),
+    include_str!("../../configs/sec44_aggregates_3um.toml"),
 ];
 
 /// Fragments that are likely to reach deep into the parser and the range checks.

@@ -108,8 +108,8 @@ fn every_shipped_config_and_its_sweep_points_check() {
             points += 1;
         }
     }
-    // fig3-5 and fig8 (3-4 points each), fig6's three Table 1 studies (5, 5, 4), sec44.
-    assert!(points >= 25, "{points} sweep points checked");
+    // fig3-5 and both fig8s (3-4 points each), fig6's three Table 1 studies (5, 5, 4), both sec44s.
+    assert!(points >= 31, "{points} sweep points checked");
 }
 
 #[test]

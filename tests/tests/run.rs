@@ -768,7 +768,7 @@ fn fixed_startup_rule_keeps_the_configured_window() {
 }
 
 /// `dlvo.cutoff_tolerance` reaches the particle solver: with van der Waals dominant (water's
-/// Hamaker constant, the double layer screened as in configs/fig8_diameter.toml), 0.27 µm
+/// Hamaker constant, the double layer screened as in configs/fig8_diameter_3um.toml), 0.27 µm
 /// particles in a 1.5 µm box do not fit the default DLVO reach (cutoff gap
 /// 15 nm/√1e-3 = 0.47 µm; the solver needs 2 r + cutoff + skin ≤ L/2), and do at 1e-2
 /// (cutoff 150 nm). The first is refused before any solver starts (exit 2, the key named:

@@ -20,7 +20,7 @@ use slurry_scene::plan::Plan;
 /// prefetch thread takes that core while the particle solver waits. Where the particle
 /// solver is light (ethylene glycol, n = 9) the fluid keeps every core and its bands in
 /// its parallel loops. Measured on the development VM (`docs/performance.md`, § The
-/// parallel scheme): `fig6_dispersed` (ratio 1.35) and `sec44_aggregates` (0.54) faster,
+/// parallel scheme): `fig6_dispersed` (ratio 1.35) and `sec44_aggregates_3um` (0.54) faster,
 /// the quickstart (0.02) slower with it.
 pub(crate) fn prefetch_pays(config: &Config, particles: usize) -> bool {
     let Ok(plan) = Plan::new(config) else {
@@ -85,7 +85,7 @@ mod tests {
     fn the_prefetch_is_on_where_the_particle_solver_is_busy() {
         for (name, particles, on) in [
             ("fig6_dispersed_3um.toml", 82, true),
-            ("sec44_aggregates.toml", 33, true),
+            ("sec44_aggregates_3um.toml", 33, true),
             ("quickstart.toml", 33, false),
         ] {
             assert_eq!(
