@@ -196,7 +196,7 @@ impl DemSolver {
             .filter(|l| l.gap_tolerance > 0.0)
             .map(|_| LubricationPairs::new());
         let rep = s.stability();
-        if s.params.dt > rep.recommended_max_dt {
+        if s.params.dt > rep.recommended_max_dt && !s.params.unguarded_time_step {
             return Err(DemError::UnsafeTimeStep {
                 dt: s.params.dt,
                 max_dt: rep.recommended_max_dt,

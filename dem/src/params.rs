@@ -180,6 +180,9 @@ pub struct DemParams {
     /// checking dt. Default 0.5: the paper's dt = 1e-10 s passes for 0.54 um silica
     /// (limit 2.3e-10 s), while a step at the edge of instability is refused.
     pub dt_safety: f64,
+    /// Skip the time-step check of [`crate::DemSolver::new`] (a step above the stability
+    /// bound is taken as given): only for the time-step bounds study. Default false.
+    pub unguarded_time_step: bool,
     /// Whether the angular velocities are integrated. `false` when nothing can exert a
     /// torque (frictionless contacts, no fluid): every force is then central and the
     /// angular velocities stay as they are, exactly. Default true.
@@ -203,6 +206,7 @@ impl Default for DemParams {
             lubrication: None,
             neighbour_skin: 50e-9,
             dt_safety: 0.5,
+            unguarded_time_step: false,
             rotation: true,
             contact_search: true,
         }

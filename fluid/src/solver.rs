@@ -44,6 +44,8 @@ pub struct FluidSolver {
     /// diagnostics), m/s, for the next step's stability check; `None` once anything else
     /// may have changed the velocity.
     pub(crate) maxima: Option<[f64; 3]>,
+    /// Whether the per-step stability check is skipped ([`Self::set_unguarded_time_step`]).
+    pub(crate) unguarded: bool,
     /// The per-step diagnostics' sums, one entry per z-plane (no allocation in the loop).
     pub(crate) plane_sums: Vec<PlaneSums>,
     /// One x row of divergences per z-plane, for the same pass.
@@ -104,6 +106,7 @@ impl FluidSolver {
             dt_old: None,
             timers: StageTimers::default(),
             maxima: None,
+            unguarded: false,
             plane_sums: vec![PlaneSums::default(); params.cells[2]],
             div_rows: vec![0.0; params.cells[0] * params.cells[2]],
         })
@@ -231,5 +234,11 @@ impl FluidSolver {
     /// Sets all stage timers to zero.
     pub fn reset_timers(&mut self) {
         self.timers = StageTimers::default();
+    }
+    /// Skips (true) the stability check of every following step, so that a step above the
+    /// CFL or viscous bound is taken as given and an unstable one grows until the
+    /// non-finite check stops it: only for the time-step bounds study.
+    pub fn set_unguarded_time_step(&mut self, on: bool) {
+        self.unguarded = on;
     }
 }

@@ -16,6 +16,9 @@ impl FluidSolver {
     /// Advances the flow by `dt` (s). Refuses (and advances nothing) if `dt` breaks a
     /// stability bound, naming it and the largest stable dt.
     pub fn step(&mut self, dt: f64) -> Result<StepDiagnostics, FluidError> {
+        if self.unguarded {
+            return self.step_unchecked(dt);
+        }
         self.check_dt(dt)?;
         self.advance(dt, None, &mut NoHooks)
     }
@@ -39,7 +42,13 @@ impl FluidSolver {
         forcing: &mut dyn ForcingStage,
         hooks: &mut dyn StepHooks,
     ) -> Result<StepDiagnostics, FluidError> {
-        self.check_dt(dt)?;
+        if self.unguarded {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(FluidError::InvalidTimeStep(dt));
+            }
+        } else {
+            self.check_dt(dt)?;
+        }
         self.advance(dt, Some(forcing), hooks)
     }
 

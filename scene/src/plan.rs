@@ -191,9 +191,12 @@ impl Plan {
             .iter()
             .min_by(|a, b| a.dt_max.total_cmp(&b.dt_max))
             .cloned();
+        // The time-step bounds study runs past the bounds on purpose.
+        let unguarded = slurry_kit::unguarded::steps_unguarded();
         let subcycles = match config.time.subcycles {
             Subcycles::Fixed(n) => {
                 if let Some(b) = &tightest
+                    && !unguarded
                     && n as f64 * dt_particle > b.dt_max * (1.0 + 1e-9)
                 {
                     return Err(crate::config::ConfigError {
@@ -220,6 +223,7 @@ impl Plan {
         // One sub-step per fluid step is the least: a particle step above the tightest
         // bound cannot be sub-cycled under it.
         if let Some(b) = &tightest
+            && !unguarded
             && dt_fluid > b.dt_max * (1.0 + 1e-9)
         {
             let name = if config.time.dt_particle == ParticleStep::Auto {
@@ -288,7 +292,7 @@ impl Plan {
         // m* = m/2), checked here too so that `slurry check` and every value of a sweep are
         // refused before a solver starts. The solver still checks the rest (walls, DLVO).
         let dt_contact = (mass / 2.0 / config.contact.normal_stiffness).sqrt();
-        if particle_count > 0 && dt_particle > dt_contact * (1.0 + 1e-9) {
+        if particle_count > 0 && !unguarded && dt_particle > dt_contact * (1.0 + 1e-9) {
             return Err(crate::config::ConfigError {
                 key: "time.dt_particle".into(),
                 message: format!(

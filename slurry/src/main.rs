@@ -1,10 +1,12 @@
 //! `slurry`: runs, checks and sweeps coupled DEM–DNS slurry simulations. It spawns the
 //! particle solver (`dem`) and the fluid solver (`fluid`) and drives them through the
-//! coupling protocol; one file per command (`run.rs`, `check.rs`, `sweep.rs`, `stress.rs`,
+//! coupling protocol; one file per command (`run.rs`, `check.rs`, `sweep.rs`, `stress.rs`
+//! and its `--bounds` study `bounds.rs`,
 //! `conformance.rs`; `slurry bench` is the crate `slurry-bench`).
 
 #![recursion_limit = "256"]
 
+mod bounds;
 mod caveats;
 mod check;
 mod conformance;
@@ -160,11 +162,16 @@ enum Cmd {
         quick: bool,
     },
     /// The stability stress suite: short runs of hard scenes, each of which must run stably
-    /// or be refused up front; writes DIR/stress.md and DIR/stress.csv.
+    /// or be refused up front; writes DIR/stress.md and DIR/stress.csv. With --bounds, the
+    /// time-step bounds study instead: each bound's scene at steps up to several times it,
+    /// the guards off; writes DIR/bounds.md and DIR/bounds.csv.
     Stress {
         /// Output folder (created).
         #[arg(long, default_value = "out/stress")]
         out: PathBuf,
+        /// Run the time-step bounds study (about eight minutes) instead of the suite.
+        #[arg(long)]
+        bounds: bool,
         /// Change a config key in every scene: KEY=VALUE (dotted path), repeatable (e.g.
         /// coupling.scheme="parallel": the suite with the parallel scheme).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -228,7 +235,22 @@ fn main() -> ExitCode {
             quick,
             &plot::pareto_plot,
         )),
-        Cmd::Stress { out, sets } => ExitCode::from(stress::stress(&out, &sets)),
+        Cmd::Stress {
+            out,
+            sets,
+            bounds: false,
+        } => ExitCode::from(stress::stress(&out, &sets)),
+        Cmd::Stress {
+            out,
+            sets,
+            bounds: true,
+        } => {
+            if !sets.is_empty() {
+                eprintln!("slurry: --bounds runs its own scenes and takes no --set");
+                return ExitCode::from(EXIT_CONFIG);
+            }
+            ExitCode::from(bounds::bounds(&out))
+        }
         Cmd::Show { dirs } => ExitCode::from(show::show(&dirs)),
         Cmd::Export { dir } => ExitCode::from(export::export(&dir)),
         Cmd::Check {

@@ -17,11 +17,10 @@ use std::process::Command;
 use std::time::Instant;
 
 use slurry_scene::config::Config;
-use slurry_scene::plan::Plan;
 
 /// The base scene: 2 µm box, 16³ cells (dx = 0.125 µm, Table 1), silica of 0.54 µm in
 /// ethylene glycol at 1e5 1/s, strain 0.03; φ = 0.05 unless a scene lists its particles.
-const BASE: &str = r#"[domain]
+pub(crate) const BASE: &str = r#"[domain]
 size = [2e-6, 2e-6, 2e-6]
 cells = [16, 16, 16]
 
@@ -163,23 +162,25 @@ fn read_series(h5: &Path, name: &str) -> Result<Vec<f64>, String> {
         .map_err(|e| format!("{}: {name}: {e}", h5.display()))
 }
 
-/// The stability criteria of the module doc on a finished run.
-fn judge(out: &Path, config: &Config, plan: &Plan) -> Result<String, String> {
+/// The stability criteria of the module doc on a finished run, whose fluid step and
+/// particle count its own `summary.json` gives.
+pub(crate) fn judge(out: &Path, config: &Config) -> Result<String, String> {
     let text = std::fs::read_to_string(out.join("summary.json")).map_err(|e| e.to_string())?;
     let s: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
     if s["status"] != "ok" {
         return Err(format!("status: {}", s["status"]));
     }
+    let dt_fluid = s["dt_fluid_s"].as_f64().ok_or("no dt_fluid_s")?;
+    let particle_count = s["particle_count"].as_u64().ok_or("no particle_count")?;
     let h5 = out.join("run.h5");
     let volume: f64 = config.domain.size.iter().product();
     let u_wall = 0.5 * config.shear.rate * config.domain.size[1];
     let ke_couette = config.fluid.density * volume * (2.0 * u_wall).powi(2) / 24.0;
     let d = config.particles.diameter;
-    let m_total = plan.particle_count as f64 * config.particles.density * std::f64::consts::PI
-        / 6.0
-        * d.powi(3);
+    let m_total =
+        particle_count as f64 * config.particles.density * std::f64::consts::PI / 6.0 * d.powi(3);
     let checks: [(&str, f64); 3] = [
-        ("max_divergence", 1e-10 / plan.dt_fluid),
+        ("max_divergence", 1e-10 / dt_fluid),
         ("kinetic_energy_fluid", 2.0 * ke_couette),
         ("kinetic_energy_particles", m_total * u_wall * u_wall),
     ];
@@ -248,8 +249,7 @@ fn run_scene(scene: &Scene, base: &Path, dir: &Path, extra: &[String]) -> Outcom
         Some(0) => {
             let judged = Config::load(base, &sets)
                 .map_err(|e| e.to_string())
-                .and_then(|c| Plan::new(&c).map(|p| (c, p)).map_err(|e| e.to_string()))
-                .and_then(|(c, p)| judge(&out, &c, &p));
+                .and_then(|c| judge(&out, &c));
             match judged {
                 Ok(detail) => Outcome::Stable(detail),
                 Err(why) => Outcome::Failed(format!("unstable: {why}")),

@@ -79,3 +79,38 @@ fn every_scene_stable_or_refused(name: &str, extra: &[&str], stable: usize, diff
         assert!(row.contains(&format!("| {outcome} |")), "{row}");
     }
 }
+
+/// The time-step bounds study (`slurry stress --bounds`, not run here: minutes) runs its
+/// scenes past the bounds with `slurry_kit::unguarded::ENV` set; without it the same step
+/// is refused, naming the bound. The study takes no `--set`.
+#[test]
+fn the_bounds_study_runs_past_the_refusals_only_with_its_switch() {
+    let dir = scratch("bounds_switch");
+    let config = tiny_config(&dir, 0.02, "");
+    let cfg = config.to_str().unwrap();
+    let above = ["check", cfg, "--set", "time.subcycles=40"];
+    let o = slurry(&above);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("particle response time bound"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = std::process::Command::new(bin("slurry"))
+        .args(above)
+        .env(slurry_kit::unguarded::ENV, "1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = slurry(&[
+        "stress",
+        "--bounds",
+        "--out",
+        dir.join("b").to_str().unwrap(),
+        "--set",
+        "shear.rate=1e4",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("takes no --set"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

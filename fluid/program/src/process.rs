@@ -35,6 +35,7 @@ use fluid::{
 pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, String> {
     let params = fluid_params(config, wall_velocity);
     let mut solver = FluidSolver::new(&params).map_err(|e| e.to_string())?;
+    solver.set_unguarded_time_step(slurry_kit::unguarded::steps_unguarded());
     if params.y_boundary == YBoundary::Walls {
         solver.set_linear_shear_profile();
     }
