@@ -13,7 +13,13 @@
 //! ```sh
 //! cargo bench -p dem --bench table1 -- [REPS=5] [STEPS=5000] [rolling|lubrication|lubrication-plain]
 //! cargo bench -p dem --bench table1 -- --lammps DIR   # writes DIR/table1.data, DIR/dlvo.table
+//! cargo bench -p dem --bench table1 -- --snapshot FILE SCALE [...]   # from a coupled run's state
 //! ```
+//!
+//! `--snapshot FILE SCALE` starts instead from a snapshot of a coupled run of that scene
+//! (`slurry export`'s `particles_<step>.csv`: positions, velocities and spins) with the
+//! DLVO forces × SCALE (the run's `shear.similarity_factor`): an aggregated state, where
+//! contacts weigh more than in the random start. The contact histories start at zero.
 //!
 //! `rolling` adds rolling and twisting resistance (k = 1 N/m, μ = 0.1), `lubrication` the
 //! lubrication correction (water, Table 1's grid, the default gaps and gap tolerance),
@@ -26,7 +32,7 @@
 #![allow(missing_docs)]
 
 use dem::arrangement::{Amount, Region, random};
-use dem::{DemParams, DemSolver, DlvoParams};
+use dem::{DemParams, DemSolver, DlvoParams, Particles};
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -92,24 +98,66 @@ fn params(extra: Extra) -> DemParams {
     p
 }
 
-fn scene(extra: Extra) -> DemSolver {
-    let mut p = random(
-        &Region::new(DOMAIN, true),
-        RADIUS,
-        DENSITY,
-        Amount::Count(COUNT),
-        1,
-    )
-    .expect("the scene fits its box");
-    let mut rng = dem::rng::Rng::new(9);
-    for v in p.velocity.iter_mut() {
-        *v = [
-            rng.uniform(-SPEED, SPEED),
-            rng.uniform(-SPEED, SPEED),
-            rng.uniform(-SPEED, SPEED),
-        ];
+/// Where the scene starts: Table 1's random placement, or a snapshot of a coupled run.
+#[derive(Clone, Copy)]
+enum Start<'a> {
+    Random,
+    /// `slurry export`'s `particles_<step>.csv` (positions, velocities, spins), with the
+    /// run's DLVO force scale (its dynamic similarity factor).
+    Snapshot(&'a std::path::Path, f64),
+}
+
+/// The particles of a snapshot file (`id, time, radius, x, y, z, vx, vy, vz, wx, wy, wz,
+/// ...`).
+fn snapshot(path: &std::path::Path) -> Particles {
+    let text = std::fs::read_to_string(path).expect("read the snapshot");
+    let mut p = Particles::default();
+    for line in text.lines().skip(1) {
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|c| c.parse().expect("a number"))
+            .collect();
+        p.push_moving(
+            v[2],
+            DENSITY,
+            [v[3], v[4], v[5]],
+            [v[6], v[7], v[8]],
+            [v[9], v[10], v[11]],
+        );
     }
-    let mut s = DemSolver::new(params(extra), p).expect("valid parameters");
+    p
+}
+
+fn scene(extra: Extra, start: Start) -> DemSolver {
+    let mut params = params(extra);
+    let p = match start {
+        Start::Random => {
+            let mut p = random(
+                &Region::new(DOMAIN, true),
+                RADIUS,
+                DENSITY,
+                Amount::Count(COUNT),
+                1,
+            )
+            .expect("the scene fits its box");
+            let mut rng = dem::rng::Rng::new(9);
+            for v in p.velocity.iter_mut() {
+                *v = [
+                    rng.uniform(-SPEED, SPEED),
+                    rng.uniform(-SPEED, SPEED),
+                    rng.uniform(-SPEED, SPEED),
+                ];
+            }
+            p
+        }
+        Start::Snapshot(path, force_scale) => {
+            if let Some(d) = &mut params.dlvo {
+                d.force_scale = force_scale;
+            }
+            snapshot(path)
+        }
+    };
+    let mut s = DemSolver::new(params, p).expect("valid parameters");
     s.set_timing(false);
     s.advance(WARM_UP);
     s
@@ -219,14 +267,27 @@ fn pair_energy(s: &DemSolver) -> f64 {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args()
+    let mut args: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| a != "--bench")
         .collect();
+    // `--snapshot FILE SCALE`: start from a coupled run's snapshot instead.
+    let snap = args.iter().position(|a| a == "--snapshot").map(|k| {
+        let file = std::path::PathBuf::from(args.get(k + 1).expect("--snapshot FILE SCALE"));
+        let scale: f64 = args
+            .get(k + 2)
+            .and_then(|a| a.parse().ok())
+            .expect("--snapshot FILE SCALE");
+        args.drain(k..k + 3);
+        (file, scale)
+    });
+    let start = snap
+        .as_ref()
+        .map_or(Start::Random, |(f, scale)| Start::Snapshot(f, *scale));
     if let Some(k) = args.iter().position(|a| a == "--lammps") {
         let dir = std::path::PathBuf::from(args.get(k + 1).expect("--lammps DIR"));
         std::fs::create_dir_all(&dir).expect("create the folder");
-        let s = scene(Extra::None);
+        let s = scene(Extra::None, start);
         std::fs::write(dir.join("table1.data"), lammps_data(&s)).expect("write the data");
         let (table, cut) = lammps_table(&s);
         std::fs::write(dir.join("dlvo.table"), table).expect("write the table");
@@ -252,7 +313,7 @@ fn main() {
         Some("lubrication-plain") => Extra::Lubrication { plain: true },
         Some(other) => panic!("{other}: expected rolling, lubrication or lubrication-plain"),
     };
-    let mut s = scene(extra);
+    let mut s = scene(extra, start);
     let (mut wall, mut cpu) = (Vec::new(), Vec::new());
     for _ in 0..reps {
         let (t0, c0) = (Instant::now(), cpu_seconds());
