@@ -376,6 +376,9 @@ pub fn describe(
             "one after the other"
         }
     );
+    if plan.particle_count > 0 {
+        let _ = writeln!(s, "scheme      {}", scheme_advice(c, plan, requested));
+    }
     let caveats = crate::caveats::predicted(c, plan);
     if caveats.is_empty() {
         let _ = writeln!(s, "caveats     none predicted");
@@ -441,6 +444,51 @@ pub(crate) fn output_size(config: &Config, plan: &Plan) -> OutputSize {
         checkpoint,
         total: snapshots as f64 * per_snapshot + 2.0 * checkpoint + series,
     }
+}
+
+/// Mason numbers up to which a scene counts as aggregating for the choice of scheme: the
+/// bonds survive the shear at least in part (break-up is at Ma ~ 1; the 3 µm scenes
+/// measured at Ma 2.5 and 8.6 still form flocs).
+const AGGREGATING_MASON: f64 = 10.0;
+
+/// Which coupling scheme fits the scene, from the measured accuracy of the parallel scheme
+/// (docs/performance.md § The parallel scheme) and both schemes' estimated cost here.
+fn scheme_advice(c: &Config, plan: &Plan, requested: &Config) -> String {
+    use slurry_scene::config::Scheme;
+    let mut serial = c.clone();
+    serial.coupling.scheme = Scheme::Serial;
+    let mut parallel = c.clone();
+    parallel.coupling.scheme = Scheme::Parallel;
+    let (ts, tp) = (
+        cost_estimate(&serial, plan).2,
+        cost_estimate(&parallel, plan).2,
+    );
+    let mason = slurry_scene::analysis::groups(requested).mason;
+    let light = c.particles.density / c.fluid.density < 1.25;
+    let aggregating = mason.is_some_and(|m| m <= AGGREGATING_MASON);
+    let fits = if light {
+        "serial (the parallel scheme is refused below rho_p / rho_f = 1.25)".to_owned()
+    } else if aggregating {
+        format!(
+            "serial: an aggregating scene (Ma = {:.2e}), where the parallel scheme reads eta_r \
+             3.4 % high (Table 1's agglomerated scene at Ma = 1, 3 seeds each, strain 1: 4 \
+             standard errors; docs/performance.md)",
+            mason.unwrap_or_default()
+        )
+    } else if tp < 0.8 * ts {
+        "parallel: a dispersed scene, where both schemes agree within the error bar \
+         (docs/performance.md), and the particles cost enough to overlap"
+            .to_owned()
+    } else {
+        "serial: the particles cost too little beside the fluid for the parallel scheme to \
+         save a fifth"
+            .to_owned()
+    };
+    format!(
+        "{fits}; estimated here: serial {}, parallel {}",
+        human_seconds(ts),
+        human_seconds(tp)
+    )
 }
 
 /// The coupling scheme, as `slurry check` and `slurry run` name it.
