@@ -9,8 +9,8 @@
 //! the step count (time = steps × dt), and with a load correction on (the parallel
 //! scheme's lag correction, the serial scheme's drag response) its reference velocities
 //! ([`crate::integrator::LagCorrection`]), and with the lubrication correction's kept
-//! coefficients each pair's evaluated geometry and displacement since
-//! ([`crate::lubrication_pairs`]). The rest (inverse masses, the contact law, the
+//! coefficients each pair's evaluated centre vector and each particle's evaluated heights
+//! against the walls ([`crate::lubrication_pairs`]). The rest (inverse masses, the contact law, the
 //! DLVO tables, scratch) follows from the parameters.
 
 use slurry_kit::checkpoint::{CheckpointError, StateReader, StateWriter};
@@ -158,7 +158,7 @@ impl DemSolver {
                 }
             }
             if r.has("lubrication_pairs") {
-                let rows = r.rows::<6>("lubrication_pairs", None)?;
+                let rows = r.rows::<3>("lubrication_pairs", None)?;
                 pairs.restore(
                     l,
                     &self.list,

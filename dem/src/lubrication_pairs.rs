@@ -8,26 +8,27 @@
 //!
 //! How. Each pair of the list's wide-near sub-list (those within the activation gaps plus
 //! the list's skin at its build; no other pair can come within the activation gaps before
-//! the next build) keeps the centre vector d its coefficients were evaluated at and its
-//! relative displacement since, integrated from its velocities each step
-//! (`moved += (v_j - v_i) dt` with the velocities before the pair's update, which only
-//! damps them: the drift's increment to first order in dt). They are
-//! re-evaluated from the present positions when |moved| exceeds
-//! `gap_tolerance x max(h, h_min)`: the gap, its normal and with them every coefficient are
-//! then within that relative tolerance of the present ones (the squeeze coefficient goes as
-//! 1/h, the logarithm's change is smaller). A pair beyond both activation gaps applies
-//! nothing and is re-evaluated once |moved| reaches half its distance to them. The velocity
-//! update itself is the plain one ([`crate::lubrication::apply_pair`]) with the present
-//! velocities at every step. All pairs are re-evaluated at each list build and their
-//! coefficients (not their geometry) when the step changes. The virial takes the evaluated
-//! d, within the same tolerance of the present one.
+//! the next build) keeps the centre vector d its coefficients were evaluated at. Each step
+//! the present centre vector (a minimum image, no root) is compared with it, and the
+//! coefficients are re-evaluated from it when they differ by more than
+//! `gap_tolerance x max(h, h_min)`: the gap then differs from the evaluated one by less
+//! than that relative tolerance and the normal's direction by less than its fraction of
+//! h / |d|. The coefficients follow the gap continuously, each falling to zero at its
+//! activation gap, so their error is that of the gap: the squeeze coefficient, about 1/h
+//! near contact, changes by about the tolerance; the logarithm L = ln(h_c / h) by the
+//! tolerance in absolute terms (relative to L more, where L is small near h_c). A pair
+//! beyond both activation gaps applies nothing and is re-evaluated once its displacement
+//! reaches its distance to them. The velocity update itself is the plain one
+//! ([`crate::lubrication::apply_pair`]) with the present velocities at every step. All
+//! pairs are re-evaluated at each list build, and their coefficients (not their geometry)
+//! whenever the step changes. The virial takes the evaluated d, within the same tolerance
+//! of the present one.
 //!
-//! A particle's coefficients against each wall are kept the same way; there the gap is
-//! one subtraction, so the height they were evaluated at is compared with the present one
-//! directly.
+//! A particle's coefficients against each wall are kept the same way, keyed on its
+//! height.
 //!
-//! Checkpoints keep each pair's d and displacement and each particle's evaluated heights,
-//! so that a resumed run re-evaluates the same coefficients at the same steps as the run it
+//! Checkpoints keep each pair's evaluated d and each particle's evaluated heights, so
+//! that a resumed run re-evaluates the same coefficients at the same steps as the run it
 //! continues (bitwise).
 
 use crate::geometry::Domain;
@@ -46,9 +47,7 @@ struct Entry {
     j: u32,
     /// Centre vector from i to j (minimum image) at the evaluation, m.
     d: [f64; 3],
-    /// Relative displacement of j to i since, m.
-    moved: [f64; 3],
-    /// |moved|² beyond which the pair is re-evaluated, m².
+    /// |d_now - d|² beyond which the pair is re-evaluated, m².
     limit2: f64,
     /// Whether any term acts (within an activation gap at the evaluation).
     active: bool,
@@ -139,7 +138,6 @@ impl LubricationPairs {
         let e = &mut self.entries[k];
         let (i, j) = (e.i as usize, e.j as usize);
         e.d = d;
-        e.moved = [0.0; 3];
         match pair_update(p, d, i, j, r[i], r[j], mass, dt) {
             Some((u, shear)) => {
                 let h = dot(d, d).sqrt() - r[i] - r[j];
@@ -152,7 +150,7 @@ impl LubricationPairs {
             None => {
                 let reach = p.normal_activation_gap.max(p.tangential_activation_gap);
                 let h = dot(d, d).sqrt() - r[i] - r[j];
-                let limit = 0.5 * (h - reach);
+                let limit = h - reach;
                 e.limit2 = limit * limit;
                 e.active = false;
                 e.update = PairUpdate::default();
@@ -213,39 +211,39 @@ impl LubricationPairs {
         wall_force: &mut [[f64; 3]; 2],
         virial_xy: &mut f64,
     ) {
+        // The coefficients hold the step; on a new one they are re-evaluated at the kept
+        // geometry.
+        let new_step = self.dt != dt;
         if self.build != Some(list.builds) {
             self.rebuild(p, domain, list, x, r, mass, dt);
-        } else if self.dt != dt {
-            // The coefficients hold the step; the geometry stays.
+        } else if new_step {
             for k in 0..self.entries.len() {
-                let (d, moved) = (self.entries[k].d, self.entries[k].moved);
-                self.evaluate(k, p, d, r, mass, dt);
-                self.entries[k].moved = moved;
+                self.evaluate(k, p, self.entries[k].d, r, mass, dt);
             }
+        }
+        if new_step && let Some((ly, _)) = walls {
             for i in 0..self.walls.len() {
                 for wall in 0..2 {
                     let y = self.walls[i][wall].y;
                     if y.is_finite() {
-                        self.evaluate_wall(i, wall, p, y, r, walls.map_or(0.0, |w| w.0), mass, dt);
+                        self.evaluate_wall(i, wall, p, y, r, ly, mass, dt);
                     }
                 }
             }
-            self.dt = dt;
         }
+        self.dt = dt;
         // Σ (d_x J_y + d_y J_x) of the impulses J on i, summed here so that the loop
         // carries no division or store through `virial_xy`.
         let mut virial = 0.0;
         for k in 0..self.entries.len() {
             let (i, j) = (self.entries[k].i as usize, self.entries[k].j as usize);
-            let moved = self.entries[k].moved;
+            let d = domain.min_image_wrapped(x[i], x[j]);
+            let moved = sub(d, self.entries[k].d);
             if dot(moved, moved) > self.entries[k].limit2 {
-                self.evaluate(k, p, domain.min_image_wrapped(x[i], x[j]), r, mass, dt);
+                self.evaluate(k, p, d, r, mass, dt);
             }
-            let e = &mut self.entries[k];
+            let e = &self.entries[k];
             let rel = sub(v[j], v[i]);
-            for c in 0..3 {
-                e.moved[c] += rel[c] * dt;
-            }
             if e.active {
                 let impulse =
                     apply_pair(&e.update, &self.shear[k], i, j, rel, mass.inv_m, v, w, dt);
@@ -275,16 +273,11 @@ impl LubricationPairs {
         }
     }
 
-    /// Each pair's evaluated centre vector and displacement since, as checkpoint rows
-    /// `[d, moved]` (m), with the list build they belong to (None: none kept).
-    pub(crate) fn state(&self) -> Option<(u64, Vec<[f64; 6]>)> {
+    /// Each pair's evaluated centre vector as checkpoint rows (m), with the list build they
+    /// belong to (None: none kept).
+    pub(crate) fn state(&self) -> Option<(u64, Vec<[f64; 3]>)> {
         let build = self.build?;
-        let rows = self
-            .entries
-            .iter()
-            .map(|e| [e.d[0], e.d[1], e.d[2], e.moved[0], e.moved[1], e.moved[2]])
-            .collect();
-        Some((build, rows))
+        Some((build, self.entries.iter().map(|e| e.d).collect()))
     }
 
     /// Each particle's heights at its wall coefficients' evaluation, as checkpoint rows
@@ -324,7 +317,7 @@ impl LubricationPairs {
         p: &LubricationParams,
         list: &NeighbourList,
         build: u64,
-        rows: &[[f64; 6]],
+        rows: &[[f64; 3]],
         r: &[f64],
         mass: Inertia,
         dt: f64,
@@ -346,9 +339,8 @@ impl LubricationPairs {
         self.shear.clear();
         self.shear
             .resize(self.entries.len(), ShearUpdate::default());
-        for (k, row) in rows.iter().enumerate() {
-            self.evaluate(k, p, [row[0], row[1], row[2]], r, mass, dt);
-            self.entries[k].moved = [row[3], row[4], row[5]];
+        for (k, &d) in rows.iter().enumerate() {
+            self.evaluate(k, p, d, r, mass, dt);
         }
         self.build = Some(build);
         self.dt = dt;

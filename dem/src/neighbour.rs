@@ -2,7 +2,8 @@
 //!
 //! A pair (i, j), i < j, is listed when its centre distance is below
 //! r_i + r_j + range + skin, where `range` is the largest surface gap at which anything acts
-//! (the DLVO cutoff; 0 for contacts alone). Until some particle has moved skin/2 since the last
+//! (the DLVO cutoff or the lubrication's activation gaps, whichever is larger; 0 for
+//! contacts alone). Until some particle has moved skin/2 since the last
 //! build no pair can come into range unlisted, so the list stays exact. Cells are at least
 //! 2 r_max + range + skin wide, so only the 27 neighbouring cells are searched: O(N) per build.
 //! The particles are counting-sorted by cell at each build, with a copy of their positions in
