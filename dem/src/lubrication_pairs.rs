@@ -158,6 +158,24 @@ impl LubricationPairs {
         }
     }
 
+    /// One entry per wide-near pair of the list's present build, in list order, not yet
+    /// evaluated.
+    fn take_pairs(&mut self, list: &NeighbourList) {
+        self.entries.clear();
+        for i in 0..list.wide_start.len() - 1 {
+            for &q in &list.wide[list.wide_start[i]..list.wide_start[i + 1]] {
+                self.entries.push(Entry {
+                    i: i as u32,
+                    j: list.partner[q as usize],
+                    ..Entry::default()
+                });
+            }
+        }
+        self.shear.clear();
+        self.shear
+            .resize(self.entries.len(), ShearUpdate::default());
+    }
+
     /// Takes the wide-near pairs of the list's present build, each evaluated at the present
     /// positions.
     fn rebuild(
@@ -170,19 +188,7 @@ impl LubricationPairs {
         mass: Inertia,
         dt: f64,
     ) {
-        self.entries.clear();
-        for i in 0..x.len() {
-            for &q in &list.wide[list.wide_start[i]..list.wide_start[i + 1]] {
-                self.entries.push(Entry {
-                    i: i as u32,
-                    j: list.partner[q as usize],
-                    ..Entry::default()
-                });
-            }
-        }
-        self.shear.clear();
-        self.shear
-            .resize(self.entries.len(), ShearUpdate::default());
+        self.take_pairs(list);
         for k in 0..self.entries.len() {
             let (i, j) = (self.entries[k].i as usize, self.entries[k].j as usize);
             self.evaluate(k, p, domain.min_image_wrapped(x[i], x[j]), r, mass, dt);
@@ -326,19 +332,7 @@ impl LubricationPairs {
         if build != list.builds || rows.len() != list.wide.len() {
             return;
         }
-        self.entries.clear();
-        for i in 0..r.len() {
-            for &q in &list.wide[list.wide_start[i]..list.wide_start[i + 1]] {
-                self.entries.push(Entry {
-                    i: i as u32,
-                    j: list.partner[q as usize],
-                    ..Entry::default()
-                });
-            }
-        }
-        self.shear.clear();
-        self.shear
-            .resize(self.entries.len(), ShearUpdate::default());
+        self.take_pairs(list);
         for (k, &d) in rows.iter().enumerate() {
             self.evaluate(k, p, d, r, mass, dt);
         }

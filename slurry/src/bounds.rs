@@ -15,12 +15,11 @@
 //! is wrecked by its start at any step (`docs/reliability.md`).
 
 use std::path::Path;
-use std::process::Command;
 use std::time::Instant;
 
 use slurry_scene::config::Config;
 
-use crate::stress::{BASE, judge};
+use crate::stress::{BASE, judge, run_child};
 
 /// One bound's study: the scene that makes it the tightest, and the steps to run.
 struct Study {
@@ -131,32 +130,13 @@ enum Ended {
 
 /// Runs `sets` on the base scene into `out` with the time-step guards off.
 fn run(base: &Path, out: &Path, sets: &[String]) -> Ended {
-    let _ = std::fs::remove_dir_all(out);
-    let exe = std::env::current_exe().unwrap_or_else(|_| "slurry".into());
-    let mut cmd = Command::new(exe);
-    cmd.env(slurry_kit::unguarded::ENV, "1")
-        .arg("run")
-        .arg(base)
-        .arg("--out")
-        .arg(out)
-        .arg("--overwrite");
-    for s in sets {
-        cmd.args(["--set", s]);
-    }
-    let o = match cmd.output() {
-        Ok(o) => o,
-        Err(e) => return Ended::Unstable(format!("cannot start slurry: {e}")),
+    let (code, last_error) = match run_child(base, out, sets, &[(slurry_kit::unguarded::ENV, "1")])
+    {
+        Ok(ended) => ended,
+        Err(e) => return Ended::Unstable(e),
     };
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    let last_error = stderr
-        .lines()
-        .rev()
-        .find(|l| l.contains("error") || l.contains("failed"))
-        .unwrap_or("")
-        .trim_start_matches("slurry: ")
-        .to_owned();
-    if o.status.code() != Some(0) {
-        return Ended::Unstable(format!("exit {:?}: {last_error}", o.status.code()));
+    if code != Some(0) {
+        return Ended::Unstable(format!("exit {code:?}: {last_error}"));
     }
     let judged = Config::load(base, sets)
         .map_err(|e| e.to_string())

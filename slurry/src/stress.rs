@@ -208,11 +208,44 @@ pub(crate) fn judge(out: &Path, config: &Config) -> Result<String, String> {
     ))
 }
 
+/// Runs `slurry run BASE --out OUT --overwrite` with `sets` (and the environment `env`) as
+/// a child process, so that a crash stays in its folder; returns its exit code and the
+/// last line of its stderr that names an error or a failure, or why it could not start.
+pub(crate) fn run_child(
+    base: &Path,
+    out: &Path,
+    sets: &[String],
+    env: &[(&str, &str)],
+) -> Result<(Option<i32>, String), String> {
+    let _ = std::fs::remove_dir_all(out);
+    let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("slurry"));
+    let mut cmd = Command::new(exe);
+    cmd.envs(env.iter().copied())
+        .arg("run")
+        .arg(base)
+        .arg("--out")
+        .arg(out)
+        .arg("--overwrite");
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let o = cmd
+        .output()
+        .map_err(|e| format!("cannot start slurry: {e}"))?;
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let last_error = stderr
+        .lines()
+        .rev()
+        .find(|l| l.contains("error") || l.contains("failed"))
+        .unwrap_or("")
+        .trim_start_matches("slurry: ")
+        .to_owned();
+    Ok((o.status.code(), last_error))
+}
+
 /// Runs one scene: the base scene with `extra` (every scene's) and then the scene's keys.
 fn run_scene(scene: &Scene, base: &Path, dir: &Path, extra: &[String]) -> Outcome {
     let out = dir.join(scene.name);
-    let _ = std::fs::remove_dir_all(&out);
-    let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("slurry"));
     let mut sets: Vec<String> = extra.to_vec();
     sets.extend(scene.sets.iter().map(|s| s.to_string()));
     let listed = sets.iter().any(|s| s.contains("\"list\""));
@@ -223,28 +256,11 @@ fn run_scene(scene: &Scene, base: &Path, dir: &Path, extra: &[String]) -> Outcom
     {
         sets.push("particles.volume_fraction=0.05".into());
     }
-    let mut cmd = Command::new(exe);
-    cmd.arg("run")
-        .arg(base)
-        .arg("--out")
-        .arg(&out)
-        .arg("--overwrite");
-    for s in &sets {
-        cmd.args(["--set", s]);
-    }
-    let o = match cmd.output() {
-        Ok(o) => o,
-        Err(e) => return Outcome::Failed(format!("cannot start slurry: {e}")),
+    let (code, last_error) = match run_child(base, &out, &sets, &[]) {
+        Ok(ended) => ended,
+        Err(e) => return Outcome::Failed(e),
     };
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    let last_error = stderr
-        .lines()
-        .rev()
-        .find(|l| l.contains("error") || l.contains("failed"))
-        .unwrap_or("")
-        .trim_start_matches("slurry: ")
-        .to_owned();
-    match o.status.code() {
+    match code {
         Some(2) => Outcome::Refused(last_error),
         Some(0) => {
             let judged = Config::load(base, &sets)
