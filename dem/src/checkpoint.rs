@@ -67,7 +67,10 @@ impl DemSolver {
                 w.u64("lubrication_pairs_build", build)?;
                 w.rows("lubrication_pairs", &rows)?;
             }
-            w.rows("lubrication_walls", &pairs.wall_state())?;
+            let walls = pairs.wall_state();
+            if !walls.is_empty() {
+                w.rows("lubrication_walls", &walls)?;
+            }
         }
         w.f64("time", self.time)
     }

@@ -18,7 +18,7 @@ use crate::dlvo::{Dlvo, pair_dlvo};
 use crate::drag::stokes_drag;
 use crate::error::DemError;
 use crate::geometry::Domain;
-use crate::lubrication::{Inertia, lubricate};
+use crate::lubrication::Inertia;
 use crate::lubrication_pairs::LubricationPairs;
 use crate::neighbour::{NeighbourList, check_reach};
 use crate::params::DemParams;
@@ -69,8 +69,8 @@ pub struct DemSolver {
     timing: bool,
     /// The lagged load's linear correction (the parallel coupling scheme), if on.
     pub(crate) lag: Option<LagCorrection>,
-    /// The lubrication correction's kept pair coefficients, with a positive
-    /// `gap_tolerance` (none: evaluated every step).
+    /// The lubrication correction and its kept pair coefficients, when on (a zero
+    /// `gap_tolerance` keeps none: [`crate::lubrication::lubricate`] every step).
     pub(crate) lub_pairs: Option<LubricationPairs>,
 }
 
@@ -190,11 +190,7 @@ impl DemSolver {
             lag: None,
             lub_pairs: None,
         };
-        s.lub_pairs = s
-            .params
-            .lubrication
-            .filter(|l| l.gap_tolerance > 0.0)
-            .map(|_| LubricationPairs::new());
+        s.lub_pairs = s.params.lubrication.map(|_| LubricationPairs::new());
         let rep = s.stability();
         if s.params.dt > rep.recommended_max_dt && !s.params.unguarded_time_step {
             return Err(DemError::UnsafeTimeStep {
@@ -331,8 +327,8 @@ impl DemSolver {
                 .params
                 .y_walls
                 .then_some((self.params.domain[1], self.params.wall_velocity));
-            match &mut self.lub_pairs {
-                Some(pairs) => pairs.lubricate(
+            if let Some(pairs) = &mut self.lub_pairs {
+                pairs.lubricate(
                     l,
                     &self.domain,
                     &self.list,
@@ -345,21 +341,7 @@ impl DemSolver {
                     dt,
                     &mut self.wall_force,
                     &mut self.pair_virial_xy,
-                ),
-                None => lubricate(
-                    l,
-                    &self.domain,
-                    &self.list,
-                    walls,
-                    &p.position,
-                    &p.radius,
-                    mass,
-                    &mut p.velocity,
-                    &mut p.angular_velocity,
-                    dt,
-                    &mut self.wall_force,
-                    &mut self.pair_virial_xy,
-                ),
+                );
             }
             self.timers.lubrication += clock.lap();
         }

@@ -197,10 +197,10 @@ impl LubricationPairs {
         self.dt = dt;
     }
 
-    /// The pair part of the correction over a step of `dt` (s), as
-    /// [`crate::lubrication::lubricate`] does it, with the kept coefficients: updates the
-    /// velocities `v` and spins `w` and adds the pairs' Σ ½(d_x F_y + d_y F_x) to
-    /// `virial_xy` (N m).
+    /// The correction over a step of `dt` (s), as [`crate::lubrication::lubricate`] does
+    /// it, with the kept coefficients (with a zero `gap_tolerance`, that function itself):
+    /// updates the velocities `v` and spins `w`, adds the walls' share to `wall_force` (N)
+    /// and the pairs' and walls' Σ ½(d_x F_y + d_y F_x) to `virial_xy` (N m).
     #[allow(clippy::too_many_arguments)] // the solver's arrays, passed apart to borrow them apart
     pub(crate) fn lubricate(
         &mut self,
@@ -217,6 +217,11 @@ impl LubricationPairs {
         wall_force: &mut [[f64; 3]; 2],
         virial_xy: &mut f64,
     ) {
+        if p.gap_tolerance == 0.0 {
+            return crate::lubrication::lubricate(
+                p, domain, list, walls, x, r, mass, v, w, dt, wall_force, virial_xy,
+            );
+        }
         // The coefficients hold the step; on a new one they are re-evaluated at the kept
         // geometry.
         let new_step = self.dt != dt;

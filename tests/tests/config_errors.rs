@@ -945,6 +945,11 @@ const CASES: &[(&str, &str, &str)] = &[
         "lubrication.normal_activation_cells",
     ),
     (
+        "lubrication gap tolerance out of range",
+        "[lubrication]\nenabled = true\ngap_tolerance = 0.5\n",
+        "lubrication.gap_tolerance",
+    ),
+    (
         "lubrication saturation above activation",
         "[lubrication]\nenabled = true\nmin_gap = 1e-7\n",
         "lubrication.min_gap",
