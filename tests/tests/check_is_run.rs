@@ -383,12 +383,24 @@ fn dem_alone_does_not_check_the_fluid_grid() {
 fn check_names_the_scheme_that_fits_the_scene() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
     for (config, expect) in [
-        ("fig6_agglomerated.toml", "scheme      serial: an aggregating scene"),
-        ("fig6_dispersed.toml", "scheme      parallel: a dispersed scene"),
-        ("quickstart.toml", "scheme      serial: the particles cost too little"),
+        (
+            "fig6_agglomerated.toml",
+            "scheme      serial: an aggregating scene",
+        ),
+        (
+            "fig6_dispersed.toml",
+            "scheme      parallel: a dispersed scene",
+        ),
+        (
+            "quickstart.toml",
+            "scheme      serial: the particles cost too little",
+        ),
     ] {
         let o = slurry(&["check", dir.join(config).to_str().unwrap()]);
         let out = String::from_utf8_lossy(&o.stdout);
-        assert!(o.status.success() && out.contains(expect), "{config}: {out}");
+        assert!(
+            o.status.success() && out.contains(expect),
+            "{config}: {out}"
+        );
     }
 }
