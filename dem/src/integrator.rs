@@ -51,8 +51,8 @@ pub struct DemSolver {
     pub(crate) wall_history: Vec<[[f64; 3]; 2]>,
     pub(crate) wall_force: [[f64; 3]; 2],
     pub(crate) wall_impulse: [[f64; 3]; 2],
-    /// Σ ½(d_x F_y + d_y F_x) of the pair and wall forces, summed over the force evaluations
-    /// since the last [`DemSolver::take_mean_pair_virial_xy`], N m.
+    /// Σ [d_y F_x − ½(T_i + T_j)_z] of the pair and wall forces, summed over the force
+    /// evaluations since the last [`DemSolver::take_mean_pair_virial_xy`], N m.
     pub(crate) pair_virial_xy: f64,
     /// Force evaluations summed in `pair_virial_xy`.
     pub(crate) virial_samples: u64,
@@ -445,12 +445,16 @@ impl DemSolver {
         self.time
     }
 
-    /// Mean over the force evaluations since the last call of the symmetric
-    /// Σ ½(d_x F_y + d_y F_x) over the pairs (d = x_j − x_i, F the contact, DLVO and
-    /// lubrication force on j) and the particles' forces from the walls (d from the wall to
-    /// the centre), N m, and restarts the mean. The interparticle part of
-    /// the particle stress is σ_xy = −(1/V) of it (Love–Weber / Batchelor 1977): positive for
-    /// repulsion along the compressional axis of the shear.
+    /// Mean over the force evaluations since the last call of
+    /// Σ [d_y F_x − ½(T_i + T_j)_z] over the pairs (d = x_j − x_i, F the contact, DLVO and
+    /// lubrication force on j, T_i and T_j the same interaction's torques on i and j) and
+    /// the particles' forces and torques from the walls (d from the wall to the centre),
+    /// N m, and restarts the mean. The interparticle part of the particle stress is
+    /// σ_xy = −(1/V) of it (Love–Weber / Batchelor 1977): positive for repulsion along the
+    /// compressional axis of the shear. For interactions that keep angular momentum it is
+    /// the symmetric Σ ½(d_x F_y + d_y F_x); otherwise the rest is the share of the
+    /// hydrodynamic torques that balance them, which the fluid's symmetric stresslets leave
+    /// out ([`crate::lubrication`]'s wall terms; `stress_term` there).
     pub fn take_mean_pair_virial_xy(&mut self) -> f64 {
         let mean = if self.virial_samples > 0 {
             self.pair_virial_xy / self.virial_samples as f64

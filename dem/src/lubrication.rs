@@ -184,6 +184,8 @@ pub(crate) struct ShearUpdate {
     pub inv: [[f64; 3]; 3],
     /// The tangential force on i in those unknowns, N per (m/s, rad/s, rad/s).
     pub force: [f64; 3],
+    /// The torques on i and on j about b in those unknowns, N m per (m/s, rad/s, rad/s).
+    pub torque: [[f64; 3]; 2],
 }
 
 /// The masses the pair update reads, and which spins are held.
@@ -262,6 +264,7 @@ pub(crate) fn pair_update(
             b: t.map(|t| cross(e, t)),
             inv: inverse3(m),
             force: q3[0],
+            torque: [q3[1], q3[2]],
         };
     }
     Some((
@@ -275,8 +278,9 @@ pub(crate) fn pair_update(
 }
 
 /// Applies a pair's update to the velocities `v` and spins `w` of i and j (`rel` = v_j -
-/// v_i, m/s); returns the impulse on i, N s (that on j is its negative). The impulses go
-/// to each particle in proportion to its inverse mass, so momentum is kept.
+/// v_i, m/s); returns the impulse on i, N s (that on j is its negative), and the z
+/// component of the angular impulses on i and j together, N m s. The impulses go to each
+/// particle in proportion to its inverse mass, so momentum is kept.
 #[allow(clippy::too_many_arguments)] // the pair, its update and the solver's arrays
 #[inline]
 pub(crate) fn apply_pair(
@@ -289,23 +293,39 @@ pub(crate) fn apply_pair(
     v: &mut [[f64; 3]],
     w: &mut [[f64; 3]],
     dt: f64,
-) -> [f64; 3] {
+) -> ([f64; 3], f64) {
     let mut impulse = scale(u.e, u.normal * dot(rel, u.e));
+    let mut couple_z = 0.0;
     if u.sheared {
+        let row = |c: [f64; 3], y: [f64; 3]| c[0] * y[0] + c[1] * y[1] + c[2] * y[2];
         for (t, b) in shear.t.into_iter().zip(shear.b) {
             let y0 = [dot(rel, t), dot(w[i], b), dot(w[j], b)];
-            let y = shear
-                .inv
-                .map(|row| row[0] * y0[0] + row[1] * y0[1] + row[2] * y0[2]);
-            let f = shear.force[0] * y[0] + shear.force[1] * y[1] + shear.force[2] * y[2];
-            impulse = add(impulse, scale(t, f * dt));
+            let y = shear.inv.map(|r| row(r, y0));
+            impulse = add(impulse, scale(t, row(shear.force, y) * dt));
+            let couple = row(shear.torque[0], y) + row(shear.torque[1], y);
+            couple_z += couple * b[2] * dt;
             add_assign(&mut w[i], scale(b, y[1] - y0[1]));
             add_assign(&mut w[j], scale(b, y[2] - y0[2]));
         }
     }
     add_assign(&mut v[i], scale(impulse, inv_m[i]));
     sub_assign(&mut v[j], scale(impulse, inv_m[j]));
-    impulse
+    (impulse, couple_z)
+}
+
+/// A pair's contribution to the interparticle stress over a step of `dt` (s), N m, from
+/// its impulse on i `impulse` (N s), the z component of its angular impulses on both
+/// members `couple_z` (N m s) and the centre vector `d` from i to j (m): `d_y F_x -
+/// (T_i + T_j)_z / 2`, F the mean force on j. The wall shear stress is the flux of x
+/// momentum across the planes y = const, `-(1/V) Σ d_y F_x` of the interparticle forces,
+/// while the fluid's stresslets are symmetric: the hydrodynamic torques, which balance
+/// the interparticle ones, carry the antisymmetric half. For a pair whose torques keep
+/// its angular momentum, `(T_i + T_j)_z = -(d x F)_z`, this is the symmetric
+/// `(d_x F_y + d_y F_x) / 2`; the wall terms, whose torque on the sphere is a fraction of
+/// the force's moment about the wall (the wall takes the rest), are not of that kind.
+#[inline]
+pub(crate) fn stress_term(d: [f64; 3], impulse: [f64; 3], couple_z: f64, dt: f64) -> f64 {
+    (-d[1] * impulse[0] - 0.5 * couple_z) / dt
 }
 
 /// The lubrication correction of a step of `dt` (s), every pair's coefficients evaluated
@@ -313,9 +333,9 @@ pub(crate) fn apply_pair(
 /// [`crate::lubrication_pairs::LubricationPairs`]): implicit updates of the velocities `v`
 /// (m/s) and spins `w` (rad/s) at the end of the step, pair by pair in list order
 /// ([`pair_update`], [`apply_pair`]), then particle by wall ([`lubricate_walls`]). Adds
-/// the mean force over the step to `wall_force[w]` (N, on wall w) and the symmetric
-/// Σ ½(d_x F_y + d_y F_x) of the pairs and the walls to `virial_xy` (N m; F the mean
-/// force on j, a wall standing at the foot of its particle's normal).
+/// the mean force over the step to `wall_force[w]` (N, on wall w) and the pairs' and the
+/// walls' stress terms ([`stress_term`]) to `virial_xy` (N m; a wall standing at the foot
+/// of its particle's normal).
 #[allow(clippy::too_many_arguments)] // the solver's arrays, passed apart to borrow them apart
 pub(crate) fn lubricate(
     p: &LubricationParams,
@@ -339,9 +359,9 @@ pub(crate) fn lubricate(
             let Some((u, shear)) = pair_update(p, d, i, j, r[i], r[j], mass, dt) else {
                 continue;
             };
-            let impulse = apply_pair(&u, &shear, i, j, sub(v[j], v[i]), mass.inv_m, v, w, dt);
-            // The mean force on j is -impulse / dt.
-            *virial_xy -= 0.5 * (d[0] * impulse[1] + d[1] * impulse[0]) / dt;
+            let (impulse, couple_z) =
+                apply_pair(&u, &shear, i, j, sub(v[j], v[i]), mass.inv_m, v, w, dt);
+            *virial_xy += stress_term(d, impulse, couple_z, dt);
         }
     }
     if let Some(walls) = walls {
@@ -369,6 +389,8 @@ pub(crate) struct WallUpdate {
     pub inv: [[f64; 2]; 2],
     /// The tangential force on the particle in those unknowns.
     pub force: [f64; 2],
+    /// The torque on the particle about b in those unknowns.
+    pub torque: [f64; 2],
 }
 
 /// The update of particle i (radius `ri`) against wall `wall` (0 at y = 0, 1 at y = `ly`)
@@ -425,12 +447,14 @@ pub(crate) fn wall_update(
             [-m[1][0] / det, m[0][0] / det],
         ];
         u.force = [a, -bb];
+        u.torque = [cc, -dd];
     }
     Some(u)
 }
 
 /// Applies a wall update to particle i's velocity and spin (the wall moving at `uw`, m/s);
-/// returns the impulse on the particle, N s.
+/// returns the impulse on the particle, N s, and the z component of its angular impulse,
+/// N m s.
 #[inline]
 pub(crate) fn apply_wall(
     u: &WallUpdate,
@@ -440,9 +464,10 @@ pub(crate) fn apply_wall(
     v: &mut [[f64; 3]],
     w: &mut [[f64; 3]],
     dt: f64,
-) -> [f64; 3] {
+) -> ([f64; 3], f64) {
     let rel = sub(uw, v[i]);
     let mut impulse = scale(u.e, u.normal * dot(rel, u.e));
+    let mut couple_z = 0.0;
     if u.sheared {
         for (t, b) in u.t.into_iter().zip(u.b) {
             let y0 = [dot(rel, t), dot(w[i], b)];
@@ -452,11 +477,12 @@ pub(crate) fn apply_wall(
             ];
             let f = u.force[0] * y[0] + u.force[1] * y[1];
             impulse = add(impulse, scale(t, f * dt));
+            couple_z += (u.torque[0] * y[0] + u.torque[1] * y[1]) * b[2] * dt;
             add_assign(&mut w[i], scale(b, y[1] - y0[1]));
         }
     }
     add_assign(&mut v[i], scale(impulse, inv_m[i]));
-    impulse
+    (impulse, couple_z)
 }
 
 /// The sphere–wall part of [`lubricate`] (`walls`: the gap Ly and the two walls' x
@@ -480,28 +506,34 @@ pub(crate) fn lubricate_walls(
                 continue;
             };
             let uw = [wall_velocity[wall], 0.0, 0.0];
-            let impulse = apply_wall(&u, uw, i, mass.inv_m, v, w, dt);
-            wall_impulse(wall, x[i][1], ly, impulse, dt, wall_force, virial_xy);
+            let (impulse, couple_z) = apply_wall(&u, uw, i, mass.inv_m, v, w, dt);
+            wall_impulse(
+                wall, x[i][1], ly, impulse, couple_z, dt, wall_force, virial_xy,
+            );
         }
     }
 }
 
-/// Books a particle's impulse `impulse` (N s) from wall `wall` over a step: the mean force
-/// on the wall, and the virial of the wall as the pair's other member, at the foot of the
-/// particle's normal (`y` its height).
+/// Books a particle's impulse `impulse` (N s) and the z component of its angular impulse
+/// `couple_z` (N m s) from wall `wall` over a step: the mean force on the wall, and the
+/// stress term of the wall as the pair's other member ([`stress_term`]), at the foot of
+/// the particle's normal (`y` its height).
+#[allow(clippy::too_many_arguments)] // the impulses, where they act, and the sums
 #[inline]
 pub(crate) fn wall_impulse(
     wall: usize,
     y: f64,
     ly: f64,
     impulse: [f64; 3],
+    couple_z: f64,
     dt: f64,
     wall_force: &mut [[f64; 3]; 2],
     virial_xy: &mut f64,
 ) {
     sub_assign(&mut wall_force[wall], scale(impulse, 1.0 / dt));
     let d_y = y - if wall == 0 { 0.0 } else { ly };
-    *virial_xy += 0.5 * d_y * impulse[0] / dt;
+    // The force on the particle (the pair's j) is the impulse's.
+    *virial_xy += (d_y * impulse[0] - 0.5 * couple_z) / dt;
 }
 
 /// Force and torque of the correction on sphere 1 (radius `a1`) at given velocities, N

@@ -33,7 +33,7 @@
 
 use crate::geometry::Domain;
 use crate::lubrication::{
-    Inertia, PairUpdate, ShearUpdate, WallUpdate, apply_pair, apply_wall, pair_update,
+    Inertia, PairUpdate, ShearUpdate, WallUpdate, apply_pair, apply_wall, pair_update, stress_term,
     wall_impulse, wall_update,
 };
 use crate::neighbour::NeighbourList;
@@ -200,7 +200,7 @@ impl LubricationPairs {
     /// The correction over a step of `dt` (s), as [`crate::lubrication::lubricate`] does
     /// it, with the kept coefficients (with a zero `gap_tolerance`, that function itself):
     /// updates the velocities `v` and spins `w`, adds the walls' share to `wall_force` (N)
-    /// and the pairs' and walls' Σ ½(d_x F_y + d_y F_x) to `virial_xy` (N m).
+    /// and the pairs' and walls' stress terms (`stress_term`) to `virial_xy` (N m).
     #[allow(clippy::too_many_arguments)] // the solver's arrays, passed apart to borrow them apart
     pub(crate) fn lubricate(
         &mut self,
@@ -243,8 +243,8 @@ impl LubricationPairs {
             }
         }
         self.dt = dt;
-        // Σ (d_x J_y + d_y J_x) of the impulses J on i, summed here so that the loop
-        // carries no division or store through `virial_xy`.
+        // Σ of the pairs' stress terms times dt (`stress_term`), summed here so that the
+        // loop carries no division or store through `virial_xy`.
         let mut virial = 0.0;
         for k in 0..self.entries.len() {
             let (i, j) = (self.entries[k].i as usize, self.entries[k].j as usize);
@@ -256,13 +256,12 @@ impl LubricationPairs {
             let e = &self.entries[k];
             let rel = sub(v[j], v[i]);
             if e.active {
-                let impulse =
+                let (impulse, couple_z) =
                     apply_pair(&e.update, &self.shear[k], i, j, rel, mass.inv_m, v, w, dt);
-                virial += e.d[0] * impulse[1] + e.d[1] * impulse[0];
+                virial += stress_term(e.d, impulse, couple_z, 1.0);
             }
         }
-        // The mean force on j is -impulse / dt.
-        *virial_xy -= 0.5 * virial / dt;
+        *virial_xy += virial / dt;
         let Some((ly, wall_velocity)) = walls else {
             return;
         };
@@ -277,8 +276,8 @@ impl LubricationPairs {
                 }
                 if let Some(u) = &self.walls[i][wall].update {
                     let uw = [wall_velocity[wall], 0.0, 0.0];
-                    let impulse = apply_wall(u, uw, i, mass.inv_m, v, w, dt);
-                    wall_impulse(wall, y, ly, impulse, dt, wall_force, virial_xy);
+                    let (impulse, couple_z) = apply_wall(u, uw, i, mass.inv_m, v, w, dt);
+                    wall_impulse(wall, y, ly, impulse, couple_z, dt, wall_force, virial_xy);
                 }
             }
         }

@@ -162,6 +162,17 @@ fn a_sphere_pushed_along_a_wall_slides_and_rolls_at_the_films_steady_state() {
     // The wall carries the push: the force on wall 0 is F along x.
     let on_wall = s.diagnostics().wall_force[0][0];
     assert!((on_wall / force - 1.0).abs() < 1e-6, "{on_wall:e}");
+    // And so does the interparticle stress: torque-free, the sphere's film force -F acts
+    // a height R + gap above the wall with no torque to share its moment, d_y F_x =
+    // -(R + gap) F (the symmetric virial would count half of it).
+    let _ = s.take_mean_pair_virial_xy();
+    s.advance(1000);
+    let virial = s.take_mean_pair_virial_xy();
+    let want = -(R + gap) * force;
+    assert!(
+        (virial / want - 1.0).abs() < 1e-6,
+        "stress term {virial:e} vs {want:e}"
+    );
 }
 
 /// The kept pair coefficients (`lubrication.gap_tolerance` = 1e-3) against the plain

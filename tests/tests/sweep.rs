@@ -226,6 +226,40 @@ fn wall_stress_equals_fluid_plus_particle_stress() {
     );
 }
 
+/// The stress balance of a lubricated dense slurry (44 spheres, φ = 0.45, in a 2 µm gap, ethylene glycol,
+/// 1e5 1/s): much of the stress goes through the films the correction adds, between the
+/// spheres and between the spheres and the walls. A sphere sliding along a wall feels a
+/// film torque of only a fraction of the film force's moment about the wall (the wall takes
+/// the rest), so the interparticle stress is −(1/V) Σ [d_y F_x − ½ T_z], not the symmetric
+/// virial, which left this run 5 % short of the wall stress. Tolerance 0.1 %: measured
+/// −0.005 % over strain 0.05–0.3.
+#[test]
+fn the_stress_balance_holds_with_the_lubrication_films() {
+    let dir = scratch("stress_balance_lubricated");
+    let config = tiny_config(&dir, 0.3, "\n[lubrication]\nenabled = true\n");
+    let s = run_ok(
+        &config,
+        &dir.join("out"),
+        "shm",
+        &[
+            "particles.count=44",
+            "time.average_from_strain=0.05",
+            "output.snapshot_every_strain=0.1",
+        ],
+    );
+    let wall = s["relative_viscosity"].as_f64().unwrap();
+    let balance = s["relative_viscosity_particle_stress"].as_f64().unwrap();
+    let inter = s["relative_viscosity_interparticle"].as_f64().unwrap();
+    assert!(
+        inter > 0.5 * (wall - 1.0),
+        "interparticle part {inter} of {wall}"
+    );
+    assert!(
+        (balance / wall - 1.0).abs() < 1e-3,
+        "wall {wall} vs stress balance {balance} (interparticle {inter})"
+    );
+}
+
 /// `--seeds 2`: each point runs with the config's seed and the next, in its own folder;
 /// `sweep.csv` gives their mean and spread, `runs.csv` each run, `slurry show` the
 /// ensemble.
