@@ -14,6 +14,7 @@
 //! cargo bench -p dem --bench table1 -- [REPS=5] [STEPS=5000] [rolling|lubrication|lubrication-plain]
 //! cargo bench -p dem --bench table1 -- --lammps DIR   # writes DIR/table1.data, DIR/dlvo.table
 //! cargo bench -p dem --bench table1 -- --snapshot FILE SCALE [...]   # from a coupled run's state
+//! cargo bench -p dem --bench table1 -- --threads 2 [...]   # the parallel stages on 2 threads
 //! ```
 //!
 //! `--snapshot FILE SCALE` starts instead from a snapshot of a coupled run of that scene
@@ -284,6 +285,15 @@ fn main() {
     let start = snap
         .as_ref()
         .map_or(Start::Random, |(f, scale)| Start::Snapshot(f, *scale));
+    // `--threads N`: the particle stages on N threads (the times are then the wall's).
+    let threads = args.iter().position(|a| a == "--threads").map_or(1, |k| {
+        let n = args
+            .get(k + 1)
+            .and_then(|a| a.parse().ok())
+            .expect("--threads N");
+        args.drain(k..k + 2);
+        n
+    });
     if let Some(k) = args.iter().position(|a| a == "--lammps") {
         let dir = std::path::PathBuf::from(args.get(k + 1).expect("--lammps DIR"));
         std::fs::create_dir_all(&dir).expect("create the folder");
@@ -314,6 +324,7 @@ fn main() {
         Some(other) => panic!("{other}: expected rolling, lubrication or lubrication-plain"),
     };
     let mut s = scene(extra, start);
+    s.set_threads(threads).expect("a thread count");
     let (mut wall, mut cpu) = (Vec::new(), Vec::new());
     for _ in 0..reps {
         let (t0, c0) = (Instant::now(), cpu_seconds());
@@ -333,7 +344,7 @@ fn main() {
     };
     let d = s.diagnostics();
     println!(
-        "table1 scene{}, {} particles, {} listed pairs, {} touching, {} list builds",
+        "table1 scene{}, {} particles, {} listed pairs, {} touching, {} list builds, {} thread(s)",
         match extra {
             Extra::None => "",
             Extra::Rolling => " with rolling resistance",
@@ -343,7 +354,8 @@ fn main() {
         s.particles().len(),
         s.neighbour_list().pair_count(),
         d.overlap_count,
-        d.neighbour_builds
+        d.neighbour_builds,
+        s.threads()
     );
     println!("us per step, {reps} x {steps} steps: wall {}", fmt(&wall));
     println!("us per step, {reps} x {steps} steps: cpu  {}", fmt(&cpu));

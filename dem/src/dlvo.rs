@@ -11,8 +11,11 @@
 //! Energies (F = -dV/dh): V_vdW = -A R / (6 h), V_edl = 128 pi k T R n_inf gamma^2 exp(-kappa h)/kappa^2.
 //! Positive force = repulsive (pushes the surfaces apart).
 
+use crate::crew::{Crew, wait_until};
 use crate::params::DlvoParams;
 use std::f64::consts::PI;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// Boltzmann constant, J/K (CODATA 2018, exact).
 pub const BOLTZMANN: f64 = 1.380649e-23;
@@ -213,8 +216,11 @@ pub fn reduced_radius(ri: f64, rj: f64) -> f64 {
 
 /// DLVO forces of all listed pairs within the cutoff, added to `f` (N). Central forces: no
 /// torque. `virial_xy` gains Σ d_x F_y over the pairs (d = x_j − x_i, F the force on j),
-/// which for a central force is the symmetric ½(d_x F_y + d_y F_x). The sphere–plate forces
-/// ([`crate::walls::wall_dlvo`]) are normal to the walls and add nothing.
+/// which for a central force is the symmetric ½(d_x F_y + d_y F_x), summed per particle i
+/// over its pairs and then over i. The sphere–plate forces ([`crate::walls::wall_dlvo`]) are
+/// normal to the walls and add nothing. With `parallel` the pairs run on the threads of a
+/// crew ([`pairs_parallel`]), with the same bits as the one-thread pass.
+#[allow(clippy::too_many_arguments)] // the solver's arrays, passed apart to borrow them apart
 pub(crate) fn pair_dlvo(
     m: &Dlvo,
     domain: &crate::geometry::Domain,
@@ -223,21 +229,44 @@ pub(crate) fn pair_dlvo(
     r: &[f64],
     f: &mut [[f64; 3]],
     virial_xy: &mut f64,
+    parallel: Option<(&mut PairScratch, &Crew)>,
 ) {
-    if m.double_layer {
-        pairs::<true>(m, domain, list, x, r, f, virial_xy);
-    } else {
-        pairs::<false>(m, domain, list, x, r, f, virial_xy);
+    match (m.double_layer, parallel) {
+        (true, None) => pairs::<true>(m, domain, list, x, r, f, virial_xy),
+        (false, None) => pairs::<false>(m, domain, list, x, r, f, virial_xy),
+        (true, Some((s, c))) => pairs_parallel::<true>(m, domain, list, x, r, f, virial_xy, s, c),
+        (false, Some((s, c))) => pairs_parallel::<false>(m, domain, list, x, r, f, virial_xy, s, c),
     }
 }
 
-/// [`pair_dlvo`] with (`EDL`) or without the double layer. Per pair it evaluates
-/// [`Dlvo::force`] divided by the centre distance, arranged for one division:
-/// `F / dist = r_i r_j (6 h^2 edl(h) - A) / ((r_i + r_j) 6 h^2 dist)` with the clamped gap
-/// h (equal to `force(h, R) / dist` up to rounding). Pairs beyond the cutoff are skipped by
-/// their distance. Particle i's force is summed in a register (its partners j are all
-/// greater than i, so no update in its loop touches it): the same operations in the same
-/// order as adding into `f[i]`.
+/// The DLVO force on j of a pair at centre vector `d` (from i to j, m) with radii `ri`,
+/// `rj` (m), N; None beyond the cutoff. [`Dlvo::force`] divided by the centre distance,
+/// arranged for one division: `F / dist = r_i r_j (6 h^2 edl(h) - A) / ((r_i + r_j) 6 h^2
+/// dist)` with the clamped gap h (equal to `force(h, R) / dist` up to rounding), with
+/// (`EDL`) or without the double layer.
+#[inline(always)]
+fn pair_force<const EDL: bool>(m: &Dlvo, d: [f64; 3], ri: f64, rj: f64) -> Option<[f64; 3]> {
+    use crate::vec3::{dot, scale};
+    let rs = ri + rj;
+    let reach = rs + m.cutoff_gap;
+    let dist2 = dot(d, d);
+    if dist2 >= reach * reach {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let h = (dist - rs).max(m.min_gap);
+    let h6 = 6.0 * h * h;
+    let num = if EDL {
+        h6 * m.edl_prefactor * (-m.kappa * h).exp() - m.hamaker
+    } else {
+        -m.hamaker
+    };
+    Some(scale(d, ri * rj * num / (rs * h6 * dist)))
+}
+
+/// [`pair_dlvo`] on one thread. Particle i's force is summed in a register (its partners j
+/// are all greater than i, so no update in its loop touches it): the same operations in
+/// the same order as adding into `f[i]`.
 #[inline(always)]
 fn pairs<const EDL: bool>(
     m: &Dlvo,
@@ -248,34 +277,144 @@ fn pairs<const EDL: bool>(
     f: &mut [[f64; 3]],
     virial_xy: &mut f64,
 ) {
-    use crate::vec3::{add_assign, dot, scale, sub_assign};
+    use crate::vec3::{add_assign, sub_assign};
     for i in 0..x.len() {
         let (xi, ri) = (x[i], r[i]);
         let mut fi = f[i];
+        let mut virial = 0.0;
         for p in list.start[i]..list.start[i + 1] {
             let j = list.partner[p] as usize;
-            let rj = r[j];
             let d = domain.min_image_wrapped(xi, x[j]);
-            let rs = ri + rj;
-            let reach = rs + m.cutoff_gap;
-            let dist2 = dot(d, d);
-            if dist2 >= reach * reach {
+            let Some(fj) = pair_force::<EDL>(m, d, ri, r[j]) else {
                 continue;
-            }
-            let dist = dist2.sqrt();
-            let h = (dist - rs).max(m.min_gap);
-            let h6 = 6.0 * h * h;
-            let num = if EDL {
-                h6 * m.edl_prefactor * (-m.kappa * h).exp() - m.hamaker
-            } else {
-                -m.hamaker
             };
-            let fj = scale(d, ri * rj * num / (rs * h6 * dist));
-            *virial_xy += d[0] * fj[1];
+            virial += d[0] * fj[1];
             add_assign(&mut f[j], fj);
             sub_assign(&mut fi, fj);
         }
         f[i] = fi;
+        *virial_xy += virial;
+    }
+}
+
+/// Scratch of the parallel pair pass: each listed pair's force on j (the bits of its
+/// components; NaN: beyond the cutoff) and each particle's virial sum.
+#[derive(Debug, Default)]
+pub(crate) struct PairScratch {
+    force: Vec<[AtomicU64; 3]>,
+    virial: Vec<f64>,
+}
+
+impl Clone for PairScratch {
+    /// A fresh scratch: it holds nothing between steps.
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+/// The bits a pair beyond the cutoff leaves in [`PairScratch::force`].
+const INACTIVE: u64 = f64::NAN.to_bits();
+
+/// [`pairs`] on the threads of a [`Crew`]. The particles are cut into one segment per
+/// thread; each segment computes its particles' pairs (each pair's force on j, and each
+/// particle's virial sum), marks itself done, and then totals the forces on its own
+/// particles: for particle j, those of the pairs it is the partner of, in list order (the
+/// list's transpose), then those of its own pairs. Every force is so added in the order of
+/// the one-thread pass, and the bits are its bits on any number of threads. The pairs that
+/// push on a particle come from lower particles, computed by its own or a lower segment, so
+/// a segment waits only for the lower ones.
+#[allow(clippy::too_many_arguments)] // as `pairs`, and the scratch and crew
+fn pairs_parallel<const EDL: bool>(
+    m: &Dlvo,
+    domain: &crate::geometry::Domain,
+    list: &crate::neighbour::NeighbourList,
+    x: &[[f64; 3]],
+    r: &[f64],
+    f: &mut [[f64; 3]],
+    virial_xy: &mut f64,
+    s: &mut PairScratch,
+    crew: &Crew,
+) {
+    use crate::vec3::{add_assign, sub_assign};
+    let n = x.len();
+    let pairs = list.partner.len();
+    if s.force.len() < pairs {
+        s.force.resize_with(pairs, Default::default);
+    }
+    s.virial.resize(n, 0.0);
+    let segments = crew.threads();
+    let len = n.div_ceil(segments).max(1);
+    let done: Vec<AtomicBool> = (0..segments).map(|_| AtomicBool::new(false)).collect();
+    // Each segment's rows of the forces and the virial sums, taken by its share alone.
+    let mut rows: Vec<_> = f
+        .chunks_mut(len)
+        .zip(s.virial.chunks_mut(len))
+        .map(Some)
+        .collect();
+    rows.resize_with(segments, || None);
+    let rows: Vec<Mutex<_>> = rows.into_iter().map(Mutex::new).collect();
+    let force = &s.force;
+    let (start, partner) = (&list.start, &list.partner);
+    let get = |p: usize| {
+        let b = &force[p];
+        let x = b[0].load(Ordering::Relaxed);
+        (x != INACTIVE).then(|| {
+            [
+                f64::from_bits(x),
+                f64::from_bits(b[1].load(Ordering::Relaxed)),
+                f64::from_bits(b[2].load(Ordering::Relaxed)),
+            ]
+        })
+    };
+    crew.run(&|c| {
+        let mut rows = rows[c].lock().expect("a segment's own rows");
+        let Some((fc, vc)) = rows.as_mut() else {
+            done[c].store(true, Ordering::Release);
+            return;
+        };
+        let i0 = c * len;
+        for (k, vi) in vc.iter_mut().enumerate() {
+            let i = i0 + k;
+            let (xi, ri) = (x[i], r[i]);
+            let mut sum = 0.0;
+            for p in start[i]..start[i + 1] {
+                let j = partner[p] as usize;
+                let d = domain.min_image_wrapped(xi, x[j]);
+                let bits = match pair_force::<EDL>(m, d, ri, r[j]) {
+                    Some(fj) => {
+                        sum += d[0] * fj[1];
+                        fj.map(f64::to_bits)
+                    }
+                    None => [INACTIVE; 3],
+                };
+                for (slot, b) in force[p].iter().zip(bits) {
+                    slot.store(b, Ordering::Relaxed);
+                }
+            }
+            *vi = sum;
+        }
+        done[c].store(true, Ordering::Release);
+        for d in &done[..c] {
+            wait_until(|| d.load(Ordering::Acquire));
+        }
+        for (k, fj) in fc.iter_mut().enumerate() {
+            let j = i0 + k;
+            let mut acc = *fj;
+            for &p in &list.incoming[list.incoming_start[j]..list.incoming_start[j + 1]] {
+                if let Some(v) = get(p as usize) {
+                    add_assign(&mut acc, v);
+                }
+            }
+            for p in start[j]..start[j + 1] {
+                if let Some(v) = get(p) {
+                    sub_assign(&mut acc, v);
+                }
+            }
+            *fj = acc;
+        }
+    });
+    for v in &s.virial {
+        *virial_xy += v;
     }
 }
 

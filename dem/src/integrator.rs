@@ -14,7 +14,8 @@
 //! new forces (external load + contacts + DLVO + optional drag); half kick.
 
 use crate::contact::{ContactLaw, State, pair_contacts};
-use crate::dlvo::{Dlvo, pair_dlvo};
+use crate::crew::Crew;
+use crate::dlvo::{Dlvo, PairScratch, pair_dlvo};
 use crate::drag::stokes_drag;
 use crate::error::DemError;
 use crate::geometry::Domain;
@@ -72,6 +73,10 @@ pub struct DemSolver {
     /// The lubrication correction and its kept pair coefficients, when on (a zero
     /// `gap_tolerance` keeps none: [`crate::lubrication::lubricate`] every step).
     pub(crate) lub_pairs: Option<LubricationPairs>,
+    /// Threads of the parallel stages in [`DemSolver::advance`] ([`DemSolver::set_threads`]).
+    threads: usize,
+    /// Scratch of the parallel DLVO pass.
+    dlvo_scratch: PairScratch,
 }
 
 /// Linear correction of an external load computed from other kinematics than the present
@@ -189,6 +194,8 @@ impl DemSolver {
             timing: true,
             lag: None,
             lub_pairs: None,
+            threads: 1,
+            dlvo_scratch: PairScratch::default(),
         };
         s.lub_pairs = s.params.lubrication.map(|_| LubricationPairs::new());
         let rep = s.stability();
@@ -208,7 +215,7 @@ impl DemSolver {
         s.w_pred.copy_from_slice(&s.particles.angular_velocity);
         s.force.copy_from_slice(&s.ext_force);
         s.torque.copy_from_slice(&s.ext_torque);
-        s.compute_forces(0.0);
+        s.compute_forces(0.0, None);
         s.timers = StageTimers::default();
         Ok(s)
     }
@@ -299,8 +306,38 @@ impl DemSolver {
         self.set_external_load(force, torque);
     }
 
+    /// Runs the particle stages of [`Self::advance`] on `threads` threads from now on (1:
+    /// the caller's alone, the default). The results are the same bits on any number: the
+    /// parallel stages add every force in the order of the one-thread pass. The helpers
+    /// are started for each `advance` call and wait for each stage by polling, so they
+    /// hold their cores while it runs ([`crate::crew`]); [`Self::step`] runs on the caller
+    /// alone.
+    ///
+    /// Errors: `threads` = 0.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), DemError> {
+        if threads == 0 {
+            return Err(DemError::InvalidParameter {
+                name: "threads".into(),
+                value: 0.0,
+                allowed: "at least 1".into(),
+            });
+        }
+        self.threads = threads;
+        Ok(())
+    }
+
+    /// Threads the particle stages of [`Self::advance`] run on ([`Self::set_threads`]).
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
     /// Advances one particle step dt_p.
     pub fn step(&mut self) {
+        self.step_with(None);
+    }
+
+    /// [`Self::step`], its parallel stages on `crew` if given.
+    fn step_with(&mut self, crew: Option<&Crew>) {
         let dt = self.params.dt;
         let mut clock = Clock::start(self.timing);
         let moved = self.kick_drift_predict(dt);
@@ -310,7 +347,7 @@ impl DemSolver {
                 .build(&self.particles.position, &self.particles.radius);
         }
         self.timers.neighbour += clock.lap();
-        self.compute_forces(dt);
+        self.compute_forces(dt, crew);
         let mut clock = Clock::start(self.timing);
         self.half_kick(dt);
         self.timers.integration += clock.lap();
@@ -385,7 +422,7 @@ impl DemSolver {
                 .copy_from_slice(&self.particles.angular_velocity);
             self.force.copy_from_slice(&self.ext_force);
             self.torque.copy_from_slice(&self.ext_torque);
-            self.compute_forces(dt);
+            self.compute_forces(dt, None);
             self.steps += 1;
             self.time += dt;
             self.time_base = (self.time, self.steps);
@@ -394,8 +431,16 @@ impl DemSolver {
 
     /// Advances `n` particle steps.
     pub fn advance(&mut self, n: usize) {
-        for _ in 0..n {
-            self.step();
+        if self.threads > 1 && n > 1 {
+            Crew::with(self.threads, |crew| {
+                for _ in 0..n {
+                    self.step_with(Some(crew));
+                }
+            });
+        } else {
+            for _ in 0..n {
+                self.step_with(None);
+            }
         }
     }
 
@@ -624,8 +669,8 @@ impl DemSolver {
 
     /// Adds all forces at the current positions (and half-step velocities) to `force` and
     /// `torque`, which hold the external load on entry; `dt` is the increment of the
-    /// tangential histories.
-    fn compute_forces(&mut self, dt: f64) {
+    /// tangential histories; the parallel stages run on `crew` if given.
+    fn compute_forces(&mut self, dt: f64, crew: Option<&Crew>) {
         let mut clock = Clock::start(self.timing);
         self.virial_samples += 1;
         self.wall_force = [[0.0; 3]; 2];
@@ -682,6 +727,7 @@ impl DemSolver {
                     s.r,
                     &mut self.force,
                     &mut self.pair_virial_xy,
+                    crew.map(|c| (&mut self.dlvo_scratch, c)),
                 );
             }
             if self.params.y_walls {

@@ -16,6 +16,7 @@
 pub mod arrangement;
 mod checkpoint;
 pub mod contact;
+mod crew;
 pub mod diagnostics;
 pub mod dlvo;
 pub mod drag;

@@ -65,6 +65,11 @@ pub struct NeighbourList {
     /// List positions of the pairs within `wide_gap + skin` of touching at the last build,
     /// in list order.
     pub(crate) wide: Vec<u32>,
+    /// The transpose of the list, for the stages that sum each particle's forces apart
+    /// (in parallel): the pairs with partner j are `incoming[incoming_start[j]..
+    /// incoming_start[j + 1]]`, list positions in list order (i ascending).
+    pub(crate) incoming_start: Vec<usize>,
+    pub(crate) incoming: Vec<u32>,
 }
 
 impl NeighbourList {
@@ -126,6 +131,8 @@ impl NeighbourList {
             wide_gap: 0.0,
             wide_start: vec![0; n + 1],
             wide: Vec::new(),
+            incoming_start: vec![0; n + 1],
+            incoming: Vec::new(),
         })
     }
 
@@ -185,6 +192,32 @@ impl NeighbourList {
         let n = self.start.len() - 1;
         self.near_start[n] = self.near.len();
         self.wide_start[n] = self.wide.len();
+        self.find_incoming();
+    }
+
+    /// Builds the transpose of the list (`incoming`) by a counting sort on the partner,
+    /// which keeps the list order within each partner.
+    fn find_incoming(&mut self) {
+        let n = self.start.len() - 1;
+        let c = &mut self.incoming_start;
+        c.iter_mut().for_each(|k| *k = 0);
+        for &j in &self.partner {
+            c[j as usize + 1] += 1;
+        }
+        for j in 0..n {
+            c[j + 1] += c[j];
+        }
+        self.incoming.resize(self.partner.len(), 0);
+        // c[j] serves as the fill cursor of partner j, then is shifted back.
+        for (p, &j) in self.partner.iter().enumerate() {
+            let k = &mut c[j as usize];
+            self.incoming[*k] = p as u32;
+            *k += 1;
+        }
+        for j in (1..=n).rev() {
+            c[j] = c[j - 1];
+        }
+        c[0] = 0;
     }
 
     /// Keeps a rolling and twisting displacement per pair from now on, carried over at

@@ -216,13 +216,14 @@ impl DemSide {
             )),
         }
         log.line(&format!(
-            "rotation {}, contact search {}, neighbour skin {:e} m, coordination gap {:e} m, motion {:?}, coupling scheme {:?}",
+            "rotation {}, contact search {}, neighbour skin {:e} m, coordination gap {:e} m, motion {:?}, coupling scheme {:?}, {} thread(s)",
             if p.rotation { "on" } else { "off" },
             if p.contact_search { "on" } else { "off" },
             p.neighbour_skin,
             p.coordination_gap,
             config.particles.motion,
-            config.coupling.scheme
+            config.coupling.scheme,
+            s.threads()
         ));
         let r = s.stability();
         log.line(&format!(
@@ -260,6 +261,9 @@ impl DemSide {
         out: H5Writer,
     ) -> Result<(), String> {
         let mut solver = build(config, wall_velocity, dt, alone)?;
+        solver
+            .set_threads(threads_from_env()?)
+            .map_err(|e| e.to_string())?;
         let n = solver.particles().len();
         self.fixed = config.particles.motion == Motion::Fixed;
         self.prescribed = config.particles.motion == Motion::Prescribed;
@@ -278,6 +282,24 @@ impl DemSide {
         self.solver = Some(solver);
         self.out = Some(out);
         Ok(())
+    }
+}
+
+/// The environment variable that sets the particle solver's threads (`DemSolver::set_threads`;
+/// docs/performance.md): a count, 1 when unset. The results are the same bits on any.
+pub const THREADS_ENV: &str = "SLURRY_DEM_THREADS";
+
+/// The thread count [`THREADS_ENV`] asks for; an error names the variable and what it
+/// allows.
+fn threads_from_env() -> Result<usize, String> {
+    match std::env::var(THREADS_ENV) {
+        Err(_) => Ok(1),
+        Ok(v) => match v.trim().parse::<usize>() {
+            Ok(n) if (1..=1024).contains(&n) => Ok(n),
+            _ => Err(format!(
+                "{THREADS_ENV} = {v:?}: expected a thread count from 1 to 1024"
+            )),
+        },
     }
 }
 
