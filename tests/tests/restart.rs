@@ -287,22 +287,23 @@ fn twenty_kills_and_resumes_end_bitwise_where_the_uninterrupted_run_ends() {
 }
 
 /// The same config and seed give the same bits with 1 and 3 threads in the fluid as with
-/// the default (one per core), and with the fluid's kernels on the baseline instruction set
-/// as with the widest the CPU has.
+/// the default (one per core), with the fluid's kernels on the baseline instruction set
+/// as with the widest the CPU has, and with 3 threads in the particle solver as with one.
 #[test]
 fn same_config_same_bits_across_runs_and_thread_counts() {
     let dir = scratch("determinism");
     let config = tiny_config(&dir, 0.08, "");
     let mut outs = Vec::new();
-    // The thread count, and the instruction set of the fluid's kernels (the widest the
-    // CPU has, or the baseline; `fluid::simd`).
-    for (threads, simd) in [
-        ("default", "default"),
-        ("1", "default"),
-        ("3", "default"),
-        ("default", "baseline"),
+    // The fluid's thread count, the instruction set of its kernels (the widest the CPU
+    // has, or the baseline; `fluid::simd`), and the particle solver's thread count.
+    for (threads, simd, dem_threads) in [
+        ("default", "default", "default"),
+        ("1", "default", "default"),
+        ("3", "default", "default"),
+        ("default", "baseline", "default"),
+        ("default", "default", "3"),
     ] {
-        let out = dir.join(format!("threads_{threads}_simd_{simd}"));
+        let out = dir.join(format!("threads_{threads}_simd_{simd}_dem_{dem_threads}"));
         let mut cmd = Command::new(bin("slurry"));
         cmd.args([
             "run",
@@ -315,6 +316,9 @@ fn same_config_same_bits_across_runs_and_thread_counts() {
         }
         if simd != "default" {
             cmd.env("SLURRY_SIMD", simd);
+        }
+        if dem_threads != "default" {
+            cmd.env("SLURRY_DEM_THREADS", dem_threads);
         }
         let o = cmd.output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
