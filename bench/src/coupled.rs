@@ -135,6 +135,28 @@ fields = false
 checkpoint_every = 0
 "#;
 
+/// The scene of the time-step curve: the dilute scene at φ = 0.2 (19 particles), where the
+/// fluid step's bound (half the particle response time ρ_p d²/(18μ) = 1.93e-9 s) decides
+/// and η_r moves with the step (docs/reliability.md § Time-step bounds).
+pub(crate) const TIME_STEP: &str = r#"# The bench's time-step scene: silica in ethylene glycol at 1e5 1/s, 2 µm box, phi = 0.2.
+[domain]
+size = [2e-6, 2e-6, 2e-6]
+cells = [16, 16, 16]
+
+[particles]
+diameter = 0.54e-6
+volume_fraction = 0.2
+seed = 3
+
+[time]
+duration_strain = 0.3
+average_from_strain = 0.05
+
+[output]
+fields = false
+checkpoint_every = 0
+"#;
+
 /// The scene of the scheme comparison: the paper's Fig. 6 dispersed water scene in its
 /// reduced box (82 particles, n = 227 sub-steps).
 pub(crate) const WATER: &str = include_str!("../../configs/fig6_dispersed_3um.toml");

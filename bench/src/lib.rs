@@ -13,6 +13,9 @@
 //!   sphere in plane Couette flow turns at -γ̇/2 (Jeffery 1922);
 //! - `dilute_viscosity` (the coupled run, three processes): η_r of a dilute slurry (φ ≈ 0.05)
 //!   against Einstein's 1 + 2.5 φ;
+//! - `time_step`: the time-step error curve, η_r of a φ = 0.2 slurry with the fluid step at
+//!   fractions of the particle response time (the bound that decides it) against the
+//!   smallest step's (docs/reliability.md § Time-step bounds for the steps past the bound);
 //! - `transport`: the same coupled run over `--transport local` (threads), for the cost of
 //!   the process split;
 //! - `scheme`: the Fig. 6 water scene (`configs/fig6_dispersed_3um.toml`) with the serial and
@@ -62,6 +65,7 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool, plot: &PlotFn) -> u8 {
     if let Err(e) = std::fs::create_dir_all(dir)
         .and_then(|()| std::fs::write(dir.join("dilute.toml"), DILUTE))
         .and_then(|()| std::fs::write(dir.join("water.toml"), WATER))
+        .and_then(|()| std::fs::write(dir.join("time_step.toml"), TIME_STEP))
     {
         eprintln!("slurry: cannot write into {}: {e}", dir.display());
         return EXIT_CONFIG;
@@ -128,6 +132,59 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool, plot: &PlotFn) -> u8 {
                 );
             }
             Err(e) => eprintln!("slurry: bench: dilute {name} failed: {e}"),
+        }
+    }
+    // The time-step error curve: the fluid step at fractions of the particle response time
+    // τ_p (n particle steps of 1e-10 s; n = 9, 0.47 τ_p, is the auto choice), η_r against
+    // the smallest step's.
+    let steps: &[usize] = if quick { &[4, 9] } else { &[2, 4, 9] };
+    let tau_p = 2500.0 * 0.54e-6f64.powi(2) / (18.0 * 21e-3);
+    let mut curve = Vec::new();
+    for &n in steps {
+        let sets = [format!("time.subcycles={n}")];
+        match coupled_scene(dir, "time_step.toml", &format!("time_step_{n}"), &sets) {
+            Ok(c) => curve.push((n, c)),
+            Err(e) => eprintln!("slurry: bench: time step n = {n} failed: {e}"),
+        }
+    }
+    let mut time_line = String::from("not measured");
+    if let Some(((n0, finest), rest)) = curve.split_first() {
+        let points: Vec<String> = rest
+            .iter()
+            .map(|(n, c)| {
+                format!(
+                    "{:.2} tau_p {:+.2} %",
+                    *n as f64 * 1e-10 / tau_p,
+                    100.0 * (c.eta / finest.eta - 1.0)
+                )
+            })
+            .collect();
+        time_line = format!(
+            "{} against {:.2} tau_p (eta_r {:.4} +- {:.1e}; the auto step is 0.47 tau_p)",
+            points.join(", "),
+            *n0 as f64 * 1e-10 / tau_p,
+            finest.eta,
+            finest.stderr
+        );
+        for (n, c) in rest {
+            say(
+                Row {
+                    case: "time_step",
+                    setting: format!(
+                        "dt_fluid = {:.2} tau_p (n = {n}), phi = {:.3}",
+                        *n as f64 * 1e-10 / tau_p,
+                        c.phi
+                    ),
+                    wall_s: c.wall,
+                    error: c.eta / finest.eta - 1.0,
+                    reference: if *n0 == 2 {
+                        "the same run at dt_fluid = 0.10 tau_p"
+                    } else {
+                        "the same run at dt_fluid = 0.21 tau_p"
+                    },
+                },
+                &mut rows,
+            );
         }
     }
     // The dilute case's first setting over shared memory, each run just before its twin
@@ -273,7 +330,7 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool, plot: &PlotFn) -> u8 {
         }
     }
     md.push_str(&format!(
-        "\nTargets:\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: {scheme_line}\n",
+        "\nTargets:\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: {scheme_line}\n\nTime-step error curve (the fluid step against the particle response time tau_p, phi = 0.2; beyond the bound: docs/reliability.md): {time_line}\n",
         match dilute_ok {
             Some((e, w)) => format!("met ({:+.2} % in {w:.1} s)", 100.0 * e),
             None => "not met".into(),
