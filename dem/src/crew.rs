@@ -7,8 +7,11 @@
 //! `advance` runs (started and joined once per call, which a coupled run makes once per
 //! fluid step), and wait for the next stage by polling, yielding the core after a short
 //! spin, so a helper that the system has descheduled costs a time slice, not a deadlock.
+//! A panic in a stage, on the caller or a helper, is carried to the caller once every
+//! helper has left the stage, and stops the helpers.
 
 use std::cell::UnsafeCell;
+use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 
 /// A stage's work: called once with each share index 0..threads.
@@ -30,7 +33,19 @@ pub(crate) struct Crew {
     /// Helpers still running the stage in hand.
     remaining: AtomicUsize,
     stop: AtomicBool,
+    /// Set by a helper whose share of a stage panicked.
+    panicked: AtomicBool,
     job: Slot,
+}
+
+/// Stops the helpers when dropped, also while a panic unwinds.
+struct StopOnDrop<'a>(&'a Crew);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.stop.store(true, Ordering::Release);
+        self.0.epoch.fetch_add(1, Ordering::Release);
+    }
 }
 
 impl Crew {
@@ -42,9 +57,11 @@ impl Crew {
             epoch: AtomicU64::new(0),
             remaining: AtomicUsize::new(0),
             stop: AtomicBool::new(false),
+            panicked: AtomicBool::new(false),
             job: Slot(UnsafeCell::new(None)),
         };
         std::thread::scope(|scope| {
+            let _stop = StopOnDrop(&crew);
             for k in 1..threads {
                 let crew = &crew;
                 std::thread::Builder::new()
@@ -52,10 +69,7 @@ impl Crew {
                     .spawn_scoped(scope, move || crew.serve(k))
                     .expect("start a particle solver thread");
             }
-            let out = body(&crew);
-            crew.stop.store(true, Ordering::Release);
-            crew.epoch.fetch_add(1, Ordering::Release);
-            out
+            body(&crew)
         })
     }
 
@@ -75,11 +89,19 @@ impl Crew {
         }
         self.remaining.store(self.threads - 1, Ordering::Relaxed);
         self.epoch.fetch_add(1, Ordering::Release);
-        job(0);
+        let own = catch_unwind(AssertUnwindSafe(|| job(0)));
+        // The helpers may still read what the job borrows: wait for them, also when share 0
+        // panicked.
         wait_until(|| self.remaining.load(Ordering::Acquire) == 0);
         // SAFETY: every helper is done with the stage.
         unsafe {
             *self.job.0.get() = None;
+        }
+        if let Err(panic) = own {
+            resume_unwind(panic);
+        }
+        if self.panicked.load(Ordering::Acquire) {
+            panic!("a particle solver thread panicked in a parallel stage");
         }
     }
 
@@ -95,7 +117,9 @@ impl Crew {
             // SAFETY: the stage was announced (epoch) and is not yet reported done by this
             // helper, so the caller keeps the slot and the job alive.
             let job = unsafe { (*self.job.0.get()).expect("an announced stage") };
-            job(k);
+            if catch_unwind(AssertUnwindSafe(|| job(k))).is_err() {
+                self.panicked.store(true, Ordering::Release);
+            }
             self.remaining.fetch_sub(1, Ordering::Release);
         }
     }
@@ -110,6 +134,45 @@ pub(crate) fn wait_until(ready: impl Fn() -> bool) {
             std::hint::spin_loop();
         } else {
             std::thread::yield_now();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every share of every stage runs once, on its own thread.
+    #[test]
+    fn each_share_runs_once_a_stage() {
+        let counts: Vec<AtomicUsize> = (0..3).map(|_| AtomicUsize::new(0)).collect();
+        Crew::with(3, |crew| {
+            for _ in 0..1000 {
+                crew.run(&|k| {
+                    counts[k].fetch_add(1, Ordering::Relaxed);
+                });
+            }
+        });
+        for c in &counts {
+            assert_eq!(c.load(Ordering::Relaxed), 1000);
+        }
+    }
+
+    /// A panic in a share, a helper's or the caller's, reaches the caller of `with` (no
+    /// hang), after every helper has left the stage.
+    #[test]
+    fn a_panicking_share_reaches_the_caller() {
+        for bad in [0, 2] {
+            let r = catch_unwind(|| {
+                Crew::with(3, |crew| {
+                    crew.run(&|k| {
+                        if k == bad {
+                            panic!("share {k}");
+                        }
+                    });
+                })
+            });
+            assert!(r.is_err(), "share {bad}");
         }
     }
 }

@@ -312,8 +312,10 @@ impl Clone for PairScratch {
     }
 }
 
-/// The bits a pair beyond the cutoff leaves in [`PairScratch::force`].
-const INACTIVE: u64 = f64::NAN.to_bits();
+/// The bits a pair beyond the cutoff leaves in [`PairScratch::force`]: a signalling NaN,
+/// which no arithmetic produces (a NaN force from a diverged state is a quiet one, and
+/// is carried on as the one-thread pass carries it).
+const INACTIVE: u64 = 0x7FF4_0000_0000_0000;
 
 /// [`pairs`] on the threads of a [`Crew`]. The particles are cut into one segment per
 /// thread; each segment computes its particles' pairs (each pair's force on j, and each
@@ -367,11 +369,21 @@ fn pairs_parallel<const EDL: bool>(
         })
     };
     crew.run(&|c| {
-        let mut rows = rows[c].lock().expect("a segment's own rows");
+        // Marks the segment's pairs done when they are, or when this share panics (the
+        // crew then carries the panic to the caller), so the higher segments never wait
+        // for ever.
+        struct Done<'a>(&'a AtomicBool);
+        impl Drop for Done<'_> {
+            fn drop(&mut self) {
+                self.0.store(true, Ordering::Release);
+            }
+        }
+        let mut rows = rows[c].lock().unwrap_or_else(|e| e.into_inner());
         let Some((fc, vc)) = rows.as_mut() else {
-            done[c].store(true, Ordering::Release);
+            drop(Done(&done[c]));
             return;
         };
+        let mark = Done(&done[c]);
         let i0 = c * len;
         for (k, vi) in vc.iter_mut().enumerate() {
             let i = i0 + k;
@@ -393,7 +405,7 @@ fn pairs_parallel<const EDL: bool>(
             }
             *vi = sum;
         }
-        done[c].store(true, Ordering::Release);
+        drop(mark);
         for d in &done[..c] {
             wait_until(|| d.load(Ordering::Acquire));
         }

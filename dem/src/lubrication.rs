@@ -321,8 +321,10 @@ pub(crate) fn apply_pair(
 /// while the fluid's stresslets are symmetric: the hydrodynamic torques, which balance
 /// the interparticle ones, carry the antisymmetric half. For a pair whose torques keep
 /// its angular momentum, `(T_i + T_j)_z = -(d x F)_z`, this is the symmetric
-/// `(d_x F_y + d_y F_x) / 2`; the wall terms, whose torque on the sphere is a fraction of
-/// the force's moment about the wall (the wall takes the rest), are not of that kind.
+/// `(d_x F_y + d_y F_x) / 2`. The pair terms keep it up to the gap over the centre
+/// distance (their torques are the force's moment at contact, `(r_i + r_j) / |d|` of it);
+/// the wall terms, whose torque on the sphere is a fraction of the force's moment about
+/// the wall (the wall takes the rest), are far from it.
 #[inline]
 pub(crate) fn stress_term(d: [f64; 3], impulse: [f64; 3], couple_z: f64, dt: f64) -> f64 {
     (-d[1] * impulse[0] - 0.5 * couple_z) / dt
