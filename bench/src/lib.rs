@@ -20,6 +20,8 @@
 //!   the process split;
 //! - `scheme`: the Fig. 6 water scene (`configs/fig6_dispersed_3um.toml`) with the serial and
 //!   the parallel coupling scheme: wall time, and η_r against the serial scheme's;
+//! - `scheme_aggregating` (with `--aggregating`): Table 1's agglomerated scene, both schemes
+//!   against the serial scheme at a quarter of the fluid step, by seed;
 //! - `skip_*`: each skip of the scene analysis (`slurry_scene::analysis`) against the same run
 //!   computing everything: the time saved, and how far the answer moves (against its error
 //!   bar for the approximations, bitwise for the exact skips).
@@ -60,8 +62,25 @@ pub(crate) struct Row {
     pub(crate) reference: &'static str,
 }
 
-/// Runs the bench into `dir`; `tolerance` is the relative error a setting must meet.
-pub fn bench(dir: &Path, tolerance: f64, quick: bool, plot: &PlotFn) -> u8 {
+/// The optional comparison of the schemes on Table 1's agglomerated scene
+/// (`slurry bench --aggregating`): seeds, and the strain of each run.
+#[derive(Debug, Clone, Copy)]
+pub struct Aggregating {
+    /// Particle seeds, each run with both schemes and the reference.
+    pub seeds: u64,
+    /// Strain of each run.
+    pub strain: f64,
+}
+
+/// Runs the bench into `dir`; `tolerance` is the relative error a setting must meet;
+/// `aggregating` adds the schemes on Table 1's agglomerated scene.
+pub fn bench(
+    dir: &Path,
+    tolerance: f64,
+    quick: bool,
+    aggregating: Option<Aggregating>,
+    plot: &PlotFn,
+) -> u8 {
     if let Err(e) = std::fs::create_dir_all(dir)
         .and_then(|()| std::fs::write(dir.join("dilute.toml"), DILUTE))
         .and_then(|()| std::fs::write(dir.join("water.toml"), WATER))
@@ -237,6 +256,13 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool, plot: &PlotFn) -> u8 {
     for r in scheme_rows {
         say(r, &mut rows);
     }
+    let aggregating_line = aggregating.map(|a| {
+        let (agg_rows, line) = aggregating_schemes(dir, a.seeds, a.strain);
+        for r in agg_rows {
+            say(r, &mut rows);
+        }
+        line
+    });
     // The skips of the scene analysis, each against the same run computing everything.
     let mut skip_lines = Vec::new();
     if !quick {
@@ -336,6 +362,9 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool, plot: &PlotFn) -> u8 {
             None => "not met".into(),
         },
     ));
+    if let Some(line) = &aggregating_line {
+        md.push_str(&format!("- the schemes on an aggregating scene: {line}\n"));
+    }
     if !skip_lines.is_empty() {
         md.push_str(
             "\nSkips of the scene analysis (each against the same run computing everything):\n",
@@ -346,7 +375,9 @@ pub fn bench(dir: &Path, tolerance: f64, quick: bool, plot: &PlotFn) -> u8 {
     }
     let points: Vec<(String, Vec<(f64, f64)>)> = cases
         .iter()
-        .filter(|c| !["transport", "scheme"].contains(*c) && !c.starts_with("skip_"))
+        .filter(|c| {
+            !["transport", "scheme", "scheme_aggregating"].contains(*c) && !c.starts_with("skip_")
+        })
         .map(|c| {
             (
                 c.to_string(),

@@ -80,3 +80,87 @@ pub(crate) fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
     );
     (rows, line)
 }
+
+/// The scene of the aggregating comparison: Table 1's agglomerated slurry.
+pub(crate) const AGGLOMERATED: &str = include_str!("../../configs/fig6_agglomerated.toml");
+
+/// Sub-steps of the reference runs: a quarter of the automatic fluid step of the scene.
+const REFERENCE_SUBCYCLES: u64 = 57;
+
+/// Mean and standard error of the mean of `x` (NaN error for fewer than two).
+fn mean_stderr(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
+/// Both schemes on Table 1's agglomerated scene (`configs/fig6_agglomerated.toml`, Ma = 1,
+/// 758 particles), `seeds` seeds to strain `strain`, against the serial scheme at a quarter
+/// of the fluid step (the reference: single aggregating trajectories diverge, so the
+/// comparison is by seed and over the seeds). Rows per run, and the line of the paired
+/// differences with their standard errors.
+pub(crate) fn aggregating_schemes(dir: &Path, seeds: u64, strain: f64) -> (Vec<Row>, String) {
+    if let Err(e) = std::fs::write(dir.join("agglomerated.toml"), AGGLOMERATED) {
+        return (Vec::new(), format!("cannot write the scene: {e}"));
+    }
+    let run = |label: &str, scheme: &str, subcycles: Option<u64>, seed: u64| {
+        let mut sets = vec![
+            format!("coupling.scheme=\"{scheme}\""),
+            format!("particles.seed={seed}"),
+            format!("time.duration_strain={strain}"),
+            "time.until_steady=false".to_owned(),
+            format!("time.average_from_strain={}", 0.2 * strain),
+            format!("output.snapshot_every_strain={strain}"),
+        ];
+        if let Some(n) = subcycles {
+            sets.push(format!("time.subcycles={n}"));
+        }
+        coupled_scene(
+            dir,
+            "agglomerated.toml",
+            &format!("aggregating_{label}_{seed}"),
+            &sets,
+        )
+    };
+    let mut rows = Vec::new();
+    let (mut d_parallel, mut d_serial, mut speed) = (Vec::new(), Vec::new(), Vec::new());
+    for seed in 1..=seeds {
+        let (reference, serial, parallel) = match (
+            run("reference", "serial", Some(REFERENCE_SUBCYCLES), seed),
+            run("serial", "serial", None, seed),
+            run("parallel", "parallel", None, seed),
+        ) {
+            (Ok(a), Ok(b), Ok(c)) => (a, b, c),
+            (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => {
+                return (rows, format!("the aggregating comparison failed: {e}"));
+            }
+        };
+        let reference_name = "the serial scheme at a quarter of the fluid step, same seed";
+        for (scheme, c) in [("serial", &serial), ("parallel", &parallel)] {
+            rows.push(Row {
+                case: "scheme_aggregating",
+                setting: format!(
+                    "Table 1 agglomerated (758 particles, Ma = 1), strain {strain}, {scheme}, seed {seed}"
+                ),
+                wall_s: c.wall,
+                error: c.eta / reference.eta - 1.0,
+                reference: reference_name,
+            });
+        }
+        d_serial.push(serial.eta / reference.eta - 1.0);
+        d_parallel.push(parallel.eta / reference.eta - 1.0);
+        speed.push(serial.wall / parallel.wall);
+    }
+    let (p, pe) = mean_stderr(&d_parallel);
+    let (s, se) = mean_stderr(&d_serial);
+    let (v, _) = mean_stderr(&speed);
+    let line = format!(
+        "Table 1's agglomerated scene (Ma = 1), {seeds} seeds, strain {strain}, against the serial scheme at a quarter of the fluid step (n = {REFERENCE_SUBCYCLES}), paired by seed: parallel {:+.2} +- {:.2} %, serial {:+.2} +- {:.2} % (the automatic step, n = 227); the parallel run {v:.2}x as fast as the serial one",
+        100.0 * p,
+        100.0 * pe,
+        100.0 * s,
+        100.0 * se,
+    );
+    (rows, line)
+}

@@ -4,7 +4,7 @@
 //! run, `sweep.csv` and `slurry show`, and a sentence saying what it means and what to do.
 
 use crate::rheology::MSER_BATCH;
-use slurry_scene::config::{Config, Scheme, Startup, YBoundary};
+use slurry_scene::config::{Config, Motion, Scheme, Startup, YBoundary};
 use slurry_scene::plan::Plan;
 
 /// Particle diameter in grid cells below which the immersed boundary's drag error exceeds
@@ -14,6 +14,12 @@ pub(crate) const MIN_CELLS_PER_DIAMETER: f64 = 6.0;
 /// the paper's recommendation from its Fig. 4 (measured here: flat to 0.24, +11 % in
 /// (η_r − 1)/φ at 0.36; docs/reproducing-the-paper.md).
 pub(crate) const MAX_DIAMETER_OVER_GAP: f64 = 0.2;
+/// Volume fraction from which the fluid step's first-order error is worth a caveat: at
+/// φ = 0.05 halving the step moves η_r by 5e-4, at φ = 0.2 by 1.4 % (`slurry bench`).
+pub(crate) const STEP_CAVEAT_PHI: f64 = 0.1;
+/// Fluid step over the particle response time from which it is (the automatic step is
+/// 0.47 of it).
+pub(crate) const STEP_CAVEAT_RATIO: f64 = 0.25;
 /// Wall-stress samples the MSER-5 start-up rule needs: four batches.
 pub(crate) const MSER_MIN_SAMPLES: u64 = 4 * MSER_BATCH as u64;
 /// Samples in the averaging window below which the blocked error bar is itself
@@ -78,6 +84,20 @@ pub(crate) fn predicted(config: &Config, plan: &Plan) -> Vec<Caveat> {
                 ),
             ));
         }
+    }
+    let p = &config.particles;
+    let volume: f64 = config.domain.size.iter().product();
+    let phi = plan.particle_count as f64 * std::f64::consts::PI / 6.0 * p.diameter.powi(3) / volume;
+    let tau_p = p.density * p.diameter * p.diameter / (18.0 * config.fluid.viscosity);
+    let ratio = plan.dt_fluid / tau_p;
+    if particles && p.motion == Motion::Free && phi >= STEP_CAVEAT_PHI && ratio >= STEP_CAVEAT_RATIO
+    {
+        c.push(Caveat::new(
+            format!("dt_f = {ratio:.2} τ_p"),
+            format!(
+                "the fluid step is {ratio:.2} of the particle response time τ_p = ρ_p d²/(18μ): the solvers exchange explicitly once a step, so η_r reads low, by about 1 % (dispersed) to 4 % (agglomerating) at the automatic half of τ_p against a quarter of it at φ = 0.2–0.25 (docs/performance.md § The parallel scheme; `slurry bench` draws the curve); a smaller time.subcycles lowers it, and two steps extrapolate it"
+            ),
+        ));
     }
     let every = config.output.timeseries_every.max(1);
     let samples = plan.macro_steps / every;

@@ -446,9 +446,9 @@ pub(crate) fn output_size(config: &Config, plan: &Plan) -> OutputSize {
     }
 }
 
-/// Mason numbers up to which a scene counts as aggregating for the choice of scheme: the
-/// bonds survive the shear at least in part (break-up is at Ma ~ 1; the 3 µm scenes
-/// measured at Ma 2.5 and 8.6 still form flocs).
+/// Mason numbers up to which a scene counts as aggregating, for what the scheme line says
+/// of its accuracy: the bonds survive the shear at least in part (break-up is at Ma ~ 1;
+/// the 3 µm scenes measured at Ma 2.5 and 8.6 still form flocs).
 const AGGREGATING_MASON: f64 = 10.0;
 
 /// Which coupling scheme fits the scene, from the measured accuracy of the parallel scheme
@@ -468,11 +468,13 @@ fn scheme_advice(c: &Config, plan: &Plan, requested: &Config) -> String {
     let aggregating = mason.is_some_and(|m| m <= AGGREGATING_MASON);
     let fits = if light {
         "serial (the parallel scheme is refused below rho_p / rho_f = 1.25)".to_owned()
-    } else if aggregating {
+    } else if tp < 0.8 * ts && aggregating {
         format!(
-            "serial: an aggregating scene (Ma = {:.2e}), where the parallel scheme reads eta_r \
-             3.4 % high (Table 1's agglomerated scene at Ma = 1, 3 seeds each, strain 1: 4 \
-             standard errors; docs/performance.md)",
+            "parallel: an aggregating scene (Ma = {:.2e}), where both schemes read low at \
+             the automatic step and the serial one the more (Table 1's agglomerated scene at \
+             Ma = 1, 3 seeds, strain 1: parallel 3.4 % above serial; a quarter of the step \
+             raises serial 3.7 %, parallel 3.3 %; docs/performance.md), and the particles \
+             cost enough to overlap",
             mason.unwrap_or_default()
         )
     } else if tp < 0.8 * ts {

@@ -157,9 +157,17 @@ enum Cmd {
         /// Relative error a setting must meet to count.
         #[arg(long, default_value_t = 0.03)]
         tolerance: f64,
-        /// Fewer settings (about 20 s instead of a few minutes).
+        /// Fewer settings (about 25 s instead of a few minutes).
         #[arg(long)]
         quick: bool,
+        /// Also compare the schemes on Table 1's agglomerated scene (758 particles, Ma = 1)
+        /// against the serial scheme at a quarter of the step: 3 runs per seed, to strain 1
+        /// (0.2 with --quick); about 13 minutes a seed here.
+        #[arg(long)]
+        aggregating: bool,
+        /// Seeds of the --aggregating comparison.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(2..=20))]
+        seeds: u64,
     },
     /// The stability stress suite: short runs of hard scenes, each of which must run stably
     /// or be refused up front; writes DIR/stress.md and DIR/stress.csv. With --bounds, the
@@ -229,10 +237,16 @@ fn main() -> ExitCode {
             out,
             tolerance,
             quick,
+            aggregating,
+            seeds,
         } => ExitCode::from(slurry_bench::bench(
             &out,
             tolerance,
             quick,
+            aggregating.then_some(slurry_bench::Aggregating {
+                seeds,
+                strain: if quick { 0.2 } else { 1.0 },
+            }),
             &plot::pareto_plot,
         )),
         Cmd::Stress {

@@ -345,6 +345,30 @@ fn check_warns_of_the_predictable_caveats() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(!out.contains("warning: d/Δ"), "{out}");
     assert!(!out.contains("warning: D/L"), "{out}");
+    // The fluid step's first-order error, where the particles interact (φ = 0.21 here; the
+    // five particles above are φ = 0.05): at the automatic 0.47 τ_p, not at 0.21 τ_p.
+    for (n, warned) in [("auto", true), ("4", false)] {
+        let o = slurry(&[
+            "check",
+            config.to_str().unwrap(),
+            "--set",
+            "particles.count=20",
+            "--set",
+            &format!(
+                "time.subcycles={}",
+                if n == "auto" { "\"auto\"" } else { n }
+            ),
+        ]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(
+            out.contains("warning: dt_f = 0.47 τ_p"),
+            warned,
+            "n = {n}: {out}"
+        );
+    }
+    let o = slurry(&["check", config.to_str().unwrap()]);
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("warning: dt_f"));
 }
 
 /// `dem run` checks what the particle solver needs, not the fluid's grid: particles one
@@ -376,16 +400,17 @@ fn dem_alone_does_not_check_the_fluid_grid() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// `slurry check` names the coupling scheme that fits a scene: the serial one where the
-/// particles aggregate (the parallel scheme reads η_r high there), the parallel one for a
-/// dispersed scene whose particles cost enough to overlap.
+/// `slurry check` names the coupling scheme that fits a scene: the parallel one where the
+/// particles cost enough to overlap, aggregating (where it is the nearer of the two to a
+/// small fluid step) or dispersed (where they agree), the serial one where they cost too
+/// little.
 #[test]
 fn check_names_the_scheme_that_fits_the_scene() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
     for (config, expect) in [
         (
             "fig6_agglomerated.toml",
-            "scheme      serial: an aggregating scene",
+            "scheme      parallel: an aggregating scene",
         ),
         (
             "fig6_dispersed.toml",
