@@ -356,15 +356,15 @@ pub fn bench(
         }
     }
     md.push_str(&format!(
-        "\nTargets:\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: {scheme_line}\n\nTime-step error curve (the fluid step against the particle response time tau_p, phi = 0.2; beyond the bound: docs/reliability.md): {time_line}\n",
+        "\nTargets:\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: {scheme_line}\n{}\nTime-step error curve (the fluid step against the particle response time tau_p, phi = 0.2; beyond the bound: docs/reliability.md): {time_line}\n",
         match dilute_ok {
             Some((e, w)) => format!("met ({:+.2} % in {w:.1} s)", 100.0 * e),
             None => "not met".into(),
         },
+        aggregating_line.map_or(String::new(), |l| format!(
+            "- the schemes on an aggregating scene: {l}\n"
+        )),
     ));
-    if let Some(line) = &aggregating_line {
-        md.push_str(&format!("- the schemes on an aggregating scene: {line}\n"));
-    }
     if !skip_lines.is_empty() {
         md.push_str(
             "\nSkips of the scene analysis (each against the same run computing everything):\n",
