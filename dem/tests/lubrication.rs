@@ -182,25 +182,9 @@ fn a_sphere_pushed_along_a_wall_slides_and_rolls_at_the_films_steady_state() {
 /// own size, at most the speeds themselves) differ by at most about 1e-3 of the speeds.
 #[test]
 fn kept_coefficients_follow_the_plain_evaluation() {
-    use dem::arrangement::{Amount, Region, random};
     let run = |gap_tolerance: f64| {
         let domain = [3e-6, 3e-6, 3e-6];
-        let mut p = random(
-            &Region::new(domain, true),
-            R,
-            RHO,
-            Amount::VolumeFraction(0.3),
-            3,
-        )
-        .unwrap();
-        let mut rng = dem::rng::Rng::new(4);
-        for v in p.velocity.iter_mut() {
-            *v = [
-                rng.uniform(-0.03, 0.03),
-                rng.uniform(-0.03, 0.03),
-                rng.uniform(-0.03, 0.03),
-            ];
-        }
+        let p = common::random_slurry(domain, 0.3, 3, 4, 0.03);
         let mut params = collision_params(ContactParams::default(), 1e-10, true);
         params.domain = domain;
         params.wall_velocity = params.couette_wall_velocity(1e4);

@@ -6,30 +6,14 @@
 
 mod common;
 
-use common::{R, RHO, collision_params};
-use dem::arrangement::{Amount, Region, random};
+use common::{collision_params, random_slurry};
 use dem::{ContactParams, DemSolver, DlvoParams};
 
 /// Everything the steps leave, as bits: positions, velocities, spins, forces, torques, the
 /// wall impulses and the interparticle stress sum, and the list builds.
 fn run(threads: usize, zeta: f64, ionic_strength: f64) -> (Vec<u64>, u64) {
     let domain = [3e-6, 3e-6, 3e-6];
-    let mut p = random(
-        &Region::new(domain, true),
-        R,
-        RHO,
-        Amount::VolumeFraction(0.3),
-        5,
-    )
-    .unwrap();
-    let mut rng = dem::rng::Rng::new(6);
-    for v in p.velocity.iter_mut() {
-        *v = [
-            rng.uniform(-0.3, 0.3),
-            rng.uniform(-0.3, 0.3),
-            rng.uniform(-0.3, 0.3),
-        ];
-    }
+    let p = random_slurry(domain, 0.3, 5, 6, 0.3);
     let mut params = collision_params(ContactParams::default(), 1e-10, true);
     params.domain = domain;
     params.wall_velocity = params.couette_wall_velocity(1e5);

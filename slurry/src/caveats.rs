@@ -14,9 +14,10 @@ pub(crate) const MIN_CELLS_PER_DIAMETER: f64 = 6.0;
 /// the paper's recommendation from its Fig. 4 (measured here: flat to 0.24, +11 % in
 /// (η_r − 1)/φ at 0.36; docs/reproducing-the-paper.md).
 pub(crate) const MAX_DIAMETER_OVER_GAP: f64 = 0.2;
-/// Volume fraction from which the fluid step's first-order error is worth a caveat: at
-/// φ = 0.05 halving the step moves η_r by 5e-4, at φ = 0.2 by 1.4 % (`slurry bench`).
-pub(crate) const STEP_CAVEAT_PHI: f64 = 0.1;
+/// Volume fraction from which the fluid step's error is worth a caveat (about a per cent
+/// or more): at φ = 0.05 halving the step moves η_r by 5e-4, at φ = 0.2 by 1.4 %
+/// (`slurry bench`).
+pub(crate) const STEP_CAVEAT_PHI: f64 = 0.15;
 /// Fluid step over the particle response time from which it is (the automatic step is
 /// 0.47 of it).
 pub(crate) const STEP_CAVEAT_RATIO: f64 = 0.25;

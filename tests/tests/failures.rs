@@ -166,6 +166,30 @@ fn missing_solver_program_is_a_config_error() {
     );
 }
 
+/// A particle solver thread count that is not a count stops the run at the handshake with
+/// the variable named and what it allows.
+#[test]
+fn a_bad_particle_thread_count_is_named() {
+    let dir = scratch("bad_dem_threads");
+    let config = tiny_config(&dir, 0.02, "");
+    let o = Command::new(bin("slurry"))
+        .args([
+            "run",
+            config.to_str().unwrap(),
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ])
+        .env("SLURRY_DEM_THREADS", "two")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("SLURRY_DEM_THREADS") && err.contains("from 1 to 1024"),
+        "{err}"
+    );
+}
+
 /// A connecting solver whose run id names no coupler gives up with a clear
 /// message instead of hanging.
 #[test]

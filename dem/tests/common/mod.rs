@@ -57,3 +57,33 @@ pub fn pair(x0: [f64; 3], v0: [f64; 3], x1: [f64; 3], v1: [f64; 3]) -> Particles
     p.push_moving(R, RHO, x1, v1, [0.0; 3]);
     p
 }
+
+/// A random slurry of silica spheres of radius R at volume fraction `phi` in a walled box
+/// `domain` (seed `seed`), each velocity component uniform in ±`speed` m/s (seed
+/// `velocity_seed`).
+pub fn random_slurry(
+    domain: [f64; 3],
+    phi: f64,
+    seed: u64,
+    velocity_seed: u64,
+    speed: f64,
+) -> Particles {
+    use dem::arrangement::{Amount, Region, random};
+    let mut p = random(
+        &Region::new(domain, true),
+        R,
+        RHO,
+        Amount::VolumeFraction(phi),
+        seed,
+    )
+    .unwrap();
+    let mut rng = dem::rng::Rng::new(velocity_seed);
+    for v in p.velocity.iter_mut() {
+        *v = [
+            rng.uniform(-speed, speed),
+            rng.uniform(-speed, speed),
+            rng.uniform(-speed, speed),
+        ];
+    }
+    p
+}
