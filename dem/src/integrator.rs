@@ -310,7 +310,7 @@ impl DemSolver {
     /// the caller's alone, the default). The results are the same bits on any number: the
     /// parallel stages add every force in the order of the one-thread pass. The helpers
     /// are started for each `advance` call and wait for each stage by polling, so they
-    /// hold their cores while it runs ([`crate::crew`]); [`Self::step`] runs on the caller
+    /// hold their cores while it runs (`dem/src/crew.rs`); [`Self::step`] runs on the caller
     /// alone.
     ///
     /// Errors: `threads` = 0.
