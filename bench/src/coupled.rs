@@ -22,6 +22,11 @@ pub(crate) struct Coupled {
     /// Seconds per stage (`summary.json` `timings_s.stages`), as `(role, stage, seconds)`
     /// with the stage names the solvers gave.
     pub(crate) stages: Vec<(String, String, f64)>,
+    /// The fluid step's viscous diffusion number ν dt_f / Δ² (`summary.json`).
+    pub(crate) diffusion: f64,
+    /// The fluid step over the particle response time ρ_p d² / (18 μ), from the run's
+    /// config (NaN without particles).
+    pub(crate) step_over_response: f64,
 }
 
 impl Coupled {
@@ -91,8 +96,14 @@ pub(crate) fn coupled_scene(
             }
         }
     }
+    let c = &s["config"];
+    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let d = num(&c["particles"]["diameter"]);
+    let tau_p = num(&c["particles"]["density"]) * d * d / (18.0 * num(&c["fluid"]["viscosity"]));
     Ok(Coupled {
         stages,
+        diffusion: num(&s["physics"]["viscous_diffusion_number"]),
+        step_over_response: f("dt_fluid_s") / tau_p,
         eta: f("relative_viscosity"),
         stderr: f("relative_viscosity_stderr"),
         phi: f("volume_fraction"),

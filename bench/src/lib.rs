@@ -59,7 +59,7 @@ pub(crate) struct Row {
     pub(crate) wall_s: f64,
     /// Relative error against the reference (signed).
     pub(crate) error: f64,
-    pub(crate) reference: &'static str,
+    pub(crate) reference: String,
 }
 
 /// The optional comparison of the schemes on Table 1's agglomerated scene
@@ -145,7 +145,7 @@ pub fn bench(
                         setting: format!("{name}, phi = {phi:.4}"),
                         wall_s: wall,
                         error: err,
-                        reference: "Einstein 1 + 2.5 phi",
+                        reference: "Einstein 1 + 2.5 phi".into(),
                     },
                     &mut rows,
                 );
@@ -153,11 +153,11 @@ pub fn bench(
             Err(e) => eprintln!("slurry: bench: dilute {name} failed: {e}"),
         }
     }
-    // The time-step error curve: the fluid step at fractions of the particle response time
-    // τ_p (n particle steps of 1e-10 s; n = 9, 0.47 τ_p, is the auto choice), η_r against
-    // the smallest step's.
+    // The time-step error curve: the fluid step at n particle steps of 1e-10 s (n = 9 is the
+    // auto choice), η_r against the smallest step's; each step given by its viscous
+    // diffusion number ν dt_f / Δ², which sets the error (docs/reliability.md), and as a
+    // fraction of the particle response time τ_p, which sets the automatic step.
     let steps: &[usize] = if quick { &[4, 9] } else { &[2, 4, 9] };
-    let tau_p = 2500.0 * 0.54e-6f64.powi(2) / (18.0 * 21e-3);
     let mut curve = Vec::new();
     for &n in steps {
         let sets = [format!("time.subcycles={n}")];
@@ -166,41 +166,40 @@ pub fn bench(
             Err(e) => eprintln!("slurry: bench: time step n = {n} failed: {e}"),
         }
     }
+    let step_name = |c: &Coupled| {
+        format!(
+            "nu dt/dx^2 = {:.2} ({:.2} tau_p)",
+            c.diffusion, c.step_over_response
+        )
+    };
     let mut time_line = String::from("not measured");
-    if let Some(((n0, finest), rest)) = curve.split_first() {
+    if let Some(((_, finest), rest)) = curve.split_first() {
         let points: Vec<String> = rest
             .iter()
-            .map(|(n, c)| {
+            .map(|(_, c)| {
                 format!(
-                    "{:.2} tau_p {:+.2} %",
-                    *n as f64 * 1e-10 / tau_p,
+                    "{} {:+.2} %",
+                    step_name(c),
                     100.0 * (c.eta / finest.eta - 1.0)
                 )
             })
             .collect();
         time_line = format!(
-            "{} against {:.2} tau_p (eta_r {:.4} +- {:.1e}; the auto step is 0.47 tau_p)",
+            "{} against {} (eta_r {:.4} +- {:.1e}; the automatic step is n = 9)",
             points.join(", "),
-            *n0 as f64 * 1e-10 / tau_p,
+            step_name(finest),
             finest.eta,
             finest.stderr
         );
+        let reference = format!("the same run at {}", step_name(finest));
         for (n, c) in rest {
             say(
                 Row {
                     case: "time_step",
-                    setting: format!(
-                        "dt_fluid = {:.2} tau_p (n = {n}), phi = {:.3}",
-                        *n as f64 * 1e-10 / tau_p,
-                        c.phi
-                    ),
+                    setting: format!("{} (n = {n}), phi = {:.3}", step_name(c), c.phi),
                     wall_s: c.wall,
                     error: c.eta / finest.eta - 1.0,
-                    reference: if *n0 == 2 {
-                        "the same run at dt_fluid = 0.10 tau_p"
-                    } else {
-                        "the same run at dt_fluid = 0.21 tau_p"
-                    },
+                    reference: reference.clone(),
                 },
                 &mut rows,
             );
@@ -230,7 +229,7 @@ pub fn bench(
                         setting: format!("16^3, n = 9, --transport local, pair {}", r + 1),
                         wall_s: local.wall,
                         error: local.eta / shm.eta - 1.0,
-                        reference: "the same run over shared memory",
+                        reference: "the same run over shared memory".into(),
                     },
                     &mut rows,
                 );
@@ -356,7 +355,7 @@ pub fn bench(
         }
     }
     md.push_str(&format!(
-        "\nTargets:\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: {scheme_line}\n{}\nTime-step error curve (the fluid step against the particle response time tau_p, phi = 0.2; beyond the bound: docs/reliability.md): {time_line}\n",
+        "\nTargets:\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: {scheme_line}\n{}\nTime-step error curve (phi = 0.2; the fluid step's viscous diffusion number nu dt/dx^2 sets the error, its fraction of the particle response time tau_p the automatic step: docs/reliability.md): {time_line}\n",
         match dilute_ok {
             Some((e, w)) => format!("met ({:+.2} % in {w:.1} s)", 100.0 * e),
             None => "not met".into(),

@@ -60,6 +60,8 @@ mod tests {
             compute: [0.0; 2],
             cpu: 0.0,
             stages: Vec::new(),
+            diffusion: 0.0,
+            step_over_response: 0.0,
         }
     }
 

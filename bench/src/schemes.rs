@@ -42,14 +42,14 @@ pub(crate) fn schemes(dir: &Path, quick: bool) -> (Vec<Row>, String) {
             setting: setting("serial", r),
             wall_s: serial.wall,
             error: 0.0,
-            reference: "the serial scheme",
+            reference: "the serial scheme".into(),
         });
         rows.push(Row {
             case: "scheme",
             setting: setting("parallel", r),
             wall_s: parallel.wall,
             error: parallel.eta / serial.eta - 1.0,
-            reference: "the serial scheme",
+            reference: "the serial scheme".into(),
         });
     }
     let (serial, parallel) = median_pair(&pairs, speed_up);
@@ -95,16 +95,22 @@ fn mean_stderr(x: &[f64]) -> (f64, f64) {
     (mean, (var / n).sqrt())
 }
 
+/// The parallel scheme's lag correction is a drag response of this strength within the
+/// fluid step (`coupling.lag_drag_factor`, its default); the serial scheme gets the same
+/// response with `coupling.drag_response`, so that the two differ only by the lag.
+const DRAG_RESPONSE: f64 = 5.0;
+
 /// Both schemes on Table 1's agglomerated scene (`configs/fig6_agglomerated.toml`, Ma = 1,
-/// 758 particles), `seeds` seeds to strain `strain`, against the serial scheme at a quarter
-/// of the fluid step (the reference: single aggregating trajectories diverge, so the
-/// comparison is by seed and over the seeds). Rows per run, and the line of the paired
-/// differences with their standard errors.
+/// 758 particles), `seeds` seeds to strain `strain`: the parallel scheme against the
+/// serial one with the same drag response (what the lag alone costs), and both against
+/// the serial scheme at a quarter of the fluid step (the step error). Single aggregating
+/// trajectories diverge, so the comparison is by seed and over the seeds. Rows per run,
+/// and the line of the paired differences with their standard errors.
 pub(crate) fn aggregating_schemes(dir: &Path, seeds: u64, strain: f64) -> (Vec<Row>, String) {
     if let Err(e) = std::fs::write(dir.join("agglomerated.toml"), AGGLOMERATED) {
         return (Vec::new(), format!("cannot write the scene: {e}"));
     }
-    let run = |label: &str, scheme: &str, subcycles: Option<u64>, seed: u64| {
+    let run = |label: &str, scheme: &str, extra: &[String], seed: u64| {
         let mut sets = vec![
             format!("coupling.scheme=\"{scheme}\""),
             format!("particles.seed={seed}"),
@@ -113,9 +119,7 @@ pub(crate) fn aggregating_schemes(dir: &Path, seeds: u64, strain: f64) -> (Vec<R
             format!("time.average_from_strain={}", 0.2 * strain),
             format!("output.snapshot_every_strain={strain}"),
         ];
-        if let Some(n) = subcycles {
-            sets.push(format!("time.subcycles={n}"));
-        }
+        sets.extend_from_slice(extra);
         coupled_scene(
             dir,
             "agglomerated.toml",
@@ -123,21 +127,29 @@ pub(crate) fn aggregating_schemes(dir: &Path, seeds: u64, strain: f64) -> (Vec<R
             &sets,
         )
     };
+    let quarter = [format!("time.subcycles={REFERENCE_SUBCYCLES}")];
+    let response = [format!("coupling.drag_response={DRAG_RESPONSE}")];
     let mut rows = Vec::new();
-    let (mut d_parallel, mut d_serial, mut speed) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut d_parallel, mut d_serial, mut d_lag, mut speed) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for seed in 1..=seeds {
-        let (reference, serial, parallel) = match (
-            run("reference", "serial", Some(REFERENCE_SUBCYCLES), seed),
-            run("serial", "serial", None, seed),
-            run("parallel", "parallel", None, seed),
+        let (reference, serial, responding, parallel) = match (
+            run("reference", "serial", &quarter, seed),
+            run("serial", "serial", &[], seed),
+            run("serial_response", "serial", &response, seed),
+            run("parallel", "parallel", &[], seed),
         ) {
-            (Ok(a), Ok(b), Ok(c)) => (a, b, c),
-            (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => {
+            (Ok(a), Ok(b), Ok(c), Ok(d)) => (a, b, c, d),
+            (Err(e), ..) | (_, Err(e), ..) | (_, _, Err(e), _) | (.., Err(e)) => {
                 return (rows, format!("the aggregating comparison failed: {e}"));
             }
         };
         let reference_name = "the serial scheme at a quarter of the fluid step, same seed";
-        for (scheme, c) in [("serial", &serial), ("parallel", &parallel)] {
+        for (scheme, c) in [
+            ("serial", &serial),
+            ("serial with drag response 5", &responding),
+            ("parallel", &parallel),
+        ] {
             rows.push(Row {
                 case: "scheme_aggregating",
                 setting: format!(
@@ -145,18 +157,22 @@ pub(crate) fn aggregating_schemes(dir: &Path, seeds: u64, strain: f64) -> (Vec<R
                 ),
                 wall_s: c.wall,
                 error: c.eta / reference.eta - 1.0,
-                reference: reference_name,
+                reference: reference_name.into(),
             });
         }
         d_serial.push(serial.eta / reference.eta - 1.0);
         d_parallel.push(parallel.eta / reference.eta - 1.0);
+        d_lag.push(parallel.eta / responding.eta - 1.0);
         speed.push(serial.wall / parallel.wall);
     }
     let (p, pe) = mean_stderr(&d_parallel);
     let (s, se) = mean_stderr(&d_serial);
+    let (l, le) = mean_stderr(&d_lag);
     let (v, _) = mean_stderr(&speed);
     let line = format!(
-        "Table 1's agglomerated scene (Ma = 1), {seeds} seeds, strain {strain}, against the serial scheme at a quarter of the fluid step (n = {REFERENCE_SUBCYCLES}), paired by seed: parallel {:+.2} +- {:.2} %, serial {:+.2} +- {:.2} % (the automatic step, n = 227); the parallel run {v:.2}x as fast as the serial one",
+        "Table 1's agglomerated scene (Ma = 1), {seeds} seeds, strain {strain}, paired by seed: the parallel scheme against the serial one with the same drag response (coupling.drag_response = {DRAG_RESPONSE}; the lag alone) {:+.2} +- {:.2} %; against the serial scheme at a quarter of the fluid step (n = {REFERENCE_SUBCYCLES}): parallel {:+.2} +- {:.2} %, serial {:+.2} +- {:.2} % (the automatic step, n = 227); the parallel run {v:.2}x as fast as the serial one",
+        100.0 * l,
+        100.0 * le,
         100.0 * p,
         100.0 * pe,
         100.0 * s,

@@ -40,7 +40,7 @@ pub(crate) fn skip_row(
         setting: what.to_owned(),
         wall_s: with.wall,
         error: change,
-        reference,
+        reference: reference.into(),
     };
     (row, line)
 }
@@ -95,7 +95,7 @@ pub(crate) fn skip_torque() -> Result<(Row, String), String> {
         setting: format!("dem alone, {n} frictionless particles, {steps} steps"),
         wall_s: with_s,
         error: if equal { 0.0 } else { f64::NAN },
-        reference: "the same steps with the angular integration",
+        reference: "the same steps with the angular integration".into(),
     };
     Ok((row, line))
 }

@@ -51,7 +51,7 @@ pub(crate) fn couette_startup(ny: usize, diffusion: f64) -> Row {
         setting: format!("ny = {ny}, nu dt/dy^2 = {diffusion} ({steps} steps)"),
         wall_s: wall,
         error: err,
-        reference: "series solution of the start-up",
+        reference: "series solution of the start-up".into(),
     }
 }
 
@@ -93,7 +93,7 @@ pub(crate) fn taylor_green(n: usize, diffusion: f64) -> Row {
         setting: format!("{n}^2 x 4, nu dt/h^2 = {diffusion} ({steps} steps)"),
         wall_s: wall,
         error: energy(&s) / e0 / want - 1.0,
-        reference: "kinetic energy decay exp(-4 nu k^2 t)",
+        reference: "kinetic energy decay exp(-4 nu k^2 t)".into(),
     }
 }
 
@@ -140,7 +140,7 @@ pub(crate) fn drag_array(n: usize) -> Row {
         setting: format!("d/h = {:.1} ({n}^3)", 2.0 * a / h),
         wall_s: t0.elapsed().as_secs_f64(),
         error: k / k_zh - 1.0,
-        reference: "Zick & Homsy (1982) at phi = 0.125",
+        reference: "Zick & Homsy (1982) at phi = 0.125".into(),
     }
 }
 
@@ -173,6 +173,6 @@ pub(crate) fn free_sphere(n: usize) -> Row {
         setting: format!("d/h = {:.0} ({n}^3), {steps} steps", 2.0 * a / h),
         wall_s: t0.elapsed().as_secs_f64(),
         error: omega / (-0.5 * gamma) - 1.0,
-        reference: "omega = -gamma_dot / 2 (Jeffery 1922; unbounded)",
+        reference: "omega = -gamma_dot / 2 (Jeffery 1922; unbounded)".into(),
     }
 }

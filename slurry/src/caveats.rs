@@ -15,12 +15,16 @@ pub(crate) const MIN_CELLS_PER_DIAMETER: f64 = 6.0;
 /// (η_r − 1)/φ at 0.36; docs/reproducing-the-paper.md).
 pub(crate) const MAX_DIAMETER_OVER_GAP: f64 = 0.2;
 /// Volume fraction from which the fluid step's error is worth a caveat (about a per cent
-/// or more): at φ = 0.05 halving the step moves η_r by 5e-4, at φ = 0.2 by 1.4 %
-/// (`slurry bench`).
+/// or more): at φ = 0.1 the step's error at the automatic step is 0.3 %, at φ = 0.25 about
+/// 3 % (docs/reliability.md § The fluid step's error).
 pub(crate) const STEP_CAVEAT_PHI: f64 = 0.15;
-/// Fluid step over the particle response time from which it is (the automatic step is
-/// 0.47 of it).
-pub(crate) const STEP_CAVEAT_RATIO: f64 = 0.25;
+/// The fluid step's viscous diffusion number ν dt_f / Δ² from which it is: the step error
+/// of a dense suspension's η_r grows with it (at φ = 0.25, −1.3 % at 0.32 against the
+/// step → 0; the automatic step gives 1.1 in ethylene glycol and 1.3 in water).
+pub(crate) const STEP_CAVEAT_DIFFUSION: f64 = 0.25;
+/// Mason number up to which a scene aggregates (bonds survive the shear often enough to
+/// matter), for the held-load caveat: `slurry check`'s bound for its scheme advice.
+pub(crate) const HELD_LOAD_MASON: f64 = 10.0;
 /// Wall-stress samples the MSER-5 start-up rule needs: four batches.
 pub(crate) const MSER_MIN_SAMPLES: u64 = 4 * MSER_BATCH as u64;
 /// Samples in the averaging window below which the blocked error bar is itself
@@ -61,8 +65,23 @@ pub(crate) fn predicted(config: &Config, plan: &Plan) -> Vec<Caveat> {
         c.push(Caveat::new(
             "parallel scheme",
             format!(
-                "parallel coupling scheme: the particles move with the previous fluid step's load, corrected by a linear drag (coupling.lag_drag_factor = {}); it agrees with the serial scheme within the error bar on dispersed scenes, and on aggregating ones within the spread that any perturbation of the trajectory gives (docs/performance.md), not bit for bit",
+                "parallel coupling scheme: the particles move with the previous fluid step's load, corrected by a linear drag (coupling.lag_drag_factor = {}); it agrees with the serial scheme within the error bar on dispersed scenes; on aggregating ones that correction is a drag response within the fluid step, which the serial scheme's held load lacks, and it reads as the serial scheme with the same response (coupling.drag_response) to 0.1 % and 3.4 % above the held load on Table 1's agglomerated scene (docs/performance.md); not bit for bit",
                 config.coupling.lag_drag_factor
+            ),
+        ));
+    }
+    let mason = slurry_scene::analysis::groups(config).mason;
+    if particles
+        && config.particles.motion == Motion::Free
+        && config.coupling.scheme == Scheme::Serial
+        && config.coupling.drag_response == 0.0
+        && mason.is_some_and(|m| m <= HELD_LOAD_MASON)
+    {
+        c.push(Caveat::new(
+            "held load",
+            format!(
+                "the serial scheme holds the fluid's load over the sub-steps (coupling.drag_response = 0, the paper's scheme) in an aggregating scene (Ma = {:.2e}): bonds and collisions change the particles' velocities within a fluid step with no hydrodynamic response, and η_r reads low: 3.1 % below coupling.drag_response = 1 (the Stokes drag's response; 5 reads 0.2 % higher still) on Table 1's agglomerated scene at Ma = 1 (docs/performance.md); set coupling.drag_response = 1",
+                mason.unwrap_or_default()
             ),
         ));
     }
@@ -89,14 +108,17 @@ pub(crate) fn predicted(config: &Config, plan: &Plan) -> Vec<Caveat> {
     let p = &config.particles;
     let volume: f64 = config.domain.size.iter().product();
     let phi = plan.particle_count as f64 * std::f64::consts::PI / 6.0 * p.diameter.powi(3) / volume;
-    let tau_p = p.density * p.diameter * p.diameter / (18.0 * config.fluid.viscosity);
-    let ratio = plan.dt_fluid / tau_p;
-    if particles && p.motion == Motion::Free && phi >= STEP_CAVEAT_PHI && ratio >= STEP_CAVEAT_RATIO
+    let diffusion =
+        config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx);
+    if particles
+        && p.motion == Motion::Free
+        && phi >= STEP_CAVEAT_PHI
+        && diffusion >= STEP_CAVEAT_DIFFUSION
     {
         c.push(Caveat::new(
-            format!("dt_f = {ratio:.2} τ_p"),
+            format!("ν dt_f/Δ² = {diffusion:.2}"),
             format!(
-                "the fluid step is {ratio:.2} of the particle response time τ_p = ρ_p d²/(18μ): the solvers exchange explicitly once a step, so η_r reads low, by about 1 % (dispersed) to 4 % (agglomerating) at the automatic half of τ_p against a quarter of it at φ = 0.2–0.25 (docs/performance.md § The parallel scheme; `slurry bench` draws the curve); a smaller time.subcycles lowers it, and two steps extrapolate it"
+                "the fluid step's viscous diffusion number ν dt_f/Δ² is {diffusion:.2}: in a suspension this dense η_r reads low by a step error that grows with it and not with the particle response time (at φ = 0.25 against the step → 0: −3.2 % at 1.3 in water, −2.1 % at 0.65, −1.3 % at 0.32; docs/reliability.md § The fluid step's error); a smaller time.subcycles lowers it, and two steps extrapolate it"
             ),
         ));
     }

@@ -250,7 +250,9 @@ pub fn describe(
     }
     let _ = writeln!(
         s,
-        "time        dt_particle = {:e} s{}, subcycles n = {} ({}), dt_fluid = {:e} s",
+        "time        dt_particle = {:e} s{}, subcycles n = {} ({}), dt_fluid = {:e} s (viscous \
+         diffusion number nu dt_fluid / dx^2 = {:.2}: the step error of a dense suspension's \
+         eta_r grows with it, docs/reliability.md)",
         plan.dt_particle,
         if c.time.dt_particle == ParticleStep::Auto {
             format!(
@@ -265,7 +267,8 @@ pub fn describe(
             slurry_scene::config::Subcycles::Auto => "auto",
             _ => "fixed",
         },
-        plan.dt_fluid
+        plan.dt_fluid,
+        c.fluid.viscosity / c.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)
     );
     let _ = writeln!(
         s,
@@ -470,11 +473,12 @@ fn scheme_advice(c: &Config, plan: &Plan, requested: &Config) -> String {
         "serial (the parallel scheme is refused below rho_p / rho_f = 1.25)".to_owned()
     } else if tp < 0.8 * ts && aggregating {
         format!(
-            "parallel: an aggregating scene (Ma = {:.2e}), where both schemes read low at \
-             the automatic step and the serial one the more (Table 1's agglomerated scene at \
-             Ma = 1, 3 seeds, strain 1: parallel 3.4 % above serial; a quarter of the step \
-             raises serial 3.7 %, parallel 3.3 %; docs/performance.md), and the particles \
-             cost enough to overlap",
+            "parallel: an aggregating scene (Ma = {:.2e}), and the particles cost enough to \
+             overlap; its lag correction is a drag response within the fluid step, which a \
+             held load lacks: on Table 1's agglomerated scene at Ma = 1 (3 seeds, strain 1) it \
+             reads as the serial scheme with coupling.drag_response = 5 to 0.1 %, and 3.4 % \
+             above the serial scheme's held load (docs/performance.md); in a serial run set \
+             coupling.drag_response (1 reads within 0.2 % of 5)",
             mason.unwrap_or_default()
         )
     } else if tp < 0.8 * ts {

@@ -160,9 +160,10 @@ enum Cmd {
         /// Fewer settings (about 25 s instead of a few minutes).
         #[arg(long)]
         quick: bool,
-        /// Also compare the schemes on Table 1's agglomerated scene (758 particles, Ma = 1)
-        /// against the serial scheme at a quarter of the step: 3 runs per seed, to strain 1
-        /// (0.2 with --quick); about 13 minutes a seed here.
+        /// Also compare the schemes on Table 1's agglomerated scene (758 particles, Ma = 1):
+        /// the parallel scheme against the serial one with the same drag response, and both
+        /// against the serial scheme at a quarter of the step; 4 runs per seed, to strain 1
+        /// (0.2 with --quick); about 16 minutes a seed here.
         #[arg(long)]
         aggregating: bool,
         /// Seeds of the --aggregating comparison.

@@ -67,10 +67,10 @@ fn bench_measures_every_case_against_its_reference() {
     // within 1 % (measured -0.61 %, 2.4 of the error bars of so short a run, whose block
     // averages underestimate them; uncorrected it fails).
     assert!(error("scheme", "parallel").abs() < 0.01);
-    // The time-step curve: with the fluid's load held over a fluid step, η_r falls at first
-    // order in the step (docs/reliability.md: -0.9 % at 0.47 against 0.21 tau_p in a 3 µm
-    // box at phi = 0.2); the step in use costs under 3 % (measured here -1.4 %).
-    let dt_error = error("time_step", "0.47 tau_p");
+    // The time-step curve: η_r falls with the fluid step's viscous diffusion number
+    // (docs/reliability.md § The fluid step's error: -3.2 % at 1.3 in a dense water scene);
+    // the automatic step (1.09 here) costs under 3 % against 0.48 (measured here -1.4 %).
+    let dt_error = error("time_step", "nu dt/dx^2 = 1.09");
     assert!((-0.03..0.0).contains(&dt_error), "time step: {dt_error:+e}");
     let png = std::fs::metadata(dir.join("bench.png")).unwrap();
     assert!(png.len() > 10_000);

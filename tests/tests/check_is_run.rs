@@ -345,9 +345,10 @@ fn check_warns_of_the_predictable_caveats() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(!out.contains("warning: d/Δ"), "{out}");
     assert!(!out.contains("warning: D/L"), "{out}");
-    // The fluid step's first-order error, where the particles interact (φ = 0.21 here; the
-    // five particles above are φ = 0.05): at the automatic 0.47 τ_p, not at 0.21 τ_p.
-    for (n, warned) in [("auto", true), ("4", false)] {
+    // The fluid step's error, where the particles interact (φ = 0.21 here; the five
+    // particles above are φ = 0.05): at the automatic step (ν dt_f/Δ² = 1.09 in ethylene
+    // glycol), not at 2 sub-steps (0.24).
+    for (n, warned) in [("auto", true), ("2", false)] {
         let o = slurry(&[
             "check",
             config.to_str().unwrap(),
@@ -362,13 +363,13 @@ fn check_warns_of_the_predictable_caveats() {
         let out = String::from_utf8_lossy(&o.stdout);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert_eq!(
-            out.contains("warning: dt_f = 0.47 τ_p"),
+            out.contains("warning: ν dt_f/Δ² = 1.09"),
             warned,
             "n = {n}: {out}"
         );
     }
     let o = slurry(&["check", config.to_str().unwrap()]);
-    assert!(!String::from_utf8_lossy(&o.stdout).contains("warning: dt_f"));
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("warning: ν dt_f"));
 }
 
 /// `dem run` checks what the particle solver needs, not the fluid's grid: particles one
@@ -401,9 +402,9 @@ fn dem_alone_does_not_check_the_fluid_grid() {
 }
 
 /// `slurry check` names the coupling scheme that fits a scene: the parallel one where the
-/// particles cost enough to overlap, aggregating (where it is the nearer of the two to a
-/// small fluid step) or dispersed (where they agree), the serial one where they cost too
-/// little.
+/// particles cost enough to overlap, aggregating (where its lag correction is the drag
+/// response a held load lacks) or dispersed (where they agree), the serial one where they
+/// cost too little.
 #[test]
 fn check_names_the_scheme_that_fits_the_scene() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
@@ -426,6 +427,42 @@ fn check_names_the_scheme_that_fits_the_scene() {
         assert!(
             o.status.success() && out.contains(expect),
             "{config}: {out}"
+        );
+    }
+}
+
+/// A serial run of an aggregating scene is warned of its held load (no drag response within
+/// the fluid step: 3.1 % low on Table 1's agglomerated scene), and not once it has one, nor
+/// in the parallel scheme, nor in a dispersed scene (no attraction, no Mason number).
+#[test]
+fn check_warns_of_the_held_load_where_particles_aggregate() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    for (config, sets, warned) in [
+        ("fig6_agglomerated_3um.toml", &[][..], true),
+        (
+            "fig6_agglomerated_3um.toml",
+            &["coupling.drag_response=1"][..],
+            false,
+        ),
+        (
+            "fig6_agglomerated_3um.toml",
+            &["coupling.scheme=\"parallel\""][..],
+            false,
+        ),
+        ("fig6_dispersed_3um.toml", &[][..], false),
+    ] {
+        let path = dir.join(config);
+        let mut args = vec!["check", path.to_str().unwrap()];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let o = slurry(&args);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "{config} {sets:?}: {out}");
+        assert_eq!(
+            out.contains("warning: held load"),
+            warned,
+            "{config} {sets:?}: {out}"
         );
     }
 }
