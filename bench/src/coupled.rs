@@ -6,6 +6,7 @@ use std::process::Command;
 use std::time::Instant;
 
 /// What the bench reads from a coupled run's `summary.json`.
+#[derive(Debug)]
 pub(crate) struct Coupled {
     /// η_r and its standard error.
     pub(crate) eta: f64,
@@ -25,7 +26,7 @@ pub(crate) struct Coupled {
     /// The fluid step's viscous diffusion number ν dt_f / Δ² (`summary.json`).
     pub(crate) diffusion: f64,
     /// The fluid step over the particle response time ρ_p d² / (18 μ), from the run's
-    /// config (NaN without particles).
+    /// config.
     pub(crate) step_over_response: f64,
 }
 

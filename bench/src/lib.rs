@@ -13,15 +13,17 @@
 //!   sphere in plane Couette flow turns at -γ̇/2 (Jeffery 1922);
 //! - `dilute_viscosity` (the coupled run, three processes): η_r of a dilute slurry (φ ≈ 0.05)
 //!   against Einstein's 1 + 2.5 φ;
-//! - `time_step`: the time-step error curve, η_r of a φ = 0.2 slurry with the fluid step at
-//!   fractions of the particle response time (the bound that decides it) against the
-//!   smallest step's (docs/reliability.md § Time-step bounds for the steps past the bound);
+//! - `time_step`: the time-step error curve, η_r of a φ = 0.2 slurry against the smallest
+//!   step's, each fluid step given by its viscous diffusion number ν dt_f/Δ² (which sets the
+//!   error, docs/reliability.md § The fluid step's error) and its fraction of the particle
+//!   response time (which sets the automatic step);
 //! - `transport`: the same coupled run over `--transport local` (threads), for the cost of
 //!   the process split;
 //! - `scheme`: the Fig. 6 water scene (`configs/fig6_dispersed_3um.toml`) with the serial and
 //!   the parallel coupling scheme: wall time, and η_r against the serial scheme's;
-//! - `scheme_aggregating` (with `--aggregating`): Table 1's agglomerated scene, both schemes
-//!   against the serial scheme at a quarter of the fluid step, by seed;
+//! - `scheme_aggregating` (with `--aggregating`): Table 1's agglomerated scene by seed: the
+//!   parallel scheme against the serial one with the same drag response (the lag alone), and
+//!   both schemes against the serial scheme at a quarter of the fluid step;
 //! - `skip_*`: each skip of the scene analysis (`slurry_scene::analysis`) against the same run
 //!   computing everything: the time saved, and how far the answer moves (against its error
 //!   bar for the approximations, bitwise for the exact skips).

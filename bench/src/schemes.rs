@@ -133,17 +133,21 @@ pub(crate) fn aggregating_schemes(dir: &Path, seeds: u64, strain: f64) -> (Vec<R
     let (mut d_parallel, mut d_serial, mut d_lag, mut speed) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for seed in 1..=seeds {
-        let (reference, serial, responding, parallel) = match (
-            run("reference", "serial", &quarter, seed),
-            run("serial", "serial", &[], seed),
-            run("serial_response", "serial", &response, seed),
-            run("parallel", "parallel", &[], seed),
-        ) {
-            (Ok(a), Ok(b), Ok(c), Ok(d)) => (a, b, c, d),
-            (Err(e), ..) | (_, Err(e), ..) | (_, _, Err(e), _) | (.., Err(e)) => {
-                return (rows, format!("the aggregating comparison failed: {e}"));
+        // One run after another: a failed run ends the comparison before the next starts.
+        let mut runs = Vec::with_capacity(4);
+        for (label, scheme, extra) in [
+            ("reference", "serial", &quarter[..]),
+            ("serial", "serial", &[][..]),
+            ("serial_response", "serial", &response[..]),
+            ("parallel", "parallel", &[][..]),
+        ] {
+            match run(label, scheme, extra, seed) {
+                Ok(c) => runs.push(c),
+                Err(e) => return (rows, format!("the aggregating comparison failed: {e}")),
             }
-        };
+        }
+        let [reference, serial, responding, parallel]: [Coupled; 4] =
+            runs.try_into().expect("four runs");
         let reference_name = "the serial scheme at a quarter of the fluid step, same seed";
         for (scheme, c) in [
             ("serial", &serial),

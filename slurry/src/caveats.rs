@@ -15,16 +15,18 @@ pub(crate) const MIN_CELLS_PER_DIAMETER: f64 = 6.0;
 /// (η_r − 1)/φ at 0.36; docs/reproducing-the-paper.md).
 pub(crate) const MAX_DIAMETER_OVER_GAP: f64 = 0.2;
 /// Volume fraction from which the fluid step's error is worth a caveat (about a per cent
-/// or more): at φ = 0.1 the step's error at the automatic step is 0.3 %, at φ = 0.25 about
-/// 3 % (docs/reliability.md § The fluid step's error).
+/// or more): at φ = 0.1 a quarter of the automatic step moves η_r by 0.28 %, at φ = 0.25 by
+/// 1.9 %, and the automatic step reads 3.2 % below the step → 0 there (docs/reliability.md
+/// § The fluid step's error).
 pub(crate) const STEP_CAVEAT_PHI: f64 = 0.15;
 /// The fluid step's viscous diffusion number ν dt_f / Δ² from which it is: the step error
 /// of a dense suspension's η_r grows with it (at φ = 0.25, −1.3 % at 0.32 against the
 /// step → 0; the automatic step gives 1.1 in ethylene glycol and 1.3 in water).
 pub(crate) const STEP_CAVEAT_DIFFUSION: f64 = 0.25;
-/// Mason number up to which a scene aggregates (bonds survive the shear often enough to
-/// matter), for the held-load caveat: `slurry check`'s bound for its scheme advice.
-pub(crate) const HELD_LOAD_MASON: f64 = 10.0;
+/// Mason number up to which a scene counts as aggregating, for the held-load caveat and
+/// `slurry check`'s scheme advice: the bonds survive the shear at least in part (break-up
+/// is at Ma ~ 1; the 3 µm scenes measured at Ma 2.5 and 8.6 still form flocs).
+pub(crate) const AGGREGATING_MASON: f64 = 10.0;
 /// Wall-stress samples the MSER-5 start-up rule needs: four batches.
 pub(crate) const MSER_MIN_SAMPLES: u64 = 4 * MSER_BATCH as u64;
 /// Samples in the averaging window below which the blocked error bar is itself
@@ -75,7 +77,7 @@ pub(crate) fn predicted(config: &Config, plan: &Plan) -> Vec<Caveat> {
         && config.particles.motion == Motion::Free
         && config.coupling.scheme == Scheme::Serial
         && config.coupling.drag_response == 0.0
-        && mason.is_some_and(|m| m <= HELD_LOAD_MASON)
+        && mason.is_some_and(|m| m <= AGGREGATING_MASON)
     {
         c.push(Caveat::new(
             "held load",

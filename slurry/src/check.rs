@@ -25,6 +25,13 @@ mod cost {
     /// (the DLVO pairs dominate: 14 neighbours in the agglomerated scenes' 0.47 µm
     /// cutoff cost 70 ns).
     pub const DEM_PER_NEIGHBOUR: f64 = 5e-9;
+    /// Rolling and twisting resistance, per particle and sub-step, s (Table 1's
+    /// agglomerated particle scene: +16.8 µs a step for 758 particles, `cargo bench -p dem
+    /// --bench table1`).
+    pub const ROLLING_PER_PARTICLE: f64 = 22e-9;
+    /// The lubrication correction, per pair within its normal activation gap and sub-step,
+    /// s (the same scene: 51–56 µs a step for 2 162 pairs).
+    pub const LUBRICATION_PER_PAIR: f64 = 25e-9;
     /// Start-up and shut-down of a run (programs, handshake, output), s.
     pub const FIXED: f64 = 0.5;
 }
@@ -49,9 +56,25 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan) -> (f64, f64, f64) {
     let volume: f64 = c.domain.size.iter().product();
     let neighbours =
         n / volume * 4.0 / 3.0 * std::f64::consts::PI * (reach.powi(3) - (2.0 * a).powi(3));
+    // The lubrication pairs: half the neighbours within the normal activation gap.
+    let shell = |gap: f64| {
+        n / volume * 4.0 / 3.0
+            * std::f64::consts::PI
+            * ((2.0 * a + gap).powi(3) - (2.0 * a).powi(3))
+    };
+    let lubrication = if c.lubrication.enabled {
+        0.5 * shell(c.lubrication.normal_activation_cells * plan.dx) * cost::LUBRICATION_PER_PAIR
+    } else {
+        0.0
+    };
+    let rolling = if c.contact.rolling_stiffness > 0.0 || c.contact.twisting_stiffness > 0.0 {
+        cost::ROLLING_PER_PARTICLE
+    } else {
+        0.0
+    };
     let dem = plan.particle_steps_through(plan.macro_steps) as f64
         * n
-        * (cost::DEM_PER_PARTICLE + neighbours * cost::DEM_PER_NEIGHBOUR);
+        * (cost::DEM_PER_PARTICLE + neighbours * cost::DEM_PER_NEIGHBOUR + rolling + lubrication);
     let overlapped = c.coupling.scheme == slurry_scene::config::Scheme::Parallel && n > 0.0;
     let total = cost::FIXED
         + if overlapped {
@@ -449,11 +472,6 @@ pub(crate) fn output_size(config: &Config, plan: &Plan) -> OutputSize {
     }
 }
 
-/// Mason numbers up to which a scene counts as aggregating, for what the scheme line says
-/// of its accuracy: the bonds survive the shear at least in part (break-up is at Ma ~ 1;
-/// the 3 µm scenes measured at Ma 2.5 and 8.6 still form flocs).
-const AGGREGATING_MASON: f64 = 10.0;
-
 /// Which coupling scheme fits the scene, from the measured accuracy of the parallel scheme
 /// (docs/performance.md § The parallel scheme) and both schemes' estimated cost here.
 fn scheme_advice(c: &Config, plan: &Plan, requested: &Config) -> String {
@@ -468,7 +486,7 @@ fn scheme_advice(c: &Config, plan: &Plan, requested: &Config) -> String {
     );
     let mason = slurry_scene::analysis::groups(requested).mason;
     let light = c.particles.density / c.fluid.density < 1.25;
-    let aggregating = mason.is_some_and(|m| m <= AGGREGATING_MASON);
+    let aggregating = mason.is_some_and(|m| m <= crate::caveats::AGGREGATING_MASON);
     let fits = if light {
         "serial (the parallel scheme is refused below rho_p / rho_f = 1.25)".to_owned()
     } else if tp < 0.8 * ts && aggregating {
