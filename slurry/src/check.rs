@@ -5,7 +5,7 @@ use std::path::Path;
 
 use crate::validate::{self, Start};
 use crate::{EXIT_CONFIG, Transport};
-use slurry_scene::config::{Config, ParticleStep, Viscous, YBoundary};
+use slurry_scene::config::{Arrangement, Config, ParticleStep, Viscous, YBoundary};
 use slurry_scene::plan::Plan;
 
 /// The cost model of `slurry check`'s estimate, fitted to six scenes measured on the
@@ -26,9 +26,15 @@ mod cost {
     /// cutoff cost 70 ns).
     pub const DEM_PER_NEIGHBOUR: f64 = 5e-9;
     /// Rolling and twisting resistance, per particle and sub-step, s (Table 1's
-    /// agglomerated particle scene: +16.8 µs a step for 758 particles, `cargo bench -p dem
-    /// --bench table1`).
+    /// agglomerated particle scene from a random start: +16.8 µs a step for 758 particles,
+    /// `cargo bench -p dem --bench table1`).
     pub const ROLLING_PER_PARTICLE: f64 = 22e-9;
+    /// A touching pair's contact force, per pair and sub-step, s (Table 1's agglomerated
+    /// scene at Z = 2: about 27 µs a sub-step for 758 bonds).
+    pub const CONTACT_PER_PAIR: f64 = 33e-9;
+    /// A touching pair's rolling and twisting springs, per pair and sub-step, s
+    /// (`configs/sec44_aggregates.toml`'s blocks: contacts and springs 68 ns a pair).
+    pub const ROLLING_PER_PAIR: f64 = 37e-9;
     /// The lubrication correction, per pair within its normal activation gap and sub-step,
     /// s (the same scene: 51–56 µs a step for 2 162 pairs).
     pub const LUBRICATION_PER_PAIR: f64 = 25e-9;
@@ -67,14 +73,35 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan) -> (f64, f64, f64) {
     } else {
         0.0
     };
-    let rolling = if c.contact.rolling_stiffness > 0.0 || c.contact.twisting_stiffness > 0.0 {
+    let rolling_on = c.contact.rolling_stiffness > 0.0 || c.contact.twisting_stiffness > 0.0;
+    let rolling = if rolling_on {
         cost::ROLLING_PER_PARTICLE
     } else {
         0.0
     };
+    // The touching pairs per particle of the start: a pre-formed aggregate's bonds (a 2 x 2
+    // x 2 block has 12 for 8 particles, a chain of k has k - 1, other blocks at least
+    // k - 1). Bonds that form during a run are not foreseen: an aggregating run from a
+    // random start costs more as it aggregates.
+    let k = c.particles.aggregate_size.max(1) as f64;
+    let bonds = match c.particles.arrangement {
+        Arrangement::Block if c.particles.aggregate_size == 8 => 1.5,
+        Arrangement::Block | Arrangement::Chain => (k - 1.0) / k,
+        _ => 0.0,
+    };
+    let per_bond = cost::CONTACT_PER_PAIR
+        + if rolling_on {
+            cost::ROLLING_PER_PAIR
+        } else {
+            0.0
+        };
     let dem = plan.particle_steps_through(plan.macro_steps) as f64
         * n
-        * (cost::DEM_PER_PARTICLE + neighbours * cost::DEM_PER_NEIGHBOUR + rolling + lubrication);
+        * (cost::DEM_PER_PARTICLE
+            + neighbours * cost::DEM_PER_NEIGHBOUR
+            + rolling
+            + bonds * per_bond
+            + lubrication);
     let overlapped = c.coupling.scheme == slurry_scene::config::Scheme::Parallel && n > 0.0;
     let total = cost::FIXED
         + if overlapped {
