@@ -51,6 +51,12 @@ impl Caveat {
     }
 }
 
+/// The fluid step's viscous diffusion number ν dt_f / Δ²: what the step error of a dense
+/// suspension's η_r follows (docs/reliability.md § The fluid step's error).
+pub(crate) fn viscous_diffusion_number(config: &Config, plan: &Plan) -> f64 {
+    config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)
+}
+
 /// The caveats a config predicts before it runs.
 pub(crate) fn predicted(config: &Config, plan: &Plan) -> Vec<Caveat> {
     let mut c = Vec::new();
@@ -110,8 +116,7 @@ pub(crate) fn predicted(config: &Config, plan: &Plan) -> Vec<Caveat> {
     let p = &config.particles;
     let volume: f64 = config.domain.size.iter().product();
     let phi = plan.particle_count as f64 * std::f64::consts::PI / 6.0 * p.diameter.powi(3) / volume;
-    let diffusion =
-        config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx);
+    let diffusion = viscous_diffusion_number(config, plan);
     if particles
         && p.motion == Motion::Free
         && phi >= STEP_CAVEAT_PHI

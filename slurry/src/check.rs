@@ -8,11 +8,12 @@ use crate::{EXIT_CONFIG, Transport};
 use slurry_scene::config::{Arrangement, Config, ParticleStep, Viscous, YBoundary};
 use slurry_scene::plan::Plan;
 
-/// The cost model of `slurry check`'s estimate, fitted to six scenes measured on the
+/// The cost model of `slurry check`'s estimate, fitted to ten scenes measured on the
 /// development VM (2 cores; `docs/performance.md` § The cost estimate): the quickstart,
-/// `fig6_dispersed`, `fig6_agglomerated` at its 24³ box and at Table 1's 40 × 40 × 80,
-/// a particle-free 40³ box and `fig5_concentration` at φ = 0.3. Within 20 % of each
-/// one's wall time. Only for the estimate.
+/// `fig6_dispersed`, `fig6_agglomerated` at its 24³ box and at Table 1's 40 × 40 × 80
+/// (serial and parallel), a particle-free 40³ box, `fig5_concentration` at φ = 0.3 with
+/// and without lubrication, and `sec44_aggregates`' blocks. Within 20 % of each one's
+/// wall time. Only for the estimate.
 mod cost {
     /// Fluid time per cell and fluid step, s (the particle-free 40³ step: 2.4 ms).
     pub const FLUID_PER_CELL: f64 = 38e-9;
@@ -60,14 +61,14 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan) -> (f64, f64, f64) {
     };
     let reach = 2.0 * a + cutoff + dem::DemParams::default().neighbour_skin;
     let volume: f64 = c.domain.size.iter().product();
-    let neighbours =
-        n / volume * 4.0 / 3.0 * std::f64::consts::PI * (reach.powi(3) - (2.0 * a).powi(3));
-    // The lubrication pairs: half the neighbours within the normal activation gap.
+    // Neighbours within a gap of the surface, at the mean number density.
     let shell = |gap: f64| {
         n / volume * 4.0 / 3.0
             * std::f64::consts::PI
             * ((2.0 * a + gap).powi(3) - (2.0 * a).powi(3))
     };
+    let neighbours = shell(reach - 2.0 * a);
+    // The lubrication pairs: half the neighbours within the normal activation gap.
     let lubrication = if c.lubrication.enabled {
         0.5 * shell(c.lubrication.normal_activation_cells * plan.dx) * cost::LUBRICATION_PER_PAIR
     } else {
@@ -318,7 +319,7 @@ pub fn describe(
             _ => "fixed",
         },
         plan.dt_fluid,
-        c.fluid.viscosity / c.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)
+        crate::caveats::viscous_diffusion_number(c, plan)
     );
     let _ = writeln!(
         s,

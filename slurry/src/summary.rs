@@ -305,7 +305,7 @@ impl Summary {
                     }))
                     .collect::<Vec<_>>(),
                 "coupling_scheme": crate::check::scheme_line(config),
-                "viscous_diffusion_number": num(config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)),
+                "viscous_diffusion_number": num(crate::caveats::viscous_diffusion_number(config, plan)),
                 "caveats": caveats.iter().map(|c| c.text.as_str()).collect::<Vec<_>>(),
                 "caveat_tags": caveats.iter().map(|c| c.tag.as_str()).collect::<Vec<_>>(),
             },
