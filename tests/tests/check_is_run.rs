@@ -466,3 +466,53 @@ fn check_warns_of_the_held_load_where_particles_aggregate() {
         );
     }
 }
+
+/// `slurry check`'s cost estimate counts the particle stages the config switches on: the
+/// rolling springs per particle (22 ns a sub-step) and per touching pair of a pre-formed
+/// start (33 ns for the contact, 37 ns more with the springs; a 2 x 2 x 2 block has 1.5
+/// pairs a particle), as docs/performance.md § The cost estimate states.
+#[test]
+fn the_cost_estimate_counts_rolling_springs_and_the_bonds_of_the_start() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    let config = dir.join("sec44_aggregates.toml");
+    let particles_s = |sets: &[&str]| {
+        let mut args = vec!["check", config.to_str().unwrap()];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let o = slurry(&args);
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(o.status.success(), "{sets:?}: {out}");
+        let line = out
+            .lines()
+            .find(|l| l.starts_with("cost"))
+            .expect("a cost line");
+        let at = line.find("particles ").expect("particles' seconds") + "particles ".len();
+        line[at..]
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse::<f64>()
+            .unwrap()
+    };
+    let off = [
+        "contact.rolling_stiffness=0.0",
+        "contact.rolling_friction=0.0",
+        "contact.twisting_stiffness=0.0",
+        "contact.twisting_friction=0.0",
+    ];
+    let random = ["particles.arrangement=\"random\""];
+    let both: Vec<&str> = off.iter().chain(&random).copied().collect();
+    // 214 146 fluid steps of 227 sub-steps, 256 particles.
+    let particle_steps = 214_146.0 * 227.0 * 256.0;
+    let springs = particles_s(&random) - particles_s(&both);
+    assert!(
+        (springs / (particle_steps * 22e-9) - 1.0).abs() < 1e-3,
+        "{springs}"
+    );
+    let bonds = particles_s(&[]) - particles_s(&random);
+    assert!(
+        (bonds / (particle_steps * 1.5 * 70e-9) - 1.0).abs() < 1e-3,
+        "{bonds}"
+    );
+}
