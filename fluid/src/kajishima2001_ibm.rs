@@ -15,9 +15,27 @@
 //!
 //! `(1 - nu dt/2 L) (u* - u^n) = dt [AB2(advection) + nu L u^n - grad p^n / rho + g + f]`.
 //!
-//! The projection that follows makes the field divergence-free. Where two spheres overlap a
-//! point they act one after the other on the same `u~` (including the earlier sphere's
-//! `dt f`), each a convex combination, so the update stays bounded.
+//! The projection that follows makes the field divergence-free.
+//!
+//! # Overlapping bands
+//! A point in the bands of several spheres (a gap under about a cell) is driven toward all of
+//! them by one implicit penalty: with `K_k = alpha_k s / (1 - alpha_k)` (the rate of the
+//! rescaled weight below times the step), the point's velocity after the forcing is
+//!
+//! `u* = (u~ + sum_k K_k u_k(x)) / (1 + sum_k K_k)`,
+//!
+//! a convex combination whatever the number of spheres and independent of their order (for
+//! one sphere, `u~ + alpha' (u_p - u~)` with the weight `alpha'` below), and sphere `k`'s
+//! share of the increment is `dt f_k = K_k (u_k(x) - u*)`, which add up to `u* - u~`. A
+//! sphere that covers the point fully (`alpha = 1`, an infinite rate) sets `u*` to its
+//! velocity and takes the rest of the increment. In a steady state each point obeys
+//! `R + sum_k kappa_k (u_k - u) = 0` with the rates `kappa_k = alpha_k / ((1 - alpha_k)
+//! dt_ref)`, and each sphere receives `kappa_k (u_k - u)`: both the same for any step
+//! (`tests/ibm_overlap.rs`: a gap of 0.3 cells squeezed at a fixed position reads the same
+//! steady force at `nu dt/h^2` = 0.25 and 2.5 to 2e-4). [`OverlappingBands::InTurn`] keeps
+//! the form in which each sphere acts on the `u~` the earlier ones left, with its share
+//! `alpha' (u_p - u~)`: at large steps (`alpha' -> 1`) the point takes the last sphere's
+//! velocity, and the squeezed gap's force falls by 22 % from 0.25 to 2.5.
 //!
 //! # Time-step dependence
 //! In a steady state both schemes reduce, point by point, to
@@ -118,6 +136,21 @@ pub struct IbmParams {
     /// forcing inside the Crank-Nicolson step). `None`: Kajishima's `alpha` as it is.
     /// Default `Some(0.04)`.
     pub reference_diffusion_number: Option<f64>,
+    /// How the spheres whose bands cover one point share its forcing (module docs,
+    /// "Overlapping bands"). Default [`OverlappingBands::Summed`].
+    pub overlapping_bands: OverlappingBands,
+}
+
+/// How the forcing treats a grid point in the bands of several spheres.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OverlappingBands {
+    /// The spheres' penalty rates add up in one implicit penalty: the point's forcing does
+    /// not depend on the spheres' order, and its steady state not on the step.
+    #[default]
+    Summed,
+    /// Each sphere forces the predictor the earlier ones left, in index order: the last
+    /// one's velocity wins where the weights are near 1 (large steps).
+    InTurn,
 }
 
 impl Default for IbmParams {
@@ -125,6 +158,7 @@ impl Default for IbmParams {
         Self {
             samples: 8,
             reference_diffusion_number: Some(0.04),
+            overlapping_bands: OverlappingBands::Summed,
         }
     }
 }
@@ -155,6 +189,9 @@ pub struct Kajishima2001Ibm {
     spheres: Vec<Sphere>,
     loads: Vec<HydroLoad>,
     start: Vec<Moments>,
+    /// Per grid point, what the summed forcing gathers over the spheres covering it (zero
+    /// between its passes; [`OverlappingBands::Summed`]).
+    shared: Vec<Shared>,
 }
 
 impl Kajishima2001Ibm {
@@ -174,6 +211,7 @@ impl Kajishima2001Ibm {
             )));
         }
         let grid = Grid::new(fluid.size, fluid.cells);
+        let points = grid.len();
         let periodic_y = fluid.y_boundary == YBoundary::Periodic;
         let fraction = SolidFraction::new(&grid, periodic_y, count, max_radius, params.samples)?;
         Ok(Self {
@@ -186,6 +224,7 @@ impl Kajishima2001Ibm {
             spheres: vec![Sphere::default(); count],
             loads: vec![HydroLoad::default(); count],
             start: vec![Moments::default(); count],
+            shared: vec![Shared::default(); points],
         })
     }
 
@@ -348,14 +387,89 @@ impl ForcingStage for Kajishima2001Ibm {
         increment: VelocityMut<'_>,
     ) {
         let incs = [increment.u, increment.v, increment.w];
+        match self.params.overlapping_bands {
+            OverlappingBands::Summed => self.force_summed(dt, velocity, incs),
+            OverlappingBands::InTurn => self.force_in_turn(dt, velocity, incs),
+        }
+    }
+}
+
+impl Kajishima2001Ibm {
+    /// The forcing with the penalty rates of the spheres covering a point summed (module
+    /// docs, "Overlapping bands").
+    fn force_summed(&mut self, dt: f64, velocity: [&[f64]; 3], incs: [&mut [f64]; 3]) {
         // Load on the particle per unit dt f: -rho dV / dt.
+        let c = -self.density * self.grid.cell_volume() / dt;
+        let ratio = self.time_step_ratio(dt);
+        let Self {
+            spheres,
+            loads,
+            fraction,
+            shared,
+            ..
+        } = self;
+        for (comp, inc) in incs.into_iter().enumerate() {
+            let vel = velocity[comp];
+            // Pass 1: every covered point's sums over the spheres that cover it, and its
+            // explicit predictor u~ before any forcing.
+            for (p, s) in spheres.iter().enumerate() {
+                for q in fraction.component_points(p, comp) {
+                    let target = rigid_velocity(s, comp, q.r);
+                    let at = &mut shared[q.index];
+                    if q.alpha < 1.0 {
+                        let k = penalty(q.alpha, ratio);
+                        at.rate += k;
+                        at.pull += k * target;
+                    } else {
+                        at.full += 1.0;
+                        at.full_pull += target;
+                    }
+                    at.predictor = vel[q.index] + inc[q.index];
+                }
+            }
+            // Pass 2: each sphere's share dt f_k = K_k (u_k - u*) of the point's increment
+            // u* - u~; a fully covering sphere takes the rest of it.
+            for (p, s) in spheres.iter().enumerate() {
+                let mut sums = ComponentSums::default();
+                for q in fraction.component_points(p, comp) {
+                    let target = rigid_velocity(s, comp, q.r);
+                    let at = &shared[q.index];
+                    let end = at.end();
+                    let du = if q.alpha < 1.0 {
+                        penalty(q.alpha, ratio) * (target - end)
+                    } else {
+                        ((end - at.predictor) - (at.pull - at.rate * end)) / at.full
+                    };
+                    inc[q.index] += du;
+                    // Load on the particle at this point, along e_comp.
+                    sums.add(q.r, c * du);
+                }
+                let l = &mut loads[p];
+                sums.fold(
+                    comp,
+                    &mut l.forcing_force,
+                    &mut l.forcing_torque,
+                    &mut l.stresslet,
+                );
+            }
+            // Pass 3: the sums back to zero for the next component and step.
+            for p in 0..spheres.len() {
+                for q in fraction.component_points(p, comp) {
+                    shared[q.index] = Shared::default();
+                }
+            }
+        }
+    }
+
+    /// The forcing with the spheres acting one after the other, each on the predictor the
+    /// earlier ones left (module docs, "Overlapping bands").
+    fn force_in_turn(&mut self, dt: f64, velocity: [&[f64]; 3], incs: [&mut [f64]; 3]) {
         let c = -self.density * self.grid.cell_volume() / dt;
         let ratio = self.time_step_ratio(dt);
         for (p, s) in self.spheres.iter().enumerate() {
             let l = &mut self.loads[p];
             let w = s.angular_velocity;
             for comp in 0..3 {
-                // Rigid-body velocity v + omega x r, component `comp`: w_a r_b - w_b r_a.
                 let (a, b) = ((comp + 1) % 3, (comp + 2) % 3);
                 let (inc, vel) = (&mut *incs[comp], velocity[comp]);
                 let mut sums = ComponentSums::default();
@@ -373,7 +487,6 @@ impl ForcingStage for Kajishima2001Ibm {
                     // dt f = alpha (u_p - u~).
                     let du = alpha * (target - u_tilde);
                     *d += du;
-                    // Load on the particle at this point, along e_comp.
                     sums.add(r, c * du);
                 }
                 sums.fold(
@@ -383,6 +496,50 @@ impl ForcingStage for Kajishima2001Ibm {
                     &mut l.stresslet,
                 );
             }
+        }
+    }
+}
+
+/// A partly covered point's penalty rate times the step, `K = alpha s / (1 - alpha)` (module
+/// docs, "Time-step dependence"; `alpha < 1`).
+#[inline]
+fn penalty(alpha: f64, ratio: f64) -> f64 {
+    alpha * ratio / (1.0 - alpha)
+}
+
+/// Sphere `s`'s rigid-body velocity `v + omega x r`, component `comp`, at `r` from its centre
+/// (m/s): `v_c + w_a r_b - w_b r_a`.
+#[inline]
+fn rigid_velocity(s: &Sphere, comp: usize, r: [f64; 3]) -> f64 {
+    let (a, b) = ((comp + 1) % 3, (comp + 2) % 3);
+    let w = s.angular_velocity;
+    s.velocity[comp] + (w[a] * r[b] - w[b] * r[a])
+}
+
+/// What the summed forcing gathers at one grid point over the spheres that cover it.
+#[derive(Debug, Clone, Copy, Default)]
+struct Shared {
+    /// `sum K_k` over the partly covering spheres.
+    rate: f64,
+    /// `sum K_k u_k` over them, m/s.
+    pull: f64,
+    /// The number of spheres that cover the point fully.
+    full: f64,
+    /// The sum of their rigid-body velocities, m/s.
+    full_pull: f64,
+    /// The explicit predictor `u~`, m/s.
+    predictor: f64,
+}
+
+impl Shared {
+    /// The point's velocity after the forcing, `u*`: the fully covering spheres' mean velocity
+    /// if any (their rate is infinite), else `(u~ + sum K_k u_k) / (1 + sum K_k)`.
+    #[inline]
+    fn end(&self) -> f64 {
+        if self.full > 0.0 {
+            self.full_pull / self.full
+        } else {
+            (self.predictor + self.pull) / (1.0 + self.rate)
         }
     }
 }

@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 use slurry_kit::settings::{ConfigError, in_range};
 
-use crate::{IbmParams, ViscousScheme};
+use crate::{IbmParams, OverlappingBands, ViscousScheme};
 
 /// Viscous time integration of the fluid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -41,6 +41,10 @@ pub struct Ibm {
     /// Time-step-independent forcing weight: dt_ref = c h²/ν with this c;
     /// 0 switches it off (plain Kajishima α). Default 0.04 (docs/validation.md).
     pub reference_diffusion_number: f64,
+    /// How a point in several spheres' bands is forced: `summed` (their penalty rates add
+    /// up, independent of order and step; the default) or `in_turn` (one sphere after the
+    /// other). Docs: `fluid/src/kajishima2001_ibm.rs`, "Overlapping bands".
+    pub overlapping_bands: Overlap,
     /// Refused: the lubrication correction is the particle solver's, `[lubrication]`
     /// (evaluated at every particle step with that step's velocities, with tangential and
     /// rotational terms), no longer a load the fluid holds over the sub-steps.
@@ -58,6 +62,7 @@ impl Default for Ibm {
         Self {
             alpha_samples: p.samples as u32,
             reference_diffusion_number: p.reference_diffusion_number.unwrap_or(0.0),
+            overlapping_bands: p.overlapping_bands.into(),
             lubrication: None,
             lubrication_cutoff_cells: None,
         }
@@ -111,6 +116,35 @@ impl Ibm {
             samples: self.alpha_samples as usize,
             reference_diffusion_number: (self.reference_diffusion_number > 0.0)
                 .then_some(self.reference_diffusion_number),
+            overlapping_bands: self.overlapping_bands.into(),
+        }
+    }
+}
+
+/// `fluid.ibm.overlapping_bands`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Overlap {
+    /// The spheres' penalty rates summed in one implicit penalty.
+    Summed,
+    /// One sphere after the other, in index order.
+    InTurn,
+}
+
+impl From<OverlappingBands> for Overlap {
+    fn from(o: OverlappingBands) -> Self {
+        match o {
+            OverlappingBands::Summed => Self::Summed,
+            OverlappingBands::InTurn => Self::InTurn,
+        }
+    }
+}
+
+impl From<Overlap> for OverlappingBands {
+    fn from(o: Overlap) -> Self {
+        match o {
+            Overlap::Summed => Self::Summed,
+            Overlap::InTurn => Self::InTurn,
         }
     }
 }

@@ -8,7 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 pub use dem::settings::{Arrangement, Contact, Dlvo, DragClosure, Lubrication, Motion, Particles};
-pub use fluid::settings::{Advection, Ibm, Viscous};
+pub use fluid::settings::{Advection, Ibm, Overlap, Viscous};
 pub use slurry_kit::settings::ConfigError;
 use slurry_kit::settings::{finite, in_range, positive};
 
@@ -321,8 +321,9 @@ pub struct Coupling {
     /// `T - beta_r (w - w_0)`) with `beta = drag_response * 6 pi mu a`,
     /// `beta_r = drag_response * 8 pi mu a^3`, taken implicitly at every sub-step: the
     /// Stokes drag's response to the velocity change within the fluid step, which a held
-    /// load lacks. 0 holds the load (the paper's staggered scheme); 1 is the Stokes
-    /// coefficient. Default 0. The parallel scheme has its own correction
+    /// load lacks. 0 holds the load (the paper's staggered scheme; refused for free
+    /// particles with `fluid.ibm.overlapping_bands = "summed"`, unstable there); 1 is the
+    /// Stokes coefficient. Default 1. The parallel scheme has its own correction
     /// (`lag_drag_factor`) and ignores this key.
     pub drag_response: f64,
 }
@@ -338,7 +339,7 @@ impl Default for Coupling {
             connect_timeout_s: 30.0,
             step_timeout_s: 600.0,
             lag_drag_factor: 5.0,
-            drag_response: 0.0,
+            drag_response: 1.0,
         }
     }
 }
@@ -886,6 +887,22 @@ impl Config {
             10.0,
             "(multiples of the Stokes drag 6 pi mu a; 1 is the Stokes coefficient)",
         )?;
+        if !lbm
+            && cpl.scheme == Scheme::Serial
+            && cpl.drag_response == 0.0
+            && self.fluid.ibm.overlapping_bands == Overlap::Summed
+            && self.particles.motion == Motion::Free
+        {
+            return Err(ConfigError::new(
+                "coupling.drag_response",
+                "0 (a held load) with fluid.ibm.overlapping_bands = \"summed\" is unstable once \
+                 particles touch: the summed forcing passes momentum between spheres whose bands \
+                 overlap, at the penalty's rate, and a load held over the sub-steps overshoots it \
+                 (docs/reliability.md § The fluid step's error); set drag_response >= 1 (the \
+                 default 1 is the Stokes coefficient), or overlapping_bands = \"in_turn\" for \
+                 the paper's held load",
+            ));
+        }
         Ok(())
     }
 

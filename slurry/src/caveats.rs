@@ -4,7 +4,7 @@
 //! run, `sweep.csv` and `slurry show`, and a sentence saying what it means and what to do.
 
 use crate::rheology::MSER_BATCH;
-use slurry_scene::config::{Config, Motion, Scheme, Startup, YBoundary};
+use slurry_scene::config::{Config, Motion, Overlap, Scheme, Startup, YBoundary};
 use slurry_scene::plan::Plan;
 
 /// Particle diameter in grid cells below which the immersed boundary's drag error exceeds
@@ -14,14 +14,14 @@ pub(crate) const MIN_CELLS_PER_DIAMETER: f64 = 6.0;
 /// the paper's recommendation from its Fig. 4 (measured here: flat to 0.24, +11 % in
 /// (η_r − 1)/φ at 0.36; docs/reproducing-the-paper.md).
 pub(crate) const MAX_DIAMETER_OVER_GAP: f64 = 0.2;
-/// Volume fraction from which the fluid step's error is worth a caveat (about a per cent
-/// or more): at φ = 0.1 a quarter of the automatic step moves η_r by 0.28 %, at φ = 0.25 by
-/// 1.9 %, and the automatic step reads 3.2 % below the step → 0 there (docs/reliability.md
-/// § The fluid step's error).
+/// Volume fraction from which the step error of the in-turn forcing of overlapping bands
+/// (`fluid.ibm.overlapping_bands = "in_turn"`) is worth a caveat (about a per cent or
+/// more): at φ = 0.1 a quarter of the automatic step moves η_r by 0.28 %, at φ = 0.25 by
+/// 1.9 % (docs/reliability.md § The fluid step's error).
 pub(crate) const STEP_CAVEAT_PHI: f64 = 0.15;
-/// The fluid step's viscous diffusion number ν dt_f / Δ² from which it is: the step error
-/// of a dense suspension's η_r grows with it (at φ = 0.25, −1.3 % at 0.32 against the
-/// step → 0; the automatic step gives 1.1 in ethylene glycol and 1.3 in water).
+/// The fluid step's viscous diffusion number ν dt_f / Δ² from which it is: with the in-turn
+/// forcing η_r of a dense suspension falls as it grows (at φ = 0.25, −1.3 % at 0.32 against
+/// the summed forcing; the automatic step gives 1.1 in ethylene glycol and 1.3 in water).
 pub(crate) const STEP_CAVEAT_DIFFUSION: f64 = 0.25;
 /// Mason number up to which a scene counts as aggregating, for the held-load caveat and
 /// `slurry check`'s scheme advice: the bonds survive the shear at least in part (break-up
@@ -52,7 +52,8 @@ impl Caveat {
 }
 
 /// The fluid step's viscous diffusion number ν dt_f / Δ²: what the step error of a dense
-/// suspension's η_r follows (docs/reliability.md § The fluid step's error).
+/// suspension's η_r follows with the in-turn forcing of overlapping bands (docs/reliability.md
+/// § The fluid step's error).
 pub(crate) fn viscous_diffusion_number(config: &Config, plan: &Plan) -> f64 {
     config.fluid.viscosity / config.fluid.density * plan.dt_fluid / (plan.dx * plan.dx)
 }
@@ -119,13 +120,14 @@ pub(crate) fn predicted(config: &Config, plan: &Plan) -> Vec<Caveat> {
     let diffusion = viscous_diffusion_number(config, plan);
     if particles
         && p.motion == Motion::Free
+        && config.fluid.ibm.overlapping_bands == Overlap::InTurn
         && phi >= STEP_CAVEAT_PHI
         && diffusion >= STEP_CAVEAT_DIFFUSION
     {
         c.push(Caveat::new(
             format!("ν dt_f/Δ² = {diffusion:.2}"),
             format!(
-                "the fluid step's viscous diffusion number ν dt_f/Δ² is {diffusion:.2}: in a suspension this dense η_r reads low by a step error that grows with it and not with the particle response time (at φ = 0.25 against the step → 0: −3.2 % at 1.3 in water, −2.1 % at 0.65, −1.3 % at 0.32; docs/reliability.md § The fluid step's error); a smaller time.subcycles lowers it, and two steps extrapolate it"
+                "the fluid step's viscous diffusion number ν dt_f/Δ² is {diffusion:.2} with fluid.ibm.overlapping_bands = \"in_turn\": in a suspension this dense η_r reads low by a step error that grows with it (at φ = 0.25: −3.2 % at 1.3 in water, −2.1 % at 0.65, −1.3 % at 0.32 against the default \"summed\", which does not depend on the step; docs/reliability.md § The fluid step's error): use \"summed\", or a smaller time.subcycles"
             ),
         ));
     }

@@ -302,8 +302,8 @@ pub fn describe(
     let _ = writeln!(
         s,
         "time        dt_particle = {:e} s{}, subcycles n = {} ({}), dt_fluid = {:e} s (viscous \
-         diffusion number nu dt_fluid / dx^2 = {:.2}: the step error of a dense suspension's \
-         eta_r grows with it, docs/reliability.md)",
+         diffusion number nu dt_fluid / dx^2 = {:.2}: with fluid.ibm.overlapping_bands = \
+         \"in_turn\" the step error of a dense suspension's eta_r grows with it, docs/reliability.md)",
         plan.dt_particle,
         if c.time.dt_particle == ParticleStep::Auto {
             format!(

@@ -345,10 +345,14 @@ fn check_warns_of_the_predictable_caveats() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(!out.contains("warning: d/Δ"), "{out}");
     assert!(!out.contains("warning: D/L"), "{out}");
-    // The fluid step's error, where the particles interact (φ = 0.21 here; the five
-    // particles above are φ = 0.05): at the automatic step (ν dt_f/Δ² = 1.09 in ethylene
-    // glycol), not at 2 sub-steps (0.24).
-    for (n, warned) in [("auto", true), ("2", false)] {
+    // The in-turn forcing's step error, where the particles interact (φ = 0.21 here; the
+    // five particles above are φ = 0.05): at the automatic step (ν dt_f/Δ² = 1.09 in
+    // ethylene glycol), not at 2 sub-steps (0.24), and never with the summed forcing.
+    for (n, overlap, warned) in [
+        ("auto", "in_turn", true),
+        ("2", "in_turn", false),
+        ("auto", "summed", false),
+    ] {
         let o = slurry(&[
             "check",
             config.to_str().unwrap(),
@@ -359,13 +363,15 @@ fn check_warns_of_the_predictable_caveats() {
                 "time.subcycles={}",
                 if n == "auto" { "\"auto\"" } else { n }
             ),
+            "--set",
+            &format!("fluid.ibm.overlapping_bands=\"{overlap}\""),
         ]);
         let out = String::from_utf8_lossy(&o.stdout);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert_eq!(
             out.contains("warning: ν dt_f/Δ² = 1.09"),
             warned,
-            "n = {n}: {out}"
+            "n = {n}, {overlap}: {out}"
         );
     }
     let o = slurry(&["check", config.to_str().unwrap()]);
@@ -437,13 +443,13 @@ fn check_names_the_scheme_that_fits_the_scene() {
 #[test]
 fn check_warns_of_the_held_load_where_particles_aggregate() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    let held = [
+        "coupling.drag_response=0",
+        "fluid.ibm.overlapping_bands=\"in_turn\"",
+    ];
     for (config, sets, warned) in [
-        ("fig6_agglomerated_3um.toml", &[][..], true),
-        (
-            "fig6_agglomerated_3um.toml",
-            &["coupling.drag_response=1"][..],
-            false,
-        ),
+        ("fig6_agglomerated_3um.toml", &held[..], true),
+        ("fig6_agglomerated_3um.toml", &[][..], false),
         (
             "fig6_agglomerated_3um.toml",
             &["coupling.scheme=\"parallel\""][..],

@@ -954,6 +954,16 @@ const CASES: &[(&str, &str, &str)] = &[
         "[lubrication]\nenabled = true\nmin_gap = 1e-7\n",
         "lubrication.min_gap",
     ),
+    (
+        "held load with the summed forcing",
+        "[coupling]\ndrag_response = 0.0\n",
+        "coupling.drag_response",
+    ),
+    (
+        "ibm overlap unknown",
+        "[fluid.ibm]\noverlapping_bands = \"average\"\n",
+        "fluid.ibm.overlapping_bands",
+    ),
     ("unknown ibm key", "[fluid.ibm]\nstrength = 2\n", "strength"),
     (
         "unknown rheology key",

@@ -263,13 +263,25 @@ fn coupled_run_without_particles_is_plane_couette() {
     );
 }
 
-/// The serial scheme's optional drag response (`coupling.drag_response`) runs, and moves
-/// η_r of this dilute scene by less than its error bar (the particles barely change speed
-/// within a fluid step in ethylene glycol).
+/// The serial scheme's drag response (`coupling.drag_response`, 1 by default) moves η_r of
+/// this dilute scene by less than its error bar against the held load (0, with the in-turn
+/// forcing it needs; the particles barely change speed within a fluid step in ethylene
+/// glycol).
 #[test]
 fn coupled_run_with_the_drag_response() {
-    let (_, plain) = run_tiny_with("drag_response_off", "shm", &[]);
-    let (_, s) = run_tiny_with("drag_response", "shm", &["coupling.drag_response=1.0"]);
+    let (_, plain) = run_tiny_with(
+        "drag_response_off",
+        "shm",
+        &[
+            "coupling.drag_response=0.0",
+            "fluid.ibm.overlapping_bands=\"in_turn\"",
+        ],
+    );
+    let (_, s) = run_tiny_with(
+        "drag_response",
+        "shm",
+        &["fluid.ibm.overlapping_bands=\"in_turn\""],
+    );
     assert_eq!(s["status"], "ok");
     assert_eq!(s["config"]["coupling"]["drag_response"], 1.0);
     let (a, b) = (
