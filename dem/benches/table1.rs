@@ -90,6 +90,7 @@ fn params(extra: Extra) -> DemParams {
                 viscosity: 0.89e-3,
                 normal_activation_gap: 0.125e-6 * 2.0,
                 normal_offset: 0.125e-6 * 0.45,
+                pair_normal_offset: 0.125e-6 * 0.25,
                 tangential_activation_gap: 0.125e-6 * 0.5,
                 min_gap: 15e-9,
                 gap_tolerance: if plain { 0.0 } else { 1e-3 },

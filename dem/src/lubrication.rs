@@ -52,15 +52,16 @@ use std::f64::consts::PI;
 
 /// The normal squeeze coefficient beta, N s/m, of reduced radius `a_star` (m) at gap `h`
 /// (m): `6 pi mu a*^2 (g(max(h, h_min)) - g(h_c))` below the activation gap h_c, else 0,
-/// with `g(h) = 1/h - 1/(h + delta)` the squeeze the grid misses (delta the offset of the
-/// gap it resolves, [`LubricationParams::normal_offset`]).
+/// with `g(h) = 1/h - 1/(h + delta)` the squeeze the grid misses (`offset` = delta, m, the
+/// offset of the gap it resolves: [`LubricationParams::normal_offset`] next to a wall,
+/// [`LubricationParams::pair_normal_offset`] between two spheres).
 #[inline]
-pub fn normal_coefficient(p: &LubricationParams, a_star: f64, h: f64) -> f64 {
+pub fn normal_coefficient(p: &LubricationParams, a_star: f64, h: f64, offset: f64) -> f64 {
     let hc = p.normal_activation_gap;
     if h >= hc {
         return 0.0;
     }
-    let g = |h: f64| 1.0 / h - 1.0 / (h + p.normal_offset);
+    let g = |h: f64| 1.0 / h - 1.0 / (h + offset);
     6.0 * PI * p.viscosity * a_star * a_star * (g(h.max(p.min_gap)) - g(hc))
 }
 
@@ -230,7 +231,7 @@ pub(crate) fn pair_update(
     let h = dist - ri - rj;
     let e = scale(d, 1.0 / dist);
     let wij = mass.inv_m[i] + mass.inv_m[j];
-    let beta = normal_coefficient(p, ri * rj / (ri + rj), h);
+    let beta = normal_coefficient(p, ri * rj / (ri + rj), h, p.pair_normal_offset);
     let normal = if beta > 0.0 {
         beta * dt / (1.0 + beta * dt * wij)
     } else {
@@ -418,7 +419,7 @@ pub(crate) fn wall_update(
         return None;
     }
     let im = mass.inv_m[i];
-    let beta = normal_coefficient(p, ri, h);
+    let beta = normal_coefficient(p, ri, h, p.normal_offset);
     let mut u = WallUpdate {
         e,
         normal: if beta > 0.0 {
@@ -555,7 +556,8 @@ pub fn pair_force(
 ) -> ([f64; 3], [f64; 3]) {
     let mu = p.viscosity;
     let a_star = kappa.map_or(a1, |k| a1 * k / (1.0 + k));
-    let f_n = scale(e, normal_coefficient(p, a_star, h) * dot(u12, e));
+    let offset = kappa.map_or(p.normal_offset, |_| p.pair_normal_offset);
+    let f_n = scale(e, normal_coefficient(p, a_star, h, offset) * dot(u12, e));
     let l = log_factor(p, h);
     let c = kappa.map_or(WALL_SHEAR_COEFFICIENTS, shear_coefficients);
     let perp = |v: [f64; 3]| sub(v, scale(e, dot(v, e)));
@@ -582,6 +584,7 @@ mod tests {
             viscosity: 1e-3,
             normal_activation_gap: 100e-9,
             normal_offset: f64::INFINITY,
+            pair_normal_offset: f64::INFINITY,
             tangential_activation_gap: 60e-9,
             min_gap: 10e-9,
             gap_tolerance: 0.0,
@@ -594,16 +597,18 @@ mod tests {
     fn normal_coefficient_is_offset_and_saturated() {
         let p = params();
         let a = 1e-7;
-        assert_eq!(normal_coefficient(&p, a, 100e-9), 0.0);
+        assert_eq!(normal_coefficient(&p, a, 100e-9, p.normal_offset), 0.0);
         let at = |h: f64| 6.0 * PI * 1e-3 * a * a * (1.0 / h - 1.0 / 100e-9);
-        assert!((normal_coefficient(&p, a, 50e-9) / at(50e-9) - 1.0).abs() < 1e-14);
-        assert_eq!(
-            normal_coefficient(&p, a, 1e-9),
-            normal_coefficient(&p, a, 10e-9)
+        assert!(
+            (normal_coefficient(&p, a, 50e-9, p.normal_offset) / at(50e-9) - 1.0).abs() < 1e-14
         );
         assert_eq!(
-            normal_coefficient(&p, a, -5e-9),
-            normal_coefficient(&p, a, 10e-9)
+            normal_coefficient(&p, a, 1e-9, p.normal_offset),
+            normal_coefficient(&p, a, 10e-9, p.normal_offset)
+        );
+        assert_eq!(
+            normal_coefficient(&p, a, -5e-9, p.normal_offset),
+            normal_coefficient(&p, a, 10e-9, p.normal_offset)
         );
         // With a resolved-gap offset delta: the squeeze of h less that of h + delta, less
         // its value at the activation gap.
@@ -614,11 +619,11 @@ mod tests {
         };
         let g = |h: f64| 1.0 / h - 1.0 / (h + delta);
         let want = 6.0 * PI * 1e-3 * a * a * (g(50e-9) - g(100e-9));
-        assert!((normal_coefficient(&q, a, 50e-9) / want - 1.0).abs() < 1e-14);
-        assert_eq!(normal_coefficient(&q, a, 100e-9), 0.0);
+        assert!((normal_coefficient(&q, a, 50e-9, delta) / want - 1.0).abs() < 1e-14);
+        assert_eq!(normal_coefficient(&q, a, 100e-9, delta), 0.0);
         assert_eq!(
-            normal_coefficient(&q, a, 1e-9),
-            normal_coefficient(&q, a, 10e-9)
+            normal_coefficient(&q, a, 1e-9, delta),
+            normal_coefficient(&q, a, 10e-9, delta)
         );
     }
 

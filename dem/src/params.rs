@@ -133,8 +133,11 @@ pub struct LubricationParams {
     /// Offset δ of the gap the grid resolves, m: the immersed boundary gives about the
     /// squeeze resistance of a gap h + δ, so the correction adds that of h less that of
     /// h + δ (an infinite offset gives the published form, the squeeze term less its value
-    /// at the activation gap alone).
+    /// at the activation gap alone). Between a sphere and a wall.
     pub normal_offset: f64,
+    /// The same offset between two spheres, m (the forcing of the points in both spheres'
+    /// bands resolves more of their gap than the grid does next to a wall).
+    pub pair_normal_offset: f64,
     /// Gap below which the tangential and rotational terms act, m.
     pub tangential_activation_gap: f64,
     /// Saturation gap, m: below it (overlaps included) the terms keep their value at this gap.
@@ -319,6 +322,12 @@ impl DemParams {
                 l.normal_offset > 0.0,
                 "lubrication.normal_offset",
                 l.normal_offset,
+                "> 0 m (infinite: the published form)",
+            )?;
+            check(
+                l.pair_normal_offset > 0.0,
+                "lubrication.pair_normal_offset",
+                l.pair_normal_offset,
                 "> 0 m (infinite: the published form)",
             )?;
             check(

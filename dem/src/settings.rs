@@ -402,13 +402,18 @@ pub struct Lubrication {
     pub enabled: bool,
     /// Gap below which the normal squeeze term acts, in fluid cells. Default 2.
     pub normal_activation_cells: f64,
-    /// Offset of the gap the grid resolves, in fluid cells: the immersed boundary gives
-    /// about the squeeze resistance of a gap wider by this, and the correction adds the
-    /// difference. Default 0.45, calibrated against the exact resistance of a sphere
-    /// approaching a wall and of two approaching spheres at d/Δ = 4.3 and 6.5
+    /// Offset of the gap the grid resolves between a sphere and a wall, in fluid cells: the
+    /// immersed boundary gives about the squeeze resistance of a gap wider by this, and the
+    /// correction adds the difference. Default 0.45, calibrated against the exact
+    /// resistance of a sphere approaching a wall at d/Δ = 4.3 and 6.5
     /// (`docs/validation.md`); `inf` gives the published form (the squeeze term less its
     /// value at the activation gap).
     pub normal_offset_cells: f64,
+    /// The same offset between two spheres, in fluid cells. Default 0.25, calibrated against
+    /// the exact resistance of two approaching spheres at d/Δ = 4.3 and 6.5 with the summed
+    /// forcing of overlapping bands (`fluid.ibm.overlapping_bands`; with `"in_turn"` the
+    /// grid resolves less of the gap, and 0.45 fits); `inf`: the published form.
+    pub pair_normal_offset_cells: f64,
     /// Gap below which the tangential and rotational terms act, in fluid cells. Default 0.5
     /// (MESA-PD's tangential cut-off).
     pub tangential_activation_cells: f64,
@@ -416,7 +421,7 @@ pub struct Lubrication {
     /// Default 15 nm (the DLVO clamp gap of the paper).
     pub min_gap: f64,
     /// Relative change of a pair's gap within which its coefficients are kept from step to
-    /// step (re-evaluated from the positions beyond it). Default 1e-3; 0 evaluates them
+    /// step (re-evaluated from the positions beyond it). Default 2.5e-4; 0 evaluates them
     /// at every step.
     pub gap_tolerance: f64,
 }
@@ -427,9 +432,10 @@ impl Default for Lubrication {
             enabled: false,
             normal_activation_cells: 2.0,
             normal_offset_cells: 0.45,
+            pair_normal_offset_cells: 0.25,
             tangential_activation_cells: 0.5,
             min_gap: 15e-9,
-            gap_tolerance: 1e-3,
+            gap_tolerance: 2.5e-4,
         }
     }
 }
@@ -449,14 +455,19 @@ impl Lubrication {
         ] {
             in_range(key, v, 0.01, 10.0, "cells")?;
         }
-        if self.normal_offset_cells.is_nan() || self.normal_offset_cells <= 0.0 {
-            return Err(ConfigError::new(
-                "lubrication.normal_offset_cells",
-                format!(
-                    "{}: allowed > 0 (cells; inf for the published form)",
-                    self.normal_offset_cells
-                ),
-            ));
+        for (key, v) in [
+            ("lubrication.normal_offset_cells", self.normal_offset_cells),
+            (
+                "lubrication.pair_normal_offset_cells",
+                self.pair_normal_offset_cells,
+            ),
+        ] {
+            if v.is_nan() || v <= 0.0 {
+                return Err(ConfigError::new(
+                    key,
+                    format!("{v}: allowed > 0 (cells; inf for the published form)"),
+                ));
+            }
         }
         in_range("lubrication.min_gap", self.min_gap, 1e-12, 1e-6, "m")?;
         if !(0.0..=0.1).contains(&self.gap_tolerance) {
@@ -494,6 +505,7 @@ impl Lubrication {
             viscosity,
             normal_activation_gap: self.normal_activation_cells * cell,
             normal_offset: self.normal_offset_cells * cell,
+            pair_normal_offset: self.pair_normal_offset_cells * cell,
             tangential_activation_gap: self.tangential_activation_cells * cell,
             min_gap: self.min_gap,
             gap_tolerance: self.gap_tolerance,

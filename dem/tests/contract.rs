@@ -175,6 +175,7 @@ fn solver(extra: Extra) -> DemSolver {
         viscosity: 21e-3,
         normal_activation_gap: 0.25e-6,
         normal_offset: 0.125e-6 * 0.45,
+        pair_normal_offset: 0.125e-6 * 0.25,
         tangential_activation_gap: 62.5e-9,
         min_gap: 15e-9,
         gap_tolerance: 1e-3,

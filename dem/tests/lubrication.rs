@@ -21,6 +21,7 @@ fn lubrication() -> LubricationParams {
         // The defaults at Table 1's 0.125 µm grid spacing.
         normal_activation_gap: 0.125e-6 * 2.0,
         normal_offset: 0.125e-6 * 0.45,
+        pair_normal_offset: 0.125e-6 * 0.25,
         tangential_activation_gap: 0.125e-6 * 0.5,
         min_gap: 15e-9,
         gap_tolerance: 1e-3,
@@ -40,7 +41,7 @@ fn pressed_spheres_approach_at_the_squeeze_films_speed() {
     let mut s = DemSolver::new(params, p).unwrap();
     // At the saturation gap the implicit update's rate beta dt (1/m_i + 1/m_j) is 0.47.
     let m = s.particles().mass(0);
-    let beta_min = normal_coefficient(&l, 0.5 * R, l.min_gap);
+    let beta_min = normal_coefficient(&l, 0.5 * R, l.min_gap, l.pair_normal_offset);
     println!(
         "beta dt (2/m) at the saturation gap: {:.3}",
         beta_min * 1e-10 * 2.0 / m
@@ -55,7 +56,7 @@ fn pressed_spheres_approach_at_the_squeeze_films_speed() {
             let gap = p.position[1][0] - p.position[0][0] - 2.0 * R;
             if gap <= target {
                 let u = p.velocity[0][0] - p.velocity[1][0];
-                let expected = press / normal_coefficient(&l, 0.5 * R, gap);
+                let expected = press / normal_coefficient(&l, 0.5 * R, gap, l.pair_normal_offset);
                 println!("gap {gap:e} m: approach {u:e} m/s, F / beta(h) = {expected:e} m/s");
                 assert!(
                     (u / expected - 1.0).abs() < 0.01,
@@ -199,7 +200,7 @@ fn kept_coefficients_follow_the_plain_evaluation() {
         (v, w, s.take_mean_pair_virial_xy())
     };
     let (v0, w0, s0) = run(0.0);
-    let (v1, w1, s1) = run(1e-3);
+    let (v1, w1, s1) = run(2.5e-4);
     let max = |a: &[[f64; 3]]| a.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
     let diff = |a: &[[f64; 3]], b: &[[f64; 3]]| {
         a.iter()

@@ -27,7 +27,7 @@
 //! a convex combination whatever the number of spheres and independent of their order (for
 //! one sphere, `u~ + alpha' (u_p - u~)` with the weight `alpha'` below), and sphere `k`'s
 //! share of the increment is `dt f_k = K_k (u_k(x) - u*)`, which add up to `u* - u~`. A
-//! sphere that covers the point fully (`alpha = 1`, an infinite rate) sets `u*` to its
+//! sphere that covers the point fully (`alpha` within 1e-6 of 1, an infinite rate) sets `u*` to its
 //! velocity and takes the rest of the increment. In a steady state each point obeys
 //! `R + sum_k kappa_k (u_k - u) = 0` with the rates `kappa_k = alpha_k / ((1 - alpha_k)
 //! dt_ref)`, and each sphere receives `kappa_k (u_k - u)`: both the same for any step
@@ -416,7 +416,7 @@ impl Kajishima2001Ibm {
                 for q in fraction.component_points(p, comp) {
                     let target = rigid_velocity(s, comp, q.r);
                     let at = &mut shared[q.index];
-                    if q.alpha < 1.0 {
+                    if q.alpha < FULLY_COVERED {
                         let k = penalty(q.alpha, ratio);
                         at.rate += k;
                         at.pull += k * target;
@@ -434,11 +434,21 @@ impl Kajishima2001Ibm {
                 for q in fraction.component_points(p, comp) {
                     let target = rigid_velocity(s, comp, q.r);
                     let at = &shared[q.index];
-                    let end = at.end();
-                    let du = if q.alpha < 1.0 {
-                        penalty(q.alpha, ratio) * (target - end)
+                    let du = if at.full > 0.0 {
+                        let end = at.full_pull / at.full;
+                        if q.alpha < FULLY_COVERED {
+                            penalty(q.alpha, ratio) * (target - end)
+                        } else {
+                            ((end - at.predictor) - (at.pull - at.rate * end)) / at.full
+                        }
                     } else {
-                        ((end - at.predictor) - (at.pull - at.rate * end)) / at.full
+                        // K (u_k - u*) = K / (1 + sum K) ((u_k - u~) + sum_(j != k) K_j (u_k - u_j)),
+                        // the sphere's own rate taken out of the sums exactly (both are zero at
+                        // a point in one band), so that no difference of nearly equal large
+                        // terms is multiplied by a large K.
+                        let k = penalty(q.alpha, ratio);
+                        let others = target * (at.rate - k) - (at.pull - k * target);
+                        k / (1.0 + at.rate) * ((target - at.predictor) + others)
                     };
                     inc[q.index] += du;
                     // Load on the particle at this point, along e_comp.
@@ -500,8 +510,13 @@ impl Kajishima2001Ibm {
     }
 }
 
+/// The solid fraction from which a point counts as fully covered (an infinite rate, `u*` the
+/// sphere's velocity): the weight `alpha'` of a single sphere is then within `1e-6 / s` of
+/// 1, and the rates stay below `1e6 s`, where their sums lose nothing that matters.
+const FULLY_COVERED: f64 = 1.0 - 1e-6;
+
 /// A partly covered point's penalty rate times the step, `K = alpha s / (1 - alpha)` (module
-/// docs, "Time-step dependence"; `alpha < 1`).
+/// docs, "Time-step dependence"; `alpha < FULLY_COVERED`).
 #[inline]
 fn penalty(alpha: f64, ratio: f64) -> f64 {
     alpha * ratio / (1.0 - alpha)
@@ -516,7 +531,9 @@ fn rigid_velocity(s: &Sphere, comp: usize, r: [f64; 3]) -> f64 {
     s.velocity[comp] + (w[a] * r[b] - w[b] * r[a])
 }
 
-/// What the summed forcing gathers at one grid point over the spheres that cover it.
+/// What the summed forcing gathers at one grid point over the spheres that cover it; the
+/// point's velocity after the forcing is `u*` = the fully covering spheres' mean velocity if
+/// any (their rate is infinite), else `(u~ + sum K_k u_k) / (1 + sum K_k)`.
 #[derive(Debug, Clone, Copy, Default)]
 struct Shared {
     /// `sum K_k` over the partly covering spheres.
@@ -529,19 +546,6 @@ struct Shared {
     full_pull: f64,
     /// The explicit predictor `u~`, m/s.
     predictor: f64,
-}
-
-impl Shared {
-    /// The point's velocity after the forcing, `u*`: the fully covering spheres' mean velocity
-    /// if any (their rate is infinite), else `(u~ + sum K_k u_k) / (1 + sum K_k)`.
-    #[inline]
-    fn end(&self) -> f64 {
-        if self.full > 0.0 {
-            self.full_pull / self.full
-        } else {
-            (self.predictor + self.pull) / (1.0 + self.rate)
-        }
-    }
 }
 
 impl Kajishima2001Ibm {

@@ -246,8 +246,9 @@ pub fn describe(
     let dx = c.domain.size[0] / c.domain.cells[0] as f64;
     let lubrication = match c.lubrication.params(c.fluid.viscosity, dx) {
         Some(l) => format!(
-            "lubrication on (normal below {:.3e} m, the grid resolving a gap {:.3e} m wider; tangential below {:.3e} m; saturated at {:.1e} m; implicit at every particle step, {})",
+            "lubrication on (normal below {:.3e} m, the grid resolving a gap {:.3e} m wider between spheres and {:.3e} m next to a wall; tangential below {:.3e} m; saturated at {:.1e} m; implicit at every particle step, {})",
             l.normal_activation_gap,
+            l.pair_normal_offset,
             l.normal_offset,
             l.tangential_activation_gap,
             l.min_gap,

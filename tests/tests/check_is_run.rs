@@ -202,8 +202,8 @@ fn check_prints_the_rolling_springs_bound() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
         out.contains(
-            "lubrication on (normal below 2.500e-7 m, the grid resolving a gap 5.625e-8 m wider; \
-             tangential below 6.250e-8 m"
+            "lubrication on (normal below 2.500e-7 m, the grid resolving a gap 3.125e-8 m wider \
+             between spheres and 5.625e-8 m next to a wall; tangential below 6.250e-8 m"
         ),
         "{out}"
     );
