@@ -15,8 +15,9 @@
 //!   against Einstein's 1 + 2.5 φ;
 //! - `time_step`: the time-step error curve, η_r of a φ = 0.2 slurry against the smallest
 //!   step's, each fluid step given by its viscous diffusion number ν dt_f/Δ² (which sets the
-//!   error, docs/reliability.md § The fluid step's error) and its fraction of the particle
-//!   response time (which sets the automatic step);
+//!   error of the in-turn forcing of overlapping bands; the default summed forcing is flat,
+//!   docs/reliability.md § The fluid step's error) and its fraction of the particle response
+//!   time (which sets the automatic step);
 //! - `transport`: the same coupled run over `--transport local` (threads), for the cost of
 //!   the process split;
 //! - `scheme`: the Fig. 6 water scene (`configs/fig6_dispersed_3um.toml`) with the serial and
@@ -157,8 +158,9 @@ pub fn bench(
     }
     // The time-step error curve: the fluid step at n particle steps of 1e-10 s (n = 9 is the
     // auto choice), η_r against the smallest step's; each step given by its viscous
-    // diffusion number ν dt_f / Δ², which sets the error (docs/reliability.md), and as a
-    // fraction of the particle response time τ_p, which sets the automatic step.
+    // diffusion number ν dt_f / Δ², which sets the in-turn forcing's error
+    // (docs/reliability.md), and as a fraction of the particle response time τ_p, which sets
+    // the automatic step.
     let steps: &[usize] = if quick { &[4, 9] } else { &[2, 4, 9] };
     let mut curve = Vec::new();
     for &n in steps {
@@ -357,7 +359,7 @@ pub fn bench(
         }
     }
     md.push_str(&format!(
-        "\nTargets:\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: {scheme_line}\n{}\nTime-step error curve (phi = 0.2; the fluid step's viscous diffusion number nu dt/dx^2 sets the error, its fraction of the particle response time tau_p the automatic step: docs/reliability.md): {time_line}\n",
+        "\nTargets:\n- {transport_line}\n- dilute viscosity within 3 % of Einstein in under 60 s: {}\n- parallel scheme at least 1.7x faster than serial at equal error: {scheme_line}\n{}\nTime-step error curve (phi = 0.2; the fluid step's viscous diffusion number nu dt/dx^2 sets the error of the in-turn forcing of overlapping bands, its fraction of the particle response time tau_p the automatic step: docs/reliability.md): {time_line}\n",
         match dilute_ok {
             Some((e, w)) => format!("met ({:+.2} % in {w:.1} s)", 100.0 * e),
             None => "not met".into(),

@@ -224,7 +224,10 @@ impl Kajishima2001Ibm {
             spheres: vec![Sphere::default(); count],
             loads: vec![HydroLoad::default(); count],
             start: vec![Moments::default(); count],
-            shared: vec![Shared::default(); points],
+            shared: match params.overlapping_bands {
+                OverlappingBands::Summed => vec![Shared::default(); points],
+                OverlappingBands::InTurn => Vec::new(),
+            },
         })
     }
 
@@ -366,7 +369,8 @@ impl ForcingStage for Stage<'_> {
         let ibm = &mut *self.0;
         hooks.solid_fraction(&mut ibm.fraction);
         // The momentum sums of each sphere are independent: in parallel over the spheres
-        // (the forcing itself stays in sphere order, as overlapping bands add up in turn).
+        // (the forcing itself runs over the spheres one after the other: overlapping bands
+        // share their points' sums).
         let fraction = &ibm.fraction;
         ibm.start
             .par_iter_mut()

@@ -29,12 +29,17 @@ const GAP: f64 = 0.3 / 16.0;
 /// squeezed (its shared points are x-velocity points, 9 of them), and the total force is
 /// zero (the fluid's mean momentum stays put). `swap`: `b` is sphere 0.
 fn pair(overlap: OverlappingBands, swap: bool) -> Kajishima2001Ibm {
+    pair_at(overlap, swap, GAP)
+}
+
+/// [`pair`] with the surfaces `gap` (m) apart (negative: interpenetrating).
+fn pair_at(overlap: OverlappingBands, swap: bool, gap: f64) -> Kajishima2001Ibm {
     let params = IbmParams {
         overlapping_bands: overlap,
         ..IbmParams::default()
     };
     let mut ibm = Kajishima2001Ibm::new(&stokes_box(), 2, RADIUS, params).unwrap();
-    let half = RADIUS + 0.5 * GAP;
+    let half = RADIUS + 0.5 * gap;
     let (ia, ib) = if swap { (1, 0) } else { (0, 1) };
     let s = ibm.spheres_mut();
     s[ia].position = [0.5 - half, 0.47, 0.52];
@@ -89,8 +94,15 @@ fn a_point_in_two_bands_is_forced_the_same_in_either_order() {
 /// `du = sum_k K_k (u_k - (u~ + du))` (relative to the largest `|du|` there), and the number
 /// of such points, after one forcing stage on a noisy predictor.
 fn penalty_residual(overlap: OverlappingBands) -> (f64, usize) {
+    penalty_residual_at(overlap, GAP)
+}
+
+/// [`penalty_residual`] at a surface gap `gap` (m): where a sphere covers a point fully
+/// (alpha within 1e-6 of 1) the point must end at the fully covering spheres' mean
+/// velocity; the second number counts the points in both bands.
+fn penalty_residual_at(overlap: OverlappingBands, gap: f64) -> (f64, usize) {
     let p = stokes_box();
-    let mut ibm = pair(overlap, false);
+    let mut ibm = pair_at(overlap, false, gap);
     ibm.update_fraction().unwrap();
     let s = FluidSolver::new(&p).unwrap();
     let grid = s.grid().clone();
@@ -130,7 +142,7 @@ fn penalty_residual(overlap: OverlappingBands) -> (f64, usize) {
                 let w = sp.angular_velocity;
                 let (a, b) = ((c + 1) % 3, (c + 2) % 3);
                 let target = sp.velocity[c] + (w[a] * q.r[b] - w[b] * q.r[a]);
-                let kk = if q.alpha < 1.0 {
+                let kk = if q.alpha < 1.0 - 1e-6 {
                     q.alpha * ratio / (1.0 - q.alpha)
                 } else {
                     f64::INFINITY
@@ -139,19 +151,40 @@ fn penalty_residual(overlap: OverlappingBands) -> (f64, usize) {
             }
         }
         for (&i, list) in at.iter().filter(|(_, l)| l.len() == 2) {
-            assert!(
-                list.iter().all(|(k, _)| k.is_finite()),
-                "a shared point fully covered"
-            );
             shared += 1;
             let du = inc[c][i] - before[c][i];
             let end = velocity[c][i] + inc[c][i];
-            let rhs: f64 = list.iter().map(|(k, t)| k * (t - end)).sum();
-            worst = worst.max((du - rhs).abs());
+            let full: Vec<f64> = list
+                .iter()
+                .filter(|(k, _)| k.is_infinite())
+                .map(|(_, t)| *t)
+                .collect();
+            let miss = if full.is_empty() {
+                let rhs: f64 = list.iter().map(|(k, t)| k * (t - end)).sum();
+                du - rhs
+            } else {
+                end - full.iter().sum::<f64>() / full.len() as f64
+            };
+            worst = worst.max(miss.abs());
             scale = scale.max(du.abs());
         }
     }
     (worst / scale, shared)
+}
+
+/// Two spheres interpenetrating by 1.5 cells (a contact's overlap is nm; this is the
+/// limit): points inside both take their mean velocity, points inside one and in the other's
+/// band that one's velocity.
+#[test]
+fn points_inside_two_interpenetrating_spheres_take_their_mean_velocity() {
+    let (residual, shared) = penalty_residual_at(OverlappingBands::Summed, -1.5 / 16.0);
+    assert!(shared >= 20, "only {shared} shared points");
+    // The fully covering sphere takes the rest, (u* - u~) - (sum K u - u* sum K): the sums'
+    // rounding, eps times rates up to 1e6 s (s = 50 here), bounds it at about 1e-8.
+    assert!(
+        residual < 1e-8,
+        "residual {residual:.2e} at {shared} points"
+    );
 }
 
 #[test]

@@ -427,7 +427,7 @@ impl Default for Analysis {
     }
 }
 
-/// Most fluid cells a config may ask for (memory: about 300 bytes per cell).
+/// Most fluid cells a config may ask for (memory: about 340 bytes per cell).
 pub const MAX_CELLS: f64 = 4e7;
 
 /// The dotted key (`section.key`) assigned on the line holding byte `offset` of `text`, and
@@ -892,13 +892,14 @@ impl Config {
             && cpl.drag_response == 0.0
             && self.fluid.ibm.overlapping_bands == Overlap::Summed
             && self.particles.motion == Motion::Free
+            && self.particle_count() > 1
         {
             return Err(ConfigError::new(
                 "coupling.drag_response",
                 "0 (a held load) with fluid.ibm.overlapping_bands = \"summed\" is unstable once \
                  particles touch: the summed forcing passes momentum between spheres whose bands \
                  overlap, at the penalty's rate, and a load held over the sub-steps overshoots it \
-                 (docs/reliability.md § The fluid step's error); set drag_response >= 1 (the \
+                 (docs/reliability.md § The fluid step's error); set drag_response > 0 (the \
                  default 1 is the Stokes coefficient), or overlapping_bands = \"in_turn\" for \
                  the paper's held load",
             ));

@@ -83,9 +83,11 @@ impl SteadyChecks {
     }
 }
 
-/// Safety factor on the particle response time: the load is held over a fluid
-/// step, an explicit exchange; dt_f <= τ_p / 2 keeps it stable with margin
-/// (forward Euler on dv/dt = -v/τ_p is stable below 2 τ_p).
+/// Safety factor on the particle response time: the load is computed once per fluid
+/// step, an explicit exchange (forward Euler on dv/dt = -v/τ_p is stable below 2 τ_p);
+/// measured with the default drag response, the coupled run is stable to 0.98 τ_p and
+/// unstable at 1.97 τ_p (docs/reliability.md § Time-step bounds), so τ_p / 2 keeps a margin
+/// of 2.
 const RESPONSE_TIME_FRACTION: f64 = 0.5;
 
 /// The parallel scheme's smallest particle-to-fluid density ratio: below it the lagged

@@ -74,7 +74,7 @@ pub(crate) fn predicted(config: &Config, plan: &Plan) -> Vec<Caveat> {
         c.push(Caveat::new(
             "parallel scheme",
             format!(
-                "parallel coupling scheme: the particles move with the previous fluid step's load, corrected by a linear drag (coupling.lag_drag_factor = {}); it agrees with the serial scheme within the error bar on dispersed scenes; on aggregating ones that correction is a drag response within the fluid step, which the serial scheme's held load lacks, and it reads as the serial scheme with the same response (coupling.drag_response) to 0.1 % and 3.4 % above the held load on Table 1's agglomerated scene (docs/performance.md); not bit for bit",
+                "parallel coupling scheme: the particles move with the previous fluid step's load, corrected by a linear drag (coupling.lag_drag_factor = {}); it agrees with the serial scheme within the error bar on dispersed scenes; on aggregating ones that correction is a drag response within the fluid step, as the serial scheme's coupling.drag_response, and it reads as the serial scheme with the same response to 0.1 % and 3.4 % above a held load (drag_response = 0) on Table 1's agglomerated scene (in turn; docs/performance.md); not bit for bit",
                 config.coupling.lag_drag_factor
             ),
         ));

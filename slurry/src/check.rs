@@ -521,11 +521,11 @@ fn scheme_advice(c: &Config, plan: &Plan, requested: &Config) -> String {
     } else if tp < 0.8 * ts && aggregating {
         format!(
             "parallel: an aggregating scene (Ma = {:.2e}), and the particles cost enough to \
-             overlap; its lag correction is a drag response within the fluid step, which a \
-             held load lacks: on Table 1's agglomerated scene at Ma = 1 (3 seeds, strain 1) it \
-             reads as the serial scheme with coupling.drag_response = 5 to 0.1 %, and 3.4 % \
-             above the serial scheme's held load (docs/performance.md); in a serial run set \
-             coupling.drag_response (1 reads within 0.2 % of 5)",
+             overlap; its lag correction is a drag response within the fluid step, which the \
+             serial scheme has too (coupling.drag_response, 1 by default): on Table 1's \
+             agglomerated scene at Ma = 1 (3 seeds, strain 1, in turn) it reads as the serial \
+             scheme with coupling.drag_response = 5 to 0.1 %, and 3.4 % above a held load \
+             (drag_response = 0; docs/performance.md)",
             mason.unwrap_or_default()
         )
     } else if tp < 0.8 * ts {

@@ -3,7 +3,8 @@
 //! Per macro step k, serial scheme:
 //! 1. fluid: advance one fluid step dt_f with the particles' kinematics of
 //!    step k-1; publish the hydrodynamic load of step k;
-//! 2. dem: advance n = dt_f / dt_p sub-steps with that load held; publish the
+//! 2. dem: advance n = dt_f / dt_p sub-steps with that load (corrected at each sub-step by
+//!    the drag's response to the velocity change, `coupling.drag_response`); publish the
 //!    kinematics of step k.
 //!
 //! Parallel scheme (`coupling.scheme = "parallel"`): both Advance commands at once, the
