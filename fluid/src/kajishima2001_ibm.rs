@@ -192,6 +192,9 @@ pub struct Kajishima2001Ibm {
     /// Per grid point, what the summed forcing gathers over the spheres covering it (zero
     /// between its passes; [`OverlappingBands::Summed`]).
     shared: Vec<Shared>,
+    /// The stamp of the current component's sums in `shared` (one per component and step;
+    /// an entry with another stamp is stale, i.e. zero).
+    stamp: u64,
 }
 
 impl Kajishima2001Ibm {
@@ -228,6 +231,7 @@ impl Kajishima2001Ibm {
                 OverlappingBands::Summed => vec![Shared::default(); points],
                 OverlappingBands::InTurn => Vec::new(),
             },
+            stamp: 0,
         })
     }
 
@@ -410,16 +414,25 @@ impl Kajishima2001Ibm {
             loads,
             fraction,
             shared,
+            stamp,
             ..
         } = self;
         for (comp, inc) in incs.into_iter().enumerate() {
             let vel = velocity[comp];
+            *stamp += 1;
+            let now = *stamp;
             // Pass 1: every covered point's sums over the spheres that cover it, and its
             // explicit predictor u~ before any forcing.
             for (p, s) in spheres.iter().enumerate() {
                 for q in fraction.component_points(p, comp) {
                     let target = rigid_velocity(s, comp, q.r);
                     let at = &mut shared[q.index];
+                    if at.stamp != now {
+                        *at = Shared {
+                            stamp: now,
+                            ..Shared::default()
+                        };
+                    }
                     if q.alpha < FULLY_COVERED {
                         let k = penalty(q.alpha, ratio);
                         at.rate += k;
@@ -465,12 +478,6 @@ impl Kajishima2001Ibm {
                     &mut l.forcing_torque,
                     &mut l.stresslet,
                 );
-            }
-            // Pass 3: the sums back to zero for the next component and step.
-            for p in 0..spheres.len() {
-                for q in fraction.component_points(p, comp) {
-                    shared[q.index] = Shared::default();
-                }
             }
         }
     }
@@ -550,6 +557,8 @@ struct Shared {
     full_pull: f64,
     /// The explicit predictor `u~`, m/s.
     predictor: f64,
+    /// Which component and step these sums belong to (`Kajishima2001Ibm::stamp`).
+    stamp: u64,
 }
 
 impl Kajishima2001Ibm {
