@@ -323,7 +323,10 @@ pub struct Coupling {
     /// Stokes drag's response to the velocity change within the fluid step, which a held
     /// load lacks. 0 holds the load (the paper's staggered scheme; refused for free
     /// particles with `fluid.ibm.overlapping_bands = "summed"`, unstable there); 1 is the
-    /// Stokes coefficient. Default 1. The parallel scheme has its own correction
+    /// Stokes coefficient. Default 5, the parallel scheme's `lag_drag_factor`: with the summed
+    /// forcing a lattice at φ = 0.45 with 1 nm gaps (the stress suite's `dense_lattice`) is
+    /// unstable at 1 and stable at 5; η_r moves by under 0.2 % from 1 to 5 on the scenes
+    /// measured (docs/reliability.md). The parallel scheme has its own correction
     /// (`lag_drag_factor`) and ignores this key.
     pub drag_response: f64,
 }
@@ -339,7 +342,7 @@ impl Default for Coupling {
             connect_timeout_s: 30.0,
             step_timeout_s: 600.0,
             lag_drag_factor: 5.0,
-            drag_response: 1.0,
+            drag_response: 5.0,
         }
     }
 }
@@ -900,7 +903,7 @@ impl Config {
                  particles touch: the summed forcing passes momentum between spheres whose bands \
                  overlap, at the penalty's rate, and a load held over the sub-steps overshoots it \
                  (docs/reliability.md § The fluid step's error); set drag_response > 0 (the \
-                 default 1 is the Stokes coefficient), or overlapping_bands = \"in_turn\" for \
+                 default is 5; 1 is the Stokes coefficient), or overlapping_bands = \"in_turn\" for \
                  the paper's held load",
             ));
         }

@@ -522,7 +522,7 @@ fn scheme_advice(c: &Config, plan: &Plan, requested: &Config) -> String {
         format!(
             "parallel: an aggregating scene (Ma = {:.2e}), and the particles cost enough to \
              overlap; its lag correction is a drag response within the fluid step, which the \
-             serial scheme has too (coupling.drag_response, 1 by default): on Table 1's \
+             serial scheme has too (coupling.drag_response, 5 by default): on Table 1's \
              agglomerated scene at Ma = 1 (3 seeds, strain 1, in turn) it reads as the serial \
              scheme with coupling.drag_response = 5 to 0.1 %, and 3.4 % above a held load \
              (drag_response = 0; docs/performance.md)",

@@ -263,7 +263,7 @@ fn coupled_run_without_particles_is_plane_couette() {
     );
 }
 
-/// The serial scheme's drag response (`coupling.drag_response`, 1 by default) moves η_r of
+/// The serial scheme's drag response (`coupling.drag_response`, 5 by default) moves η_r of
 /// this dilute scene by less than its error bar against the held load (0, with the in-turn
 /// forcing it needs; the particles barely change speed within a fluid step in ethylene
 /// glycol).
@@ -283,7 +283,7 @@ fn coupled_run_with_the_drag_response() {
         &["fluid.ibm.overlapping_bands=\"in_turn\""],
     );
     assert_eq!(s["status"], "ok");
-    assert_eq!(s["config"]["coupling"]["drag_response"], 1.0);
+    assert_eq!(s["config"]["coupling"]["drag_response"], 5.0);
     let (a, b) = (
         plain["relative_viscosity"].as_f64().unwrap(),
         s["relative_viscosity"].as_f64().unwrap(),
