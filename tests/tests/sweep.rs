@@ -232,7 +232,10 @@ fn wall_stress_equals_fluid_plus_particle_stress() {
 /// film torque of only a fraction of the film force's moment about the wall (the wall takes
 /// the rest), so the interparticle stress is −(1/V) Σ [d_y F_x − ½ T_z], not the symmetric
 /// virial, which left this run 5 % short of the wall stress. Tolerance 0.1 %: measured
-/// −0.005 % over strain 0.05–0.3.
+/// −0.005 % over strain 0.05–0.3. With the held load and the in-turn forcing, whose loads
+/// are all exchanged between fluid and particles: the drag response's forces act on the
+/// particles alone, and with it this scene's particle stress reads 1.0 % (response 1) to
+/// 5.1 % (5, the default) above the wall stress (docs/reliability.md).
 #[test]
 fn the_stress_balance_holds_with_the_lubrication_films() {
     let dir = scratch("stress_balance_lubricated");
@@ -245,6 +248,8 @@ fn the_stress_balance_holds_with_the_lubrication_films() {
             "particles.count=44",
             "time.average_from_strain=0.05",
             "output.snapshot_every_strain=0.1",
+            "coupling.drag_response=0",
+            "fluid.ibm.overlapping_bands=\"in_turn\"",
         ],
     );
     let wall = s["relative_viscosity"].as_f64().unwrap();
