@@ -489,14 +489,12 @@ impl Kajishima2001Ibm {
         let ratio = self.time_step_ratio(dt);
         for (p, s) in self.spheres.iter().enumerate() {
             let l = &mut self.loads[p];
-            let w = s.angular_velocity;
             for comp in 0..3 {
-                let (a, b) = ((comp + 1) % 3, (comp + 2) % 3);
                 let (inc, vel) = (&mut *incs[comp], velocity[comp]);
                 let mut sums = ComponentSums::default();
                 for q in self.fraction.component_points(p, comp) {
                     let r = q.r;
-                    let target = s.velocity[comp] + (w[a] * r[b] - w[b] * r[a]);
+                    let target = rigid_velocity(s, comp, r);
                     let d = &mut inc[q.index];
                     // The explicit predictor u~ (with the earlier spheres' forcing, if any).
                     let u_tilde = vel[q.index] + *d;

@@ -950,6 +950,11 @@ const CASES: &[(&str, &str, &str)] = &[
         "lubrication.gap_tolerance",
     ),
     (
+        "lubrication pair offset zero",
+        "[lubrication]\nenabled = true\npair_normal_offset_cells = 0.0\n",
+        "lubrication.pair_normal_offset_cells",
+    ),
+    (
         "lubrication saturation above activation",
         "[lubrication]\nenabled = true\nmin_gap = 1e-7\n",
         "lubrication.min_gap",
