@@ -52,8 +52,9 @@ pub struct DemSolver {
     pub(crate) wall_history: Vec<[[f64; 3]; 2]>,
     pub(crate) wall_force: [[f64; 3]; 2],
     pub(crate) wall_impulse: [[f64; 3]; 2],
-    /// Σ [d_y F_x − ½(T_i + T_j)_z] of the pair and wall forces, summed over the force
-    /// evaluations since the last [`DemSolver::take_mean_pair_virial_xy`], N m.
+    /// Σ [d_y F_x − ½(T_i + T_j)_z] of the pair and wall forces and of the lag correction
+    /// (`half_kick_lagged`), summed over the force evaluations since the last
+    /// [`DemSolver::take_mean_pair_virial_xy`], N m.
     pub(crate) pair_virial_xy: f64,
     /// Force evaluations summed in `pair_virial_xy`.
     pub(crate) virial_samples: u64,
@@ -259,6 +260,10 @@ impl DemSolver {
     /// [`Self::set_lagged_load`] sets the load ([`LoadReference::Present`]). With
     /// `factor = 1` the held load becomes the Stokes drag integrated implicitly over the
     /// sub-steps, `F_ext - 6 pi mu a (v - v_ref)`.
+    ///
+    /// The correction acts on the particles alone; between walls its first moment enters
+    /// [`Self::take_mean_pair_virial_xy`], so the particle stress still balances the wall
+    /// stress.
     pub fn enable_drag_response(&mut self, factor: f64, mu: f64) {
         self.enable_load_correction(LoadReference::Present, factor, mu);
     }
@@ -494,7 +499,9 @@ impl DemSolver {
     /// Σ [d_y F_x − ½(T_i + T_j)_z] over the pairs (d = x_j − x_i, F the contact, DLVO and
     /// lubrication force on j, T_i and T_j the same interaction's torques on i and j) and
     /// the particles' forces and torques from the walls (d from the wall to the centre),
-    /// N m, and restarts the mean. The interparticle part of the particle stress is
+    /// and, between walls, the lag correction's force and torque (d from the mid-plane
+    /// y = Ly/2 to the centre: the load the fluid never receives, see
+    /// [`Self::enable_drag_response`]), N m, and restarts the mean. The interparticle part of the particle stress is
     /// σ_xy = −(1/V) of it (Love–Weber / Batchelor 1977): positive for repulsion along the
     /// compressional axis of the shear. For interactions that keep angular momentum it is
     /// the symmetric Σ ½(d_x F_y + d_y F_x); otherwise the rest is the share of the
@@ -645,10 +652,18 @@ impl DemSolver {
     /// Over a step the correction alone then decays by `(1 - x) / (1 + x)`, `x = h beta / m`:
     /// stable for any beta (the explicit form needs `2 x < 1`, which the rotational
     /// coefficient breaks at `lag_drag_factor > 0.3 tau_p / dt_p`). `h = dt / 2`.
+    ///
+    /// Between walls the correction's force and torque, sampled here once per step, enter
+    /// the pair virial as a load from the mid-plane, `d_y F_x − ½ T_z` with `d_y = y − Ly/2`:
+    /// the fluid never receives them, so they carry a share of the stress the wall sees
+    /// that neither the fluid's stresslets nor the pair forces hold (a body force's first
+    /// moment, the difference between the volume-averaged and the wall shear stress).
     fn half_kick_lagged(&mut self, h: f64) {
         let l = self.lag.as_ref().expect("called with the correction on");
         let p = &mut self.particles;
         let rotation = self.params.rotation;
+        let mid = 0.5 * self.params.domain[1];
+        let mut moment = 0.0;
         for i in 0..p.len() {
             let (a, bf) = (h * self.inv_mass[i], l.beta_f[i]);
             let (f, v, v_ref) = (&mut self.force[i], &mut p.velocity[i], l.v_ref[i]);
@@ -656,6 +671,7 @@ impl DemSolver {
                 v[k] = (v[k] + a * (f[k] + bf * v_ref[k])) / (1.0 + a * bf);
                 f[k] -= bf * (v[k] - v_ref[k]);
             }
+            moment -= (p.position[i][1] - mid) * bf * (v[0] - v_ref[0]);
             if rotation {
                 let (b, bt) = (h * self.inv_inertia[i], l.beta_t[i]);
                 let (t, w, w_ref) = (&mut self.torque[i], &mut p.angular_velocity[i], l.w_ref[i]);
@@ -663,7 +679,11 @@ impl DemSolver {
                     w[k] = (w[k] + b * (t[k] + bt * w_ref[k])) / (1.0 + b * bt);
                     t[k] -= bt * (w[k] - w_ref[k]);
                 }
+                moment += 0.5 * bt * (w[2] - w_ref[2]);
             }
+        }
+        if self.params.y_walls {
+            self.pair_virial_xy += moment;
         }
     }
 

@@ -204,3 +204,56 @@ fn the_drag_response_leaves_a_balanced_sphere_alone() {
     let v1 = s.particles().velocity[0][0];
     assert!(((v1 - v0) / v0).abs() < 1e-12, "{v0:e} -> {v1:e}");
 }
+
+/// The drag response acts on the particles alone (the fluid never receives it), so between
+/// walls its first moment enters the pair virial (`take_mean_pair_virial_xy`) as a load
+/// from the mid-plane, `(y − Ly/2) F_x − ½ T_z`: with it the particle stress balances the
+/// wall stress. Oracle: the momentum budget of one sphere above the mid-plane under a held
+/// force and torque over one fluid step, whose response share is the change of its momentum
+/// and spin less the held load's impulse. Tolerance 1 %: the virial samples the response
+/// once per sub-step at its implicit update, the kicks apply the mean of two neighbouring
+/// values, which differs by half the last one over the 300 sub-steps (0.3 %).
+#[test]
+fn the_drag_response_enters_the_pair_virial_as_a_load_from_the_mid_plane() {
+    let mut p = Particles::default();
+    let y = 4e-6;
+    p.push(A, 2500.0, [2.5e-6, y, 2.5e-6]);
+    let (m, inertia) = (p.mass(0), p.inertia(0));
+    let b = 6.0 * std::f64::consts::PI * MU * A;
+    let tau = m / b;
+    let params = DemParams {
+        dt: 1.5 * tau / SUBSTEPS as f64,
+        dlvo: None,
+        ..DemParams::default()
+    };
+    let (dt, mid) = (params.dt, 0.5 * params.domain[1]);
+    let mut s = DemSolver::new(params, p).unwrap();
+    s.enable_drag_response(1.0, MU);
+    // The torque opposite to the force's moment, so the two shares add up, of like size.
+    let (g, q) = (G, -2.0 * (y - mid) * G);
+    s.set_lagged_load(&[[g, 0.0, 0.0]], &[[0.0, 0.0, q]]);
+    let _ = s.take_mean_pair_virial_xy();
+    s.advance(SUBSTEPS);
+    let virial = s.take_mean_pair_virial_xy();
+    let span = SUBSTEPS as f64 * dt;
+    let (v, w) = (
+        s.particles().velocity[0][0],
+        s.particles().angular_velocity[0][2],
+    );
+    let response_f = m * v / span - g;
+    let response_t = inertia * w / span - q;
+    let expected = (y - mid) * response_f - 0.5 * response_t;
+    println!(
+        "virial {virial:e} N m against the budget's {expected:e} (force share {:e}, torque share {:e})",
+        (y - mid) * response_f,
+        -0.5 * response_t
+    );
+    assert!(
+        response_f / g < -0.3 && response_t / q < -0.3,
+        "the response is too weak to test: {response_f:e} N, {response_t:e} N m"
+    );
+    assert!(
+        (virial / expected - 1.0).abs() < 0.01,
+        "virial {virial:e} against {expected:e}"
+    );
+}

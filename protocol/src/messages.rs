@@ -352,7 +352,9 @@ pub struct SuspensionDiagnostics {
     /// Interparticle part of the particle shear stress, the symmetric
     /// −(1/V) Σ ½(d_x F_y + d_y F_x) over the contact, DLVO and lubrication forces of the
     /// pairs and of the particles with the walls, averaged over the step's sub-steps, Pa
-    /// (particles).
+    /// (particles). A particle solver that corrects the fluid's load within the step
+    /// (a drag response) adds that correction's share, which the fluid never receives:
+    /// −(1/V) Σ [(y − Ly/2) F_x − ½ T_z] of it.
     pub interparticle_stress_xy: f64,
 }
 

@@ -231,11 +231,11 @@ fn wall_stress_equals_fluid_plus_particle_stress() {
 /// spheres and between the spheres and the walls. A sphere sliding along a wall feels a
 /// film torque of only a fraction of the film force's moment about the wall (the wall takes
 /// the rest), so the interparticle stress is −(1/V) Σ [d_y F_x − ½ T_z], not the symmetric
-/// virial, which left this run 5 % short of the wall stress. Tolerance 0.1 %: measured
-/// −0.005 % over strain 0.05–0.3. With the held load and the in-turn forcing, whose loads
-/// are all exchanged between fluid and particles: the drag response's forces act on the
-/// particles alone, and with it this scene's particle stress reads 1.0 % (response 1) to
-/// 5.1 % (5, the default) above the wall stress (docs/reliability.md).
+/// virial, which left this run 5 % short of the wall stress. The drag response's forces
+/// act on the particles alone (the fluid never receives them), so their first moment is
+/// in the interparticle stress too; without it this run's particle stress read 5.1 % above
+/// the wall stress. Tolerance 0.1 %: measured −0.003 % over strain 0.05–0.3 (the defaults;
+/// −0.005 % with the held load and the in-turn forcing).
 #[test]
 fn the_stress_balance_holds_with_the_lubrication_films() {
     let dir = scratch("stress_balance_lubricated");
@@ -248,8 +248,6 @@ fn the_stress_balance_holds_with_the_lubrication_films() {
             "particles.count=44",
             "time.average_from_strain=0.05",
             "output.snapshot_every_strain=0.1",
-            "coupling.drag_response=0",
-            "fluid.ibm.overlapping_bands=\"in_turn\"",
         ],
     );
     let wall = s["relative_viscosity"].as_f64().unwrap();
