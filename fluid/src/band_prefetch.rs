@@ -328,7 +328,13 @@ impl SolidFraction {
     /// prefetch thread goes on with the others. Otherwise as [`Self::compute`].
     /// `between` is called after every few spheres (it may launch the next step's bands:
     /// the prefetch thread then turns to those, and this thread finishes these alone).
+    /// With a refresh distance ([`Self::set_refresh_distance`]) it is [`Self::compute`].
     pub fn compute_with(&mut self, prefetch: &BandPrefetch, between: &mut dyn FnMut()) {
+        if self.refresh_distance() > 0.0 {
+            // Most bands are kept: the prefetch, which computes them all, does not pay.
+            self.compute();
+            return;
+        }
         let s = &prefetch.shared;
         let generation = s.generation();
         // A launch for other positions is kept: it is the next step's when the particles

@@ -37,6 +37,18 @@
 //! `alpha' (u_p - u~)`: at large steps (`alpha' -> 1`) the point takes the last sphere's
 //! velocity, and the squeezed gap's force falls by 22 % from 0.25 to 2.5.
 //!
+//! # Kept bands
+//! A sphere's `alpha` change by at most its displacement over the cell size, and a sphere
+//! moves a small fraction of a cell per fluid step (at 1e5 1/s in Table 1's box about 0.002
+//! of a cell in ethylene glycol, 0.05 in water). With [`IbmParams::band_refresh_cells`] `= b`
+//! a band is kept until its sphere has moved `b` cells from where it was computed, and the
+//! forcing sees the sphere there: a rigid body at the band's centre, moving and spinning
+//! with the sphere's velocities about that centre (its points' `r` are from it), its loads
+//! those of that body. The fluid thus sees each sphere up to `b h` behind, as the serial
+//! scheme already sees it where the particle step starts; at `b = 0` every band is
+//! computed at every step. (The rigid-body velocity about the present centre instead
+//! would add a spurious translation, `omega` times the lag, to the body the fluid sees.)
+//!
 //! # Time-step dependence
 //! In a steady state both schemes reduce, point by point, to
 //! `(1 - alpha) R + alpha (u_p - u) / dt = 0` with `R` the explicit tendency: the fluid
@@ -81,8 +93,8 @@
 //!
 //! # Stresslet (Batchelor 1970)
 //! `S_ij = sum_x 1/2 (r_i F_j + r_j F_i)` with `F = -rho f dV + rho alpha (u^(n+1) - u^n)
-//! dV / dt` the per-point load on the particle (`../shared/reference/
-//! viscosity_extraction_methods.txt`, C: IBM form plus the internal-inertia correction).
+//! dV / dt` the per-point load on the particle (the immersed boundary's form plus the
+//! internal-inertia correction).
 //! The full symmetric first moment is returned (N m); its traceless part is the stresslet
 //! that enters the suspension stress `(1/V) sum_p S^p`; off-diagonal components are unaffected.
 
@@ -139,6 +151,12 @@ pub struct IbmParams {
     /// How the spheres whose bands cover one point share its forcing (module docs,
     /// "Overlapping bands"). Default [`OverlappingBands::Summed`].
     pub overlapping_bands: OverlappingBands,
+    /// A sphere's band is computed again once the sphere has moved this many cells (of the
+    /// smallest spacing) from where it was last computed; until then the forcing sees the
+    /// sphere where its band was computed, up to that far behind (module docs, "Kept
+    /// bands"). 0: every band at every step. Default 0.01 (η_r of a φ = 0.3 slurry 0.014 %
+    /// below that of 0, its forcing stage 2.5 times faster: docs/performance.md).
+    pub band_refresh_cells: f64,
 }
 
 /// How the forcing treats a grid point in the bands of several spheres.
@@ -159,6 +177,7 @@ impl Default for IbmParams {
             samples: 8,
             reference_diffusion_number: Some(0.04),
             overlapping_bands: OverlappingBands::Summed,
+            band_refresh_cells: 0.01,
         }
     }
 }
@@ -216,7 +235,16 @@ impl Kajishima2001Ibm {
         let grid = Grid::new(fluid.size, fluid.cells);
         let points = grid.len();
         let periodic_y = fluid.y_boundary == YBoundary::Periodic;
-        let fraction = SolidFraction::new(&grid, periodic_y, count, max_radius, params.samples)?;
+        if !(params.band_refresh_cells.is_finite() && params.band_refresh_cells >= 0.0) {
+            return Err(FluidError::InvalidParams(format!(
+                "IBM: the band refresh distance must be finite and >= 0 cells, got {}",
+                params.band_refresh_cells
+            )));
+        }
+        let mut fraction =
+            SolidFraction::new(&grid, periodic_y, count, max_radius, params.samples)?;
+        let h = grid.spacing.iter().copied().fold(f64::INFINITY, f64::min);
+        fraction.set_refresh_distance(params.band_refresh_cells * h);
         Ok(Self {
             params,
             density: fluid.density,
@@ -266,6 +294,20 @@ impl Kajishima2001Ibm {
     /// The parameters.
     pub fn params(&self) -> &IbmParams {
         &self.params
+    }
+
+    /// The centre and radius each sphere's band was computed for, `[x, y, z, a]` (m; NaN
+    /// before the first): with kept bands ([`IbmParams::band_refresh_cells`]) part of the
+    /// state a checkpoint must keep for a resumed run to continue bitwise.
+    pub fn band_state(&self) -> Vec<[f64; 4]> {
+        self.fraction.computed_for()
+    }
+
+    /// Recomputes each band for the centre and radius of [`Self::band_state`].
+    ///
+    /// Errors: another number of spheres, or a radius the storage cannot hold.
+    pub fn restore_band_state(&mut self, state: &[[f64; 4]]) -> Result<(), FluidError> {
+        self.fraction.restore_computed_for(state)
     }
 
     /// Recomputes `alpha` for the current positions (done by [`Self::step`]).
@@ -506,7 +548,7 @@ impl Kajishima2001Ibm {
                     // dt f = alpha (u_p - u~).
                     let du = alpha * (target - u_tilde);
                     *d += du;
-                    sums.add(r, c * du);
+                    sums.add(q.r, c * du);
                 }
                 sums.fold(
                     comp,

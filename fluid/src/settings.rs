@@ -45,6 +45,11 @@ pub struct Ibm {
     /// up, independent of order and step; the default) or `in_turn` (one sphere after the
     /// other). Docs: `fluid/src/kajishima2001_ibm.rs`, "Overlapping bands".
     pub overlapping_bands: Overlap,
+    /// A sphere's band (its solid fractions) is computed again once the sphere has moved
+    /// this many cells from where it was last computed; until then the forcing sees its
+    /// surface up to that far behind (`fluid/src/kajishima2001_ibm.rs`, "Kept bands").
+    /// 0: every band at every step. Default 0.01.
+    pub band_refresh_cells: f64,
     /// Refused: the lubrication correction is the particle solver's, `[lubrication]`
     /// (evaluated at every particle step with that step's velocities, with tangential and
     /// rotational terms), no longer a load the fluid holds over the sub-steps.
@@ -63,6 +68,7 @@ impl Default for Ibm {
             alpha_samples: p.samples as u32,
             reference_diffusion_number: p.reference_diffusion_number.unwrap_or(0.0),
             overlapping_bands: p.overlapping_bands.into(),
+            band_refresh_cells: p.band_refresh_cells,
             lubrication: None,
             lubrication_cutoff_cells: None,
         }
@@ -87,6 +93,13 @@ impl Ibm {
             0.0,
             10.0,
             "(0 = off)",
+        )?;
+        in_range(
+            "fluid.ibm.band_refresh_cells",
+            self.band_refresh_cells,
+            0.0,
+            0.5,
+            "cells (0 = every band at every step)",
         )?;
         for (key, set) in [
             ("fluid.ibm.lubrication", self.lubrication.is_some()),
@@ -117,6 +130,7 @@ impl Ibm {
             reference_diffusion_number: (self.reference_diffusion_number > 0.0)
                 .then_some(self.reference_diffusion_number),
             overlapping_bands: self.overlapping_bands.into(),
+            band_refresh_cells: self.band_refresh_cells,
         }
     }
 }

@@ -969,6 +969,11 @@ const CASES: &[(&str, &str, &str)] = &[
         "[fluid.ibm]\noverlapping_bands = \"average\"\n",
         "fluid.ibm.overlapping_bands",
     ),
+    (
+        "band refresh beyond half a cell",
+        "[fluid.ibm]\nband_refresh_cells = 0.8\n",
+        "fluid.ibm.band_refresh_cells",
+    ),
     ("unknown ibm key", "[fluid.ibm]\nstrength = 2\n", "strength"),
     (
         "unknown rheology key",

@@ -839,12 +839,15 @@ fn dlvo_cutoff_tolerance_sets_the_pair_reach() {
 fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
     let dir = scratch("scheme_parallel");
     let config = water_config(&dir, 0.1, "");
-    let serial = run_ok(&config, &dir.join("serial"), "shm", &[]);
+    // Every band computed at every step, where the prefetch pays (kept bands, the default,
+    // leave it little to do: it is off then, checked at the end).
+    let every = "fluid.ibm.band_refresh_cells=0";
+    let serial = run_ok(&config, &dir.join("serial"), "shm", &[every]);
     let (parallel, log) = run_ok_logged(
         &config,
         &dir.join("parallel"),
         "shm",
-        &["coupling.scheme=\"parallel\""],
+        &["coupling.scheme=\"parallel\"", every],
     );
     assert!(log.contains("slurry: coupling parallel"), "{log}");
     // The fluid computes each step's bands ahead, as the particles' positions arrive
@@ -869,7 +872,7 @@ fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
         };
     same_run(
         "parallel_no_prefetch",
-        &["coupling.scheme=\"parallel\""],
+        &["coupling.scheme=\"parallel\"", every],
         &[("SLURRY_BAND_PREFETCH", "off")],
         &parallel,
     );
@@ -897,7 +900,7 @@ fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
     // bands then runs over its pool): the serial run, bit for bit.
     same_run(
         "serial_prefetch",
-        &[],
+        &[every],
         &[("SLURRY_BAND_PREFETCH", "on"), ("RAYON_NUM_THREADS", "2")],
         &serial,
     );
@@ -906,6 +909,15 @@ fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
         log.contains("bands computed ahead") && log.contains("2 threads in the fluid's pool"),
         "{log}"
     );
+    // With kept bands (the default) the parallel scheme computes them in the step.
+    let kept = run_ok(
+        &config,
+        &dir.join("parallel_kept"),
+        "shm",
+        &["coupling.scheme=\"parallel\""],
+    );
+    assert!(!fluid_log("parallel_kept").contains("bands computed ahead"));
+    assert_eq!(kept["config"]["fluid"]["ibm"]["band_refresh_cells"], 0.01);
     let (a, b) = (
         serial["relative_viscosity"].as_f64().unwrap(),
         parallel["relative_viscosity"].as_f64().unwrap(),

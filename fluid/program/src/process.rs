@@ -30,6 +30,10 @@ use fluid::{
     BandPrefetch, Component, FluidParams, FluidSolver, Kajishima2001Ibm, PrefetchHooks, YBoundary,
 };
 
+/// The checkpoint's dataset of the kept bands' centres and radii
+/// ([`Kajishima2001Ibm::band_state`]), written with `fluid.ibm.band_refresh_cells > 0`.
+const BAND_STATE: &str = "band_centres";
+
 /// Builds the fluid solver of a config, started from the steady Couette
 /// profile between the walls (zero velocity when periodic).
 pub fn build(config: &Config, wall_velocity: [f64; 2]) -> Result<FluidSolver, String> {
@@ -244,7 +248,9 @@ impl FluidSide {
                 Ok("off") => false,
                 Ok("on") => true,
                 _ => prefetch_pays(config, particles),
-            };
+            }
+            // Kept bands leave the prefetch little to do (SolidFraction::compute_with).
+            && config.fluid.ibm.band_refresh_cells == 0.0;
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let rayon_set = std::env::var_os("RAYON_NUM_THREADS").is_some();
         join_pool(if prefetch && !rayon_set {
@@ -434,6 +440,12 @@ impl SolverSide for FluidSide {
                         (l.force, l.torque) = (f, t);
                     }
                 }
+                // The kept bands: those of the positions they were computed for.
+                if state.has(BAND_STATE) {
+                    let bands = state.rows::<4>(BAND_STATE, Some(ibm.loads().len()))?;
+                    ibm.restore_band_state(&bands)
+                        .map_err(|e| format!("resuming the kept bands: {e}"))?;
+                }
             }
         }
         self.fault = Fault::from_env();
@@ -447,6 +459,9 @@ impl SolverSide for FluidSide {
             let force: Vec<[f64; 3]> = ibm.loads().iter().map(|l| l.force).collect();
             let torque: Vec<[f64; 3]> = ibm.loads().iter().map(|l| l.torque).collect();
             write_loads(&w, &force, &torque)?;
+            if ibm.params().band_refresh_cells > 0.0 {
+                w.rows(BAND_STATE, &ibm.band_state())?;
+            }
         }
         w.commit()?;
         Ok(())

@@ -88,6 +88,12 @@ pub struct SolidFraction {
     pub(crate) bands: Vec<Band>,
     /// The spheres of the last update: centre (m) and radius (m).
     pub(crate) spheres: Vec<([f64; 3], f64)>,
+    /// Per sphere: the centre (m) and radius (m) its band was computed for (NaN before the
+    /// first), kept only with a refresh distance ([`Self::set_refresh_distance`]).
+    computed: Vec<([f64; 3], f64)>,
+    /// The displacement (m) from which a sphere's band is computed again; 0: every band at
+    /// every [`Self::compute`].
+    refresh: f64,
 }
 
 /// What the band of one sphere depends on besides the sphere: the grid, its periodic
@@ -119,6 +125,17 @@ pub(crate) fn wrap(x: [f64; 3], g: &Grid, periodic: [bool; 3]) -> [f64; 3] {
         }
     }
     y
+}
+
+/// `a - b` (m) with the nearest periodic image in the `periodic` directions of `g`'s box.
+fn displacement(a: [f64; 3], b: [f64; 3], g: &Grid, periodic: [bool; 3]) -> [f64; 3] {
+    let mut d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    for k in 0..3 {
+        if periodic[k] {
+            d[k] -= g.size[k] * (d[k] / g.size[k]).round();
+        }
+    }
+    d
 }
 
 /// One sphere's band points and its scratch.
@@ -186,6 +203,8 @@ impl SolidFraction {
             per_sphere: 3 * per_component,
             bands: Vec::with_capacity(count),
             spheres: Vec::with_capacity(count),
+            computed: vec![([f64::NAN; 3], f64::NAN); count],
+            refresh: 0.0,
         };
         for _ in 0..count {
             let band = fraction.new_band();
@@ -282,13 +301,89 @@ impl SolidFraction {
     }
 
     /// Computes the band of every sphere of the last [`Self::set_spheres`], in parallel
-    /// over the spheres.
+    /// over the spheres; with a refresh distance ([`Self::set_refresh_distance`]) only the
+    /// bands of the spheres that have moved that far since theirs was computed (or changed
+    /// radius), the others kept as they are ([`Self::computed_for`]).
     pub fn compute(&mut self) {
         let geometry = self.geometry();
+        if self.refresh == 0.0 {
+            self.bands
+                .par_iter_mut()
+                .zip(&self.spheres)
+                .for_each(|(band, &(centre, radius))| band.compute(&geometry, centre, radius));
+            return;
+        }
+        let (grid, periodic, refresh) = (&self.grid, self.periodic, self.refresh);
         self.bands
             .par_iter_mut()
             .zip(&self.spheres)
-            .for_each(|(band, &(centre, radius))| band.compute(&geometry, centre, radius));
+            .zip(&mut self.computed)
+            .for_each(|((band, &(centre, radius)), done)| {
+                let d = displacement(centre, done.0, grid, periodic);
+                let moved = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                // A NaN (no band yet) compares false: computed.
+                if !(radius == done.1 && moved < refresh) {
+                    band.compute(&geometry, centre, radius);
+                    *done = (centre, radius);
+                }
+            });
+    }
+
+    /// Keeps each sphere's band until the sphere has moved `metres` (m, >= 0) from where
+    /// it was computed: the band is then that of the sphere where it was, its points' `r`
+    /// from that centre. 0 (the default): every band computed at every [`Self::compute`].
+    pub fn set_refresh_distance(&mut self, metres: f64) {
+        self.refresh = if metres.is_finite() && metres > 0.0 {
+            metres
+        } else {
+            0.0
+        };
+    }
+
+    /// The distance from which a band is computed again, m (0: every time).
+    pub fn refresh_distance(&self) -> f64 {
+        self.refresh
+    }
+
+    /// The centre (m) and radius (m) each band was computed for, `[x, y, z, a]` (NaN before
+    /// the first): what a checkpoint keeps so that a resumed run keeps the same bands.
+    pub fn computed_for(&self) -> Vec<[f64; 4]> {
+        self.computed
+            .iter()
+            .map(|&(c, a)| [c[0], c[1], c[2], a])
+            .collect()
+    }
+
+    /// Computes each band for the centre and radius of [`Self::computed_for`] (a NaN
+    /// radius: left to the next [`Self::compute`]), as in the run that wrote them.
+    ///
+    /// Errors: another number of spheres than the storage's, or a radius above its largest.
+    pub fn restore_computed_for(&mut self, spheres: &[[f64; 4]]) -> Result<(), FluidError> {
+        if spheres.len() != self.bands.len() {
+            return Err(FluidError::InvalidParams(format!(
+                "IBM: {} band centres given, storage sized for {}",
+                spheres.len(),
+                self.bands.len()
+            )));
+        }
+        let geometry = self.geometry();
+        for (p, s) in spheres.iter().enumerate() {
+            let (centre, radius) = ([s[0], s[1], s[2]], s[3]);
+            if radius.is_nan() {
+                self.computed[p] = ([f64::NAN; 3], f64::NAN);
+                continue;
+            }
+            let fits = radius > 0.0 && radius <= self.max_radius * (1.0 + 1e-12);
+            if !(fits && centre.iter().all(|x| x.is_finite())) {
+                return Err(FluidError::InvalidParams(format!(
+                    "IBM: band {p} was computed for centre {centre:?} m, radius {radius:e} m, \
+                     which this storage cannot hold"
+                )));
+            }
+            self.bands[p].compute(&geometry, centre, radius);
+            self.computed[p] = (centre, radius);
+        }
+        Ok(())
     }
 
     /// The band points of sphere `p`: those of `u`, then `v`, then `w`.

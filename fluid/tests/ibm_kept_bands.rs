@@ -1,0 +1,152 @@
+//! Kept bands (`IbmParams::band_refresh_cells`, `fluid/src/kajishima2001_ibm.rs`, "Kept
+//! bands"): a sphere's band is computed again only once the sphere has moved that far from
+//! where it was computed; meanwhile the forcing sees the sphere where the band was computed.
+
+use fluid::{FluidParams, FluidSolver, Grid, IbmParams, Kajishima2001Ibm, SolidFraction};
+use fluid::{HydroLoad, ViscousScheme};
+
+mod common;
+
+const CELLS: usize = 16;
+const H: f64 = 1.0 / CELLS as f64;
+const RADIUS: f64 = 0.16;
+/// Steps of the drifting sphere, and those left out at the start (t = 0.1 = 4 a²/ν: the flow
+/// around it has set up).
+const STEPS: usize = 200;
+const SKIP: usize = 100;
+
+fn bits(f: &SolidFraction) -> Vec<(u8, usize, u64, [u64; 3])> {
+    f.points(0)
+        .iter()
+        .map(|q| {
+            (
+                q.component,
+                q.index,
+                q.alpha.to_bits(),
+                q.r.map(f64::to_bits),
+            )
+        })
+        .collect()
+}
+
+/// A band is kept while its sphere is within the distance of where it was computed (also
+/// across the periodic boundary, where the wrapped centre jumps by the box); beyond it, it
+/// is the band computed afresh.
+#[test]
+fn a_band_is_kept_within_the_refresh_distance_and_computed_beyond_it() {
+    let grid = Grid::new([1.0; 3], [CELLS; 3]);
+    let fresh = |c: [f64; 3]| {
+        let mut f = SolidFraction::new(&grid, true, 1, RADIUS, 8).unwrap();
+        f.update([(c, RADIUS)].into_iter()).unwrap();
+        f
+    };
+    let mut kept = SolidFraction::new(&grid, true, 1, RADIUS, 8).unwrap();
+    kept.set_refresh_distance(0.01 * H);
+    let c0 = [1.0 - 0.002 * H, 0.43, 0.51];
+    kept.update([(c0, RADIUS)].into_iter()).unwrap();
+    assert_eq!(bits(&kept), bits(&fresh(c0)));
+    // 0.006 h on, across x = 1: wrapped to 0.004 h.
+    let c1 = [0.004 * H, 0.43, 0.51];
+    kept.update([(c1, RADIUS)].into_iter()).unwrap();
+    assert_eq!(bits(&kept), bits(&fresh(c0)), "kept");
+    assert_eq!(kept.computed_for()[0], [c0[0], c0[1], c0[2], RADIUS]);
+    assert_ne!(
+        bits(&fresh(c1)),
+        bits(&fresh(c0)),
+        "the move changes the band"
+    );
+    // 0.011 h from where it was computed: computed again.
+    let c2 = [0.009 * H, 0.43, 0.51];
+    kept.update([(c2, RADIUS)].into_iter()).unwrap();
+    assert_eq!(bits(&kept), bits(&fresh(c2)), "computed again");
+    assert_eq!(kept.computed_for()[0], [c2[0], c2[1], c2[2], RADIUS]);
+}
+
+/// Unit periodic box, 16³, Stokes flow (ν = 1 m²/s, ρ = 1 kg/m³).
+fn stokes_box() -> FluidParams {
+    FluidParams {
+        advection: false,
+        ..common::periodic_box([CELLS; 3], 1.0, ViscousScheme::CrankNicolson)
+    }
+}
+
+/// A sphere spinning at 40 rad/s about z while it drifts along x at 0.003 h per step
+/// (d/h = 5.1), over [`STEPS`] steps of ν dt/h² = 0.25; its loads at each step.
+fn spinning_drifter(refresh_cells: f64) -> Vec<HydroLoad> {
+    let params = IbmParams {
+        band_refresh_cells: refresh_cells,
+        ..IbmParams::default()
+    };
+    let fluid = stokes_box();
+    let mut solver = FluidSolver::new(&fluid).unwrap();
+    let mut ibm = Kajishima2001Ibm::new(&fluid, 1, RADIUS, params).unwrap();
+    let dt = 0.25 * H * H;
+    let speed = 0.003 * H / dt;
+    let mut loads = Vec::new();
+    for k in 0..STEPS {
+        let s = &mut ibm.spheres_mut()[0];
+        s.position = [0.47 + k as f64 * speed * dt, 0.52, 0.49];
+        s.velocity = [speed, 0.0, 0.0];
+        s.angular_velocity = [0.0, 0.0, 40.0];
+        s.radius = RADIUS;
+        ibm.step(&mut solver, dt).unwrap();
+        loads.push(ibm.loads()[0]);
+    }
+    loads
+}
+
+/// Kept for 3 or 4 steps at a time (0.01 cells), the band lags the sphere by at most
+/// 0.01 h, and each refresh moves the body the fluid sees by 0.01 h at once. Step by step the
+/// loads then differ by a sawtooth; over the steps, what the particle integrates, they differ
+/// by no more than the loads of the band computed at every step change over a lag of
+/// 0.01 h (their largest change from one step to the next, 0.003 h, times 0.01 / 0.003).
+#[test]
+fn kept_bands_give_the_loads_of_bands_computed_at_every_step() {
+    let every = spinning_drifter(0.0);
+    let kept = spinning_drifter(0.01);
+    let t_scale = every.last().unwrap().torque[2].abs();
+    let f_scale = every.last().unwrap().force[0].abs();
+    let mean = |l: &[HydroLoad], f: fn(&HydroLoad) -> [f64; 3]| {
+        let n = l.len() as f64;
+        l.iter().fold([0.0; 3], |s, x| {
+            let v = f(x);
+            [s[0] + v[0] / n, s[1] + v[1] / n, s[2] + v[2] / n]
+        })
+    };
+    let (mut step_f, mut step_t) = (0.0f64, 0.0f64);
+    for (a, b) in every.iter().zip(&kept).skip(SKIP) {
+        for k in 0..3 {
+            step_f = step_f.max((a.force[k] - b.force[k]).abs() / f_scale);
+            step_t = step_t.max((a.torque[k] - b.torque[k]).abs() / t_scale);
+        }
+    }
+    let (fa, fb) = (
+        mean(&every[SKIP..], |l| l.force),
+        mean(&kept[SKIP..], |l| l.force),
+    );
+    let (ta, tb) = (
+        mean(&every[SKIP..], |l| l.torque),
+        mean(&kept[SKIP..], |l| l.torque),
+    );
+    let (mut mean_f, mut mean_t) = (0.0f64, 0.0f64);
+    for k in 0..3 {
+        mean_f = mean_f.max((fa[k] - fb[k]).abs() / f_scale);
+        mean_t = mean_t.max((ta[k] - tb[k]).abs() / t_scale);
+    }
+    let (mut lag_f, mut lag_t) = (0.0f64, 0.0f64);
+    for w in every[SKIP..].windows(2) {
+        for k in 0..3 {
+            lag_f = lag_f.max((w[1].force[k] - w[0].force[k]).abs() / f_scale / 0.3);
+            lag_t = lag_t.max((w[1].torque[k] - w[0].torque[k]).abs() / t_scale / 0.3);
+        }
+    }
+    println!(
+        "drag {f_scale:e} N, torque {t_scale:e} N m; differences step by step up to force \
+         {step_f:e}, torque {step_t:e}; of the means force {mean_f:e}, torque {mean_t:e}; \
+         the loads' change over 0.01 h: force {lag_f:e}, torque {lag_t:e}"
+    );
+    assert!(
+        mean_f <= lag_f && mean_t <= lag_t,
+        "force {mean_f:e}, torque {mean_t:e}"
+    );
+}
