@@ -214,6 +214,9 @@ pub struct Kajishima2001Ibm {
     /// The stamp of the current component's sums in `shared` (one per component and step;
     /// an entry with another stamp is stale, i.e. zero).
     stamp: u64,
+    /// Gathers every point through `shared`, also those in one band alone (the plain form
+    /// the fast one is tested against; [`Self::set_gather_all`]).
+    gather_all: bool,
 }
 
 impl Kajishima2001Ibm {
@@ -260,7 +263,16 @@ impl Kajishima2001Ibm {
                 OverlappingBands::InTurn => Vec::new(),
             },
             stamp: 0,
+            gather_all: false,
         })
+    }
+
+    /// With `true`, the summed forcing gathers every point over the spheres through its
+    /// per-point scratch, also where the coverage counts of kept bands
+    /// ([`SolidFraction::coverage`]) say one band alone holds it: the plain form, the same
+    /// bits (the tests compare them). Default `false`.
+    pub fn set_gather_all(&mut self, on: bool) {
+        self.gather_all = on;
     }
 
     /// The spheres' kinematics, to be set before each step (held fixed, prescribed, or from
@@ -457,16 +469,25 @@ impl Kajishima2001Ibm {
             fraction,
             shared,
             stamp,
+            gather_all,
             ..
         } = self;
         for (comp, inc) in incs.into_iter().enumerate() {
             let vel = velocity[comp];
             *stamp += 1;
             let now = *stamp;
+            // With the coverage counted (kept bands), a point in one band alone is forced
+            // in pass 2 from the same sums taken there (`alone`), bitwise as through
+            // `shared`.
+            let cover = fraction.coverage(comp).filter(|_| !*gather_all);
+            let alone = |index: usize| cover.is_some_and(|c| c[index] == 1);
             // Pass 1: every covered point's sums over the spheres that cover it, and its
             // explicit predictor u~ before any forcing.
             for (p, s) in spheres.iter().enumerate() {
                 for q in fraction.component_points(p, comp) {
+                    if alone(q.index) {
+                        continue;
+                    }
                     let target = rigid_velocity(s, comp, q.r);
                     let at = &mut shared[q.index];
                     if at.stamp != now {
@@ -492,7 +513,24 @@ impl Kajishima2001Ibm {
                 let mut sums = ComponentSums::default();
                 for q in fraction.component_points(p, comp) {
                     let target = rigid_velocity(s, comp, q.r);
-                    let at = &shared[q.index];
+                    let single;
+                    let at = if alone(q.index) {
+                        // The sums of pass 1 for this point alone, in its order.
+                        let mut at = Shared::default();
+                        if q.alpha < FULLY_COVERED {
+                            let k = penalty(q.alpha, ratio);
+                            at.rate += k;
+                            at.pull += k * target;
+                        } else {
+                            at.full += 1.0;
+                            at.full_pull += target;
+                        }
+                        at.predictor = vel[q.index] + inc[q.index];
+                        single = at;
+                        &single
+                    } else {
+                        &shared[q.index]
+                    };
                     let du = if at.full > 0.0 {
                         let end = at.full_pull / at.full;
                         if q.alpha < FULLY_COVERED {

@@ -150,3 +150,69 @@ fn kept_bands_give_the_loads_of_bands_computed_at_every_step() {
         "force {mean_f:e}, torque {mean_t:e}"
     );
 }
+
+/// Eight spheres with gaps from 0.2 to 1.5 cells (points in one band, in two, fully
+/// covered next to partly covered ones), drifting and spinning over 30 steps with kept
+/// bands: the velocity field and the loads, bit for bit, whether the points in one band
+/// alone are forced directly or gathered through the per-point scratch with all the others.
+#[test]
+fn points_in_one_band_alone_are_forced_as_when_gathered() {
+    let run = |gather_all: bool| {
+        let fluid = stokes_box();
+        let mut solver = FluidSolver::new(&fluid).unwrap();
+        let mut ibm = Kajishima2001Ibm::new(&fluid, 8, RADIUS, IbmParams::default()).unwrap();
+        ibm.set_gather_all(gather_all);
+        let dt = 0.25 * H * H;
+        let mut shared = 0;
+        for k in 0..30 {
+            let t = k as f64 * dt;
+            for (p, s) in ibm.spheres_mut().iter_mut().enumerate() {
+                let (i, j, l) = ((p & 1) as f64, ((p >> 1) & 1) as f64, (p >> 2) as f64);
+                // Lattice spacing: diameter plus 0.2 .. 1.5 cells.
+                let gap = (0.2 + 0.43 * (p % 4) as f64) * H;
+                let pitch = 2.0 * RADIUS + gap;
+                let v = [0.3 * (p as f64 - 3.5), 0.1 * j, -0.2 * i];
+                s.position = [
+                    0.2 + i * pitch + v[0] * t,
+                    0.2 + j * pitch + v[1] * t,
+                    0.2 + l * pitch + v[2] * t,
+                ];
+                s.velocity = v;
+                s.angular_velocity = [5.0 * i, -3.0 * l, 2.0 * (p as f64)];
+                s.radius = RADIUS;
+            }
+            ibm.step(&mut solver, dt).unwrap();
+            if let Some(c) = ibm.fraction().coverage(0) {
+                shared = shared.max(c.iter().filter(|&&n| n > 1).count());
+            }
+        }
+        // The counts kept as bands changed are those of the bands now.
+        let f = ibm.fraction();
+        for c in 0..3 {
+            let mut count = vec![0u16; f.coverage(c).unwrap().len()];
+            for p in 0..8 {
+                for q in f.component_points(p, c) {
+                    count[q.index] += 1;
+                }
+            }
+            assert!(count == f.coverage(c).unwrap(), "coverage of component {c}");
+        }
+        let loads: Vec<_> = ibm
+            .loads()
+            .iter()
+            .map(|l| (l.force.map(f64::to_bits), l.torque.map(f64::to_bits)))
+            .collect();
+        let field: Vec<u64> = [solver.u(), solver.v(), solver.w()]
+            .iter()
+            .flat_map(|f| f.iter().map(|x| x.to_bits()))
+            .collect();
+        (loads, field, shared)
+    };
+    let (direct, gathered) = (run(false), run(true));
+    assert!(
+        direct.2 > 0,
+        "no point in two bands: the scene misses the overlap"
+    );
+    assert_eq!(direct.0, gathered.0, "loads");
+    assert!(direct.1 == gathered.1, "velocity fields differ");
+}

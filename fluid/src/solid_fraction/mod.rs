@@ -94,7 +94,23 @@ pub struct SolidFraction {
     /// The displacement (m) from which a sphere's band is computed again; 0: every band at
     /// every [`Self::compute`].
     refresh: f64,
+    /// With a refresh distance: how many bands hold each point (per component, per grid
+    /// point; [`Self::coverage`]), and which points each band was counted with (the
+    /// component in the top two bits of the index) and whether it changed in the last
+    /// [`Self::compute`].
+    cover: Option<Coverage>,
 }
+
+/// The number of bands holding each point, kept as the bands change.
+#[derive(Debug, Clone)]
+struct Coverage {
+    count: [Vec<u16>; 3],
+    counted: Vec<Vec<u32>>,
+    changed: Vec<bool>,
+}
+
+/// The bits of a counted point's index that hold its component.
+const COMPONENT_SHIFT: u32 = 30;
 
 /// What the band of one sphere depends on besides the sphere: the grid, its periodic
 /// directions and the sub-samples.
@@ -125,6 +141,22 @@ pub(crate) fn wrap(x: [f64; 3], g: &Grid, periodic: [bool; 3]) -> [f64; 3] {
         }
     }
     y
+}
+
+impl Coverage {
+    /// Takes band `p`'s counted points out of the counts and counts its present ones.
+    fn recount(&mut self, p: usize, band: &Band) {
+        let mask = (1u32 << COMPONENT_SHIFT) - 1;
+        for &e in &self.counted[p] {
+            self.count[(e >> COMPONENT_SHIFT) as usize][(e & mask) as usize] -= 1;
+        }
+        let counted = &mut self.counted[p];
+        counted.clear();
+        for q in &band.points {
+            self.count[q.component as usize][q.index] += 1;
+            counted.push(((q.component as u32) << COMPONENT_SHIFT) | q.index as u32);
+        }
+    }
 }
 
 /// `a - b` (m) with the nearest periodic image in the `periodic` directions of `g`'s box.
@@ -205,6 +237,7 @@ impl SolidFraction {
             spheres: Vec::with_capacity(count),
             computed: vec![([f64::NAN; 3], f64::NAN); count],
             refresh: 0.0,
+            cover: None,
         };
         for _ in 0..count {
             let band = fraction.new_band();
@@ -314,19 +347,39 @@ impl SolidFraction {
             return;
         }
         let (grid, periodic, refresh) = (&self.grid, self.periodic, self.refresh);
+        let Some(cover) = &mut self.cover else {
+            unreachable!("a refresh distance sets up the coverage")
+        };
         self.bands
             .par_iter_mut()
             .zip(&self.spheres)
             .zip(&mut self.computed)
-            .for_each(|((band, &(centre, radius)), done)| {
+            .zip(&mut cover.changed)
+            .for_each(|(((band, &(centre, radius)), done), changed)| {
                 let d = displacement(centre, done.0, grid, periodic);
                 let moved = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                 // A NaN (no band yet) compares false: computed.
-                if !(radius == done.1 && moved < refresh) {
+                *changed = !(radius == done.1 && moved < refresh);
+                if *changed {
                     band.compute(&geometry, centre, radius);
                     *done = (centre, radius);
                 }
             });
+        for p in 0..self.bands.len() {
+            if cover.changed[p] {
+                cover.recount(p, &self.bands[p]);
+            }
+        }
+    }
+
+    /// How many bands hold each point of `component` (0, 1, 2), indexed as the
+    /// component's field ([`Grid::index`]): kept with a refresh distance
+    /// ([`Self::set_refresh_distance`]) for a grid of under 2^30 points and 65 535 spheres,
+    /// else `None`. The immersed boundary forces a point in one band alone without gathering
+    /// it over the spheres.
+    #[inline]
+    pub fn coverage(&self, component: usize) -> Option<&[u16]> {
+        self.cover.as_ref().map(|c| &c.count[component][..])
     }
 
     /// Keeps each sphere's band until the sphere has moved `metres` (m, >= 0) from where
@@ -338,6 +391,17 @@ impl SolidFraction {
         } else {
             0.0
         };
+        let (n, count) = (self.grid.len(), self.bands.len());
+        self.cover = (self.refresh > 0.0 && n < 1 << COMPONENT_SHIFT && count < u16::MAX as usize)
+            .then(|| Coverage {
+                count: std::array::from_fn(|_| vec![0; n]),
+                counted: (0..count)
+                    .map(|_| Vec::with_capacity(self.per_sphere))
+                    .collect(),
+                changed: vec![false; count],
+            });
+        // Bands computed before count from the next computation of each.
+        self.computed.fill(([f64::NAN; 3], f64::NAN));
     }
 
     /// The distance from which a band is computed again, m (0: every time).
@@ -382,6 +446,9 @@ impl SolidFraction {
             }
             self.bands[p].compute(&geometry, centre, radius);
             self.computed[p] = (centre, radius);
+            if let Some(cover) = &mut self.cover {
+                cover.recount(p, &self.bands[p]);
+            }
         }
         Ok(())
     }
