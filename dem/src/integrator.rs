@@ -250,7 +250,9 @@ impl DemSolver {
     /// Switches the lagged-load correction on ([`LagCorrection`]): per particle of radius
     /// `a`, `beta_f = factor 6 pi mu a` and `beta_t = factor 8 pi mu a^3` (the Stokes drag
     /// and rotational drag coefficients times `factor`; `mu` the fluid viscosity, Pa s).
-    /// From then on [`Self::set_lagged_load`] sets the load.
+    /// From then on [`Self::set_lagged_load`] sets the load. Between walls the correction's
+    /// first moment enters [`Self::take_mean_pair_virial_xy`], as the drag response's does
+    /// ([`Self::enable_drag_response`]).
     pub fn enable_lag_correction(&mut self, factor: f64, mu: f64) {
         self.enable_load_correction(LoadReference::PreviousStart, factor, mu);
     }

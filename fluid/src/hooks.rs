@@ -14,7 +14,8 @@ pub trait StepHooks {
     /// for work to start meanwhile. Default: nothing.
     fn between_stages(&mut self) {}
 
-    /// Computes the solid fraction of the spheres' current positions. Default:
+    /// Computes the solid fraction of the spheres' current positions (with kept bands, the
+    /// bands of the spheres that moved past the refresh distance). Default:
     /// [`SolidFraction::compute`]; an override must give the same bits.
     fn solid_fraction(&mut self, fraction: &mut SolidFraction) {
         fraction.compute();

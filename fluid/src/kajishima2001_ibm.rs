@@ -38,7 +38,7 @@
 //! velocity, and the squeezed gap's force falls by 22 % from 0.25 to 2.5.
 //!
 //! # Kept bands
-//! A sphere's `alpha` change by at most its displacement over the cell size, and a sphere
+//! A sphere's `alpha` changes by at most its displacement over the cell size, and a sphere
 //! moves a small fraction of a cell per fluid step (at 1e5 1/s in Table 1's box about 0.002
 //! of a cell in ethylene glycol, 0.05 in water). With [`IbmParams::band_refresh_cells`] `= b`
 //! a band is kept until its sphere has moved `b` cells from where it was computed, and the
@@ -155,7 +155,7 @@ pub struct IbmParams {
     /// smallest spacing) from where it was last computed; until then the forcing sees the
     /// sphere where its band was computed, up to that far behind (module docs, "Kept
     /// bands"). 0: every band at every step. Default 0.01 (η_r of a φ = 0.3 slurry 0.014 %
-    /// below that of 0, its forcing stage 2.5 times faster: docs/performance.md).
+    /// below that of 0, its forcing stage 1.9-2.5 times faster: docs/performance.md).
     pub band_refresh_cells: f64,
 }
 
@@ -297,8 +297,8 @@ impl Kajishima2001Ibm {
         &mut self.loads
     }
 
-    /// The solid fraction of the current positions (updated by [`Self::step`] or
-    /// [`Self::update_fraction`]).
+    /// The solid fraction of the current positions, or with kept bands of those each band
+    /// was computed for (updated by [`Self::step`] or [`Self::update_fraction`]).
     pub fn fraction(&self) -> &SolidFraction {
         &self.fraction
     }
@@ -322,7 +322,8 @@ impl Kajishima2001Ibm {
         self.fraction.restore_computed_for(state)
     }
 
-    /// Recomputes `alpha` for the current positions (done by [`Self::step`]).
+    /// Computes `alpha` for the current positions (done by [`Self::step`]; with kept bands
+    /// only the bands of the spheres that moved past the refresh distance).
     pub fn update_fraction(&mut self) -> Result<(), FluidError> {
         self.set_fraction_spheres()?;
         self.fraction.compute();

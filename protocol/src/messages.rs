@@ -349,12 +349,14 @@ pub struct SuspensionDiagnostics {
     /// the cells whose local strain rate is below the immobile threshold
     /// times the mean shear rate (fluid).
     pub apparent_solid_fraction: f64,
-    /// Interparticle part of the particle shear stress, the symmetric
-    /// −(1/V) Σ ½(d_x F_y + d_y F_x) over the contact, DLVO and lubrication forces of the
-    /// pairs and of the particles with the walls, averaged over the step's sub-steps, Pa
-    /// (particles). A particle solver that corrects the fluid's load within the step
-    /// (a drag response) adds that correction's share, which the fluid never receives:
-    /// −(1/V) Σ [(y − Ly/2) F_x − ½ T_z] of it.
+    /// Interparticle part of the particle shear stress, −(1/V) Σ [d_y F_x − ½(T_i + T_j)_z]
+    /// over the contact, DLVO and lubrication forces of the pairs (d = x_j − x_i, F on j,
+    /// T_i and T_j the same interaction's torques; the symmetric −(1/V) Σ ½(d_x F_y + d_y
+    /// F_x) where an interaction keeps angular momentum) and of the particles with the
+    /// walls (d from the wall to the centre), averaged over the step's sub-steps, Pa
+    /// (particles). A particle solver that corrects the fluid's load within the step (a
+    /// drag response, or a lagged load's correction) adds that correction's share, which
+    /// the fluid never receives: −(1/V) Σ [(y − Ly/2) F_x − ½ T_z] of it.
     pub interparticle_stress_xy: f64,
 }
 

@@ -235,7 +235,8 @@ fn wall_stress_equals_fluid_plus_particle_stress() {
 /// act on the particles alone (the fluid never receives them), so their first moment is
 /// in the interparticle stress too; without it this run's particle stress read 5.1 % above
 /// the wall stress. Tolerance 0.1 %: measured −0.003 % over strain 0.05–0.3 (the defaults;
-/// −0.005 % with the held load and the in-turn forcing).
+/// −0.005 % with the held load and the in-turn forcing), and in the parallel scheme, whose
+/// lag correction is also a load the fluid never receives.
 #[test]
 fn the_stress_balance_holds_with_the_lubrication_films() {
     let dir = scratch("stress_balance_lubricated");
@@ -260,6 +261,26 @@ fn the_stress_balance_holds_with_the_lubrication_films() {
     assert!(
         (balance / wall - 1.0).abs() < 1e-3,
         "wall {wall} vs stress balance {balance} (interparticle {inter})"
+    );
+    // The parallel scheme's lag correction is such a load too (measured 5.6e-5).
+    let s = run_ok(
+        &config,
+        &dir.join("parallel"),
+        "shm",
+        &[
+            "particles.count=44",
+            "time.average_from_strain=0.05",
+            "output.snapshot_every_strain=0.1",
+            "coupling.scheme=\"parallel\"",
+        ],
+    );
+    let (wall, balance) = (
+        s["relative_viscosity"].as_f64().unwrap(),
+        s["relative_viscosity_particle_stress"].as_f64().unwrap(),
+    );
+    assert!(
+        (balance / wall - 1.0).abs() < 1e-3,
+        "parallel: wall {wall} vs stress balance {balance}"
     );
 }
 

@@ -93,8 +93,8 @@ pub struct FluidSide {
     /// The immersed boundary (None without particles).
     ibm: Option<Kajishima2001Ibm>,
     /// The next step's bands, computed ahead from the particles' positions as soon as they
-    /// arrive ([`fluid::band_prefetch`]; None without particles, or with
-    /// `SLURRY_BAND_PREFETCH=off`).
+    /// arrive ([`fluid::band_prefetch`]; None without particles, with kept bands
+    /// (`fluid.ibm.band_refresh_cells > 0`), or with `SLURRY_BAND_PREFETCH=off`).
     prefetch: Option<BandPrefetch>,
     ids: Vec<u64>,
     fields: bool,
@@ -243,14 +243,23 @@ impl FluidSide {
         } else {
             None
         };
+        let asked = std::env::var("SLURRY_BAND_PREFETCH");
         let prefetch = self.ibm.is_some()
-            && match std::env::var("SLURRY_BAND_PREFETCH").as_deref() {
+            && match asked.as_deref() {
                 Ok("off") => false,
                 Ok("on") => true,
                 _ => prefetch_pays(config, particles),
-            }
-            // Kept bands leave the prefetch little to do (SolidFraction::compute_with).
-            && config.fluid.ibm.band_refresh_cells == 0.0;
+            };
+        // Kept bands leave the prefetch little to do (SolidFraction::compute_with).
+        let kept = config.fluid.ibm.band_refresh_cells > 0.0;
+        if prefetch && kept && asked.as_deref() == Ok("on") {
+            eprintln!(
+                "fluid: SLURRY_BAND_PREFETCH=on has no effect with kept bands \
+                 (fluid.ibm.band_refresh_cells = {} > 0): each step computes its few bands itself",
+                config.fluid.ibm.band_refresh_cells
+            );
+        }
+        let prefetch = prefetch && !kept;
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let rayon_set = std::env::var_os("RAYON_NUM_THREADS").is_some();
         join_pool(if prefetch && !rayon_set {

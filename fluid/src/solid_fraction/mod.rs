@@ -94,10 +94,12 @@ pub struct SolidFraction {
     /// The displacement (m) from which a sphere's band is computed again; 0: every band at
     /// every [`Self::compute`].
     refresh: f64,
+    /// Per sphere: whether its band was computed in the last [`Self::compute`] (with a
+    /// refresh distance).
+    changed: Vec<bool>,
     /// With a refresh distance: how many bands hold each point (per component, per grid
     /// point; [`Self::coverage`]), and which points each band was counted with (the
-    /// component in the top two bits of the index) and whether it changed in the last
-    /// [`Self::compute`].
+    /// component in the top two bits of the index).
     cover: Option<Coverage>,
 }
 
@@ -106,7 +108,6 @@ pub struct SolidFraction {
 struct Coverage {
     count: [Vec<u16>; 3],
     counted: Vec<Vec<u32>>,
-    changed: Vec<bool>,
 }
 
 /// The bits of a counted point's index that hold its component.
@@ -237,6 +238,7 @@ impl SolidFraction {
             spheres: Vec::with_capacity(count),
             computed: vec![([f64::NAN; 3], f64::NAN); count],
             refresh: 0.0,
+            changed: vec![false; count],
             cover: None,
         };
         for _ in 0..count {
@@ -347,14 +349,11 @@ impl SolidFraction {
             return;
         }
         let (grid, periodic, refresh) = (&self.grid, self.periodic, self.refresh);
-        let Some(cover) = &mut self.cover else {
-            unreachable!("a refresh distance sets up the coverage")
-        };
         self.bands
             .par_iter_mut()
             .zip(&self.spheres)
             .zip(&mut self.computed)
-            .zip(&mut cover.changed)
+            .zip(&mut self.changed)
             .for_each(|(((band, &(centre, radius)), done), changed)| {
                 let d = displacement(centre, done.0, grid, periodic);
                 let moved = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
@@ -365,9 +364,11 @@ impl SolidFraction {
                     *done = (centre, radius);
                 }
             });
-        for p in 0..self.bands.len() {
-            if cover.changed[p] {
-                cover.recount(p, &self.bands[p]);
+        if let Some(cover) = &mut self.cover {
+            for p in 0..self.bands.len() {
+                if self.changed[p] {
+                    cover.recount(p, &self.bands[p]);
+                }
             }
         }
     }
@@ -398,7 +399,6 @@ impl SolidFraction {
                 counted: (0..count)
                     .map(|_| Vec::with_capacity(self.per_sphere))
                     .collect(),
-                changed: vec![false; count],
             });
         // Bands computed before count from the next computation of each.
         self.computed.fill(([f64::NAN; 3], f64::NAN));
