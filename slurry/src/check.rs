@@ -8,18 +8,21 @@ use crate::{EXIT_CONFIG, Transport};
 use slurry_scene::config::{Arrangement, Config, ParticleStep, Viscous, YBoundary};
 use slurry_scene::plan::Plan;
 
-/// The cost model of `slurry check`'s estimate, fitted to ten scenes measured on the
+/// The cost model of `slurry check`'s estimate, fitted to twelve scenes measured on the
 /// development VM (2 cores; `docs/performance.md` § The cost estimate): the quickstart,
 /// `fig6_dispersed`, `fig6_agglomerated` at its 24³ box and at Table 1's 40 × 40 × 80
-/// (serial and parallel), a particle-free 40³ box, `fig5_concentration` at φ = 0.3 with
-/// and without lubrication, and `sec44_aggregates`' blocks. Within 20 % of each one's
-/// wall time. Only for the estimate.
+/// (serial and parallel, with kept bands and without), a particle-free 40³ box,
+/// `fig5_concentration` at φ = 0.3 with and without lubrication, and `sec44_aggregates`'
+/// blocks. Within 35 % of each one's wall time. Only for the estimate.
 mod cost {
     /// Fluid time per cell and fluid step, s (the particle-free 40³ step: 2.4 ms).
     pub const FLUID_PER_CELL: f64 = 38e-9;
-    /// Immersed-boundary time per particle and fluid step, s (4–20 µs measured at
-    /// d/Δ = 4.3; 12 µs fits the water scenes best).
-    pub const FLUID_PER_PARTICLE: f64 = 12e-6;
+    /// Immersed-boundary time per particle and fluid step, s, its bands kept (the
+    /// forcing passes and the momentum sums at d/Δ = 4.3).
+    pub const FLUID_PER_PARTICLE: f64 = 5.2e-6;
+    /// A band computed again, per particle, s (the bands of Table 1's agglomerated scene
+    /// every step against kept ones: 17.5 µs).
+    pub const FLUID_PER_BAND: f64 = 17.5e-6;
     /// Particle time per particle and sub-step, s, without neighbours in reach.
     pub const DEM_PER_PARTICLE: f64 = 45e-9;
     /// Particle time per neighbour within the pair reach, per particle and sub-step, s
@@ -37,8 +40,9 @@ mod cost {
     /// (`configs/sec44_aggregates.toml`'s blocks: contacts and springs 68 ns a pair).
     pub const ROLLING_PER_PAIR: f64 = 37e-9;
     /// The lubrication correction, per pair within its normal activation gap and sub-step,
-    /// s (the same scene: 51–56 µs a step for 2 162 pairs).
-    pub const LUBRICATION_PER_PAIR: f64 = 25e-9;
+    /// s (`fig5_concentration` at φ = 0.3 in Table 1's box: 106 µs a sub-step for about
+    /// 1 160 such pairs).
+    pub const LUBRICATION_PER_PAIR: f64 = 95e-9;
     /// Start-up and shut-down of a run (programs, handshake, output), s.
     pub const FIXED: f64 = 0.5;
 }
@@ -48,8 +52,18 @@ mod cost {
 pub(crate) fn cost_estimate(c: &Config, plan: &Plan) -> (f64, f64, f64) {
     let cells: f64 = c.domain.cells.iter().map(|&n| n as f64).product();
     let n = plan.particle_count as f64;
-    let fluid =
-        plan.macro_steps as f64 * (cells * cost::FLUID_PER_CELL + n * cost::FLUID_PER_PARTICLE);
+    // The share of the bands computed again each step: a particle at the mean speed of the
+    // Couette flow (half the walls') moves `band_refresh_cells` in 1/share steps.
+    let refresh = c.fluid.ibm.band_refresh_cells;
+    let mean_speed = 0.5 * plan.wall_velocity[0].abs().max(plan.wall_velocity[1].abs());
+    let bands = if refresh > 0.0 {
+        (mean_speed * plan.dt_fluid / (refresh * plan.dx)).min(1.0)
+    } else {
+        1.0
+    };
+    let fluid = plan.macro_steps as f64
+        * (cells * cost::FLUID_PER_CELL
+            + n * (cost::FLUID_PER_PARTICLE + bands * cost::FLUID_PER_BAND));
     // Neighbours per particle within the pair reach: the contact diameter plus the DLVO
     // cutoff (where DLVO is computed) plus the list's skin, at the mean number density.
     let a = 0.5 * c.particles.diameter;
@@ -421,7 +435,7 @@ pub fn describe(
     let (fluid, dem, total) = cost_estimate(c, plan);
     let _ = writeln!(
         s,
-        "cost        about {} here (fluid {:.1} s, particles {:.1} s, {}; within ~20 % on the scenes of docs/performance.md, 2 cores)",
+        "cost        about {} here (fluid {:.1} s, particles {:.1} s, {}; within ~35 % on the scenes of docs/performance.md, 2 cores)",
         human_seconds(total),
         fluid,
         dem,
