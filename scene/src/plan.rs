@@ -135,6 +135,25 @@ fn auto_dt_particle(config: &Config, particle_count: usize) -> f64 {
     AUTO_DT_FRACTION * dem::StabilityReport::of(&params, &pair).recommended_max_dt
 }
 
+/// The drift speed (m/s) at which the DLVO force at the clamp gap drives a pair of a
+/// random start, `|F(h_min)| / (6 pi mu a)` (Stokes drag; the particles reach it within
+/// their response time): random sequential addition leaves pairs at any gap, so the
+/// closest ones start at the clamp. Under dynamic similarity the force is the scaled one
+/// (`dlvo.force_scale`), and a repulsive double layer drives them at metres per second.
+/// `None` without DLVO, without two particles, or for other arrangements.
+fn start_up_speed(config: &Config, particle_count: usize) -> Option<f64> {
+    if !config.dlvo.enabled
+        || particle_count < 2
+        || config.particles.arrangement != crate::config::Arrangement::Random
+    {
+        return None;
+    }
+    let a = 0.5 * config.particles.diameter;
+    let dlvo = dem::Dlvo::new(&config.dlvo_params());
+    let force = dlvo.force(dlvo.min_gap, 0.5 * a).abs();
+    Some(force / (6.0 * std::f64::consts::PI * config.fluid.viscosity * a))
+}
+
 impl Plan {
     /// Resolves `config` (already validated). Fails with the bound named if a
     /// fixed `subcycles` is above it.
@@ -176,6 +195,16 @@ impl Plan {
                 name: "advective CFL",
                 dt_max: CFL_MAX * dx / (margin * umax),
                 formula,
+            });
+        }
+        if let Some(v) = start_up_speed(config, particle_count)
+            && v > umax
+        {
+            bounds.push(Bound {
+                name: "advective CFL at start-up",
+                dt_max: CFL_MAX * dx / (umax + v),
+                formula: "0.5 * dx / (max|u_wall| + F_dlvo(h_min) / (6 pi mu a)): a random \
+                          start's closest pairs, at the DLVO clamp gap, pushed at their drift speed",
             });
         }
         if f.viscous == Viscous::AdamsBashforth2 {
@@ -489,6 +518,37 @@ mod tests {
             "{}",
             p.contact_period
         );
+    }
+
+    /// The dispersed water slurry (1 mM, ζ = −100 mV) at 120 1/s with similarity × 100:
+    /// the double layer at the 15 nm clamp, scaled × 100, drives a random start's closest
+    /// pairs at 3.3 m/s, and the fluid step is held to 0.5 dx / (u_wall + v) = 1.85e-8 s,
+    /// 16 % below the largest stable step the fluid named (2.2e-8 s) when such a run
+    /// stopped on its CFL check at the former automatic n = 227 (the drift is that of a
+    /// sphere alone; its neighbour and the fluid it drags along slow it). Without
+    /// similarity (33 mm/s, about the walls' speed) the particle response time decides.
+    #[test]
+    fn a_random_start_s_repulsion_at_the_clamp_bounds_the_fluid_step() {
+        let text = "[fluid]\ndensity = 997.0\nviscosity = 0.89e-3\n\
+                    [dlvo]\nhamaker = 1.42e-20\nzeta_potential = -0.1\nionic_strength = 1e-3\n\
+                    relative_permittivity = 78.4\n[domain]\nsize = [5e-6, 5e-6, 10e-6]\n\
+                    cells = [40, 40, 80]\n[particles]\nvolume_fraction = 0.25\n";
+        let sets = ["shear.rate=120", "shear.similarity_factor=100"].map(String::from);
+        let c = Config::parse(text, &sets).unwrap().simulated();
+        let p = Plan::new(&c).unwrap();
+        let b = p.deciding_bound().unwrap();
+        assert_eq!(b.name, "advective CFL at start-up", "{:?}", p.bounds);
+        let v = start_up_speed(&c, p.particle_count).unwrap();
+        assert!((3.0..3.6).contains(&v), "drift {v} m/s");
+        assert!(
+            p.dt_fluid <= 2.2e-8 && p.dt_fluid >= 0.8 * 2.2e-8,
+            "fluid step {} s",
+            p.dt_fluid
+        );
+        let plain = Config::parse(text, &["shear.rate=1.2e4".to_string()]).unwrap();
+        let p = Plan::new(&plain).unwrap();
+        assert_eq!(p.deciding_bound().unwrap().name, "particle response time");
+        assert_eq!(p.subcycles, 227);
     }
 
     #[test]
