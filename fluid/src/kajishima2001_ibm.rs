@@ -497,15 +497,7 @@ impl Kajishima2001Ibm {
                             ..Shared::default()
                         };
                     }
-                    if q.alpha < FULLY_COVERED {
-                        let k = penalty(q.alpha, ratio);
-                        at.rate += k;
-                        at.pull += k * target;
-                    } else {
-                        at.full += 1.0;
-                        at.full_pull += target;
-                    }
-                    at.predictor = vel[q.index] + inc[q.index];
+                    at.gather(q.alpha, ratio, target, vel[q.index] + inc[q.index]);
                 }
             }
             // Pass 2: each sphere's share dt f_k = K_k (u_k - u*) of the point's increment
@@ -516,17 +508,9 @@ impl Kajishima2001Ibm {
                     let target = rigid_velocity(s, comp, q.r);
                     let single;
                     let at = if alone(q.index) {
-                        // The sums of pass 1 for this point alone, in its order.
+                        // The sums of pass 1 for this point alone.
                         let mut at = Shared::default();
-                        if q.alpha < FULLY_COVERED {
-                            let k = penalty(q.alpha, ratio);
-                            at.rate += k;
-                            at.pull += k * target;
-                        } else {
-                            at.full += 1.0;
-                            at.full_pull += target;
-                        }
-                        at.predictor = vel[q.index] + inc[q.index];
+                        at.gather(q.alpha, ratio, target, vel[q.index] + inc[q.index]);
                         single = at;
                         &single
                     } else {
@@ -638,6 +622,24 @@ struct Shared {
     predictor: f64,
     /// Which component and step these sums belong to (`Kajishima2001Ibm::stamp`).
     stamp: u64,
+}
+
+impl Shared {
+    /// Adds one sphere's penalty rate and pull at a point it covers by `alpha` (its
+    /// rigid-body velocity there `target`, m/s; `ratio` = dt / dt_ref), and sets the point's
+    /// explicit predictor `predictor` (m/s): pass 1 of the summed forcing.
+    #[inline]
+    fn gather(&mut self, alpha: f64, ratio: f64, target: f64, predictor: f64) {
+        if alpha < FULLY_COVERED {
+            let k = penalty(alpha, ratio);
+            self.rate += k;
+            self.pull += k * target;
+        } else {
+            self.full += 1.0;
+            self.full_pull += target;
+        }
+        self.predictor = predictor;
+    }
 }
 
 impl Kajishima2001Ibm {
