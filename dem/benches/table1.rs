@@ -15,6 +15,7 @@
 //! cargo bench -p dem --bench table1 -- --lammps DIR   # writes DIR/table1.data, DIR/dlvo.table
 //! cargo bench -p dem --bench table1 -- --snapshot FILE SCALE [...]   # from a coupled run's state
 //! cargo bench -p dem --bench table1 -- --threads 2 [...]   # the parallel stages on 2 threads
+//! cargo bench -p dem --bench table1 -- --dlvo-every K [...]   # the DLVO forces every K steps
 //! ```
 //!
 //! `--snapshot FILE SCALE` starts instead from a snapshot of a coupled run of that scene
@@ -130,8 +131,9 @@ fn snapshot(path: &std::path::Path) -> Particles {
     p
 }
 
-fn scene(extra: Extra, start: Start) -> DemSolver {
+fn scene(extra: Extra, start: Start, dlvo_every: u32) -> DemSolver {
     let mut params = params(extra);
+    params.dlvo_every = dem::DlvoInterval::Steps(dlvo_every);
     let p = match start {
         Start::Random => {
             let mut p = random(
@@ -295,10 +297,22 @@ fn main() {
         args.drain(k..k + 2);
         n
     });
+    // `--dlvo-every K`: the DLVO forces every K steps, as the impulse of the interval.
+    let dlvo_every = args
+        .iter()
+        .position(|a| a == "--dlvo-every")
+        .map_or(1, |k| {
+            let n = args
+                .get(k + 1)
+                .and_then(|a| a.parse().ok())
+                .expect("--dlvo-every K");
+            args.drain(k..k + 2);
+            n
+        });
     if let Some(k) = args.iter().position(|a| a == "--lammps") {
         let dir = std::path::PathBuf::from(args.get(k + 1).expect("--lammps DIR"));
         std::fs::create_dir_all(&dir).expect("create the folder");
-        let s = scene(Extra::None, start);
+        let s = scene(Extra::None, start, 1);
         std::fs::write(dir.join("table1.data"), lammps_data(&s)).expect("write the data");
         let (table, cut) = lammps_table(&s);
         std::fs::write(dir.join("dlvo.table"), table).expect("write the table");
@@ -324,7 +338,7 @@ fn main() {
         Some("lubrication-plain") => Extra::Lubrication { plain: true },
         Some(other) => panic!("{other}: expected rolling, lubrication or lubrication-plain"),
     };
-    let mut s = scene(extra, start);
+    let mut s = scene(extra, start, dlvo_every);
     s.set_threads(threads).expect("a thread count");
     let (mut wall, mut cpu) = (Vec::new(), Vec::new());
     for _ in 0..reps {
@@ -345,7 +359,7 @@ fn main() {
     };
     let d = s.diagnostics();
     println!(
-        "table1 scene{}, {} particles, {} listed pairs, {} touching, {} list builds, {} thread(s)",
+        "table1 scene{}, {} particles, {} listed pairs, {} touching, {} list builds, {} thread(s), DLVO every {} step(s)",
         match extra {
             Extra::None => "",
             Extra::Rolling => " with rolling resistance",
@@ -356,7 +370,8 @@ fn main() {
         s.neighbour_list().pair_count(),
         d.overlap_count,
         d.neighbour_builds,
-        s.threads()
+        s.threads(),
+        s.dlvo_every()
     );
     println!("us per step, {reps} x {steps} steps: wall {}", fmt(&wall));
     println!("us per step, {reps} x {steps} steps: cpu  {}", fmt(&cpu));

@@ -22,7 +22,7 @@ use crate::geometry::Domain;
 use crate::lubrication::Inertia;
 use crate::lubrication_pairs::LubricationPairs;
 use crate::neighbour::{NeighbourList, check_reach};
-use crate::params::DemParams;
+use crate::params::{DemParams, DlvoInterval};
 use crate::particles::Particles;
 use crate::rolling::{RollingLaw, pair_rolling};
 use crate::stability::StabilityReport;
@@ -78,6 +78,10 @@ pub struct DemSolver {
     threads: usize,
     /// Scratch of the parallel DLVO pass.
     dlvo_scratch: PairScratch,
+    /// Particle steps between DLVO evaluations ([`crate::DlvoInterval`], resolved), >= 1.
+    dlvo_every: u32,
+    /// The DLVO forces of the last evaluation, N (scratch; used with `dlvo_every` > 1).
+    slow_force: Vec<[f64; 3]>,
 }
 
 /// Linear correction of an external load computed from other kinematics than the present
@@ -197,6 +201,8 @@ impl DemSolver {
             lub_pairs: None,
             threads: 1,
             dlvo_scratch: PairScratch::default(),
+            dlvo_every: 1,
+            slow_force: Vec::new(),
         };
         s.lub_pairs = s.params.lubrication.map(|_| LubricationPairs::new());
         let rep = s.stability();
@@ -210,13 +216,40 @@ impl DemSolver {
                 ),
             });
         }
+        if s.dlvo.is_some() {
+            s.dlvo_every = match s.params.dlvo_every {
+                DlvoInterval::Auto => rep.max_dlvo_interval,
+                DlvoInterval::Steps(k) if k > rep.max_dlvo_interval => {
+                    return Err(DemError::InvalidParameter {
+                        name: "dlvo.evaluate_every".into(),
+                        value: k as f64,
+                        allowed: format!(
+                            "at most {} particle steps of {:e} s here: the interval must stay \
+                             within the DLVO stiffness's bound (period {:e} s, times the safety \
+                             {}) and a third of the contact period ({:e} s)",
+                            rep.max_dlvo_interval,
+                            s.params.dt,
+                            rep.dlvo_period,
+                            s.params.dt_safety,
+                            rep.contact_period
+                        ),
+                    });
+                }
+                DlvoInterval::Steps(k) => k,
+            };
+        }
+        if s.dlvo_every > 1 {
+            s.slow_force = vec![[0.0; 3]; n];
+        }
         s.list.build(&s.particles.position, &s.particles.radius);
-        // Initial forces with dt = 0 for the history increment (no motion has happened yet).
+        // Initial forces with dt = 0 for the history increment (no motion has happened yet);
+        // step 0 is one where the DLVO forces act.
         s.v_pred.copy_from_slice(&s.particles.velocity);
         s.w_pred.copy_from_slice(&s.particles.angular_velocity);
         s.force.copy_from_slice(&s.ext_force);
         s.torque.copy_from_slice(&s.ext_torque);
-        s.compute_forces(0.0, None);
+        let weight = s.dlvo_every as f64;
+        s.compute_forces(0.0, weight, None);
         s.timers = StageTimers::default();
         Ok(s)
     }
@@ -333,6 +366,12 @@ impl DemSolver {
         Ok(())
     }
 
+    /// Particle steps between DLVO evaluations in use (`DemParams::dlvo_every`, resolved):
+    /// 1 for every step.
+    pub fn dlvo_every(&self) -> u32 {
+        self.dlvo_every
+    }
+
     /// Threads the particle stages of [`Self::advance`] run on ([`Self::set_threads`]).
     pub fn threads(&self) -> usize {
         self.threads
@@ -354,7 +393,14 @@ impl DemSolver {
                 .build(&self.particles.position, &self.particles.radius);
         }
         self.timers.neighbour += clock.lap();
-        self.compute_forces(dt, crew);
+        // The DLVO forces act at every `dlvo_every`-th step end, as the impulse of the
+        // interval (crate::DlvoInterval).
+        let weight = match self.dlvo_every as u64 {
+            1 => 1.0,
+            k if (self.steps + 1) % k == 0 => k as f64,
+            _ => 0.0,
+        };
+        self.compute_forces(dt, weight, crew);
         let mut clock = Clock::start(self.timing);
         self.half_kick(dt);
         self.timers.integration += clock.lap();
@@ -429,7 +475,7 @@ impl DemSolver {
                 .copy_from_slice(&self.particles.angular_velocity);
             self.force.copy_from_slice(&self.ext_force);
             self.torque.copy_from_slice(&self.ext_torque);
-            self.compute_forces(dt, None);
+            self.compute_forces(dt, 1.0, None);
             self.steps += 1;
             self.time += dt;
             self.time_base = (self.time, self.steps);
@@ -691,8 +737,10 @@ impl DemSolver {
 
     /// Adds all forces at the current positions (and half-step velocities) to `force` and
     /// `torque`, which hold the external load on entry; `dt` is the increment of the
-    /// tangential histories; the parallel stages run on `crew` if given.
-    fn compute_forces(&mut self, dt: f64, crew: Option<&Crew>) {
+    /// tangential histories; the DLVO forces count `dlvo_weight` times (0: not evaluated;
+    /// 1: as they are; `k`: the impulse of `k` steps, with their share of the wall force
+    /// and the pair virial); the parallel stages run on `crew` if given.
+    fn compute_forces(&mut self, dt: f64, dlvo_weight: f64, crew: Option<&Crew>) {
         let mut clock = Clock::start(self.timing);
         self.virial_samples += 1;
         self.wall_force = [[0.0; 3]; 2];
@@ -739,7 +787,9 @@ impl DemSolver {
             );
         }
         self.timers.contacts += clock.lap();
-        if let Some(m) = &self.dlvo {
+        if let Some(m) = &self.dlvo
+            && dlvo_weight == 1.0
+        {
             if search {
                 pair_dlvo(
                     m,
@@ -762,6 +812,39 @@ impl DemSolver {
                     &mut self.wall_force,
                 );
             }
+        } else if let Some(m) = &self.dlvo
+            && dlvo_weight > 0.0
+        {
+            // The impulse of the interval: the forces of these positions times its steps.
+            let slow = &mut self.slow_force;
+            slow.fill([0.0; 3]);
+            let (mut virial, mut wall) = (0.0, [[0.0; 3]; 2]);
+            if search {
+                pair_dlvo(
+                    m,
+                    &self.domain,
+                    &self.list,
+                    s.x,
+                    s.r,
+                    slow,
+                    &mut virial,
+                    crew.map(|c| (&mut self.dlvo_scratch, c)),
+                );
+            }
+            if self.params.y_walls {
+                wall_dlvo(m, self.params.domain[1], s.x, s.r, slow, &mut wall);
+            }
+            for (f, g) in self.force.iter_mut().zip(slow.iter()) {
+                for k in 0..3 {
+                    f[k] += dlvo_weight * g[k];
+                }
+            }
+            for (w, g) in self.wall_force.iter_mut().zip(&wall) {
+                for k in 0..3 {
+                    w[k] += dlvo_weight * g[k];
+                }
+            }
+            self.pair_virial_xy += dlvo_weight * virial;
         }
         self.timers.dlvo += clock.lap();
         if let Some(d) = &self.params.stokes_drag {

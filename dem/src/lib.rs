@@ -40,7 +40,9 @@ pub use diagnostics::DemDiagnostics;
 pub use dlvo::Dlvo;
 pub use error::DemError;
 pub use integrator::DemSolver;
-pub use params::{ContactParams, DemParams, DlvoParams, LubricationParams, StokesDrag};
+pub use params::{
+    ContactParams, DemParams, DlvoInterval, DlvoParams, LubricationParams, StokesDrag,
+};
 pub use particles::Particles;
 pub use stability::StabilityReport;
 pub use timers::StageTimers;

@@ -193,6 +193,64 @@ pub struct DemParams {
     /// Whether pairs are searched and their forces evaluated. `false` when no pair exists
     /// (one particle). Default true.
     pub contact_search: bool,
+    /// How often the DLVO forces are evaluated. Default every step (the paper's scheme).
+    pub dlvo_every: DlvoInterval,
+}
+
+/// How often the DLVO forces (pairs and walls) are evaluated ([`DemParams::dlvo_every`]).
+///
+/// Every `k` steps they act as an impulse `k dt F` split over the two half kicks at that
+/// step, the contacts, the load and the lubrication every step: the impulse form of
+/// multiple time stepping (r-RESPA; Tuckerman, Berne & Martyna 1992, J. Chem. Phys. 97,
+/// 1990), symplectic and time-reversible like velocity Verlet itself. It is accurate where
+/// the DLVO force changes little over `k dt`: its stiffness period is 35 contact periods
+/// long for Table 1's water scene, and at gaps below the clamp, where the contact spring
+/// acts, the force is constant. The solver takes `k dt` within the DLVO stiffness's
+/// velocity Verlet bound (times the safety factor) and within a third of the contact
+/// period, below the first resonance of impulse multiple time stepping at half the fast
+/// period (Biesiadecki & Skeel 1993, J. Comput. Phys. 109, 318)
+/// ([`crate::StabilityReport::max_dlvo_interval`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DlvoInterval {
+    /// Every this many steps (>= 1; 1: every step).
+    Steps(u32),
+    /// The largest interval the bounds above allow ([`crate::StabilityReport`]).
+    Auto,
+}
+
+impl Default for DlvoInterval {
+    fn default() -> Self {
+        Self::Steps(1)
+    }
+}
+
+/// In a config: an integer >= 1 or "auto".
+impl serde::Serialize for DlvoInterval {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Auto => s.serialize_str("auto"),
+            Self::Steps(k) => s.serialize_u32(*k),
+        }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for DlvoInterval {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(serde::Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Int(i64),
+            Float(#[allow(dead_code)] f64),
+            Str(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Str(s) if s == "auto" => Ok(Self::Auto),
+            Raw::Int(k) if (1..=i64::from(u32::MAX)).contains(&k) => Ok(Self::Steps(k as u32)),
+            Raw::Float(_) | Raw::Int(_) | Raw::Str(_) => Err(serde::de::Error::custom(
+                "evaluate_every is \"auto\" or an integer >= 1 (particle steps between DLVO evaluations)",
+            )),
+        }
+    }
 }
 
 impl Default for DemParams {
@@ -212,6 +270,7 @@ impl Default for DemParams {
             unguarded_time_step: false,
             rotation: true,
             contact_search: true,
+            dlvo_every: DlvoInterval::default(),
         }
     }
 }
@@ -436,6 +495,14 @@ impl DemParams {
             self.neighbour_skin,
             "> 0 m",
         )?;
+        if let DlvoInterval::Steps(k) = self.dlvo_every {
+            check(
+                k >= 1,
+                "dlvo.evaluate_every",
+                k as f64,
+                "an integer >= 1 (particle steps)",
+            )?;
+        }
         check(
             self.dt_safety > 0.0 && self.dt_safety <= 1.0,
             "dt_safety",

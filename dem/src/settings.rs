@@ -541,6 +541,11 @@ pub struct Dlvo {
     /// (`shear.similarity_factor`) sets it in the scene the solvers run; by hand it scales
     /// the surface forces of a model study.
     pub force_scale: f64,
+    /// Particle steps between evaluations of the forces, which then act as the impulse of
+    /// the interval (multiple time stepping, [`crate::DlvoInterval`]): an integer >= 1 or
+    /// "auto", the largest the DLVO stiffness and a third of the contact period allow.
+    /// Default 1 (every step, the paper's scheme).
+    pub evaluate_every: crate::DlvoInterval,
 }
 
 /// The defaults are the solver's own ([`DlvoParams::default`], Table 1), on.
@@ -558,6 +563,7 @@ impl Default for Dlvo {
             min_gap: p.min_gap,
             cutoff_tolerance: p.cutoff_tolerance,
             force_scale: p.force_scale,
+            evaluate_every: crate::DlvoInterval::default(),
         }
     }
 }

@@ -42,7 +42,21 @@ pub struct StabilityReport {
     pub recommended_max_dt: f64,
     /// Name of the limiting mechanism with its time scale.
     pub limiting: String,
+    /// The most particle steps the DLVO forces may be evaluated apart
+    /// ([`crate::DlvoInterval`]): `k dt` within `dt_safety` times the DLVO stiffness's
+    /// velocity Verlet bound and within [`DLVO_INTERVAL_CONTACT_FRACTION`] of the contact
+    /// period, at most [`DLVO_INTERVAL_MAX`]; 1 where DLVO is off.
+    pub max_dlvo_interval: u32,
 }
+
+/// The longest DLVO interval as a fraction of the normal contact period: a third, below the
+/// first resonance of impulse multiple time stepping at half the fast period (Biesiadecki
+/// & Skeel 1993, J. Comput. Phys. 109, 318) with a margin.
+pub const DLVO_INTERVAL_CONTACT_FRACTION: f64 = 1.0 / 3.0;
+
+/// The most particle steps between DLVO evaluations, whatever the bounds: past it the
+/// saving is small next to the stages evaluated every step.
+pub const DLVO_INTERVAL_MAX: u32 = 16;
 
 fn damped_bound(omega: f64, beta: f64) -> f64 {
     if omega > 0.0 {
@@ -169,6 +183,17 @@ impl StabilityReport {
             ));
             tau
         });
+        let dlvo_bound = if dlvo_period.is_finite() {
+            params.dt_safety * dlvo_period / PI
+        } else {
+            f64::INFINITY
+        };
+        let interval = dlvo_bound.min(DLVO_INTERVAL_CONTACT_FRACTION * contact_period) / dt;
+        let max_dlvo_interval = if params.dlvo.is_none() || n < 1 || !interval.is_finite() {
+            1
+        } else {
+            (interval.floor() as u32).clamp(1, DLVO_INTERVAL_MAX)
+        };
         let (max_stable_dt, limiting) = bounds
             .into_iter()
             .min_by(|a, b| a.0.total_cmp(&b.0))
@@ -187,6 +212,7 @@ impl StabilityReport {
             max_stable_dt,
             recommended_max_dt: params.dt_safety * max_stable_dt,
             limiting,
+            max_dlvo_interval,
         }
     }
 }

@@ -118,6 +118,94 @@ fn energy_conserved_with_dlvo() {
     assert!(worst < 1e-3);
 }
 
+/// The same gas with the DLVO forces evaluated every 8 steps, as the impulse of the interval
+/// (multiple time stepping; 8 dt is a ninth of the contact period at this step): symplectic
+/// too, so no drift; sampled at the ends of intervals. Measured 3.1e-4 (every step: 2.9e-4);
+/// tolerance 1e-3.
+#[test]
+fn energy_conserved_with_dlvo_evaluated_every_8_steps() {
+    let c = ContactParams {
+        normal_restitution: 1.0,
+        friction: 0.0,
+        ..ContactParams::default()
+    };
+    let dlvo = DlvoParams {
+        hamaker: 1.42e-20,
+        zeta_potential: -0.03,
+        relative_permittivity: 78.4,
+        ..DlvoParams::default()
+    };
+    let s = gas(c, Some(dlvo), 2e-11);
+    let mut params = s.params().clone();
+    params.dlvo_every = dem::DlvoInterval::Steps(8);
+    let mut s = DemSolver::new(params, s.particles().clone()).unwrap();
+    assert_eq!(s.dlvo_every(), 8);
+    let e0 = total_energy(&s);
+    let mut worst = 0.0f64;
+    for _ in 0..50 {
+        s.advance(96);
+        worst = worst.max((total_energy(&s) / e0 - 1.0).abs());
+    }
+    println!("gas with DLVO every 8 steps: max |dE/E| = {worst:.3e}");
+    assert!(worst < 1e-3);
+}
+
+/// Two spheres attracted from rest by van der Waals (water, pH 1.1, the force × 1e4 so that
+/// they meet within 1e-6 s) gain the kinetic energy their DLVO energy loses: at the first
+/// step with a gap below 20 nm, (1/2) m_red v² against V(h0) − V(h). Measured 1.5e-5 with
+/// the forces at every step and 2.5e-4 every 4, 16 times as much: the impulse form is second
+/// order in its interval, as velocity Verlet in its step. Asserted: below 5e-5 and 5e-4,
+/// their ratio 8–32, and the two arrive on the same step within 1 %.
+#[test]
+fn an_attracted_pair_gains_the_dlvo_energy_with_the_forces_every_4_steps() {
+    let dlvo = DlvoParams {
+        hamaker: 1.42e-20,
+        zeta_potential: -0.01,
+        ionic_strength: 0.079,
+        relative_permittivity: 78.4,
+        force_scale: 1e4,
+        ..DlvoParams::default()
+    };
+    let model = dem::Dlvo::new(&dlvo);
+    let (h0, r) = (100e-9, R);
+    let (mut arrival, mut error) = (Vec::new(), Vec::new());
+    for every in [1, 4] {
+        let mut p = dem::Particles::default();
+        let c = 2e-6;
+        p.push(r, RHO, [c - r - 0.5 * h0, c, c]);
+        p.push(r, RHO, [c + r + 0.5 * h0, c, c]);
+        let params = DemParams {
+            domain: [4e-6, 4e-6, 4e-6],
+            y_walls: false,
+            dlvo: Some(dlvo),
+            dlvo_every: dem::DlvoInterval::Steps(every),
+            ..DemParams::default()
+        };
+        let mut s = DemSolver::new(params, p).unwrap();
+        let m_red = 0.5 * s.particles().mass(0);
+        let r_red = 0.5 * r;
+        let gap = |s: &DemSolver| {
+            let x = &s.particles().position;
+            x[1][0] - x[0][0] - 2.0 * r
+        };
+        let mut steps = 0;
+        while gap(&s) > 20e-9 {
+            s.advance(every as usize);
+            steps += every;
+            assert!(steps < 200_000, "the pair never met");
+        }
+        let v = s.particles().velocity[1][0] - s.particles().velocity[0][0];
+        let kinetic = 0.5 * m_red * v * v;
+        let released = model.energy(h0, r_red) - model.energy(gap(&s), r_red);
+        println!("every {every}: {steps} steps, kinetic {kinetic:e} J, released {released:e} J");
+        error.push((kinetic / released - 1.0).abs());
+        arrival.push(steps as f64);
+    }
+    assert!(error[0] < 5e-5 && error[1] < 5e-4, "{error:?}");
+    assert!((8.0..32.0).contains(&(error[1] / error[0])), "{error:?}");
+    assert!((arrival[1] / arrival[0] - 1.0).abs() < 0.01, "{arrival:?}");
+}
+
 /// With e_n < 1, e_t < 1 and friction the energy never exceeds its initial value (checked at
 /// 50 samples, allowing the O((w dt)^2) Verlet oscillation of 1e-3) and ends clearly lower.
 /// (Not checked sample to sample: the tangential spring stores and returns energy, and after a

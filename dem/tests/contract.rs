@@ -238,3 +238,42 @@ fn restored_solver_continues_bitwise_with(extra: Extra) {
         c.take_mean_pair_virial_xy().to_bits()
     );
 }
+
+/// With the DLVO forces evaluated every 4 steps (an impulse of the interval), a solver saved
+/// in the middle of an interval (step 150) and restored goes on bitwise: which steps carry
+/// the impulse follows the step count, and the stored force holds it.
+#[test]
+fn restored_solver_continues_bitwise_between_dlvo_evaluations() {
+    use slurry_kit::checkpoint::{StateReader, StateWriter};
+    let make = || {
+        let mut s = sheared(7);
+        let mut params = s.params().clone();
+        params.dlvo_every = dem::DlvoInterval::Steps(4);
+        s = DemSolver::new(params, s.particles().clone()).unwrap();
+        assert_eq!(s.dlvo_every(), 4);
+        s
+    };
+    let mut a = make();
+    a.advance(303);
+    let mut b = make();
+    b.advance(150);
+    let dir = std::env::temp_dir().join(format!("dem-ckpt-{}-dlvo-every", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let w = StateWriter::create(&dir, "dem", 150).unwrap();
+    b.save_state(&w).unwrap();
+    w.commit().unwrap();
+    let mut c = make();
+    c.restore_state(&StateReader::open(&dir, "dem", 150).unwrap())
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    c.advance(153);
+    let bits = |v: &[[f64; 3]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let (pa, pc) = (a.particles(), c.particles());
+    assert_eq!(bits(&pa.position), bits(&pc.position));
+    assert_eq!(bits(&pa.velocity), bits(&pc.velocity));
+    assert_eq!(bits(a.forces()), bits(c.forces()));
+    assert_eq!(
+        a.take_mean_pair_virial_xy().to_bits(),
+        c.take_mean_pair_virial_xy().to_bits()
+    );
+}

@@ -81,6 +81,18 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan) -> (f64, f64, f64) {
             * std::f64::consts::PI
             * ((2.0 * a + gap).powi(3) - (2.0 * a).powi(3))
     };
+    // The DLVO pairs are evaluated every `dlvo.evaluate_every` sub-steps ("auto": the
+    // contact period's third decides on these scenes; the check of `dem` gives the exact
+    // interval).
+    let every = match c.dlvo.evaluate_every {
+        _ if !dlvo => 1,
+        dem::DlvoInterval::Steps(k) => k,
+        dem::DlvoInterval::Auto => ((dem::stability::DLVO_INTERVAL_CONTACT_FRACTION
+            * plan.contact_period
+            / plan.dt_particle)
+            .floor() as u32)
+            .clamp(1, dem::stability::DLVO_INTERVAL_MAX),
+    } as f64;
     let neighbours = shell(reach - 2.0 * a);
     // The lubrication pairs: half the neighbours within the normal activation gap.
     let lubrication = if c.lubrication.enabled {
@@ -113,7 +125,7 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan) -> (f64, f64, f64) {
     let dem = plan.particle_steps_through(plan.macro_steps) as f64
         * n
         * (cost::DEM_PER_PARTICLE
-            + neighbours * cost::DEM_PER_NEIGHBOUR
+            + neighbours / every * cost::DEM_PER_NEIGHBOUR
             + rolling
             + bonds * per_bond
             + lubrication);
@@ -406,6 +418,22 @@ pub fn describe(
                     s,
                     "  DLVO stiffness             period {:.4e} s (|dF/dh| = {:.3e} N/m at the clamp gap)",
                     r.dlvo_period, r.dlvo_stiffness
+                );
+                let every = match c.dlvo.evaluate_every {
+                    dem::DlvoInterval::Auto => r.max_dlvo_interval,
+                    dem::DlvoInterval::Steps(k) => k,
+                };
+                let _ = writeln!(
+                    s,
+                    "  DLVO evaluated every {every} particle step{} (dlvo.evaluate_every; at most {} \
+                     here: the DLVO stiffness's bound and a third of the contact period){}",
+                    if every == 1 { "" } else { "s" },
+                    r.max_dlvo_interval,
+                    if every > 1 {
+                        ", acting as the impulse of the interval"
+                    } else {
+                        ""
+                    }
                 );
             }
             let _ = writeln!(

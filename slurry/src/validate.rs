@@ -128,6 +128,11 @@ fn dem_preflight(
         BuildError::Solver(DemError::UnsafeTimeStep { .. }) => "time.dt_particle",
         // The dem names its parameters by the config's section and key.
         BuildError::Solver(DemError::InvalidParameter { name, .. })
+            if name == "dlvo.evaluate_every" =>
+        {
+            "dlvo.evaluate_every"
+        }
+        BuildError::Solver(DemError::InvalidParameter { name, .. })
             if name.starts_with("contact.") =>
         {
             "contact"

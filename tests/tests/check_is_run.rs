@@ -209,6 +209,46 @@ fn check_prints_the_rolling_springs_bound() {
     );
 }
 
+/// `slurry check` names the bound that decides the fluid step, here the start-up drift of a
+/// random start's closest pairs (the dispersed water slurry at 120 1/s with similarity x 100:
+/// the double layer, scaled x 100, pushes them at 3.3 m/s; n = 185), and how often the DLVO
+/// forces are evaluated: every step by default, every 4 with `dlvo.evaluate_every = "auto"`
+/// on Table 1's water scene (a third of its 14.3-step contact period).
+#[test]
+fn check_prints_the_start_up_bound_and_the_dlvo_interval() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    let check = |config: &str, sets: &[&str]| {
+        let path = dir.join(config);
+        let mut args = vec!["check", path.to_str().unwrap()];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let o = slurry(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let out = check(
+        "fig6_dispersed.toml",
+        &["shear.rate=120", "shear.similarity_factor=100"],
+    );
+    let line = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("advective CFL at start-up"))
+        .unwrap_or_else(|| panic!("no start-up bound: {out}"));
+    assert!(line.ends_with("<- decides"), "{line}");
+    assert!(out.contains("subcycles n = 185 (auto)"), "{out}");
+    let out = check("fig6_agglomerated.toml", &[]);
+    assert!(
+        out.contains("DLVO evaluated every 1 particle step (dlvo.evaluate_every; at most 4 here"),
+        "{out}"
+    );
+    let out = check("fig6_agglomerated.toml", &["dlvo.evaluate_every=\"auto\""]);
+    assert!(
+        out.contains("DLVO evaluated every 4 particle steps (") && out.contains("as the impulse"),
+        "{out}"
+    );
+}
+
 #[test]
 fn check_with_out_refuses_a_folder_run_would_refuse() {
     let dir = scratch("check_out");

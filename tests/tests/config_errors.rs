@@ -502,6 +502,26 @@ const CASES: &[(&str, &str, &str)] = &[
         "dlvo.min_gap",
     ),
     (
+        "dlvo.evaluate_every zero",
+        "[dlvo]\nevaluate_every = 0\n",
+        "dlvo.evaluate_every",
+    ),
+    (
+        "dlvo.evaluate_every a fraction",
+        "[dlvo]\nevaluate_every = 2.5\n",
+        "dlvo.evaluate_every",
+    ),
+    (
+        "dlvo.evaluate_every a word",
+        "[dlvo]\nevaluate_every = \"often\"\n",
+        "dlvo.evaluate_every",
+    ),
+    (
+        "dlvo.evaluate_every past a third of the contact period",
+        "[dlvo]\nevaluate_every = 9\n",
+        "dlvo.evaluate_every",
+    ),
+    (
         "dlvo.cutoff_tolerance NaN",
         "[dlvo]\ncutoff_tolerance = nan\n",
         "dlvo.cutoff_tolerance",

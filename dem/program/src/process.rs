@@ -85,6 +85,7 @@ pub fn build(
         rotation: !slurry_scene::analysis::torque(config, !alone).skipped,
         contact_search: !slurry_scene::analysis::contact_search(config).skipped,
         unguarded_time_step: slurry_kit::unguarded::steps_unguarded(),
+        dlvo_every: config.dlvo.evaluate_every,
         ..DemParams::default()
     };
     let p = &config.particles;
