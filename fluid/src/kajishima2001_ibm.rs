@@ -217,6 +217,10 @@ pub struct Kajishima2001Ibm {
     /// Gathers every point through `shared`, also those in one band alone (the plain form
     /// the fast one is tested against; [`Self::set_gather_all`]).
     gather_all: bool,
+    /// Per sphere, the increments at its points shared with other bands (point index and
+    /// `dt f`), added to the field after the parallel pass in the order of the spheres
+    /// (the summed forcing; capacity for a whole band, so that no step allocates).
+    pending: Vec<Vec<(usize, f64)>>,
 }
 
 impl Kajishima2001Ibm {
@@ -248,6 +252,12 @@ impl Kajishima2001Ibm {
             SolidFraction::new(&grid, periodic_y, count, max_radius, params.samples)?;
         let h = grid.spacing.iter().copied().fold(f64::INFINITY, f64::min);
         fraction.set_refresh_distance(params.band_refresh_cells * h);
+        let pending = match params.overlapping_bands {
+            OverlappingBands::Summed => (0..count)
+                .map(|_| Vec::with_capacity(fraction.max_component_points()))
+                .collect(),
+            OverlappingBands::InTurn => Vec::new(),
+        };
         Ok(Self {
             params,
             density: fluid.density,
@@ -264,6 +274,7 @@ impl Kajishima2001Ibm {
             },
             stamp: 0,
             gather_all: false,
+            pending,
         })
     }
 
@@ -428,8 +439,8 @@ impl ForcingStage for Stage<'_> {
         let ibm = &mut *self.0;
         hooks.solid_fraction(&mut ibm.fraction);
         // The momentum sums of each sphere are independent: in parallel over the spheres
-        // (the forcing itself runs over the spheres one after the other: overlapping bands
-        // share their points' sums).
+        // (so is the summed forcing's second pass; its first gathers the points that
+        // overlapping bands share, one sphere after the other).
         let fraction = &ibm.fraction;
         ibm.start
             .par_iter_mut()
@@ -471,6 +482,7 @@ impl Kajishima2001Ibm {
             shared,
             stamp,
             gather_all,
+            pending,
             ..
         } = self;
         for (comp, inc) in incs.into_iter().enumerate() {
@@ -500,49 +512,80 @@ impl Kajishima2001Ibm {
                     at.gather(q.alpha, ratio, target, vel[q.index] + inc[q.index]);
                 }
             }
-            // Pass 2: each sphere's share dt f_k = K_k (u_k - u*) of the point's increment
-            // u* - u~; a fully covering sphere takes the rest of it.
-            for (p, s) in spheres.iter().enumerate() {
-                let mut sums = ComponentSums::default();
-                for q in fraction.component_points(p, comp) {
-                    let target = rigid_velocity(s, comp, q.r);
-                    let single;
-                    let at = if alone(q.index) {
-                        // The sums of pass 1 for this point alone.
-                        let mut at = Shared::default();
-                        at.gather(q.alpha, ratio, target, vel[q.index] + inc[q.index]);
-                        single = at;
-                        &single
-                    } else {
-                        &shared[q.index]
-                    };
-                    let du = if at.full > 0.0 {
-                        let end = at.full_pull / at.full;
-                        if q.alpha < FULLY_COVERED {
-                            penalty(q.alpha, ratio) * (target - end)
+            // Pass 2, in parallel over the spheres: each sphere's share dt f_k = K_k (u_k -
+            // u*) of the point's increment u* - u~ (a fully covering sphere takes the rest
+            // of it) and its load. A point in one band alone takes its increment at once
+            // (no other sphere touches it); the shared ones are kept and added after, in
+            // the order of the spheres: the bits of one pass over the spheres in turn.
+            let field = Disjoint(inc.as_mut_ptr());
+            let len = inc.len();
+            let shared = &*shared;
+            spheres
+                .par_iter()
+                .zip(loads.par_iter_mut())
+                .zip(pending.par_iter_mut())
+                .enumerate()
+                .for_each(|(p, ((s, l), pend))| {
+                    pend.clear();
+                    let mut sums = ComponentSums::default();
+                    for q in fraction.component_points(p, comp) {
+                        let target = rigid_velocity(s, comp, q.r);
+                        let lone = alone(q.index);
+                        let single;
+                        let at = if lone {
+                            assert!(q.index < len);
+                            // SAFETY: in bounds (above), and a point in one band alone is
+                            // read and written by this sphere's task only (its coverage
+                            // count is 1), while no other reference to the field is used
+                            // during the pass.
+                            let now = unsafe { field.at(q.index).read() };
+                            // The sums of pass 1 for this point alone.
+                            let mut at = Shared::default();
+                            at.gather(q.alpha, ratio, target, vel[q.index] + now);
+                            single = at;
+                            &single
                         } else {
-                            ((end - at.predictor) - (at.pull - at.rate * end)) / at.full
+                            &shared[q.index]
+                        };
+                        let du = if at.full > 0.0 {
+                            let end = at.full_pull / at.full;
+                            if q.alpha < FULLY_COVERED {
+                                penalty(q.alpha, ratio) * (target - end)
+                            } else {
+                                ((end - at.predictor) - (at.pull - at.rate * end)) / at.full
+                            }
+                        } else {
+                            // K (u_k - u*) = K / (1 + sum K) ((u_k - u~) + sum_(j != k) K_j (u_k - u_j)),
+                            // the sphere's own rate taken out of the sums exactly (both are zero at
+                            // a point in one band), so that no difference of nearly equal large
+                            // terms is multiplied by a large K.
+                            let k = penalty(q.alpha, ratio);
+                            let others = target * (at.rate - k) - (at.pull - k * target);
+                            k / (1.0 + at.rate) * ((target - at.predictor) + others)
+                        };
+                        if lone {
+                            // SAFETY: as for the read above.
+                            unsafe {
+                                let d = field.at(q.index);
+                                d.write(d.read() + du);
+                            }
+                        } else {
+                            pend.push((q.index, du));
                         }
-                    } else {
-                        // K (u_k - u*) = K / (1 + sum K) ((u_k - u~) + sum_(j != k) K_j (u_k - u_j)),
-                        // the sphere's own rate taken out of the sums exactly (both are zero at
-                        // a point in one band), so that no difference of nearly equal large
-                        // terms is multiplied by a large K.
-                        let k = penalty(q.alpha, ratio);
-                        let others = target * (at.rate - k) - (at.pull - k * target);
-                        k / (1.0 + at.rate) * ((target - at.predictor) + others)
-                    };
-                    inc[q.index] += du;
-                    // Load on the particle at this point, along e_comp.
-                    sums.add(q.r, c * du);
+                        // Load on the particle at this point, along e_comp.
+                        sums.add(q.r, c * du);
+                    }
+                    sums.fold(
+                        comp,
+                        &mut l.forcing_force,
+                        &mut l.forcing_torque,
+                        &mut l.stresslet,
+                    );
+                });
+            for pend in pending.iter() {
+                for &(index, du) in pend {
+                    inc[index] += du;
                 }
-                let l = &mut loads[p];
-                sums.fold(
-                    comp,
-                    &mut l.forcing_force,
-                    &mut l.forcing_torque,
-                    &mut l.stresslet,
-                );
             }
         }
     }
@@ -581,6 +624,24 @@ impl Kajishima2001Ibm {
                 );
             }
         }
+    }
+}
+
+/// A field's base pointer, for a parallel pass whose tasks each read and write points no
+/// other task touches (the summed forcing's points in one band alone).
+#[derive(Clone, Copy)]
+struct Disjoint(*mut f64);
+
+// SAFETY: the pointer is only dereferenced at points that one task alone owns during the
+// pass (see its uses).
+unsafe impl Send for Disjoint {}
+unsafe impl Sync for Disjoint {}
+
+impl Disjoint {
+    /// The pointer to point `i` (the caller keeps it in bounds).
+    #[inline]
+    fn at(self, i: usize) -> *mut f64 {
+        self.0.wrapping_add(i)
     }
 }
 

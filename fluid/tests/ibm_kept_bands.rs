@@ -154,10 +154,11 @@ fn kept_bands_give_the_loads_of_bands_computed_at_every_step() {
 /// Eight spheres with gaps from 0.2 to 1.5 cells (points in one band, in two, fully
 /// covered next to partly covered ones), drifting and spinning over 30 steps with kept
 /// bands: the velocity field and the loads, bit for bit, whether the points in one band
-/// alone are forced directly or gathered through the per-point scratch with all the others.
+/// alone are forced directly or gathered through the per-point scratch with all the others,
+/// and on one thread or three (the forcing's second pass runs over the spheres in parallel).
 #[test]
 fn points_in_one_band_alone_are_forced_as_when_gathered() {
-    let run = |gather_all: bool| {
+    let run_on = |gather_all: bool| {
         let fluid = stokes_box();
         let mut solver = FluidSolver::new(&fluid).unwrap();
         let mut ibm = Kajishima2001Ibm::new(&fluid, 8, RADIUS, IbmParams::default()).unwrap();
@@ -208,11 +209,28 @@ fn points_in_one_band_alone_are_forced_as_when_gathered() {
             .collect();
         (loads, field, shared)
     };
-    let (direct, gathered) = (run(false), run(true));
+    let run = |gather_all: bool, threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| run_on(gather_all))
+    };
+    let (direct, gathered) = (run(false, 1), run(true, 1));
     assert!(
         direct.2 > 0,
         "no point in two bands: the scene misses the overlap"
     );
     assert_eq!(direct.0, gathered.0, "loads");
     assert!(direct.1 == gathered.1, "velocity fields differ");
+    for (what, one, three) in [
+        ("direct", &direct, &run(false, 3)),
+        ("gathered", &gathered, &run(true, 3)),
+    ] {
+        assert_eq!(one.0, three.0, "{what}: loads on three threads");
+        assert!(
+            one.1 == three.1,
+            "{what}: velocity fields on three threads differ"
+        );
+    }
 }

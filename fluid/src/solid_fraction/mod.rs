@@ -283,6 +283,12 @@ impl SolidFraction {
         ((2.0 * a + grid.spacing[d]) / grid.spacing[d]).floor() as usize + 1
     }
 
+    /// The most band points one sphere can have of one velocity component (its box's
+    /// points, for the largest radius the storage was sized for).
+    pub fn max_component_points(&self) -> usize {
+        self.per_sphere / 3
+    }
+
     /// Number of spheres the storage holds.
     pub fn count(&self) -> usize {
         self.bands.len()
