@@ -397,7 +397,7 @@ impl DemSolver {
         // interval (crate::DlvoInterval).
         let weight = match self.dlvo_every as u64 {
             1 => 1.0,
-            k if (self.steps + 1) % k == 0 => k as f64,
+            k if (self.steps + 1).is_multiple_of(k) => k as f64,
             _ => 0.0,
         };
         self.compute_forces(dt, weight, crew);
