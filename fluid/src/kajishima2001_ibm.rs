@@ -438,14 +438,18 @@ impl ForcingStage for Stage<'_> {
     ) {
         let ibm = &mut *self.0;
         hooks.solid_fraction(&mut ibm.fraction);
-        // The momentum sums of each sphere are independent: in parallel over the spheres
-        // (so is the summed forcing's second pass; its first gathers the points that
-        // overlapping bands share, one sphere after the other).
-        let fraction = &ibm.fraction;
-        ibm.start
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(p, m)| *m = moments(fraction, p, velocity));
+        // The momentum sums at the start: the summed forcing takes them in its second pass,
+        // which visits the same points in the same order; for the forcing in turn they are
+        // taken here. Each sphere's are independent: in parallel over the spheres (so is
+        // the summed forcing's second pass; its first gathers the points that overlapping
+        // bands share, one sphere after the other).
+        if ibm.params.overlapping_bands == OverlappingBands::InTurn {
+            let fraction = &ibm.fraction;
+            ibm.start
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(p, m)| *m = moments(fraction, p, velocity));
+        }
         hooks.between_stages();
         ibm.apply(grid, time, dt, velocity, increment);
     }
@@ -483,8 +487,10 @@ impl Kajishima2001Ibm {
             stamp,
             gather_all,
             pending,
+            start,
             ..
         } = self;
+        start.fill(Moments::default());
         for (comp, inc) in incs.into_iter().enumerate() {
             let vel = velocity[comp];
             *stamp += 1;
@@ -524,11 +530,16 @@ impl Kajishima2001Ibm {
                 .par_iter()
                 .zip(loads.par_iter_mut())
                 .zip(pending.par_iter_mut())
+                .zip(start.par_iter_mut())
                 .enumerate()
-                .for_each(|(p, ((s, l), pend))| {
+                .for_each(|(p, (((s, l), pend), m0))| {
                     pend.clear();
                     let mut sums = ComponentSums::default();
+                    // The momentum sums at the start of the step ([`moments`], the same
+                    // additions in the same order).
+                    let mut before = ComponentSums::default();
                     for q in fraction.component_points(p, comp) {
+                        before.add(q.r, q.alpha * vel[q.index]);
                         let target = rigid_velocity(s, comp, q.r);
                         let lone = alone(q.index);
                         let single;
@@ -575,6 +586,7 @@ impl Kajishima2001Ibm {
                         // Load on the particle at this point, along e_comp.
                         sums.add(q.r, c * du);
                     }
+                    before.fold(comp, &mut m0.m, &mut m0.l, &mut m0.s);
                     sums.fold(
                         comp,
                         &mut l.forcing_force,
