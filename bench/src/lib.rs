@@ -24,7 +24,9 @@
 //!   the parallel coupling scheme: wall time, and η_r against the serial scheme's;
 //! - `scheme_aggregating` (with `--aggregating`): Table 1's agglomerated scene by seed: the
 //!   parallel scheme against the serial one with the same drag response (the lag alone), and
-//!   both schemes against the serial scheme at a quarter of the fluid step;
+//!   both schemes against the serial scheme at a quarter of the fluid step, and the serial
+//!   scheme with the DLVO forces every few particle steps (`dlvo.evaluate_every = "auto"`)
+//!   against every step;
 //! - `skip_*`: each skip of the scene analysis (`slurry_scene::analysis`) against the same run
 //!   computing everything: the time saved, and how far the answer moves (against its error
 //!   bar for the approximations, bitwise for the exact skips).

@@ -103,7 +103,8 @@ const DRAG_RESPONSE: f64 = 5.0;
 /// Both schemes on Table 1's agglomerated scene (`configs/fig6_agglomerated.toml`, Ma = 1,
 /// 758 particles), `seeds` seeds to strain `strain`: the parallel scheme against the
 /// serial one with the same drag response (what the lag alone costs), and both against
-/// the serial scheme at a quarter of the fluid step (the step error). Single aggregating
+/// the serial scheme at a quarter of the fluid step (the step error), and the serial scheme
+/// with the DLVO forces every few particle steps against every step. Single aggregating
 /// trajectories diverge, so the comparison is by seed and over the seeds. Rows per run,
 /// and the line of the paired differences with their standard errors.
 pub(crate) fn aggregating_schemes(dir: &Path, seeds: u64, strain: f64) -> (Vec<Row>, String) {
@@ -129,30 +130,37 @@ pub(crate) fn aggregating_schemes(dir: &Path, seeds: u64, strain: f64) -> (Vec<R
     };
     let quarter = [format!("time.subcycles={REFERENCE_SUBCYCLES}")];
     let response = [format!("coupling.drag_response={DRAG_RESPONSE}")];
+    let interval = ["dlvo.evaluate_every=\"auto\"".to_owned()];
     let mut rows = Vec::new();
     let (mut d_parallel, mut d_serial, mut d_lag, mut speed) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut d_interval, mut interval_speed) = (Vec::new(), Vec::new());
     for seed in 1..=seeds {
         // One run after another: a failed run ends the comparison before the next starts.
-        let mut runs = Vec::with_capacity(4);
+        let mut runs = Vec::with_capacity(5);
         for (label, scheme, extra) in [
             ("reference", "serial", &quarter[..]),
             ("serial", "serial", &[][..]),
             ("serial_response", "serial", &response[..]),
             ("parallel", "parallel", &[][..]),
+            ("serial_dlvo_interval", "serial", &interval[..]),
         ] {
             match run(label, scheme, extra, seed) {
                 Ok(c) => runs.push(c),
                 Err(e) => return (rows, format!("the aggregating comparison failed: {e}")),
             }
         }
-        let [reference, serial, responding, parallel]: [Coupled; 4] =
-            runs.try_into().expect("four runs");
+        let [reference, serial, responding, parallel, spaced]: [Coupled; 5] =
+            runs.try_into().expect("five runs");
         let reference_name = "the serial scheme at a quarter of the fluid step, same seed";
         for (scheme, c) in [
             ("serial", &serial),
             ("serial with drag response 5", &responding),
             ("parallel", &parallel),
+            (
+                "serial, DLVO every few steps (dlvo.evaluate_every = auto)",
+                &spaced,
+            ),
         ] {
             rows.push(Row {
                 case: "scheme_aggregating",
@@ -168,19 +176,25 @@ pub(crate) fn aggregating_schemes(dir: &Path, seeds: u64, strain: f64) -> (Vec<R
         d_parallel.push(parallel.eta / reference.eta - 1.0);
         d_lag.push(parallel.eta / responding.eta - 1.0);
         speed.push(serial.wall / parallel.wall);
+        d_interval.push(spaced.eta / serial.eta - 1.0);
+        interval_speed.push(serial.wall / spaced.wall);
     }
     let (p, pe) = mean_stderr(&d_parallel);
     let (s, se) = mean_stderr(&d_serial);
     let (l, le) = mean_stderr(&d_lag);
     let (v, _) = mean_stderr(&speed);
+    let (k, ke) = mean_stderr(&d_interval);
+    let (kv, _) = mean_stderr(&interval_speed);
     let line = format!(
-        "Table 1's agglomerated scene (Ma = 1), {seeds} seeds, strain {strain}, paired by seed: the parallel scheme against the serial one with the same drag response (coupling.drag_response = {DRAG_RESPONSE}; the lag alone) {:+.2} +- {:.2} %; against the serial scheme at a quarter of the fluid step (n = {REFERENCE_SUBCYCLES}): parallel {:+.2} +- {:.2} %, serial {:+.2} +- {:.2} % (the automatic step, n = 227); the parallel run {v:.2}x as fast as the serial one",
+        "Table 1's agglomerated scene (Ma = 1), {seeds} seeds, strain {strain}, paired by seed: the parallel scheme against the serial one with the same drag response (coupling.drag_response = {DRAG_RESPONSE}; the lag alone) {:+.2} +- {:.2} %; against the serial scheme at a quarter of the fluid step (n = {REFERENCE_SUBCYCLES}): parallel {:+.2} +- {:.2} %, serial {:+.2} +- {:.2} % (the automatic step, n = 227); the parallel run {v:.2}x as fast as the serial one; the DLVO forces every few particle steps (dlvo.evaluate_every = \"auto\") against every step, serial: {:+.3} +- {:.3} %, {kv:.2}x as fast",
         100.0 * l,
         100.0 * le,
         100.0 * p,
         100.0 * pe,
         100.0 * s,
         100.0 * se,
+        100.0 * k,
+        100.0 * ke,
     );
     (rows, line)
 }

@@ -162,8 +162,9 @@ enum Cmd {
         quick: bool,
         /// Also compare the schemes on Table 1's agglomerated scene (758 particles, Ma = 1):
         /// the parallel scheme against the serial one with the same drag response, and both
-        /// against the serial scheme at a quarter of the step; 4 runs per seed, to strain 1
-        /// (0.2 with --quick); about 16 minutes a seed here.
+        /// against the serial scheme at a quarter of the step, and the serial scheme with the
+        /// DLVO forces every few particle steps against every step; 5 runs per seed, to
+        /// strain 1 (0.2 with --quick); about 20 minutes a seed here.
         #[arg(long)]
         aggregating: bool,
         /// Seeds of the --aggregating comparison.
