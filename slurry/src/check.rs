@@ -210,6 +210,18 @@ fn similarity_lines(requested: &Config, sim: &Config) -> String {
     s
 }
 
+/// The particle steps between DLVO evaluations the particle solver takes for `c`
+/// (`dlvo.evaluate_every`, "auto" resolved by its stability report `r`); `None` where no
+/// DLVO force is evaluated (off, skipped, or no report).
+pub(crate) fn dlvo_interval(c: &Config, r: &dem::StabilityReport) -> Option<u32> {
+    r.dlvo_period
+        .is_finite()
+        .then_some(match c.dlvo.evaluate_every {
+            dem::DlvoInterval::Auto => r.max_dlvo_interval,
+            dem::DlvoInterval::Steps(k) => k,
+        })
+}
+
 /// The text `slurry check` prints: of the config as given (`requested`) and the scene the
 /// solvers run (`c`, the same unless dynamic similarity scales it) with its plan.
 pub fn describe(
@@ -419,10 +431,7 @@ pub fn describe(
                     "  DLVO stiffness             period {:.4e} s (|dF/dh| = {:.3e} N/m at the clamp gap)",
                     r.dlvo_period, r.dlvo_stiffness
                 );
-                let every = match c.dlvo.evaluate_every {
-                    dem::DlvoInterval::Auto => r.max_dlvo_interval,
-                    dem::DlvoInterval::Steps(k) => k,
-                };
+                let every = dlvo_interval(c, r).unwrap_or(1);
                 let _ = writeln!(
                     s,
                     "  DLVO evaluated every {every} particle step{} (dlvo.evaluate_every; at most {} \

@@ -92,8 +92,8 @@ pub(crate) fn run(
         config,
         sim,
         plan,
+        dem: dem_report,
         programs,
-        ..
     } = match valid {
         Ok(v) => v,
         Err(e) => {
@@ -113,13 +113,20 @@ pub(crate) fn run(
         say!("slurry: {e}");
         return EXIT_CONFIG;
     }
+    let dlvo_every = dem_report
+        .as_ref()
+        .and_then(|r| check::dlvo_interval(&sim, r));
     let code = run_in(
         config_path,
         out,
         overrides,
         how,
         resume,
-        Scenes { config, sim },
+        Scenes {
+            config,
+            sim,
+            dlvo_every,
+        },
         plan,
         programs,
     );
@@ -132,6 +139,8 @@ pub(crate) fn run(
 struct Scenes {
     config: Config,
     sim: Config,
+    /// The particle steps between DLVO evaluations ([`check::dlvo_interval`]).
+    dlvo_every: Option<u32>,
 }
 
 /// [`run`] once the output folder is ready and its log open. The run goes on the
@@ -151,6 +160,7 @@ fn run_in(
     let Scenes {
         config: requested,
         sim: config,
+        dlvo_every,
     } = scenes;
     let transport = how.transport;
     crate::log::file(&format!(
@@ -274,6 +284,7 @@ fn run_in(
         transport_name,
     )
     .reported_at(&requested)
+    .with_dlvo_interval(dlvo_every)
     .with_restarts(&summary::Restarts {
         every_steps: config.output.checkpoint_every,
         last_step: checkpoints.last,

@@ -314,6 +314,14 @@ impl Summary {
         Self { json }
     }
 
+    /// Adds `physics.dlvo_evaluate_every`: the particle steps between DLVO evaluations the
+    /// particle solver took (`dlvo.evaluate_every` with "auto" resolved; null where no DLVO
+    /// force was evaluated).
+    pub fn with_dlvo_interval(mut self, every: Option<u32>) -> Self {
+        self.json["physics"]["dlvo_evaluate_every"] = every.map_or(Value::Null, Value::from);
+        self
+    }
+
     /// Adds the `checkpoint` object: the interval, the latest checkpoint, where this
     /// session resumed from, and (for a run that did not finish) the command that goes on.
     pub fn with_restarts(mut self, r: &Restarts) -> Self {

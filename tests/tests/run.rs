@@ -296,6 +296,32 @@ fn coupled_run_with_the_drag_response() {
     );
 }
 
+/// `dlvo.evaluate_every` reaches the particle solver (the run's bits change), "auto"
+/// resolves to the interval of the stability report, which `summary.json` records
+/// (`physics.dlvo_evaluate_every`), and the default is every step. Here the contact
+/// period decides: a third of 2π √(m*/kn) = 1.43e-9 s for 0.54 µm silica at kn = 2e3 N/m
+/// is 4.8 steps of 1e-10 s, so 4. The tiny scene's DLVO forces are 4 % of the shear drag,
+/// so η_r moves by far less than its error bar.
+#[test]
+fn the_dlvo_interval_reaches_the_particles_and_the_summary() {
+    let (_, every_step) = run_tiny_with("dlvo_every_1", "shm", &[]);
+    assert_eq!(every_step["physics"]["dlvo_evaluate_every"], 1);
+    let (_, auto) = run_tiny_with("dlvo_every_auto", "shm", &["dlvo.evaluate_every=\"auto\""]);
+    assert_eq!(auto["status"], "ok");
+    assert_eq!(auto["config"]["dlvo"]["evaluate_every"], "auto");
+    assert_eq!(auto["physics"]["dlvo_evaluate_every"], 4);
+    let (a, b) = (
+        every_step["relative_viscosity"].as_f64().unwrap(),
+        auto["relative_viscosity"].as_f64().unwrap(),
+    );
+    let err = auto["relative_viscosity_stderr"].as_f64().unwrap();
+    assert!(a != b, "the interval changes the particles' run");
+    assert!(
+        (a - b).abs() < err,
+        "eta_r {a} every step, {b} every 4, error {err}"
+    );
+}
+
 /// The optional lubrication correction (`[lubrication]`, in the particle solver) runs.
 #[test]
 fn coupled_run_with_lubrication() {
