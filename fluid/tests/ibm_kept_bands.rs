@@ -15,16 +15,12 @@ const RADIUS: f64 = 0.16;
 const STEPS: usize = 200;
 const SKIP: usize = 100;
 
-fn bits(f: &SolidFraction) -> Vec<(u8, usize, u64, [u64; 3])> {
-    f.points(0)
-        .iter()
-        .map(|q| {
-            (
-                q.component,
-                q.index,
-                q.alpha.to_bits(),
-                q.r.map(f64::to_bits),
-            )
+fn bits(f: &SolidFraction) -> Vec<(usize, usize, u64, [u64; 3])> {
+    (0..3)
+        .flat_map(|c| {
+            f.component_points(0, c)
+                .iter()
+                .map(move |q| (c, q.index, q.alpha.to_bits(), q.r.map(f64::to_bits)))
         })
         .collect()
 }

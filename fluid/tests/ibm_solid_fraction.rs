@@ -89,10 +89,11 @@ fn bands_equal_the_cell_by_cell_fraction() {
             f.update([(c, a)].into_iter()).unwrap();
             let mut in_band = vec![false; 3 * grid.len()];
             let mut worst: f64 = 0.0;
-            for q in f.points(0) {
+            for (c, q) in (0..3).flat_map(|c| f.component_points(0, c).iter().map(move |q| (c, q)))
+            {
                 let reference = cell_fraction(q.r, a, h, samples);
                 worst = worst.max((q.alpha - reference).abs());
-                let key = q.component as usize * grid.len() + q.index;
+                let key = c * grid.len() + q.index;
                 assert!(!in_band[key], "n = {samples}: a point twice");
                 in_band[key] = true;
             }
@@ -185,8 +186,8 @@ fn alpha_stays_right_across_cells_and_periodic_boundary() {
             worst = worst.max((f.volume(0, comp) / v - 1.0).abs());
         }
         seen.fill(false);
-        for q in f.points(0) {
-            let key = q.component as usize * grid.len() + q.index;
+        for (c, q) in (0..3).flat_map(|c| f.component_points(0, c).iter().map(move |q| (c, q))) {
+            let key = c * grid.len() + q.index;
             assert!(!seen[key], "point counted twice at step {s}");
             seen[key] = true;
             let r = (q.r[0].powi(2) + q.r[1].powi(2) + q.r[2].powi(2)).sqrt();

@@ -40,8 +40,7 @@ pub(super) fn lattice_groups(samples: usize) -> &'static [&'static [Component]] 
     }
 }
 
-/// Index of a velocity component (0: `u`, 1: `v`, 2: `w`): its [`BandPoint::component`]
-/// and its slot in a band's `ends`.
+/// Index of a velocity component (0: `u`, 1: `v`, 2: `w`): its slot in a band's `ends`.
 pub(super) fn slot(comp: Component) -> usize {
     match comp {
         Component::U => 0,
@@ -185,7 +184,6 @@ impl Band {
                     (rx, class(rx, yz, a2, h[0]))
                 }));
                 let point = |ii: i64, rx: f64, alpha: f64| BandPoint {
-                    component: ci,
                     index: wrap_index(ii, n[0]) + row,
                     alpha,
                     r: [rx, ry, rz],

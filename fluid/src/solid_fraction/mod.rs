@@ -58,11 +58,11 @@ use band::*;
 use face_sums::*;
 pub use reference::cell_fraction;
 
-/// One staggered velocity point covered (partly) by one sphere.
+/// One staggered velocity point covered (partly) by one sphere (its component is where it
+/// lies in the band: [`SolidFraction::component_points`]). 40 bytes: the forcing streams
+/// every band point several times a step, so nothing else is kept here.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BandPoint {
-    /// Velocity component: 0 (`u`), 1 (`v`) or 2 (`w`).
-    pub component: u8,
     /// Flat index of the point in the component's field ([`Grid::index`]).
     pub index: usize,
     /// Solid volume fraction of the point's control volume, in (0, 1].
@@ -70,6 +70,8 @@ pub struct BandPoint {
     /// Vector from the sphere's centre to the point (nearest periodic image), m.
     pub r: [f64; 3],
 }
+
+const _: () = assert!(std::mem::size_of::<BandPoint>() == 40);
 
 /// The band points of every sphere, recomputed as the spheres move without allocating
 /// (storage sized once for a number of spheres and a largest radius). The spheres are
@@ -153,9 +155,11 @@ impl Coverage {
         }
         let counted = &mut self.counted[p];
         counted.clear();
-        for q in &band.points {
-            self.count[q.component as usize][q.index] += 1;
-            counted.push(((q.component as u32) << COMPONENT_SHIFT) | q.index as u32);
+        for (c, points) in band.by_component().into_iter().enumerate() {
+            for q in points {
+                self.count[c][q.index] += 1;
+                counted.push(((c as u32) << COMPONENT_SHIFT) | q.index as u32);
+            }
         }
     }
 }
@@ -186,6 +190,14 @@ pub(crate) struct Band {
     /// The half-chords on the sphere's line lattice ([`Lattice`]), `z` fastest; 0 for a
     /// line that misses the sphere.
     lattice: Vec<f64>,
+}
+
+impl Band {
+    /// The points of `u`, `v` and `w`.
+    fn by_component(&self) -> [&[BandPoint]; 3] {
+        let [u, v, w] = self.ends;
+        [&self.points[..u], &self.points[u..v], &self.points[v..w]]
+    }
 }
 
 impl SolidFraction {
@@ -466,21 +478,14 @@ impl SolidFraction {
 
     /// The band points of sphere `p` of one velocity component (0: `u`, 1: `v`, 2: `w`).
     pub fn component_points(&self, p: usize, component: usize) -> &[BandPoint] {
-        let b = &self.bands[p];
-        let start = if component == 0 {
-            0
-        } else {
-            b.ends[component - 1]
-        };
-        &b.points[start..b.ends[component]]
+        self.bands[p].by_component()[component]
     }
 
     /// `sum alpha dV` of sphere `p` over the points of `component` (0, 1, 2), m^3: the
     /// sphere's volume as the grid of that component sees it.
     pub fn volume(&self, p: usize, component: u8) -> f64 {
-        self.points(p)
+        self.component_points(p, component as usize)
             .iter()
-            .filter(|q| q.component == component)
             .map(|q| q.alpha)
             .sum::<f64>()
             * self.grid.cell_volume()
