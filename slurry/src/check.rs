@@ -222,6 +222,32 @@ pub(crate) fn dlvo_interval(c: &Config, r: &dem::StabilityReport) -> Option<u32>
         })
 }
 
+/// Where the DLVO forces are evaluated every step, the scene allows a longer interval and
+/// it would save a tenth of the run or more: what `dlvo.evaluate_every = "auto"` would save
+/// on the cost estimate, and its measured bias.
+fn dlvo_interval_hint(c: &Config, plan: &Plan, r: &dem::StabilityReport) -> Option<String> {
+    if dlvo_interval(c, r) != Some(1) || r.max_dlvo_interval < 2 {
+        return None;
+    }
+    let mut spaced = c.clone();
+    spaced.dlvo.evaluate_every = dem::DlvoInterval::Steps(r.max_dlvo_interval);
+    let (_, now, total) = cost_estimate(c, plan);
+    let (_, then, total_then) = cost_estimate(&spaced, plan);
+    // Only where it matters: a tenth of the run or more.
+    if total_then > 0.9 * total {
+        return None;
+    }
+    Some(format!(
+        "evaluated every particle step; dlvo.evaluate_every = \"auto\" (every {} steps) would \
+         take the particles' estimate from {now:.1} s to {then:.1} s, the run's from {} to {}, \
+         at a bias of -0.13 % in eta_r on Table 1's agglomerated scene (docs/performance.md \
+         § The DLVO forces every few steps)",
+        r.max_dlvo_interval,
+        human_seconds(total),
+        human_seconds(total_then),
+    ))
+}
+
 /// The text `slurry check` prints: of the config as given (`requested`) and the scene the
 /// solvers run (`c`, the same unless dynamic similarity scales it) with its plan.
 pub fn describe(
@@ -230,6 +256,7 @@ pub fn describe(
     plan: &Plan,
     dem: Option<&dem::StabilityReport>,
 ) -> String {
+    let stability = dem;
     let mut s = String::new();
     let d = &c.domain;
     let volume: f64 = d.size.iter().product();
@@ -484,6 +511,9 @@ pub fn describe(
     );
     if plan.particle_count > 0 {
         let _ = writeln!(s, "scheme      {}", scheme_advice(c, plan, requested));
+    }
+    if let Some(hint) = stability.and_then(|r| dlvo_interval_hint(c, plan, r)) {
+        let _ = writeln!(s, "dlvo        {hint}");
     }
     let caveats = crate::caveats::predicted(c, plan);
     if caveats.is_empty() {

@@ -242,11 +242,29 @@ fn check_prints_the_start_up_bound_and_the_dlvo_interval() {
         out.contains("DLVO evaluated every 1 particle step (dlvo.evaluate_every; at most 4 here"),
         "{out}"
     );
+    // There the particles are most of the run: the hint names the saving, and the
+    // estimate with the interval is below the one without it.
+    let hint = out
+        .lines()
+        .find(|l| l.starts_with("dlvo "))
+        .unwrap_or_else(|| panic!("no DLVO interval hint: {out}"));
+    let numbers: Vec<f64> = hint
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    assert!(
+        hint.contains("(every 4 steps)") && numbers.len() >= 3 && numbers[2] < numbers[1],
+        "{hint}"
+    );
     let out = check("fig6_agglomerated.toml", &["dlvo.evaluate_every=\"auto\""]);
     assert!(
         out.contains("DLVO evaluated every 4 particle steps (") && out.contains("as the impulse"),
         "{out}"
     );
+    assert!(!out.lines().any(|l| l.starts_with("dlvo ")), "{out}");
+    // Where the particles cost little (ethylene glycol, 9 sub-steps), no hint.
+    let out = check("quickstart.toml", &[]);
+    assert!(!out.lines().any(|l| l.starts_with("dlvo ")), "{out}");
 }
 
 #[test]
