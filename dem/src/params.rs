@@ -203,9 +203,10 @@ pub struct DemParams {
 /// step, the contacts, the load and the lubrication every step: the impulse form of
 /// multiple time stepping (r-RESPA; Tuckerman, Berne & Martyna 1992, J. Chem. Phys. 97,
 /// 1990), symplectic and time-reversible like velocity Verlet itself. It is accurate where
-/// the DLVO force changes little over `k dt`: its stiffness period is 35 contact periods
-/// long for Table 1's water scene, and at gaps below the clamp, where the contact spring
-/// acts, the force is constant. The solver takes `k dt` within the DLVO stiffness's
+/// the DLVO force changes little over `k dt`: on Table 1's agglomerated water scene its
+/// stiffness period at the clamp gap is about a thousand contact periods long (1.5e-6 s
+/// against 1.4e-9 s), and at gaps below the clamp, where the contact spring acts, the
+/// force is constant. The solver takes `k dt` within the DLVO stiffness's
 /// velocity Verlet bound (times the safety factor) and within a third of the contact
 /// period, below the first resonance of impulse multiple time stepping at half the fast
 /// period (Biesiadecki & Skeel 1993, J. Comput. Phys. 109, 318)
