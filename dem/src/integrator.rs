@@ -788,37 +788,22 @@ impl DemSolver {
         }
         self.timers.contacts += clock.lap();
         if let Some(m) = &self.dlvo
-            && dlvo_weight == 1.0
-        {
-            if search {
-                pair_dlvo(
-                    m,
-                    &self.domain,
-                    &self.list,
-                    s.x,
-                    s.r,
-                    &mut self.force,
-                    &mut self.pair_virial_xy,
-                    crew.map(|c| (&mut self.dlvo_scratch, c)),
-                );
-            }
-            if self.params.y_walls {
-                wall_dlvo(
-                    m,
-                    self.params.domain[1],
-                    s.x,
-                    s.r,
-                    &mut self.force,
-                    &mut self.wall_force,
-                );
-            }
-        } else if let Some(m) = &self.dlvo
             && dlvo_weight > 0.0
         {
-            // The impulse of the interval: the forces of these positions times its steps.
-            let slow = &mut self.slow_force;
-            slow.fill([0.0; 3]);
+            // Every step, straight into the totals; every k-th, the impulse of the interval:
+            // the forces of these positions times its steps.
+            let spaced = dlvo_weight != 1.0;
             let (mut virial, mut wall) = (0.0, [[0.0; 3]; 2]);
+            let (force, virial_to, wall_to) = if spaced {
+                self.slow_force.fill([0.0; 3]);
+                (&mut self.slow_force[..], &mut virial, &mut wall)
+            } else {
+                (
+                    &mut self.force[..],
+                    &mut self.pair_virial_xy,
+                    &mut self.wall_force,
+                )
+            };
             if search {
                 pair_dlvo(
                     m,
@@ -826,25 +811,27 @@ impl DemSolver {
                     &self.list,
                     s.x,
                     s.r,
-                    slow,
-                    &mut virial,
+                    force,
+                    virial_to,
                     crew.map(|c| (&mut self.dlvo_scratch, c)),
                 );
             }
             if self.params.y_walls {
-                wall_dlvo(m, self.params.domain[1], s.x, s.r, slow, &mut wall);
+                wall_dlvo(m, self.params.domain[1], s.x, s.r, force, wall_to);
             }
-            for (f, g) in self.force.iter_mut().zip(slow.iter()) {
-                for k in 0..3 {
-                    f[k] += dlvo_weight * g[k];
+            if spaced {
+                for (f, g) in self.force.iter_mut().zip(&self.slow_force) {
+                    for k in 0..3 {
+                        f[k] += dlvo_weight * g[k];
+                    }
                 }
-            }
-            for (w, g) in self.wall_force.iter_mut().zip(&wall) {
-                for k in 0..3 {
-                    w[k] += dlvo_weight * g[k];
+                for (w, g) in self.wall_force.iter_mut().zip(&wall) {
+                    for k in 0..3 {
+                        w[k] += dlvo_weight * g[k];
+                    }
                 }
+                self.pair_virial_xy += dlvo_weight * virial;
             }
-            self.pair_virial_xy += dlvo_weight * virial;
         }
         self.timers.dlvo += clock.lap();
         if let Some(d) = &self.params.stokes_drag {
