@@ -87,43 +87,10 @@ fn energy_conserved_elastic_gas() {
     }
 }
 
-/// Same with DLVO on (conservative with the clamp; water, A = 1.42e-20 J, zeta -30 mV, so vdW
-/// matters), friction 0. The force truncation at the cutoff (tolerance 1e-3 of the force at
-/// the clamp) is a negligible energy jump at these speeds; measured 2.9e-4, tolerance 1e-3.
-#[test]
-fn energy_conserved_with_dlvo() {
-    let c = ContactParams {
-        normal_restitution: 1.0,
-        friction: 0.0,
-        ..ContactParams::default()
-    };
-    let dlvo = DlvoParams {
-        hamaker: 1.42e-20,
-        zeta_potential: -0.03,
-        relative_permittivity: 78.4,
-        ..DlvoParams::default()
-    };
-    let mut s = gas(c, Some(dlvo), 2e-11);
-    let e0 = total_energy(&s);
-    let mut worst = 0.0f64;
-    for _ in 0..50 {
-        s.advance(100);
-        worst = worst.max((total_energy(&s) / e0 - 1.0).abs());
-    }
-    let d = s.diagnostics();
-    println!(
-        "gas with DLVO: max |dE/E| = {worst:.3e}, DLVO energy now {:e} J",
-        d.dlvo_energy
-    );
-    assert!(worst < 1e-3);
-}
-
-/// The same gas with the DLVO forces evaluated every 8 steps, as the impulse of the interval
-/// (multiple time stepping; 8 dt is a ninth of the contact period at this step): symplectic
-/// too, so no drift; sampled at the ends of intervals. Measured 3.1e-4 (every step: 2.9e-4);
-/// tolerance 1e-3.
-#[test]
-fn energy_conserved_with_dlvo_evaluated_every_8_steps() {
+/// The elastic, frictionless gas with DLVO on (water, A = 1.42e-20 J, zeta -30 mV, so vdW
+/// matters), its DLVO forces evaluated every `every` steps: the worst relative energy error,
+/// sampled every `sample` steps (whole intervals), 50 times.
+fn dlvo_gas_energy_error(every: u32, sample: usize) -> f64 {
     let c = ContactParams {
         normal_restitution: 1.0,
         friction: 0.0,
@@ -137,17 +104,37 @@ fn energy_conserved_with_dlvo_evaluated_every_8_steps() {
     };
     let s = gas(c, Some(dlvo), 2e-11);
     let mut params = s.params().clone();
-    params.dlvo_every = dem::DlvoInterval::Steps(8);
+    params.dlvo_every = dem::DlvoInterval::Steps(every);
     let mut s = DemSolver::new(params, s.particles().clone()).unwrap();
-    assert_eq!(s.dlvo_every(), 8);
+    assert_eq!(s.dlvo_every(), every);
     let e0 = total_energy(&s);
     let mut worst = 0.0f64;
     for _ in 0..50 {
-        s.advance(96);
+        s.advance(sample);
         worst = worst.max((total_energy(&s) / e0 - 1.0).abs());
     }
-    println!("gas with DLVO every 8 steps: max |dE/E| = {worst:.3e}");
-    assert!(worst < 1e-3);
+    println!(
+        "gas with DLVO every {every} step(s): max |dE/E| = {worst:.3e}, DLVO energy now {:e} J",
+        s.diagnostics().dlvo_energy
+    );
+    worst
+}
+
+/// The gas with DLVO on (conservative with the clamp), friction 0. The force truncation at
+/// the cutoff (tolerance 1e-3 of the force at the clamp) is a negligible energy jump at these
+/// speeds; measured 2.9e-4, tolerance 1e-3.
+#[test]
+fn energy_conserved_with_dlvo() {
+    assert!(dlvo_gas_energy_error(1, 100) < 1e-3);
+}
+
+/// The same gas with the DLVO forces evaluated every 8 steps, as the impulse of the interval
+/// (multiple time stepping; 8 dt is a ninth of the contact period at this step): symplectic
+/// too, so no drift; sampled at the ends of intervals. Measured 3.1e-4 (every step: 2.9e-4);
+/// tolerance 1e-3.
+#[test]
+fn energy_conserved_with_dlvo_evaluated_every_8_steps() {
+    assert!(dlvo_gas_energy_error(8, 96) < 1e-3);
 }
 
 /// Two spheres attracted from rest by van der Waals (water, pH 1.1, the force × 1e4 so that
