@@ -47,9 +47,10 @@ mod cost {
     pub const FIXED: f64 = 0.5;
 }
 
-/// The estimated wall time of a run, s: (fluid, particles, total). The serial scheme adds
+/// The estimated wall time of a run, s: (fluid, particles, total), with the DLVO pairs
+/// evaluated every `dlvo_every` particle steps ([`dlvo_interval`]). The serial scheme adds
 /// the two; the parallel one overlaps them.
-pub(crate) fn cost_estimate(c: &Config, plan: &Plan) -> (f64, f64, f64) {
+pub(crate) fn cost_estimate(c: &Config, plan: &Plan, dlvo_every: u32) -> (f64, f64, f64) {
     let cells: f64 = c.domain.cells.iter().map(|&n| n as f64).product();
     let n = plan.particle_count as f64;
     // The share of the bands computed again each step: a particle at the mean speed of the
@@ -81,18 +82,12 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan) -> (f64, f64, f64) {
             * std::f64::consts::PI
             * ((2.0 * a + gap).powi(3) - (2.0 * a).powi(3))
     };
-    // The DLVO pairs are evaluated every `dlvo.evaluate_every` sub-steps ("auto": the
-    // contact period's third decides on these scenes; the check of `dem` gives the exact
-    // interval).
-    let every = match c.dlvo.evaluate_every {
-        _ if !dlvo => 1,
-        dem::DlvoInterval::Steps(k) => k,
-        dem::DlvoInterval::Auto => ((dem::stability::DLVO_INTERVAL_CONTACT_FRACTION
-            * plan.contact_period
-            / plan.dt_particle)
-            .floor() as u32)
-            .clamp(1, dem::stability::DLVO_INTERVAL_MAX),
-    } as f64;
+    // The DLVO pairs' share of the neighbour term comes every `dlvo_every` steps.
+    let every = if dlvo {
+        f64::from(dlvo_every.max(1))
+    } else {
+        1.0
+    };
     let neighbours = shell(reach - 2.0 * a);
     // The lubrication pairs: half the neighbours within the normal activation gap.
     let lubrication = if c.lubrication.enabled {
@@ -229,10 +224,8 @@ fn dlvo_interval_hint(c: &Config, plan: &Plan, r: &dem::StabilityReport) -> Opti
     if dlvo_interval(c, r) != Some(1) || r.max_dlvo_interval < 2 {
         return None;
     }
-    let mut spaced = c.clone();
-    spaced.dlvo.evaluate_every = dem::DlvoInterval::Steps(r.max_dlvo_interval);
-    let (_, now, total) = cost_estimate(c, plan);
-    let (_, then, total_then) = cost_estimate(&spaced, plan);
+    let (_, now, total) = cost_estimate(c, plan, 1);
+    let (_, then, total_then) = cost_estimate(c, plan, r.max_dlvo_interval);
     // Only where it matters: a tenth of the run or more.
     if total_then > 0.9 * total {
         return None;
@@ -496,7 +489,16 @@ pub fn describe(
         },
         size.checkpoint / 1e6
     );
-    let (fluid, dem, total) = cost_estimate(c, plan);
+    // Without the particle solver's report (another `coupling.dem_program`), a fixed
+    // interval as given and "auto" as every step.
+    let dlvo_every = match stability {
+        Some(r) => dlvo_interval(c, r).unwrap_or(1),
+        None => match c.dlvo.evaluate_every {
+            dem::DlvoInterval::Steps(k) => k,
+            dem::DlvoInterval::Auto => 1,
+        },
+    };
+    let (fluid, dem, total) = cost_estimate(c, plan, dlvo_every);
     let _ = writeln!(
         s,
         "cost        about {} here (fluid {:.1} s, particles {:.1} s, {}; within ~35 % on the scenes of docs/performance.md, 2 cores)",
@@ -510,7 +512,11 @@ pub fn describe(
         }
     );
     if plan.particle_count > 0 {
-        let _ = writeln!(s, "scheme      {}", scheme_advice(c, plan, requested));
+        let _ = writeln!(
+            s,
+            "scheme      {}",
+            scheme_advice(c, plan, requested, dlvo_every)
+        );
     }
     if let Some(hint) = stability.and_then(|r| dlvo_interval_hint(c, plan, r)) {
         let _ = writeln!(s, "dlvo        {hint}");
@@ -584,15 +590,15 @@ pub(crate) fn output_size(config: &Config, plan: &Plan) -> OutputSize {
 
 /// Which coupling scheme fits the scene, from the measured accuracy of the parallel scheme
 /// (docs/performance.md § The parallel scheme) and both schemes' estimated cost here.
-fn scheme_advice(c: &Config, plan: &Plan, requested: &Config) -> String {
+fn scheme_advice(c: &Config, plan: &Plan, requested: &Config, dlvo_every: u32) -> String {
     use slurry_scene::config::Scheme;
     let mut serial = c.clone();
     serial.coupling.scheme = Scheme::Serial;
     let mut parallel = c.clone();
     parallel.coupling.scheme = Scheme::Parallel;
     let (ts, tp) = (
-        cost_estimate(&serial, plan).2,
-        cost_estimate(&parallel, plan).2,
+        cost_estimate(&serial, plan, dlvo_every).2,
+        cost_estimate(&parallel, plan, dlvo_every).2,
     );
     let mason = slurry_scene::analysis::groups(requested).mason;
     let light = c.particles.density / c.fluid.density < 1.25;
