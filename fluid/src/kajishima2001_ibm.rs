@@ -221,6 +221,11 @@ pub struct Kajishima2001Ibm {
     /// `dt f`), added to the field after the parallel pass in the order of the spheres
     /// (the summed forcing; capacity for a whole band, so that no step allocates).
     pending: Vec<Vec<(usize, f64)>>,
+    /// The spheres in the order the passes that are independent per sphere visit them:
+    /// by the grid cell of their centre, so that neighbours in the list are neighbours in
+    /// memory (the fields' and the scratch's points they touch stay in cache). Each entry
+    /// `(cell, sphere)`; recomputed at every step, in place.
+    order: Vec<(usize, usize)>,
 }
 
 impl Kajishima2001Ibm {
@@ -275,6 +280,7 @@ impl Kajishima2001Ibm {
             stamp: 0,
             gather_all: false,
             pending,
+            order: (0..count).map(|p| (0, p)).collect(),
         })
     }
 
@@ -377,6 +383,7 @@ impl Kajishima2001Ibm {
             ));
         }
         self.set_fraction_spheres()?;
+        self.sort_spheres();
         self.loads.fill(HydroLoad::default());
         // The bands and the momentum sums at the start are computed inside the forcing
         // stage, after the explicit increment, which needs neither.
@@ -385,27 +392,23 @@ impl Kajishima2001Ibm {
         let fraction = &self.fraction;
         let fields = [solver.u(), solver.v(), solver.w()];
         let block = hooks.moment_block().unwrap_or(self.loads.len()).max(1);
-        for (b, (loads, start)) in self
-            .loads
-            .chunks_mut(block)
-            .zip(self.start.chunks(block))
-            .enumerate()
-        {
+        let (loads, start) = (PerSphere::new(&mut self.loads), &self.start);
+        for part in self.order.chunks(block) {
             hooks.between_stages();
-            loads
-                .par_iter_mut()
-                .zip(start)
-                .enumerate()
-                .for_each(|(q, (l, s0))| {
-                    let end = moments(fraction, b * block + q, fields);
-                    for i in 0..3 {
-                        l.force[i] = l.forcing_force[i] + c * (end.m[i] - s0.m[i]);
-                        l.torque[i] = l.forcing_torque[i] + c * (end.l[i] - s0.l[i]);
-                        for j in 0..3 {
-                            l.stresslet[i][j] += c * (end.s[i][j] - s0.s[i][j]);
-                        }
+            part.par_iter().for_each(|&(_, p)| {
+                // SAFETY: `order` holds every sphere once, so no other task of the
+                // pass takes sphere p's load.
+                let l = unsafe { loads.get(p) };
+                let s0 = &start[p];
+                let end = moments(fraction, p, fields);
+                for i in 0..3 {
+                    l.force[i] = l.forcing_force[i] + c * (end.m[i] - s0.m[i]);
+                    l.torque[i] = l.forcing_torque[i] + c * (end.l[i] - s0.l[i]);
+                    for j in 0..3 {
+                        l.stresslet[i][j] += c * (end.s[i][j] - s0.s[i][j]);
                     }
-                });
+                }
+            });
         }
         Ok(d)
     }
@@ -488,6 +491,7 @@ impl Kajishima2001Ibm {
             gather_all,
             pending,
             start,
+            order,
             ..
         } = self;
         start.fill(Moments::default());
@@ -526,74 +530,78 @@ impl Kajishima2001Ibm {
             let field = Disjoint(inc.as_mut_ptr());
             let len = inc.len();
             let shared = &*shared;
-            spheres
-                .par_iter()
-                .zip(loads.par_iter_mut())
-                .zip(pending.par_iter_mut())
-                .zip(start.par_iter_mut())
-                .enumerate()
-                .for_each(|(p, (((s, l), pend), m0))| {
-                    pend.clear();
-                    let mut sums = ComponentSums::default();
-                    // The momentum sums at the start of the step ([`moments`], the same
-                    // additions in the same order).
-                    let mut before = ComponentSums::default();
-                    for q in fraction.component_points(p, comp) {
-                        before.add(q.r, q.alpha * vel[q.index]);
-                        let target = rigid_velocity(s, comp, q.r);
-                        let lone = alone(q.index);
-                        let single;
-                        let at = if lone {
-                            assert!(q.index < len);
-                            // SAFETY: in bounds (above), and a point in one band alone is
-                            // read and written by this sphere's task only (its coverage
-                            // count is 1), while no other reference to the field is used
-                            // during the pass.
-                            let now = unsafe { field.at(q.index).read() };
-                            // The sums of pass 1 for this point alone.
-                            let mut at = Shared::default();
-                            at.gather(q.alpha, ratio, target, vel[q.index] + now);
-                            single = at;
-                            &single
+            let (loads, pending_at, start) = (
+                PerSphere::new(loads),
+                PerSphere::new(pending),
+                PerSphere::new(start),
+            );
+            let spheres = &*spheres;
+            order.par_iter().for_each(|&(_, p)| {
+                let s = &spheres[p];
+                // SAFETY: `order` holds every sphere once, so no other task of the
+                // pass takes sphere p's load, pending increments or start sums.
+                let (l, pend, m0) = unsafe { (loads.get(p), pending_at.get(p), start.get(p)) };
+                pend.clear();
+                let mut sums = ComponentSums::default();
+                // The momentum sums at the start of the step ([`moments`], the same
+                // additions in the same order).
+                let mut before = ComponentSums::default();
+                for q in fraction.component_points(p, comp) {
+                    before.add(q.r, q.alpha * vel[q.index]);
+                    let target = rigid_velocity(s, comp, q.r);
+                    let lone = alone(q.index);
+                    let single;
+                    let at = if lone {
+                        assert!(q.index < len);
+                        // SAFETY: in bounds (above), and a point in one band alone is
+                        // read and written by this sphere's task only (its coverage
+                        // count is 1), while no other reference to the field is used
+                        // during the pass.
+                        let now = unsafe { field.at(q.index).read() };
+                        // The sums of pass 1 for this point alone.
+                        let mut at = Shared::default();
+                        at.gather(q.alpha, ratio, target, vel[q.index] + now);
+                        single = at;
+                        &single
+                    } else {
+                        &shared[q.index]
+                    };
+                    let du = if at.full > 0.0 {
+                        let end = at.full_pull / at.full;
+                        if q.alpha < FULLY_COVERED {
+                            penalty(q.alpha, ratio) * (target - end)
                         } else {
-                            &shared[q.index]
-                        };
-                        let du = if at.full > 0.0 {
-                            let end = at.full_pull / at.full;
-                            if q.alpha < FULLY_COVERED {
-                                penalty(q.alpha, ratio) * (target - end)
-                            } else {
-                                ((end - at.predictor) - (at.pull - at.rate * end)) / at.full
-                            }
-                        } else {
-                            // K (u_k - u*) = K / (1 + sum K) ((u_k - u~) + sum_(j != k) K_j (u_k - u_j)),
-                            // the sphere's own rate taken out of the sums exactly (both are zero at
-                            // a point in one band), so that no difference of nearly equal large
-                            // terms is multiplied by a large K.
-                            let k = penalty(q.alpha, ratio);
-                            let others = target * (at.rate - k) - (at.pull - k * target);
-                            k / (1.0 + at.rate) * ((target - at.predictor) + others)
-                        };
-                        if lone {
-                            // SAFETY: as for the read above.
-                            unsafe {
-                                let d = field.at(q.index);
-                                d.write(d.read() + du);
-                            }
-                        } else {
-                            pend.push((q.index, du));
+                            ((end - at.predictor) - (at.pull - at.rate * end)) / at.full
                         }
-                        // Load on the particle at this point, along e_comp.
-                        sums.add(q.r, c * du);
+                    } else {
+                        // K (u_k - u*) = K / (1 + sum K) ((u_k - u~) + sum_(j != k) K_j (u_k - u_j)),
+                        // the sphere's own rate taken out of the sums exactly (both are zero at
+                        // a point in one band), so that no difference of nearly equal large
+                        // terms is multiplied by a large K.
+                        let k = penalty(q.alpha, ratio);
+                        let others = target * (at.rate - k) - (at.pull - k * target);
+                        k / (1.0 + at.rate) * ((target - at.predictor) + others)
+                    };
+                    if lone {
+                        // SAFETY: as for the read above.
+                        unsafe {
+                            let d = field.at(q.index);
+                            d.write(d.read() + du);
+                        }
+                    } else {
+                        pend.push((q.index, du));
                     }
-                    before.fold(comp, &mut m0.m, &mut m0.l, &mut m0.s);
-                    sums.fold(
-                        comp,
-                        &mut l.forcing_force,
-                        &mut l.forcing_torque,
-                        &mut l.stresslet,
-                    );
-                });
+                    // Load on the particle at this point, along e_comp.
+                    sums.add(q.r, c * du);
+                }
+                before.fold(comp, &mut m0.m, &mut m0.l, &mut m0.s);
+                sums.fold(
+                    comp,
+                    &mut l.forcing_force,
+                    &mut l.forcing_torque,
+                    &mut l.stresslet,
+                );
+            });
             for pend in pending.iter() {
                 for &(index, du) in pend {
                     inc[index] += du;
@@ -636,6 +644,41 @@ impl Kajishima2001Ibm {
                 );
             }
         }
+    }
+}
+
+/// The base pointer of per-sphere storage, for a parallel pass over a permutation of the
+/// spheres (each task takes one sphere's entry, no two the same).
+struct PerSphere<T>(*mut T, usize);
+
+impl<T> Clone for PerSphere<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<T> Copy for PerSphere<T> {}
+
+// SAFETY: the entries are only reached through `get`, whose callers take each sphere's
+// entry in one task alone.
+unsafe impl<T: Send> Send for PerSphere<T> {}
+unsafe impl<T: Send> Sync for PerSphere<T> {}
+
+impl<T> PerSphere<T> {
+    fn new(v: &mut [T]) -> Self {
+        Self(v.as_mut_ptr(), v.len())
+    }
+
+    /// Sphere `p`'s entry.
+    ///
+    /// # Safety
+    /// No other reference to entry `p` may exist while the returned one is used, and the
+    /// storage must outlive it.
+    #[inline]
+    unsafe fn get<'a>(self, p: usize) -> &'a mut T {
+        assert!(p < self.1);
+        // SAFETY: in bounds (above); exclusive by the caller's contract.
+        unsafe { &mut *self.0.add(p) }
     }
 }
 
@@ -716,6 +759,18 @@ impl Shared {
 }
 
 impl Kajishima2001Ibm {
+    /// Orders the spheres by the grid cell of their centre ([`Self::order`]; ties by index).
+    fn sort_spheres(&mut self) {
+        let g = &self.grid;
+        for (o, s) in self.order.iter_mut().zip(0..) {
+            let x = wrap(self.spheres[s].position, g, self.periodic_y);
+            let cell =
+                |d: usize| ((x[d] / g.spacing[d]).floor().max(0.0) as usize).min(g.cells[d] - 1);
+            *o = (g.index(cell(0), cell(1), cell(2)), s);
+        }
+        self.order.sort_unstable();
+    }
+
     /// `s = dt / dt_ref` of the time-step-independent form (1: Kajishima's alpha as it is).
     fn time_step_ratio(&self, dt: f64) -> f64 {
         match self.params.reference_diffusion_number {
