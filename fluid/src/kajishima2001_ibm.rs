@@ -213,7 +213,7 @@ pub struct Kajishima2001Ibm {
     shared: Vec<Shared>,
     /// The stamp of the current component's sums in `shared` (one per component and step;
     /// an entry with another stamp is stale, i.e. zero).
-    stamp: u64,
+    stamp: u32,
     /// Gathers every point through `shared`, also those in one band alone (the plain form
     /// the fast one is tested against; [`Self::set_gather_all`]).
     gather_all: bool,
@@ -497,15 +497,18 @@ impl Kajishima2001Ibm {
         start.fill(Moments::default());
         for (comp, inc) in incs.into_iter().enumerate() {
             let vel = velocity[comp];
-            *stamp += 1;
+            *stamp = stamp.checked_add(1).unwrap_or_else(|| {
+                // Every entry stale, once in 2^32 components' passes.
+                shared.iter_mut().for_each(|s| s.stamp = 0);
+                1
+            });
             let now = *stamp;
             // With the coverage counted (kept bands), a point in one band alone is forced
             // in pass 2 from the same sums taken there (`alone`), bitwise as through
             // `shared`.
             let cover = fraction.coverage(comp).filter(|_| !*gather_all);
             let alone = |index: usize| cover.is_some_and(|c| c[index] == 1);
-            // Pass 1: every covered point's sums over the spheres that cover it, and its
-            // explicit predictor u~ before any forcing.
+            // Pass 1: every covered point's sums over the spheres that cover it.
             for (p, s) in spheres.iter().enumerate() {
                 for q in fraction.component_points(p, comp) {
                     if alone(q.index) {
@@ -519,7 +522,7 @@ impl Kajishima2001Ibm {
                             ..Shared::default()
                         };
                     }
-                    at.gather(q.alpha, ratio, target, vel[q.index] + inc[q.index]);
+                    at.gather(q.alpha, ratio, target);
                 }
             }
             // Pass 2, in parallel over the spheres: each sphere's share dt f_k = K_k (u_k -
@@ -550,28 +553,30 @@ impl Kajishima2001Ibm {
                     before.add(q.r, q.alpha * vel[q.index]);
                     let target = rigid_velocity(s, comp, q.r);
                     let lone = alone(q.index);
+                    assert!(q.index < len);
+                    // SAFETY: in bounds (above). A point in one band alone is read and
+                    // written by this sphere's task only (its coverage count is 1); a
+                    // shared point is only read during the pass (its increments are kept
+                    // and added after); no other reference to the field is used meanwhile.
+                    // The explicit predictor u~, before any forcing.
+                    let predictor = vel[q.index] + unsafe { field.at(q.index).read() };
                     let single;
                     let at = if lone {
-                        assert!(q.index < len);
-                        // SAFETY: in bounds (above), and a point in one band alone is
-                        // read and written by this sphere's task only (its coverage
-                        // count is 1), while no other reference to the field is used
-                        // during the pass.
-                        let now = unsafe { field.at(q.index).read() };
                         // The sums of pass 1 for this point alone.
                         let mut at = Shared::default();
-                        at.gather(q.alpha, ratio, target, vel[q.index] + now);
+                        at.gather(q.alpha, ratio, target);
                         single = at;
                         &single
                     } else {
                         &shared[q.index]
                     };
-                    let du = if at.full > 0.0 {
-                        let end = at.full_pull / at.full;
+                    let du = if at.full > 0 {
+                        let full = f64::from(at.full);
+                        let end = at.full_pull / full;
                         if q.alpha < FULLY_COVERED {
                             penalty(q.alpha, ratio) * (target - end)
                         } else {
-                            ((end - at.predictor) - (at.pull - at.rate * end)) / at.full
+                            ((end - predictor) - (at.pull - at.rate * end)) / full
                         }
                     } else {
                         // K (u_k - u*) = K / (1 + sum K) ((u_k - u~) + sum_(j != k) K_j (u_k - u_j)),
@@ -580,7 +585,7 @@ impl Kajishima2001Ibm {
                         // terms is multiplied by a large K.
                         let k = penalty(q.alpha, ratio);
                         let others = target * (at.rate - k) - (at.pull - k * target);
-                        k / (1.0 + at.rate) * ((target - at.predictor) + others)
+                        k / (1.0 + at.rate) * ((target - predictor) + others)
                     };
                     if lone {
                         // SAFETY: as for the read above.
@@ -730,31 +735,31 @@ struct Shared {
     rate: f64,
     /// `sum K_k u_k` over them, m/s.
     pull: f64,
-    /// The number of spheres that cover the point fully.
-    full: f64,
-    /// The sum of their rigid-body velocities, m/s.
+    /// The sum of the fully covering spheres' rigid-body velocities, m/s.
     full_pull: f64,
-    /// The explicit predictor `u~`, m/s.
-    predictor: f64,
+    /// The number of spheres that cover the point fully.
+    full: u32,
     /// Which component and step these sums belong to (`Kajishima2001Ibm::stamp`).
-    stamp: u64,
+    stamp: u32,
 }
+
+// Two entries to a cache line: the scratch is read at scattered points.
+const _: () = assert!(std::mem::size_of::<Shared>() == 32);
 
 impl Shared {
     /// Adds one sphere's penalty rate and pull at a point it covers by `alpha` (its
-    /// rigid-body velocity there `target`, m/s; `ratio` = dt / dt_ref), and sets the point's
-    /// explicit predictor `predictor` (m/s): pass 1 of the summed forcing.
+    /// rigid-body velocity there `target`, m/s; `ratio` = dt / dt_ref): pass 1 of the
+    /// summed forcing.
     #[inline]
-    fn gather(&mut self, alpha: f64, ratio: f64, target: f64, predictor: f64) {
+    fn gather(&mut self, alpha: f64, ratio: f64, target: f64) {
         if alpha < FULLY_COVERED {
             let k = penalty(alpha, ratio);
             self.rate += k;
             self.pull += k * target;
         } else {
-            self.full += 1.0;
+            self.full += 1;
             self.full_pull += target;
         }
-        self.predictor = predictor;
     }
 }
 
