@@ -134,6 +134,34 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan, dlvo_every: u32) -> (f64, f
     (fluid, dem, total)
 }
 
+/// What the cost estimate of a whole run does not foresee, one line each: where a run to a
+/// steady state can stop (`time.until_steady`: from `time.steady_min_strain` on, the cost
+/// in proportion to the strain), and that bonds forming from a random start add their
+/// contacts (the estimate counts the start's bonds only).
+fn cost_caveats(c: &Config, plan: &Plan, requested: &Config, total: f64) -> Vec<String> {
+    let mut lines = Vec::new();
+    let strain = plan.duration * c.shear.rate.abs();
+    if c.time.until_steady && strain > 0.0 && c.time.steady_min_strain < strain {
+        let share = c.time.steady_min_strain / strain;
+        lines.push(format!(
+            "to strain {}; a run steady at its first test stops at strain {} (time.steady_min_strain), about {}",
+            short(strain),
+            short(c.time.steady_min_strain),
+            human_seconds(cost::FIXED + (total - cost::FIXED) * share)
+        ));
+    }
+    let aggregating = slurry_scene::analysis::groups(requested)
+        .mason
+        .is_some_and(|m| m <= crate::caveats::AGGREGATING_MASON);
+    if aggregating && plan.particle_count > 0 && c.particles.arrangement == Arrangement::Random {
+        lines.push(
+            "not counted: the bonds that form during the run (an aggregating scene): their contacts can cost more than the rest of the particles' step (Table 1's water scene at Ma = 0.1, Z -> 5: particles 3.2e3 s against an estimated 7.8e2 s; docs/performance.md § The cost estimate)"
+                .to_string(),
+        );
+    }
+    lines
+}
+
 /// `slurry check`: validates as `slurry run` would before its first step (the output
 /// folder too, given one), then prints the scene. Returns the exit code: 0, or 2 with the
 /// message `slurry run` would give.
@@ -511,6 +539,9 @@ pub fn describe(
             "one after the other"
         }
     );
+    for line in cost_caveats(c, plan, requested, total) {
+        let _ = writeln!(s, "            {line}");
+    }
     if plan.particle_count > 0 {
         let _ = writeln!(
             s,
@@ -538,6 +569,12 @@ pub fn describe(
 }
 
 /// Seconds as "12 s", "3.4 min" or "2.1 h".
+/// A number with at most three decimals, trailing zeros dropped (`20`, `0.25`).
+fn short(x: f64) -> String {
+    let s = format!("{x:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 fn human_seconds(t: f64) -> String {
     if t < 10.0 {
         format!("{t:.1} s")

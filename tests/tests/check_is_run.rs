@@ -580,3 +580,48 @@ fn the_cost_estimate_counts_rolling_springs_and_the_bonds_of_the_start() {
         "{bonds}"
     );
 }
+
+/// `slurry check` says what its cost estimate leaves out: where a run to a steady state can
+/// stop at the earliest (its cost in proportion to the strain), and, on an aggregating scene
+/// from a random start, the bonds that form during the run; neither on a scene without them.
+#[test]
+fn the_cost_estimate_names_the_earliest_steady_stop_and_the_bonds_to_come() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    let lines = |config: &str| {
+        let path = dir.join(config);
+        let o = slurry(&["check", path.to_str().unwrap()]);
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(o.status.success(), "{config}: {out}");
+        out
+    };
+    let minutes = |line: &str, after: &str| {
+        let at = line.find(after).expect(after) + after.len();
+        let t = line[at..]
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse::<f64>()
+            .unwrap();
+        assert!(line[at..].split(' ').nth(1) == Some("min"), "{line}");
+        t
+    };
+    // The Table 1 agglomerated scene: strain 20 at most, steady from strain 5 on, Ma = 1.
+    let out = lines("fig6_agglomerated.toml");
+    let cost = out.lines().find(|l| l.starts_with("cost")).expect("cost");
+    let stop = out
+        .lines()
+        .find(|l| l.contains("a run steady at its first test stops at strain 5"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(stop.trim_start().starts_with("to strain 20;"), "{stop}");
+    let (whole, earliest) = (minutes(cost, "about "), minutes(stop, "), about "));
+    // In proportion to the strain (the fixed half second aside), to the printed rounding.
+    assert!((earliest / whole - 0.25).abs() < 0.01, "{whole} {earliest}");
+    assert!(
+        out.contains("not counted: the bonds that form during the run"),
+        "{out}"
+    );
+    // A dispersed scene to a fixed strain: neither line.
+    let out = lines("quickstart.toml");
+    assert!(!out.contains("a run steady at its first test"), "{out}");
+    assert!(!out.contains("not counted: the bonds"), "{out}");
+}
