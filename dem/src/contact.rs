@@ -84,8 +84,36 @@ impl ContactLaw {
         xi: &mut [f64; 3],
         dt: f64,
     ) -> ContactForce {
+        let d = self.dashpots(m_eff, m_tan);
+        self.evaluate_damped(overlap, n, vc_half, vc, d, xi, dt)
+    }
+
+    /// The dashpot coefficients `(eta_n, eta_t)` (kg/s) of a pair of normal and tangential
+    /// effective masses `m_eff`, `m_tan` (kg).
+    #[inline]
+    pub fn dashpots(&self, m_eff: f64, m_tan: f64) -> (f64, f64) {
+        (
+            2.0 * self.beta_n * (m_eff * self.kn).sqrt(),
+            2.0 * self.beta_t * (m_tan * self.kt).sqrt(),
+        )
+    }
+
+    /// [`Self::evaluate`] with the pair's dashpot coefficients `(eta_n, eta_t)` (kg/s) of
+    /// [`Self::dashpots`] given: the same bits, without their square roots where every pair
+    /// has the same masses.
+    #[inline]
+    #[allow(clippy::too_many_arguments)] // the pair's kinematics and its history
+    pub fn evaluate_damped(
+        &self,
+        overlap: f64,
+        n: [f64; 3],
+        vc_half: [f64; 3],
+        vc: [f64; 3],
+        (eta_n, eta_t): (f64, f64),
+        xi: &mut [f64; 3],
+        dt: f64,
+    ) -> ContactForce {
         let vcn = dot(vc, n);
-        let eta_n = 2.0 * self.beta_n * (m_eff * self.kn).sqrt();
         let fn_ = self.kn * overlap - eta_n * vcn;
         let vt = sub(vc, scale(n, vcn));
         let vt_half = sub(vc_half, scale(n, dot(vc_half, n)));
@@ -101,7 +129,6 @@ impl ContactLaw {
             };
         }
         *xi = add(*xi, scale(vt_half, dt));
-        let eta_t = 2.0 * self.beta_t * (m_tan * self.kt).sqrt();
         let mut ft = sub(scale(*xi, -self.kt), scale(vt, eta_t));
         let limit = self.mu * fn_.abs();
         let ftm = norm(ft);
@@ -177,6 +204,16 @@ pub(crate) fn pair_contacts(
 ) {
     use crate::vec3::{add_assign, clear, cross, sub_assign};
     let n = s.x.len();
+    // Equal particles (the usual monodisperse scene): one pair's masses and dashpots for
+    // all, the same bits as each pair's own.
+    let same = |a: &[f64]| a.iter().all(|&v| v.to_bits() == a[0].to_bits());
+    let uniform = (n > 0 && same(s.inv_m) && same(s.r) && same(s.inv_i)).then(|| {
+        let m_eff = effective_mass(s.inv_m[0], s.inv_m[0]);
+        let m_tan = tangential_mass(
+            s.inv_m[0], s.inv_m[0], s.r[0], s.inv_i[0], s.r[0], s.inv_i[0],
+        );
+        law.dashpots(m_eff, m_tan)
+    });
     for i in 0..n {
         let (xi, ri) = (s.x[i], s.r[i]);
         // Only near pairs can touch; the others' histories stay zero.
@@ -205,18 +242,13 @@ pub(crate) fn pair_contacts(
                 add(s.vp[j], cross(s.wp[j], aj)),
                 add(s.vp[i], cross(s.wp[i], ai)),
             );
-            let m_eff = effective_mass(s.inv_m[i], s.inv_m[j]);
-            let m_tan = tangential_mass(s.inv_m[i], s.inv_m[j], ri, s.inv_i[i], s.r[j], s.inv_i[j]);
-            let c = law.evaluate(
-                overlap,
-                nrm,
-                vch,
-                vc,
-                m_eff,
-                m_tan,
-                &mut list.history[p],
-                dt,
-            );
+            let dashpots = uniform.unwrap_or_else(|| {
+                let m_eff = effective_mass(s.inv_m[i], s.inv_m[j]);
+                let m_tan =
+                    tangential_mass(s.inv_m[i], s.inv_m[j], ri, s.inv_i[i], s.r[j], s.inv_i[j]);
+                law.dashpots(m_eff, m_tan)
+            });
+            let c = law.evaluate_damped(overlap, nrm, vch, vc, dashpots, &mut list.history[p], dt);
             let fj = add(scale(nrm, c.normal), c.tangential);
             *virial_xy += 0.5 * (d[0] * fj[1] + d[1] * fj[0]);
             add_assign(&mut f[j], fj);
@@ -232,6 +264,27 @@ pub(crate) fn pair_contacts(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The contact with its dashpots given is the contact, bit for bit (what the pass over
+    /// equal particles relies on).
+    #[test]
+    fn given_dashpots_give_the_same_bits() {
+        let law = ContactLaw::new(&ContactParams {
+            normal_restitution: 0.7,
+            tangential_restitution: 0.5,
+            tangential_stiffness: 500.0,
+            ..ContactParams::default()
+        });
+        let n = [0.6, 0.8, 0.0];
+        for (overlap, v) in [(1e-10, [1e-3, -2e-3, 5e-4]), (3e-9, [0.5, 0.1, -0.2])] {
+            let (mut a, mut b) = ([1e-11, -2e-11, 3e-12], [1e-11, -2e-11, 3e-12]);
+            let f = law.evaluate(overlap, n, v, v, 1e-16, 3e-17, &mut a, 1e-10);
+            let g =
+                law.evaluate_damped(overlap, n, v, v, law.dashpots(1e-16, 3e-17), &mut b, 1e-10);
+            assert_eq!(f, g);
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        }
+    }
 
     /// beta(e) inverts e = exp(-beta pi / sqrt(1 - beta^2)) (analytic damped oscillator).
     #[test]
