@@ -35,6 +35,16 @@ pub(crate) fn wall_contacts(
     dt: f64,
     virial_xy: &mut f64,
 ) {
+    // A particle's dashpots against a wall (infinite mass), computed once where all
+    // particles are equal: the same bits as each particle's own.
+    let dashpots = |i: usize| {
+        let m_eff = 1.0 / s.inv_m[i];
+        let m_tan = tangential_mass(s.inv_m[i], 0.0, s.r[i], s.inv_i[i], 0.0, 0.0);
+        law.dashpots(m_eff, m_tan)
+    };
+    let same = |a: &[f64]| a.iter().all(|&v| v.to_bits() == a[0].to_bits());
+    let uniform =
+        (!s.x.is_empty() && same(s.inv_m) && same(s.r) && same(s.inv_i)).then(|| dashpots(0));
     for i in 0..s.x.len() {
         for w in 0..2 {
             let (nrm, overlap) = wall_overlap(w, s.x[i][1], s.r[i], ly);
@@ -47,9 +57,8 @@ pub(crate) fn wall_contacts(
             let arm = scale(nrm, l);
             let vch = sub(uw, add(s.v[i], cross(s.w[i], arm)));
             let vc = sub(uw, add(s.vp[i], cross(s.wp[i], arm)));
-            let m_eff = 1.0 / s.inv_m[i];
-            let m_tan = tangential_mass(s.inv_m[i], 0.0, s.r[i], s.inv_i[i], 0.0, 0.0);
-            let c = law.evaluate(overlap, nrm, vch, vc, m_eff, m_tan, &mut history[i][w], dt);
+            let d = uniform.unwrap_or_else(|| dashpots(i));
+            let c = law.evaluate_damped(overlap, nrm, vch, vc, d, &mut history[i][w], dt);
             let fw = add(scale(nrm, c.normal), c.tangential);
             add_assign(&mut wall_force[w], fw);
             sub_assign(&mut f[i], fw);
