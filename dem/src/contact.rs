@@ -184,6 +184,16 @@ pub(crate) struct State<'a> {
     pub r: &'a [f64],
     pub inv_m: &'a [f64],
     pub inv_i: &'a [f64],
+    /// Every particle has the same inverse mass, radius and inverse inertia, bit for bit
+    /// (fixed for a solver's life: its masses and radii do not change).
+    pub equal: bool,
+}
+
+/// Whether every entry of each array equals its first, bit for bit ([`State::equal`]).
+pub(crate) fn all_equal(arrays: &[&[f64]]) -> bool {
+    arrays
+        .iter()
+        .all(|a| a.iter().all(|&v| v.to_bits() == a[0].to_bits()))
 }
 
 /// Contact forces and torques of all listed pairs, added to `f` (N) and `t` (N m). Pairs not
@@ -206,8 +216,7 @@ pub(crate) fn pair_contacts(
     let n = s.x.len();
     // Equal particles (the usual monodisperse scene): one pair's masses and dashpots for
     // all, the same bits as each pair's own.
-    let same = |a: &[f64]| a.iter().all(|&v| v.to_bits() == a[0].to_bits());
-    let uniform = (n > 0 && same(s.inv_m) && same(s.r) && same(s.inv_i)).then(|| {
+    let uniform = (n > 0 && s.equal).then(|| {
         let m_eff = effective_mass(s.inv_m[0], s.inv_m[0]);
         let m_tan = tangential_mass(
             s.inv_m[0], s.inv_m[0], s.r[0], s.inv_i[0], s.r[0], s.inv_i[0],

@@ -37,6 +37,8 @@ pub struct DemSolver {
     pub(crate) domain: Domain,
     pub(crate) particles: Particles,
     pub(crate) inv_mass: Vec<f64>,
+    /// Every particle has the same mass, radius and inertia ([`State::equal`]).
+    equal_particles: bool,
     pub(crate) inv_inertia: Vec<f64>,
     pub(crate) force: Vec<[f64; 3]>,
     pub(crate) torque: Vec<[f64; 3]>,
@@ -168,8 +170,10 @@ impl DemSolver {
         let bond_gap = rolling.as_ref().map_or(0.0, |law| law.bond_gap());
         list.set_near_gap(bond_gap);
         list.set_wide_gap(lubrication_range);
-        let inv_mass = (0..n).map(|i| 1.0 / particles.mass(i)).collect();
-        let inv_inertia = (0..n).map(|i| 1.0 / particles.inertia(i)).collect();
+        let inv_mass: Vec<f64> = (0..n).map(|i| 1.0 / particles.mass(i)).collect();
+        let inv_inertia: Vec<f64> = (0..n).map(|i| 1.0 / particles.inertia(i)).collect();
+        let equal_particles =
+            crate::contact::all_equal(&[&inv_mass, &particles.radius, &inv_inertia]);
         let mut s = Self {
             law: ContactLaw::new(&params.contact),
             rolling,
@@ -178,6 +182,7 @@ impl DemSolver {
             particles,
             inv_mass,
             inv_inertia,
+            equal_particles,
             force: vec![[0.0; 3]; n],
             torque: vec![[0.0; 3]; n],
             ext_force: vec![[0.0; 3]; n],
@@ -754,6 +759,7 @@ impl DemSolver {
             r: &p.radius,
             inv_m: &self.inv_mass,
             inv_i: &self.inv_inertia,
+            equal: self.equal_particles,
         };
         self.timers.integration += clock.lap();
         let search = self.params.contact_search;

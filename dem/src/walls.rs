@@ -42,9 +42,7 @@ pub(crate) fn wall_contacts(
         let m_tan = tangential_mass(s.inv_m[i], 0.0, s.r[i], s.inv_i[i], 0.0, 0.0);
         law.dashpots(m_eff, m_tan)
     };
-    let same = |a: &[f64]| a.iter().all(|&v| v.to_bits() == a[0].to_bits());
-    let uniform =
-        (!s.x.is_empty() && same(s.inv_m) && same(s.r) && same(s.inv_i)).then(|| dashpots(0));
+    let uniform = (!s.x.is_empty() && s.equal).then(|| dashpots(0));
     for i in 0..s.x.len() {
         for w in 0..2 {
             let (nrm, overlap) = wall_overlap(w, s.x[i][1], s.r[i], ly);
