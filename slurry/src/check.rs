@@ -43,6 +43,11 @@ mod cost {
     /// s (`fig5_concentration` at φ = 0.3 in Table 1's box: 106 µs a sub-step for about
     /// 1 160 such pairs).
     pub const LUBRICATION_PER_PAIR: f64 = 95e-9;
+    /// The fluid's time in the parallel scheme against the serial one's: its threads share
+    /// the cores with the particle solver's instead of having both while the particles
+    /// wait (Table 1's agglomerated scene to strain 0.2, the DLVO forces every 4 steps: fluid
+    /// compute 12.5-13.0 s parallel against 9.9-10.7 s serial).
+    pub const PARALLEL_FLUID: f64 = 1.25;
     /// Start-up and shut-down of a run (programs, handshake, output), s.
     pub const FIXED: f64 = 0.5;
 }
@@ -125,13 +130,13 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan, dlvo_every: u32) -> (f64, f
             + bonds * per_bond
             + lubrication);
     let overlapped = c.coupling.scheme == slurry_scene::config::Scheme::Parallel && n > 0.0;
-    let total = cost::FIXED
-        + if overlapped {
-            fluid.max(dem)
-        } else {
-            fluid + dem
-        };
-    (fluid, dem, total)
+    let (fluid, total) = if overlapped {
+        let fluid = fluid * cost::PARALLEL_FLUID;
+        (fluid, fluid.max(dem))
+    } else {
+        (fluid, fluid + dem)
+    };
+    (fluid, dem, cost::FIXED + total)
 }
 
 /// What the cost estimate of a whole run does not foresee, one line each: where a run to a
