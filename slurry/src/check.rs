@@ -573,13 +573,13 @@ pub fn describe(
     s
 }
 
-/// Seconds as "12 s", "3.4 min" or "2.1 h".
 /// A number with at most three decimals, trailing zeros dropped (`20`, `0.25`).
 fn short(x: f64) -> String {
     let s = format!("{x:.3}");
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
+/// Seconds as "12 s", "3.4 min" or "2.1 h".
 fn human_seconds(t: f64) -> String {
     if t < 10.0 {
         format!("{t:.1} s")
