@@ -138,8 +138,13 @@ enum Cmd {
         #[arg(long, value_enum, default_value = "shm")]
         transport: Transport,
         /// Replace an earlier sweep in the output folder, all of it (its run folders too).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "resume")]
         overwrite: bool,
+        /// Continue the interrupted sweep in the output folder, given with the arguments it
+        /// was started with: its finished runs are kept, an interrupted run continues from
+        /// its latest checkpoint, the others run. A run folder of another config is refused.
+        #[arg(long)]
+        resume: bool,
     },
     /// Drive a fluid program through fixed exchanges of the protocol and report pass or
     /// fail per check (docs/protocol.md); exit 0 if all pass.
@@ -327,6 +332,7 @@ fn main() -> ExitCode {
             unsets,
             transport,
             overwrite,
+            resume,
         } => ExitCode::from(sweep::sweep(
             &config,
             &vary,
@@ -337,15 +343,24 @@ fn main() -> ExitCode {
                 sets,
             },
             transport,
-            overwrite,
+            (overwrite, resume),
             seeds,
-            |out, sets| {
+            |out, sets, start| {
                 let how = run::How {
                     transport,
                     by_hand: Vec::new(),
                     record: false,
-                    overwrite: false,
+                    overwrite: start == sweep::RunStart::Again,
                 };
+                if start == sweep::RunStart::Resume {
+                    return run::run(
+                        &out.join("config.toml"),
+                        out,
+                        &run::NO_OVERRIDES,
+                        &how,
+                        true,
+                    );
+                }
                 let overrides = run::Overrides {
                     unsets: unsets.clone(),
                     sets: sets.to_vec(),

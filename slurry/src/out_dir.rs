@@ -48,7 +48,7 @@ fn written_by_slurry(dir: &Path) -> bool {
 /// used; a folder slurry wrote only with `overwrite`; a non-empty folder slurry did not
 /// write never. Changes nothing (what `slurry check --out` reports). The error says what
 /// to do (exit 2).
-pub fn admissible(out: &Path, overwrite: bool) -> Result<(), String> {
+pub fn admissible(out: &Path, kind: Kind, overwrite: bool) -> Result<(), String> {
     let entries: Vec<_> = match std::fs::read_dir(out) {
         Ok(rd) => rd.filter_map(Result::ok).map(|e| e.file_name()).collect(),
         Err(_) if out.exists() && !out.is_dir() => {
@@ -71,20 +71,33 @@ pub fn admissible(out: &Path, overwrite: bool) -> Result<(), String> {
         ));
     }
     if !overwrite {
-        return Err(format!(
-            "the output folder {show} holds the results of an earlier run: give \
-             --overwrite to replace them, `slurry run --resume {show}` to continue an \
-             interrupted run, or another --out"
-        ));
+        return Err(match kind {
+            Kind::Run => format!(
+                "the output folder {show} holds the results of an earlier run: give \
+                 --overwrite to replace them, `slurry run --resume {show}` to continue an \
+                 interrupted run, or another --out"
+            ),
+            Kind::Sweep => format!(
+                "the output folder {show} holds the results of an earlier run or sweep: \
+                 give --overwrite to replace them, --resume (with the sweep's own \
+                 arguments) to continue an interrupted sweep, or another --out"
+            ),
+        });
     }
     Ok(())
+}
+
+/// Whether `dir` holds a sweep slurry wrote: its marker, or (written before markers) its
+/// `sweep.csv`.
+pub fn is_sweep(dir: &Path) -> bool {
+    dir.join(Kind::Sweep.marker()).is_file() || dir.join("sweep.csv").is_file()
 }
 
 /// Makes `out` ready for a new `kind` of output: refused as [`admissible`] says, a folder
 /// slurry wrote emptied first (with `overwrite`), created if missing. Then writes the
 /// marker and checks the folder is writable. The error says what to do (exit 2).
 pub fn prepare(out: &Path, kind: Kind, overwrite: bool) -> Result<(), String> {
-    admissible(out, overwrite)?;
+    admissible(out, kind, overwrite)?;
     if std::fs::read_dir(out).is_ok_and(|mut rd| rd.next().is_some()) {
         std::fs::remove_dir_all(out)
             .map_err(|e| format!("cannot remove the old results in {}: {e}", out.display()))?;
@@ -130,6 +143,11 @@ mod tests {
         let e = prepare(&d, Kind::Run, false).unwrap_err();
         assert!(e.contains("--overwrite") && e.contains("--resume"), "{e}");
         assert!(d.join("summary.json").exists());
+        let e = prepare(&d, Kind::Sweep, false).unwrap_err();
+        assert!(
+            e.contains("--resume (with the sweep's own arguments)"),
+            "{e}"
+        );
         prepare(&d, Kind::Run, true).unwrap();
         assert!(!d.join("summary.json").exists() && !d.join("checkpoints").exists());
         assert!(d.join(".slurry-run").exists());

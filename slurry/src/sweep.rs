@@ -9,6 +9,7 @@ use crate::rheology::mean_spread;
 use crate::run::Overrides;
 use crate::validate::{Start, validate};
 use serde_json::Value;
+use slurry_scene::config::Config;
 
 use crate::plot::{Point, ViscosityPlot, coordination_plot, viscosity_plot};
 use crate::{EXIT_CONFIG, EXIT_FAILED, EXIT_INTERRUPTED};
@@ -322,9 +323,79 @@ fn product(axes: &[Axis]) -> Vec<Case> {
     cases
 }
 
-/// Runs the sweep; `run(dir, sets)` runs one case and returns its exit code. Every case is
-/// first checked as `slurry run` would check it ([`validate`]). With `overwrite` an
-/// earlier sweep in `out` is replaced whole (its run folders too).
+/// How a run of the sweep starts (`--resume` decides it from what its folder holds).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RunStart {
+    /// Into a new or empty folder.
+    New,
+    /// Anew, replacing a run of the same case that left no checkpoint to resume from.
+    Again,
+    /// From the latest checkpoint of the interrupted run in the folder.
+    Resume,
+}
+
+/// What `--resume` does with one run of the sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Resumed {
+    /// It finished earlier (`summary.json`: status ok): its results are kept.
+    Kept,
+    /// It is run as [`RunStart`] says.
+    Run(RunStart),
+}
+
+/// What `--resume` does with the run folder `dir` of a case whose resolved config is
+/// `expected`. A folder holding a run of another config is refused (the sweep's arguments
+/// changed), so the sweep never mixes runs of two sweeps.
+fn resume_state(dir: &Path, expected: &Config) -> Result<Resumed, String> {
+    let empty = std::fs::read_dir(dir).map_or(true, |mut d| d.next().is_none());
+    if empty {
+        return Ok(Resumed::Run(RunStart::New));
+    }
+    let show = dir.display();
+    let Ok(text) = std::fs::read_to_string(dir.join("config.toml")) else {
+        // Killed before it wrote its config: nothing of it to keep.
+        return if dir.join(".slurry-run").is_file() {
+            Ok(Resumed::Run(RunStart::Again))
+        } else {
+            Err(format!(
+                "{show} holds no run of this sweep (no config.toml): remove it, or give \
+                 --overwrite to run the whole sweep anew"
+            ))
+        };
+    };
+    let found = Config::parse(&text, &[]).map_err(|e| {
+        format!("{show}/config.toml does not load ({e}): remove the folder to run it anew")
+    })?;
+    if found != *expected {
+        let (want, have) = (expected.to_toml(), found.to_toml());
+        let differs = want
+            .lines()
+            .zip(have.lines())
+            .find(|(a, b)| a != b)
+            .map(|(a, b)| format!(" (it has `{b}`, this sweep gives `{a}`)"))
+            .unwrap_or_default();
+        return Err(format!(
+            "{show} holds a run of another config{differs}: resume with the sweep's own \
+             arguments, or give --overwrite to run the whole sweep anew"
+        ));
+    }
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
+    let finished = serde_json::from_str::<Value>(&summary).is_ok_and(|j| j["status"] == "ok");
+    Ok(if finished {
+        Resumed::Kept
+    } else if dir.join("checkpoints").join("latest").is_file() {
+        Resumed::Run(RunStart::Resume)
+    } else {
+        Resumed::Run(RunStart::Again)
+    })
+}
+
+/// Runs the sweep; `run(dir, sets, start)` runs one case and returns its exit code. Every
+/// case is first checked as `slurry run` would check it ([`validate`]). With `overwrite`
+/// an earlier sweep in `out` is replaced whole (its run folders too); with `resume` the
+/// interrupted sweep in `out`, started with the same arguments, goes on: its finished
+/// runs are kept, an interrupted one continues from its latest checkpoint (bitwise where
+/// it would have ended), the others run.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sweep(
     config: &Path,
@@ -333,9 +404,9 @@ pub(crate) fn sweep(
     out: &Path,
     overrides: &Overrides,
     transport: crate::Transport,
-    overwrite: bool,
+    (overwrite, resume): (bool, bool),
     seeds: u64,
-    mut run: impl FnMut(&Path, &[String]) -> u8,
+    mut run: impl FnMut(&Path, &[String], RunStart) -> u8,
 ) -> u8 {
     if seeds == 0 {
         eprintln!("slurry: --seeds 0: allowed 1 or more (particle seeds per point)");
@@ -362,10 +433,7 @@ pub(crate) fn sweep(
             by_hand: &[],
         };
         match validate(config, &overrides.unsets, &s, &start) {
-            Ok(valid) => {
-                let seed = valid.config.particles.seed;
-                cases.push((i, case, s, valid.plan, seed));
-            }
+            Ok(valid) => cases.push((i, case, s, valid.plan, valid.config)),
             Err(e) => {
                 let what: Vec<String> = keys
                     .iter()
@@ -377,20 +445,6 @@ pub(crate) fn sweep(
             }
         }
     }
-    if let Err(e) = crate::out_dir::prepare(out, crate::out_dir::Kind::Sweep, overwrite) {
-        eprintln!("slurry: {e}");
-        return EXIT_CONFIG;
-    }
-    eprintln!(
-        "slurry: sweep of {} over {} runs into {}",
-        keys.join(", "),
-        cases.len(),
-        out.display()
-    );
-    let started = std::time::Instant::now();
-    let mut rows = Vec::new();
-    let mut failed = 0;
-    let mut interrupted = false;
     // The first key of each axis names a run (its folder, its line of the table).
     let firsts: Vec<usize> = axes
         .iter()
@@ -400,28 +454,82 @@ pub(crate) fn sweep(
             Some(first)
         })
         .collect();
-    let total = cases.len() as u64 * seeds;
-    let mut n = 0;
-    'points: for (i, case, s, plan, base_seed) in &cases {
+    // Each run's folder, sets and resolved config; seeds base, base + 1, ...: the
+    // config's own seed first.
+    let mut points = Vec::new();
+    for (i, case, s, plan, valid) in cases {
         let label: Vec<&str> = firsts.iter().map(|&k| case.values[k].as_str()).collect();
-        let dir = out.join(folder(*i, &label.join("_")));
+        let dir = out.join(folder(i, &label.join("_")));
+        let label = label.join(", ");
+        let runs: Vec<_> = (0..seeds)
+            .map(|k| {
+                let seed = valid.particles.seed.wrapping_add(k);
+                let mut expected = valid.clone();
+                expected.particles.seed = seed;
+                if seeds > 1 {
+                    let mut sets = s.clone();
+                    sets.push(format!("particles.seed={seed}"));
+                    (seed, dir.join(format!("seed_{seed}")), sets, expected)
+                } else {
+                    (seed, dir.clone(), s.clone(), expected)
+                }
+            })
+            .collect();
+        points.push((case, label, dir, plan, runs));
+    }
+    // With --resume, what each run's folder holds decides how it goes on, and all of it is
+    // checked before anything runs.
+    let mut starts = Vec::new();
+    if resume {
+        if !crate::out_dir::is_sweep(out) {
+            eprintln!(
+                "slurry: --resume: {} holds no sweep to continue: leave out --resume to start one",
+                out.display()
+            );
+            return EXIT_CONFIG;
+        }
+        for (_, _, _, _, runs) in &points {
+            for (_, run_dir, _, expected) in runs {
+                match resume_state(run_dir, expected) {
+                    Ok(r) => starts.push(r),
+                    Err(e) => {
+                        eprintln!("slurry: cannot resume the sweep: {e}");
+                        return EXIT_CONFIG;
+                    }
+                }
+            }
+        }
+    } else {
+        if let Err(e) = crate::out_dir::prepare(out, crate::out_dir::Kind::Sweep, overwrite) {
+            eprintln!("slurry: {e}");
+            return EXIT_CONFIG;
+        }
+        starts.resize(points.len() * seeds as usize, Resumed::Run(RunStart::New));
+    }
+    let mut starts = starts.into_iter();
+    eprintln!(
+        "slurry: sweep of {} over {} runs into {}",
+        keys.join(", "),
+        points.len() as u64 * seeds,
+        out.display()
+    );
+    let started = std::time::Instant::now();
+    let mut rows = Vec::new();
+    let mut failed = 0;
+    let mut interrupted = false;
+    let total = points.len() as u64 * seeds;
+    let mut n = 0;
+    'points: for (case, label, dir, plan, point_runs) in points {
         let what: Vec<String> = firsts
             .iter()
             .map(|&k| format!("{} = {}", keys[k], case.values[k]))
             .collect();
         let mut runs = Vec::new();
-        // Seeds base, base + 1, ...: the config's own seed first.
-        for seed in (0..seeds).map(|k| base_seed.wrapping_add(k)) {
+        for (seed, run_dir, sets, _) in point_runs {
             n += 1;
-            let (run_dir, sets) = if seeds > 1 {
-                let mut sets = s.clone();
-                sets.push(format!("particles.seed={seed}"));
-                (dir.join(format!("seed_{seed}")), sets)
-            } else {
-                (dir.clone(), s.clone())
-            };
+            let start = starts.next().unwrap_or(Resumed::Run(RunStart::New));
             eprintln!(
-                "slurry: sweep {n}/{total}: {}{} ({} particles, {} fluid steps) -> {}",
+                "slurry: sweep {n}/{total}: {}{} ({} particles, {} fluid steps) -> {}{}",
                 what.join(", "),
                 if seeds > 1 {
                     format!(", particles.seed = {seed}")
@@ -430,7 +538,13 @@ pub(crate) fn sweep(
                 },
                 plan.particle_count,
                 plan.macro_steps,
-                run_dir.display()
+                run_dir.display(),
+                match start {
+                    Resumed::Kept => ": finished earlier, kept",
+                    Resumed::Run(RunStart::Resume) => ": resumed from its latest checkpoint",
+                    Resumed::Run(RunStart::Again) => ": run anew (it left no checkpoint)",
+                    Resumed::Run(RunStart::New) => "",
+                }
             );
             if seeds > 1
                 && let Err(e) = std::fs::create_dir_all(&dir)
@@ -438,7 +552,10 @@ pub(crate) fn sweep(
                 eprintln!("slurry: cannot create {}: {e}", dir.display());
                 return EXIT_FAILED;
             }
-            let code = run(&run_dir, &sets);
+            let code = match start {
+                Resumed::Kept => 0,
+                Resumed::Run(how) => run(&run_dir, &sets, how),
+            };
             let summary = std::fs::read_to_string(run_dir.join("summary.json"))
                 .ok()
                 .and_then(|t| serde_json::from_str(&t).ok());
@@ -455,7 +572,7 @@ pub(crate) fn sweep(
         }
         rows.push(Row {
             value: case.values[0].clone(),
-            label: label.join(", "),
+            label,
             values: case.values.clone(),
             series: case.series,
             dir,

@@ -163,7 +163,7 @@ pub(crate) fn output_folder(
     config: &Config,
     plan: &Plan,
 ) -> Result<(), String> {
-    crate::out_dir::admissible(out, overwrite)?;
+    crate::out_dir::admissible(out, crate::out_dir::Kind::Run, overwrite)?;
     free_space(out, config, plan)
 }
 

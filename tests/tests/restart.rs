@@ -564,3 +564,106 @@ fn parallel_scheme_run_resumes_bitwise() {
     let r = run_ok(&config, &reference, "shm", &[]);
     stop_after_first_checkpoint_and_resume(&config, &dir, &reference, &r, "parallel scheme");
 }
+
+/// `slurry sweep ARGS --out DIR` of two points stopped by SIGTERM in its second run,
+/// then the same command with `--resume`: the first run is kept as it was, the second
+/// continues from its checkpoint, and both end bitwise where an uninterrupted sweep's
+/// runs end. A resume with other arguments is refused before anything runs.
+#[test]
+fn an_interrupted_sweep_resumes_keeping_its_finished_runs() {
+    let dir = scratch("restart_sweep");
+    let config = tiny_config(&dir, 0.3, "checkpoint_every = 40\n");
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "sweep",
+            config.to_str().unwrap(),
+            "--vary",
+            "shear.rate=1e5,8e4",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let reference = dir.join("reference");
+    let o = Command::new(bin("slurry"))
+        .args(args(&reference))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.join("out");
+    let mut child = Command::new(bin("slurry"))
+        .args(args(&out))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Stop it once the second run has written a checkpoint.
+    let second = out.join("01_8e4");
+    let start = std::time::Instant::now();
+    while latest_checkpoint(&second).is_none() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no checkpoint of the second run"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    // SAFETY: a signal to our own child.
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    let status = wait_exit(&mut child, Duration::from_secs(20));
+    assert_eq!(status.code(), Some(130));
+    let stopped = summary(&second);
+    assert!(
+        stopped["status"].as_str().unwrap().contains("interrupted"),
+        "{}",
+        stopped["status"]
+    );
+    let first = std::fs::read(out.join("00_1e5").join("summary.json")).unwrap();
+    // Other arguments: refused, nothing touched.
+    let mut other = args(&out);
+    other.extend(["--set", "time.duration_strain=0.25", "--resume"].map(String::from));
+    let o = Command::new(bin("slurry")).args(&other).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("holds a run of another config") && stderr.contains("duration_strain"),
+        "{stderr}"
+    );
+    assert_eq!(summary(&second)["fluid_steps"], stopped["fluid_steps"]);
+    // The same arguments with --resume.
+    let mut again = args(&out);
+    again.push("--resume".into());
+    let o = Command::new(bin("slurry")).args(&again).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("finished earlier, kept"), "{stderr}");
+    assert!(
+        stderr.contains("resumed from its latest checkpoint"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read(out.join("00_1e5").join("summary.json")).unwrap(),
+        first,
+        "the finished run is kept as it was"
+    );
+    let resumed = summary(&second);
+    assert!(
+        resumed["checkpoint"]["resumed_from_step"]
+            .as_u64()
+            .is_some()
+    );
+    for point in ["00_1e5", "01_8e4"] {
+        assert_same_physics(
+            &summary(&reference.join(point)),
+            &summary(&out.join(point)),
+            point,
+        );
+    }
+    let csv = |d: &Path| std::fs::read_to_string(d.join("sweep.csv")).unwrap();
+    assert_eq!(csv(&out).lines().count(), 3, "{}", csv(&out));
+    // A folder that holds no sweep is not resumed.
+    let mut none = args(&dir.join("nothing"));
+    none.push("--resume".into());
+    let o = Command::new(bin("slurry")).args(&none).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("holds no sweep"));
+}
