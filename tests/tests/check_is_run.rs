@@ -625,3 +625,61 @@ fn the_cost_estimate_names_the_earliest_steady_stop_and_the_bonds_to_come() {
     assert!(!out.contains("a run steady at its first test"), "{out}");
     assert!(!out.contains("not counted: the bonds"), "{out}");
 }
+
+/// The parallel scheme's estimate overlaps the two solvers: the particles' seconds as in
+/// the serial scheme, the fluid's 1.25 times the serial one's (its threads share the cores
+/// with the particle solver's), the whole run the longer of the two.
+#[test]
+fn the_parallel_scheme_estimate_overlaps_the_solvers() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    let config = dir.join("fig6_agglomerated.toml");
+    // (fluid s, particles s, total min) of the cost line.
+    let estimate = |sets: &[&str]| {
+        let mut args = vec!["check", config.to_str().unwrap()];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let o = slurry(&args);
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(o.status.success(), "{sets:?}: {out}");
+        let line = out
+            .lines()
+            .find(|l| l.starts_with("cost"))
+            .expect("a cost line")
+            .to_owned();
+        let number = |after: &str| {
+            let at = line.find(after).expect(after) + after.len();
+            line[at..]
+                .split(' ')
+                .next()
+                .unwrap()
+                .parse::<f64>()
+                .unwrap()
+        };
+        (
+            number("fluid "),
+            number("particles "),
+            number("about "),
+            line.clone(),
+        )
+    };
+    let (fluid_s, particles_s, total_s, serial) = estimate(&[]);
+    assert!(serial.contains("one after the other"), "{serial}");
+    let (fluid_p, particles_p, total_p, parallel) = estimate(&["coupling.scheme=\"parallel\""]);
+    assert!(
+        parallel.contains("overlapped by the parallel scheme"),
+        "{parallel}"
+    );
+    // Printed to 0.1 s and 0.1 min.
+    assert!(
+        (fluid_p - 1.25 * fluid_s).abs() < 0.2,
+        "{serial}\n{parallel}"
+    );
+    assert_eq!(particles_p, particles_s);
+    let longer = fluid_p.max(particles_p) / 60.0;
+    assert!((total_p - longer).abs() < 0.06, "{parallel}");
+    assert!(
+        (total_s - (fluid_s + particles_s) / 60.0).abs() < 0.06,
+        "{serial}"
+    );
+}
