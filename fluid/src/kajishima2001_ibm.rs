@@ -560,42 +560,45 @@ impl Kajishima2001Ibm {
                     // and added after); no other reference to the field is used meanwhile.
                     // The explicit predictor u~, before any forcing.
                     let predictor = vel[q.index] + unsafe { field.at(q.index).read() };
-                    let single;
-                    let at = if lone {
-                        // The sums of pass 1 for this point alone.
-                        let mut at = Shared::default();
-                        at.gather(q.alpha, ratio, target);
-                        single = at;
-                        &single
-                    } else {
-                        &shared[q.index]
-                    };
-                    let du = if at.full > 0 {
-                        let full = f64::from(at.full);
-                        let end = at.full_pull / full;
-                        if q.alpha < FULLY_COVERED {
-                            penalty(q.alpha, ratio) * (target - end)
+                    let du = if lone {
+                        // The shared form below with the sums of this sphere alone: a
+                        // fully covering sphere sets u* to its velocity, a partly covering
+                        // one moves u~ by K / (1 + K) of the way (the same bits).
+                        let weight = if q.alpha < FULLY_COVERED {
+                            let k = penalty(q.alpha, ratio);
+                            k / (1.0 + k)
                         } else {
-                            ((end - predictor) - (at.pull - at.rate * end)) / full
-                        }
-                    } else {
-                        // K (u_k - u*) = K / (1 + sum K) ((u_k - u~) + sum_(j != k) K_j (u_k - u_j)),
-                        // the sphere's own rate taken out of the sums exactly (both are zero at
-                        // a point in one band), so that no difference of nearly equal large
-                        // terms is multiplied by a large K.
-                        let k = penalty(q.alpha, ratio);
-                        let others = target * (at.rate - k) - (at.pull - k * target);
-                        k / (1.0 + at.rate) * ((target - predictor) + others)
-                    };
-                    if lone {
+                            1.0
+                        };
+                        let du = weight * (target - predictor);
                         // SAFETY: as for the read above.
                         unsafe {
                             let d = field.at(q.index);
                             d.write(d.read() + du);
                         }
+                        du
                     } else {
+                        let at = &shared[q.index];
+                        let du = if at.full > 0 {
+                            let full = f64::from(at.full);
+                            let end = at.full_pull / full;
+                            if q.alpha < FULLY_COVERED {
+                                penalty(q.alpha, ratio) * (target - end)
+                            } else {
+                                ((end - predictor) - (at.pull - at.rate * end)) / full
+                            }
+                        } else {
+                            // K (u_k - u*) = K / (1 + sum K) ((u_k - u~) + sum_(j != k) K_j (u_k - u_j)),
+                            // the sphere's own rate taken out of the sums exactly (both are zero at
+                            // a point in one band), so that no difference of nearly equal large
+                            // terms is multiplied by a large K.
+                            let k = penalty(q.alpha, ratio);
+                            let others = target * (at.rate - k) - (at.pull - k * target);
+                            k / (1.0 + at.rate) * ((target - predictor) + others)
+                        };
                         pend.push((q.index, du));
-                    }
+                        du
+                    };
                     // Load on the particle at this point, along e_comp.
                     sums.add(q.r, c * du);
                 }

@@ -1,0 +1,244 @@
+//! The immersed boundary's cost on Table 1's agglomerated scene, side by side with the
+//! particle-free step of the same grid and step, and with the floor of one pass over the
+//! same band points.
+//!
+//! The scene: 758 spheres of r = 0.27 µm (d/Δ = 4.3) at φ = 0.25 placed at random in the
+//! 5 × 5 × 10 µm box, 40 × 40 × 80 cells, walls at y = 0 and Ly, water, the Couette flow of
+//! a 1.2e4 1/s shear, the fluid step of the coupled run (n = 227 particle steps of 1e-10 s),
+//! Crank–Nicolson. Each sphere moves with the undisturbed flow (u = γ̇ (y − Ly/2), ω_z =
+//! −γ̇/2), so the kept bands are computed again as often as in a run. It prints, as medians of
+//! REPS blocks of STEPS steps: the particle-free step; the step with the spheres, its
+//! forcing stage (the bands, both passes of the summed forcing) and the momentum sums at
+//! the end; and the floor: one pass over every band point that reads the point, the field's
+//! velocity and increment there and writes the increment (what any forcing of these points
+//! must stream at least once).
+//!
+//! ```sh
+//! cargo bench -p fluid --bench forcing -- [REPS=5] [STEPS=40] [--threads N]
+//! ```
+
+#![allow(missing_docs)] // a bench binary
+
+use fluid::{
+    FluidParams, FluidSolver, IbmParams, Kajishima2001Ibm, Sphere, StageTimers, ViscousScheme,
+};
+use std::hint::black_box;
+use std::time::Instant;
+
+/// Table 1's agglomerated box, m.
+const SIZE: [f64; 3] = [5e-6, 5e-6, 10e-6];
+/// Its cells.
+const CELLS: [usize; 3] = [40, 40, 80];
+/// Sphere radius, m.
+const RADIUS: f64 = 0.27e-6;
+/// Spheres of φ = 0.25 in the box.
+const COUNT: usize = 758;
+/// Shear rate, 1/s (the Ma = 1 point at dynamic similarity × 10).
+const RATE: f64 = 1.2e4;
+/// The coupled run's fluid step, s: 227 particle steps of 1e-10 s.
+const DT: f64 = 227.0 * 1e-10;
+
+/// xorshift64*: a reproducible placement.
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Random sequential addition of `COUNT` non-overlapping spheres between the walls.
+fn place() -> Vec<[f64; 3]> {
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut x: Vec<[f64; 3]> = Vec::with_capacity(COUNT);
+    while x.len() < COUNT {
+        let c = [
+            rng.uniform() * SIZE[0],
+            RADIUS + rng.uniform() * (SIZE[1] - 2.0 * RADIUS),
+            rng.uniform() * SIZE[2],
+        ];
+        let free = x.iter().all(|o| {
+            let mut d2 = 0.0;
+            for k in 0..3 {
+                let mut d = c[k] - o[k];
+                if k != 1 {
+                    d -= SIZE[k] * (d / SIZE[k]).round();
+                }
+                d2 += d * d;
+            }
+            d2 >= (2.0 * RADIUS) * (2.0 * RADIUS)
+        });
+        if free {
+            x.push(c);
+        }
+    }
+    x
+}
+
+fn fluid() -> FluidParams {
+    let mut p = FluidParams {
+        size: SIZE,
+        cells: CELLS,
+        density: 997.0,
+        viscosity: 0.89e-3,
+        viscous: ViscousScheme::CrankNicolson,
+        advection: false,
+        ..FluidParams::default()
+    };
+    let u = RATE * SIZE[1];
+    p.wall_velocity = [-0.5 * u, 0.5 * u];
+    p
+}
+
+fn solver() -> FluidSolver {
+    let mut s = FluidSolver::new(&fluid()).unwrap();
+    s.set_linear_shear_profile();
+    s
+}
+
+/// The spheres at `x`, moving with the undisturbed Couette flow.
+fn spheres(x: &[[f64; 3]]) -> Vec<Sphere> {
+    x.iter()
+        .map(|&position| Sphere {
+            position,
+            velocity: [RATE * (position[1] - 0.5 * SIZE[1]), 0.0, 0.0],
+            angular_velocity: [0.0, 0.0, -0.5 * RATE],
+            radius: RADIUS,
+        })
+        .collect()
+}
+
+/// Median of `v`.
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn ms(d: std::time::Duration, steps: u64) -> f64 {
+    d.as_secs_f64() * 1e3 / steps as f64
+}
+
+fn run(reps: usize, steps: usize) {
+    let threads = rayon::current_num_threads();
+    let mut x = place();
+    // The particle-free step.
+    let mut plain = solver();
+    let mut free = Vec::new();
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            black_box(plain.step(DT).unwrap());
+        }
+        free.push(t0.elapsed().as_secs_f64() * 1e3 / steps as f64);
+    }
+    // With the spheres.
+    let mut s = solver();
+    let mut ibm = Kajishima2001Ibm::new(&fluid(), COUNT, RADIUS, IbmParams::default()).unwrap();
+    let advance = |ibm: &mut Kajishima2001Ibm, s: &mut FluidSolver, x: &mut Vec<[f64; 3]>| {
+        ibm.spheres_mut().copy_from_slice(&spheres(x));
+        black_box(ibm.step(s, DT).unwrap());
+        for c in x.iter_mut() {
+            c[0] = (c[0] + RATE * (c[1] - 0.5 * SIZE[1]) * DT).rem_euclid(SIZE[0]);
+        }
+    };
+    // Warm-up: every band computed once.
+    for _ in 0..3 {
+        advance(&mut ibm, &mut s, &mut x);
+    }
+    let (mut with, mut forcing, mut end) = (Vec::new(), Vec::new(), Vec::new());
+    let mut stages = StageTimers::default();
+    for _ in 0..reps {
+        s.reset_timers();
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            advance(&mut ibm, &mut s, &mut x);
+        }
+        let wall = t0.elapsed().as_secs_f64() * 1e3 / steps as f64;
+        let t = *s.timers();
+        with.push(wall);
+        forcing.push(ms(t.forcing, t.steps));
+        end.push(wall - ms(t.total(), t.steps));
+        stages = t;
+    }
+    // The floor: one read-modify-write pass over the same band points.
+    let f = ibm.fraction();
+    let points: usize = (0..COUNT).map(|p| f.points(p).len()).sum();
+    let mut fields = [s.u().to_vec(), s.v().to_vec(), s.w().to_vec()];
+    let velocity = [s.u().to_vec(), s.v().to_vec(), s.w().to_vec()];
+    let mut floor = Vec::new();
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            for (comp, (inc, vel)) in fields.iter_mut().zip(&velocity).enumerate() {
+                for p in 0..COUNT {
+                    for q in f.component_points(p, comp) {
+                        inc[q.index] += q.alpha * (q.r[0] - vel[q.index]);
+                    }
+                }
+            }
+            black_box(&mut fields);
+        }
+        floor.push(t0.elapsed().as_secs_f64() * 1e3 / steps as f64);
+    }
+    let (free, with, forcing, end, floor) = (
+        median(free),
+        median(with),
+        median(forcing),
+        median(end),
+        median(floor),
+    );
+    println!(
+        "forcing bench: {COUNT} spheres (d/dx = {:.1}) in {}x{}x{}, dt = {DT:.3e} s, {threads} thread(s), medians of {reps} x {steps} steps",
+        2.0 * RADIUS / (SIZE[0] / CELLS[0] as f64),
+        CELLS[0],
+        CELLS[1],
+        CELLS[2]
+    );
+    println!(
+        "  band points: {points} ({:.0} per sphere over its three components)",
+        points as f64 / COUNT as f64
+    );
+    println!("  particle-free step: {free:.3} ms");
+    println!(
+        "  with the spheres: {with:.3} ms = {:.2}x the particle-free step; forcing stage {forcing:.3} ms = {:.2}x it; momentum sums at the end {end:.3} ms",
+        with / free,
+        forcing / free
+    );
+    println!(
+        "  its other stages (ms/step, last block): viscous {:.3}, poisson {:.3}, correct {:.3}, diagnostics {:.3}",
+        ms(stages.viscous, stages.steps),
+        ms(stages.poisson, stages.steps),
+        ms(stages.correct, stages.steps),
+        ms(stages.diagnostics, stages.steps)
+    );
+    println!(
+        "  floor, one pass over the band points: {floor:.3} ms ({:.1} ns a point); forcing stage + end sums = {:.2}x it",
+        floor * 1e6 / points as f64,
+        (forcing + end) / floor
+    );
+}
+
+fn main() {
+    let mut args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
+    let mut threads = 1;
+    if let Some(i) = args.iter().position(|a| a == "--threads") {
+        threads = args
+            .get(i + 1)
+            .and_then(|n| n.parse().ok())
+            .expect("--threads N");
+        args.drain(i..i + 2);
+    }
+    let reps = args.first().and_then(|a| a.parse().ok()).unwrap_or(5);
+    let steps = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(40);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| run(reps, steps));
+}
