@@ -103,7 +103,7 @@ use crate::forcing::{ForcingStage, VelocityMut};
 use crate::grid::Grid;
 use crate::hooks::{NoHooks, StepHooks};
 use crate::params::YBoundary;
-use crate::solid_fraction::SolidFraction;
+use crate::solid_fraction::{BandPoint, SolidFraction};
 use crate::solver::FluidSolver;
 use crate::{FluidParams, StepDiagnostics};
 use rayon::prelude::*;
@@ -504,16 +504,14 @@ impl Kajishima2001Ibm {
             });
             let now = *stamp;
             // With the coverage counted (kept bands), a point in one band alone is forced
-            // in pass 2 from the same sums taken there (`alone`), bitwise as through
-            // `shared`.
-            let cover = fraction.coverage(comp).filter(|_| !*gather_all);
-            let alone = |index: usize| cover.is_some_and(|c| c[index] == 1);
-            // Pass 1: every covered point's sums over the spheres that cover it.
+            // in pass 2 from the same sums taken there, bitwise as through `shared`: only
+            // the points other bands hold too (each band's `shared_points`) are gathered.
+            let counted = !*gather_all && fraction.coverage(comp).is_some();
+            let shared_of = |p: usize| fraction.shared_points(p, comp).filter(|_| counted);
+            // Pass 1: every shared point's sums over the spheres that cover it.
             for (p, s) in spheres.iter().enumerate() {
-                for q in fraction.component_points(p, comp) {
-                    if alone(q.index) {
-                        continue;
-                    }
+                let points = fraction.component_points(p, comp);
+                let mut gather = |q: &BandPoint| {
                     let target = rigid_velocity(s, comp, q.r);
                     let at = &mut shared[q.index];
                     if at.stamp != now {
@@ -523,6 +521,10 @@ impl Kajishima2001Ibm {
                         };
                     }
                     at.gather(q.alpha, ratio, target);
+                };
+                match shared_of(p) {
+                    Some(list) => list.iter().for_each(|&k| gather(&points[k as usize])),
+                    None => points.iter().for_each(gather),
                 }
             }
             // Pass 2, in parallel over the spheres: each sphere's share dt f_k = K_k (u_k -
@@ -549,10 +551,16 @@ impl Kajishima2001Ibm {
                 // The momentum sums at the start of the step ([`moments`], the same
                 // additions in the same order).
                 let mut before = ComponentSums::default();
-                for q in fraction.component_points(p, comp) {
+                // The shared points, in the band's order; without the coverage, all.
+                let list = shared_of(p);
+                let mut next = list.map(|l| l.iter().peekable());
+                for (k, q) in fraction.component_points(p, comp).iter().enumerate() {
                     before.add(q.r, q.alpha * vel[q.index]);
                     let target = rigid_velocity(s, comp, q.r);
-                    let lone = alone(q.index);
+                    let lone = match &mut next {
+                        Some(it) => it.next_if(|&&j| j as usize == k).is_none(),
+                        None => false,
+                    };
                     assert!(q.index < len);
                     // SAFETY: in bounds (above). A point in one band alone is read and
                     // written by this sphere's task only (its coverage count is 1); a

@@ -58,6 +58,53 @@ fn a_band_is_kept_within_the_refresh_distance_and_computed_beyond_it() {
     assert_eq!(kept.computed_for()[0], [c2[0], c2[1], c2[2], RADIUS]);
 }
 
+/// The shared points of each band (those another band holds too), kept as bands change,
+/// are those the coverage gives: also for a band that is kept while a neighbour comes
+/// within a cell of it and goes away again (its points turn shared and back to alone
+/// without its own band being computed again).
+#[test]
+fn shared_points_follow_the_neighbours_of_a_kept_band() {
+    let grid = Grid::new([1.0; 3], [CELLS; 3]);
+    let mut f = SolidFraction::new(&grid, true, 3, RADIUS, 8).unwrap();
+    f.set_refresh_distance(0.01 * H);
+    let fixed = [0.5, 0.5, 0.5];
+    let far = [0.1, 0.1, 0.1];
+    let (mut turned_shared, mut turned_alone) = (false, false);
+    let mut before = 0;
+    for k in 0..80 {
+        // Sphere 1 from a gap of 2 cells to 0.2 and back, along x; sphere 2 apart.
+        let s = if k < 40 { k } else { 80 - k } as f64 / 40.0;
+        let gap = (2.0 - 1.8 * s) * H;
+        let mover = [0.5 + 2.0 * RADIUS + gap, 0.5 + 0.1 * H, 0.5];
+        f.update([(fixed, RADIUS), (mover, RADIUS), (far, RADIUS)].into_iter())
+            .unwrap();
+        for c in 0..3 {
+            let cover = f.coverage(c).unwrap();
+            for p in 0..3 {
+                let want: Vec<u32> = (0u32..)
+                    .zip(f.component_points(p, c))
+                    .filter(|(_, q)| cover[q.index] > 1)
+                    .map(|(k, _)| k)
+                    .collect();
+                assert_eq!(
+                    f.shared_points(p, c).unwrap(),
+                    &want[..],
+                    "step {k}: sphere {p}, component {c}"
+                );
+            }
+        }
+        assert_eq!(f.computed_for()[0][..3], fixed, "sphere 0's band is kept");
+        let now = f.shared_points(0, 0).unwrap().len();
+        turned_shared |= now > before;
+        turned_alone |= now < before;
+        before = now;
+    }
+    assert!(
+        turned_shared && turned_alone,
+        "the neighbour never reached the kept band"
+    );
+}
+
 /// Unit periodic box, 16³, Stokes flow (ν = 1 m²/s, ρ = 1 kg/m³).
 fn stokes_box() -> FluidParams {
     FluidParams {
@@ -181,6 +228,24 @@ fn points_in_one_band_alone_are_forced_as_when_gathered() {
             ibm.step(&mut solver, dt).unwrap();
             if let Some(c) = ibm.fraction().coverage(0) {
                 shared = shared.max(c.iter().filter(|&&n| n > 1).count());
+            }
+            // Each band's shared points, kept as the bands change, are those other bands
+            // hold too now.
+            let f = ibm.fraction();
+            for c in 0..3 {
+                let cover = f.coverage(c).unwrap();
+                for p in 0..8 {
+                    let want: Vec<u32> = (0u32..)
+                        .zip(f.component_points(p, c))
+                        .filter(|(_, q)| cover[q.index] > 1)
+                        .map(|(k, _)| k)
+                        .collect();
+                    assert_eq!(
+                        f.shared_points(p, c).unwrap(),
+                        &want[..],
+                        "step {k}: shared points of sphere {p}, component {c}"
+                    );
+                }
             }
         }
         // The counts kept as bands changed are those of the bands now.

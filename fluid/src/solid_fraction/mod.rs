@@ -109,7 +109,18 @@ pub struct SolidFraction {
 #[derive(Debug, Clone)]
 struct Coverage {
     count: [Vec<u16>; 3],
+    /// Per component and point: the XOR of the spheres whose bands hold it, so that where
+    /// one band alone holds a point it names that band's sphere.
+    owners: [Vec<u32>; 3],
     counted: Vec<Vec<u32>>,
+    /// Per sphere: the positions in its band, per component and ascending, of the points
+    /// other bands hold too ([`SolidFraction::shared_points`]); `shared_ends` where each
+    /// component's end.
+    shared: Vec<Vec<u32>>,
+    shared_ends: Vec<[usize; 3]>,
+    /// Per sphere: whether a count of its points went from one to two or back since its
+    /// shared points were last found.
+    stale: Vec<bool>,
 }
 
 /// The bits of a counted point's index that hold its component.
@@ -148,19 +159,60 @@ pub(crate) fn wrap(x: [f64; 3], g: &Grid, periodic: [bool; 3]) -> [f64; 3] {
 
 impl Coverage {
     /// Takes band `p`'s counted points out of the counts and counts its present ones.
+    /// A point held by two bands and then by one (or by one and then two) changes the
+    /// shared points of the band that holds it alone: that band's sphere is marked stale,
+    /// as is `p`.
     fn recount(&mut self, p: usize, band: &Band) {
         let mask = (1u32 << COMPONENT_SHIFT) - 1;
+        let me = p as u32;
         for &e in &self.counted[p] {
-            self.count[(e >> COMPONENT_SHIFT) as usize][(e & mask) as usize] -= 1;
+            let (c, i) = ((e >> COMPONENT_SHIFT) as usize, (e & mask) as usize);
+            let n = &mut self.count[c][i];
+            *n -= 1;
+            self.owners[c][i] ^= me;
+            if *n == 1 {
+                self.stale[self.owners[c][i] as usize] = true;
+            }
         }
         let counted = &mut self.counted[p];
         counted.clear();
         for (c, points) in band.by_component().into_iter().enumerate() {
             for q in points {
-                self.count[c][q.index] += 1;
+                let n = &mut self.count[c][q.index];
+                if *n == 1 {
+                    self.stale[self.owners[c][q.index] as usize] = true;
+                }
+                *n += 1;
+                self.owners[c][q.index] ^= me;
                 counted.push(((c as u32) << COMPONENT_SHIFT) | q.index as u32);
             }
         }
+        self.stale[p] = true;
+    }
+
+    /// Finds the shared points of every stale band again (in parallel over the spheres).
+    fn find_shared(&mut self, bands: &[Band]) {
+        let count = &self.count;
+        self.shared
+            .par_iter_mut()
+            .zip(&mut self.shared_ends)
+            .zip(&mut self.stale)
+            .zip(bands)
+            .for_each(|(((list, ends), stale), band)| {
+                if !*stale {
+                    return;
+                }
+                *stale = false;
+                list.clear();
+                for (c, points) in band.by_component().into_iter().enumerate() {
+                    for (k, q) in points.iter().enumerate() {
+                        if count[c][q.index] > 1 {
+                            list.push(k as u32);
+                        }
+                    }
+                    ends[c] = list.len();
+                }
+            });
     }
 }
 
@@ -388,6 +440,7 @@ impl SolidFraction {
                     cover.recount(p, &self.bands[p]);
                 }
             }
+            cover.find_shared(&self.bands);
         }
     }
 
@@ -399,6 +452,23 @@ impl SolidFraction {
     #[inline]
     pub fn coverage(&self, component: usize) -> Option<&[u16]> {
         self.cover.as_ref().map(|c| &c.count[component][..])
+    }
+
+    /// The points of sphere `p`'s band of `component` that other bands hold too (coverage
+    /// above 1), as positions in [`Self::component_points`], ascending: kept with the
+    /// coverage ([`Self::coverage`]), else `None`. The summed forcing gathers these alone
+    /// over the spheres.
+    #[inline]
+    pub fn shared_points(&self, p: usize, component: usize) -> Option<&[u32]> {
+        self.cover.as_ref().map(|c| {
+            let ends = c.shared_ends[p];
+            let start = if component == 0 {
+                0
+            } else {
+                ends[component - 1]
+            };
+            &c.shared[p][start..ends[component]]
+        })
     }
 
     /// Keeps each sphere's band until the sphere has moved `metres` (m, >= 0) from where
@@ -414,9 +484,15 @@ impl SolidFraction {
         self.cover = (self.refresh > 0.0 && n < 1 << COMPONENT_SHIFT && count < u16::MAX as usize)
             .then(|| Coverage {
                 count: std::array::from_fn(|_| vec![0; n]),
+                owners: std::array::from_fn(|_| vec![0; n]),
                 counted: (0..count)
                     .map(|_| Vec::with_capacity(self.per_sphere))
                     .collect(),
+                shared: (0..count)
+                    .map(|_| Vec::with_capacity(self.per_sphere))
+                    .collect(),
+                shared_ends: vec![[0; 3]; count],
+                stale: vec![false; count],
             });
         // Bands computed before count from the next computation of each.
         self.computed.fill(([f64::NAN; 3], f64::NAN));
@@ -467,6 +543,9 @@ impl SolidFraction {
             if let Some(cover) = &mut self.cover {
                 cover.recount(p, &self.bands[p]);
             }
+        }
+        if let Some(cover) = &mut self.cover {
+            cover.find_shared(&self.bands);
         }
         Ok(())
     }
