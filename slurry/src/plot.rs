@@ -203,6 +203,19 @@ pub struct ViscosityPlot<'a> {
     pub series: &'a [String],
 }
 
+/// A tick label of the abscissa: scientific where the values are small or large (a
+/// particle diameter in metres), else up to three decimals without trailing zeros.
+fn tick_label(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{x:.2e}")
+    } else {
+        let t = format!("{x:.3}");
+        let t = t.trim_end_matches('0').trim_end_matches('.');
+        if t == "-0" { "0".into() } else { t.into() }
+    }
+}
+
 /// η_r against the varied value, as PNG at `path` and SVG beside it.
 pub fn viscosity_plot(path: &Path, p: &ViscosityPlot<'_>) -> Result<(), String> {
     png_and_svg(
@@ -281,6 +294,7 @@ where
     chart
         .configure_mesh()
         .x_desc(xl)
+        .x_label_formatter(&|x| tick_label(*x))
         .y_desc("relative viscosity (suspension / fluid)")
         .label_style(("sans-serif", 18))
         .axis_desc_style(("sans-serif", 20))
@@ -679,4 +693,19 @@ where
         legend.push((name.clone(), Mark::Line(c, 2)));
     }
     draw_legend(&right, &legend, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tick_labels_show_metres_and_rates_alike() {
+        assert_eq!(tick_label(2.7e-7), "2.70e-7");
+        assert_eq!(tick_label(0.0), "0");
+        assert_eq!(tick_label(0.25), "0.25");
+        assert_eq!(tick_label(4.0), "4");
+        assert_eq!(tick_label(-0.0001), "-1.00e-4");
+        assert_eq!(tick_label(1.2e5), "1.20e5");
+    }
 }

@@ -695,11 +695,20 @@ fn series_names(axes: &[Axis], count: usize) -> Vec<String> {
         .collect()
 }
 
+/// Whether a sweep's plot takes D/L (particle diameter over wall gap, one value per run in
+/// `dl`) as its abscissa, as the paper's Fig. 4 does: where the box is varied and D/L
+/// changes with it. A box scaled with the diameter keeps D/L: the first key's values then.
+fn gap_axis(keys: &[String], dl: &[f64]) -> bool {
+    keys.iter().any(|k| k == "domain.size")
+        && dl.iter().all(|x| x.is_finite())
+        && dl.iter().any(|x| (x - dl[0]).abs() > 1e-9 * dl[0].abs())
+}
+
 fn plots(out: &Path, keys: &[String], rows: &[Row], series: &[String]) -> Result<(), String> {
     let key = keys[0].as_str();
     let phi_axis = matches!(key, "particles.volume_fraction" | "particles.count");
-    // A varied gap is plotted as the paper's Fig. 4 does: against D/L.
-    let dl_axis = !phi_axis && keys.iter().any(|k| k == "domain.size");
+    let dl: Vec<f64> = rows.iter().map(|r| r.f("diameter_over_gap")).collect();
+    let dl_axis = !phi_axis && gap_axis(keys, &dl);
     let numeric: Vec<f64> = rows
         .iter()
         .map(|r| {
@@ -868,6 +877,16 @@ mod tests {
 
     /// Two `--grid` axes after the zipped one: every run's series is named by its own
     /// values on them.
+    #[test]
+    fn a_box_scaled_with_the_diameter_is_not_plotted_against_d_over_l() {
+        let keys = |k: &[&str]| k.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let both = keys(&["particles.diameter", "domain.size"]);
+        assert!(!gap_axis(&both, &[0.108, 0.108, 0.108]));
+        assert!(gap_axis(&both, &[0.108, 0.216, 0.36]));
+        assert!(gap_axis(&keys(&["domain.size"]), &[0.1, 0.2]));
+        assert!(!gap_axis(&keys(&["shear.rate"]), &[0.1, 0.2]));
+    }
+
     #[test]
     fn series_are_named_by_their_values() {
         let axes = super::axes(&["a=1,2".into()], &["b=x,y".into(), "c=p,q,r".into()]).unwrap();
