@@ -150,11 +150,19 @@ fn run(reps: usize, steps: usize) {
     }
     let (mut with, mut forcing, mut end) = (Vec::new(), Vec::new(), Vec::new());
     let mut stages = StageTimers::default();
+    // Bands computed again over the timed steps (a kept band's centre stays).
+    let mut recomputed = 0;
     for _ in 0..reps {
         s.reset_timers();
         let t0 = Instant::now();
         for _ in 0..steps {
+            let before = ibm.band_state();
             advance(&mut ibm, &mut s, &mut x);
+            recomputed += before
+                .iter()
+                .zip(ibm.band_state())
+                .filter(|(a, b)| a.map(f64::to_bits) != b.map(f64::to_bits))
+                .count();
         }
         let wall = t0.elapsed().as_secs_f64() * 1e3 / steps as f64;
         let t = *s.timers();
@@ -198,8 +206,9 @@ fn run(reps: usize, steps: usize) {
         CELLS[2]
     );
     println!(
-        "  band points: {points} ({:.0} per sphere over its three components)",
-        points as f64 / COUNT as f64
+        "  band points: {points} ({:.0} per sphere over its three components); bands computed again: {:.0} a step",
+        points as f64 / COUNT as f64,
+        recomputed as f64 / (reps * steps) as f64
     );
     println!("  particle-free step: {free:.3} ms");
     println!(

@@ -26,7 +26,7 @@ use std::thread::JoinHandle;
 use rayon::prelude::*;
 
 use crate::hooks::StepHooks;
-use crate::solid_fraction::{Band, BandGeometry, SolidFraction, wrap};
+use crate::solid_fraction::{Band, BandGeometry, POLL_EVERY, SolidFraction, wrap};
 
 /// The counters of [`BandPrefetch::stats`]: steps without a matching launch, spheres claimed
 /// by the fluid's thread, bands taken from the prefetch thread, spheres computed by the
@@ -68,6 +68,12 @@ struct Shared {
     spheres: Vec<[AtomicU64; 4]>,
     slots: Vec<Mutex<Slot>>,
     stop: AtomicBool,
+    /// With kept bands ([`SolidFraction::set_refresh_distance`]): the distance, m, and the
+    /// centre and radius each band was computed for as of the fluid's last step (f64
+    /// bits), from which the thread skips the bands the next step will keep. Only a hint:
+    /// the step takes a band computed here only for its sphere as it is.
+    refresh: f64,
+    kept_at: Vec<[AtomicU64; 4]>,
 }
 
 impl Shared {
@@ -128,9 +134,20 @@ impl Shared {
         }
     }
 
-    /// Computes the band of sphere `p`, claimed for launch `generation`, into its slot.
+    /// Computes the band of sphere `p`, claimed for launch `generation`, into its slot
+    /// (with kept bands only if the next step will compute it again).
     fn compute(&self, p: usize, generation: u64) {
         let (centre, radius) = self.sphere(p);
+        if self.refresh > 0.0 {
+            let b = self.kept_at[p]
+                .each_ref()
+                .map(|x| f64::from_bits(x.load(Ordering::Relaxed)));
+            let (grid, periodic) = (self.geometry.grid(), self.geometry.periodic());
+            let done = ([b[0], b[1], b[2]], b[3]);
+            if SolidFraction::keeps(grid, periodic, self.refresh, (centre, radius), done) {
+                return;
+            }
+        }
         // The fluid's thread takes a slot only with `try_lock`, and only after it has
         // claimed every sphere: it does not hold this one long.
         let mut slot = lock(&self.slots[p]);
@@ -251,6 +268,10 @@ impl BandPrefetch {
                 })
                 .collect(),
             stop: AtomicBool::new(false),
+            refresh: fraction.refresh_distance(),
+            kept_at: (0..count)
+                .map(|_| [f64::NAN; 4].map(|x| AtomicU64::new(x.to_bits())))
+                .collect(),
         });
         Self {
             shared,
@@ -328,11 +349,11 @@ impl SolidFraction {
     /// prefetch thread goes on with the others. Otherwise as [`Self::compute`].
     /// `between` is called after every few spheres (it may launch the next step's bands:
     /// the prefetch thread then turns to those, and this thread finishes these alone).
-    /// With a refresh distance ([`Self::set_refresh_distance`]) it is [`Self::compute`].
+    /// With a refresh distance ([`Self::set_refresh_distance`]) only the bands the step
+    /// computes again are taken or computed.
     pub fn compute_with(&mut self, prefetch: &BandPrefetch, between: &mut dyn FnMut()) {
         if self.refresh_distance() > 0.0 {
-            // Most bands are kept: the prefetch, which computes them all, does not pay.
-            self.compute();
+            self.compute_kept_with(prefetch, between);
             return;
         }
         let s = &prefetch.shared;
@@ -402,10 +423,61 @@ impl SolidFraction {
             }
         }
     }
-}
 
-/// Spheres between two calls of the `between` hook in [`SolidFraction::compute_with`].
-const POLL_EVERY: usize = 8;
+    /// [`Self::compute_with`] with kept bands: of the bands the step computes again, those
+    /// the prefetch thread has done for the launched spheres are taken, the others computed
+    /// here ([`Self::compute_kept`]); then the bands' centres are handed to the thread for
+    /// its next launch.
+    fn compute_kept_with(&mut self, prefetch: &BandPrefetch, between: &mut dyn FnMut()) {
+        let s = &prefetch.shared;
+        let generation = s.generation();
+        let launched = !prefetch.used.load(Ordering::Relaxed)
+            && s.spheres.len() == self.spheres.len()
+            && self.spheres.iter().enumerate().all(|(p, &(c, a))| {
+                let (lc, la) = s.sphere(p);
+                c.map(f64::to_bits) == lc.map(f64::to_bits) && a.to_bits() == la.to_bits()
+            });
+        if launched {
+            prefetch.used.store(true, Ordering::Relaxed);
+            // The spheres the thread has not claimed are this thread's.
+            let mut mine = lock(&prefetch.mine);
+            mine.fill(false);
+            if let Some((rest, _)) = s.claim_up_to(Some(generation), u64::MAX) {
+                mine[rest].fill(true);
+            }
+            self.compute_kept(
+                |p, band| {
+                    if mine[p] {
+                        prefetch.count(HERE, 1);
+                        return false;
+                    }
+                    match s.slots[p].try_lock() {
+                        Ok(mut slot) if slot.generation == generation => {
+                            std::mem::swap(&mut slot.band, band);
+                            slot.generation = NONE;
+                            prefetch.count(TAKEN, 1);
+                            true
+                        }
+                        // Still being computed, or skipped by a stale hint: here.
+                        _ => {
+                            prefetch.count(AGAIN, 1);
+                            false
+                        }
+                    }
+                },
+                between,
+            );
+        } else {
+            prefetch.count(MISSED, 1);
+            self.compute_kept(|_, _| false, between);
+        }
+        for (at, &(c, a)) in s.kept_at.iter().zip(self.computed()) {
+            for (x, v) in at.iter().zip([c[0], c[1], c[2], a]) {
+                x.store(v.to_bits(), Ordering::Relaxed);
+            }
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -512,6 +584,69 @@ mod tests {
         f.compute_with(&prefetch, &mut || {});
         assert_eq!(bands(&f), direct(&next));
         assert_eq!(prefetch.stats()[0], 2);
+    }
+
+    /// With kept bands the step computes again only the bands of the spheres that moved
+    /// past the refresh distance: those the thread computed for the launch are taken, the
+    /// others computed here, and the bands, their coverage and shared points are those of a
+    /// fraction computing them itself, whichever thread computed which.
+    #[test]
+    fn kept_bands_computed_ahead_equal_those_computed_in_the_step() {
+        in_pools(kept_bands_computed_ahead_case);
+    }
+
+    fn kept_bands_computed_ahead_case() {
+        // h = 0.05 m: 0.08 cells.
+        let refresh = 0.004;
+        let mut f = fraction();
+        f.set_refresh_distance(refresh);
+        let mut plain = fraction();
+        plain.set_refresh_distance(refresh);
+        let prefetch = BandPrefetch::with_priority(&f, false).unwrap();
+        let mut recomputed = 0;
+        for round in 0..12 {
+            // Sphere p moves 0 .. 0.0045 m a round: some bands kept, some computed again.
+            let s: Vec<_> = spheres(0.0)
+                .into_iter()
+                .enumerate()
+                .map(|(p, (c, a))| {
+                    let x = c[0] + 0.0015 * (round * (p % 4)) as f64;
+                    ([x.rem_euclid(1.0), c[1], c[2]], a)
+                })
+                .collect();
+            prefetch.launch(s.iter().copied());
+            if round % 2 == 0 {
+                // The thread done with every sphere it takes.
+                let n = s.len() as u64;
+                wait_until("the launch", || {
+                    unpack(prefetch.shared.claim.load(Ordering::Acquire)).1 >= n
+                });
+                for slot in &prefetch.shared.slots {
+                    drop(lock(slot));
+                }
+            }
+            f.set_spheres(s.iter().copied()).unwrap();
+            f.compute_with(&prefetch, &mut || {});
+            let before = plain.computed_for();
+            plain.update(s.iter().copied()).unwrap();
+            recomputed += before
+                .iter()
+                .zip(plain.computed_for())
+                .filter(|(a, b)| a.map(f64::to_bits) != b.map(f64::to_bits))
+                .count();
+            assert_eq!(bands(&f), bands(&plain), "round {round}");
+            for c in 0..3 {
+                assert_eq!(f.coverage(c), plain.coverage(c), "round {round}");
+                for p in 0..s.len() {
+                    assert_eq!(f.shared_points(p, c), plain.shared_points(p, c));
+                }
+            }
+        }
+        let [missed, here, taken, again] = prefetch.stats();
+        assert_eq!(missed, 0);
+        assert!(taken > 0, "no band taken from the thread");
+        assert!(recomputed < 12 * 30, "every band computed again: none kept");
+        assert_eq!(here + taken + again, recomputed as u64);
     }
 
     /// Spheres the step would refuse are not launched: a radius above the largest, a

@@ -865,8 +865,8 @@ fn dlvo_cutoff_tolerance_sets_the_pair_reach() {
 fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
     let dir = scratch("scheme_parallel");
     let config = water_config(&dir, 0.1, "");
-    // Every band computed at every step, where the prefetch pays (kept bands, the default,
-    // leave it little to do: it is off then, checked at the end).
+    // Every band computed at every step, the prefetch's most work (with kept bands, the
+    // default, it computes those the next step computes again: checked at the end).
     let every = "fluid.ibm.band_refresh_cells=0";
     let serial = run_ok(&config, &dir.join("serial"), "shm", &[every]);
     let (parallel, log) = run_ok_logged(
@@ -935,15 +935,23 @@ fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
         log.contains("bands computed ahead") && log.contains("2 threads in the fluid's pool"),
         "{log}"
     );
-    // With kept bands (the default) the parallel scheme computes them in the step.
+    // With kept bands (the default) the thread computes ahead the bands the next step
+    // computes again; the same bits as the step computing them itself.
     let kept = run_ok(
         &config,
         &dir.join("parallel_kept"),
         "shm",
         &["coupling.scheme=\"parallel\""],
     );
-    assert!(!fluid_log("parallel_kept").contains("bands computed ahead"));
+    assert!(fluid_log("parallel_kept").contains("bands computed ahead"));
     assert_eq!(kept["config"]["fluid"]["ibm"]["band_refresh_cells"], 0.01);
+    same_run(
+        "parallel_kept_no_prefetch",
+        &["coupling.scheme=\"parallel\""],
+        &[("SLURRY_BAND_PREFETCH", "off")],
+        &kept,
+    );
+    assert!(!fluid_log("parallel_kept_no_prefetch").contains("bands computed ahead"));
     let (a, b) = (
         serial["relative_viscosity"].as_f64().unwrap(),
         parallel["relative_viscosity"].as_f64().unwrap(),

@@ -93,8 +93,9 @@ pub struct FluidSide {
     /// The immersed boundary (None without particles).
     ibm: Option<Kajishima2001Ibm>,
     /// The next step's bands, computed ahead from the particles' positions as soon as they
-    /// arrive ([`fluid::band_prefetch`]; None without particles, with kept bands
-    /// (`fluid.ibm.band_refresh_cells > 0`), or with `SLURRY_BAND_PREFETCH=off`).
+    /// arrive ([`fluid::band_prefetch`]; with kept bands those the next step computes
+    /// again; None without particles, where it does not pay, or with
+    /// `SLURRY_BAND_PREFETCH=off`).
     prefetch: Option<BandPrefetch>,
     ids: Vec<u64>,
     fields: bool,
@@ -250,16 +251,6 @@ impl FluidSide {
                 Ok("on") => true,
                 _ => prefetch_pays(config, particles),
             };
-        // Kept bands leave the prefetch little to do (SolidFraction::compute_with).
-        let kept = config.fluid.ibm.band_refresh_cells > 0.0;
-        if prefetch && kept && asked.as_deref() == Ok("on") {
-            eprintln!(
-                "fluid: SLURRY_BAND_PREFETCH=on has no effect with kept bands \
-                 (fluid.ibm.band_refresh_cells = {} > 0): each step computes its few bands itself",
-                config.fluid.ibm.band_refresh_cells
-            );
-        }
-        let prefetch = prefetch && !kept;
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let rayon_set = std::env::var_os("RAYON_NUM_THREADS").is_some();
         join_pool(if prefetch && !rayon_set {

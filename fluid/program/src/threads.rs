@@ -1,7 +1,7 @@
 //! The fluid program's thread rules in a coupled run, apart from the adapter: whether the
 //! bands are computed ahead and the pool leaves a core to the particle solver (a rule
-//! measured on the development VM, for every band computed at every step; kept bands
-//! switch it off; `SLURRY_BAND_PREFETCH=on|off` overrides it then, `docs/debugging.md`),
+//! measured on the development VM, with every band computed at every step and with kept
+//! bands; `SLURRY_BAND_PREFETCH=on|off` overrides it, `docs/debugging.md`),
 //! and the main thread as worker 0 of the pool. None of it changes a
 //! result: the prefetch's hooks give the plain step's bits (`fluid/tests/ibm_hooks.rs`).
 

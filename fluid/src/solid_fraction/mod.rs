@@ -99,11 +99,17 @@ pub struct SolidFraction {
     /// Per sphere: whether its band was computed in the last [`Self::compute`] (with a
     /// refresh distance).
     changed: Vec<bool>,
+    /// Per sphere: whether [`Self::compute_kept`] computes its band itself (scratch).
+    todo: Vec<bool>,
     /// With a refresh distance: how many bands hold each point (per component, per grid
     /// point; [`Self::coverage`]), and which points each band was counted with (the
     /// component in the top two bits of the index).
     cover: Option<Coverage>,
 }
+
+/// Bands computed on one thread between two calls of the `between` hook of
+/// [`SolidFraction::compute_kept`].
+pub(crate) const POLL_EVERY: usize = 8;
 
 /// The number of bands holding each point, kept as the bands change.
 #[derive(Debug, Clone)]
@@ -303,6 +309,7 @@ impl SolidFraction {
             computed: vec![([f64::NAN; 3], f64::NAN); count],
             refresh: 0.0,
             changed: vec![false; count],
+            todo: vec![false; count],
             cover: None,
         };
         for _ in 0..count {
@@ -418,22 +425,75 @@ impl SolidFraction {
                 .for_each(|(band, &(centre, radius))| band.compute(&geometry, centre, radius));
             return;
         }
+        self.compute_kept(|_, _| false, &mut || {});
+    }
+
+    /// Whether a band computed for `done` (centre, radius; NaN before the first) is kept for
+    /// a sphere now at `sphere`: it has moved less than `refresh` (m) and kept its radius.
+    pub(crate) fn keeps(
+        grid: &Grid,
+        periodic: [bool; 3],
+        refresh: f64,
+        sphere: ([f64; 3], f64),
+        done: ([f64; 3], f64),
+    ) -> bool {
+        let d = displacement(sphere.0, done.0, grid, periodic);
+        let moved = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        // A NaN (no band yet) compares false: computed.
+        sphere.1 == done.1 && moved < refresh
+    }
+
+    /// [`Self::compute`] with a refresh distance: the bands of the spheres that moved that
+    /// far are computed again, except those `take(p, band)` swaps in, computed elsewhere for
+    /// sphere p's present centre and radius (it returns whether it did); `between` is called
+    /// after every few bands computed here on one thread. The bits of [`Self::compute`]: a
+    /// band is a function of its sphere alone.
+    pub(crate) fn compute_kept(
+        &mut self,
+        mut take: impl FnMut(usize, &mut Band) -> bool,
+        between: &mut dyn FnMut(),
+    ) {
+        let geometry = self.geometry();
         let (grid, periodic, refresh) = (&self.grid, self.periodic, self.refresh);
-        self.bands
-            .par_iter_mut()
+        let mut here = 0;
+        for (p, ((band, &sphere), done)) in self
+            .bands
+            .iter_mut()
             .zip(&self.spheres)
             .zip(&mut self.computed)
-            .zip(&mut self.changed)
-            .for_each(|(((band, &(centre, radius)), done), changed)| {
-                let d = displacement(centre, done.0, grid, periodic);
-                let moved = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-                // A NaN (no band yet) compares false: computed.
-                *changed = !(radius == done.1 && moved < refresh);
-                if *changed {
-                    band.compute(&geometry, centre, radius);
-                    *done = (centre, radius);
+            .enumerate()
+        {
+            let changed = !Self::keeps(grid, periodic, refresh, sphere, *done);
+            self.changed[p] = changed;
+            self.todo[p] = changed && !take(p, band);
+            if changed {
+                *done = sphere;
+            }
+            here += usize::from(self.todo[p]);
+        }
+        let (spheres, todo) = (&self.spheres, &self.todo);
+        let compute = |(p, band): (usize, &mut Band)| {
+            let (centre, radius) = spheres[p];
+            band.compute(&geometry, centre, radius);
+        };
+        if rayon::current_num_threads() > 1 || here <= POLL_EVERY {
+            self.bands
+                .par_iter_mut()
+                .enumerate()
+                .filter(|(p, _)| todo[*p])
+                .for_each(compute);
+        } else {
+            let mut done = 0;
+            for (p, band) in self.bands.iter_mut().enumerate() {
+                if todo[p] {
+                    compute((p, band));
+                    done += 1;
+                    if done % POLL_EVERY == 0 {
+                        between();
+                    }
                 }
-            });
+            }
+        }
         if let Some(cover) = &mut self.cover {
             for p in 0..self.bands.len() {
                 if self.changed[p] {
@@ -442,6 +502,11 @@ impl SolidFraction {
             }
             cover.find_shared(&self.bands);
         }
+    }
+
+    /// The centre (m) and radius (m) each band was computed for (NaN before the first).
+    pub(crate) fn computed(&self) -> &[([f64; 3], f64)] {
+        &self.computed
     }
 
     /// How many bands hold each point of `component` (0, 1, 2), indexed as the
