@@ -7,7 +7,7 @@
 //! a 1.2e4 1/s shear, the fluid step of the coupled run (n = 227 particle steps of 1e-10 s),
 //! Crank–Nicolson. Each sphere moves with the undisturbed flow (u = γ̇ (y − Ly/2), ω_z =
 //! −γ̇/2), so the kept bands are computed again as often as in a run. It prints, as medians of
-//! REPS blocks of STEPS steps: the particle-free step; the step with the spheres, its
+//! REPS blocks of STEPS steps each, the three kinds alternated: the particle-free step; the step with the spheres, its
 //! forcing stage (the bands, both passes of the summed forcing) and the momentum sums at
 //! the end; and the floor: one pass over every band point that reads the point, the field's
 //! velocity and increment there and writes the increment (what any forcing of these points
@@ -124,17 +124,7 @@ fn ms(d: std::time::Duration, steps: u64) -> f64 {
 fn run(reps: usize, steps: usize) {
     let threads = rayon::current_num_threads();
     let mut x = place();
-    // The particle-free step.
     let mut plain = solver();
-    let mut free = Vec::new();
-    for _ in 0..reps {
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            black_box(plain.step(DT).unwrap());
-        }
-        free.push(t0.elapsed().as_secs_f64() * 1e3 / steps as f64);
-    }
-    // With the spheres.
     let mut s = solver();
     let mut ibm = Kajishima2001Ibm::new(&fluid(), COUNT, RADIUS, IbmParams::default()).unwrap();
     let advance = |ibm: &mut Kajishima2001Ibm, s: &mut FluidSolver, x: &mut Vec<[f64; 3]>| {
@@ -148,36 +138,45 @@ fn run(reps: usize, steps: usize) {
     for _ in 0..3 {
         advance(&mut ibm, &mut s, &mut x);
     }
-    let (mut with, mut forcing, mut end) = (Vec::new(), Vec::new(), Vec::new());
+    let mut velocity = [Vec::new(), Vec::new(), Vec::new()];
+    let mut fields = velocity.clone();
+    let (mut free, mut with, mut forcing, mut end, mut floor) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut stages = StageTimers::default();
     // Bands computed again over the timed steps (a kept band's centre stays).
     let mut recomputed = 0;
+    // The three blocks alternate, so that the machine's drift between them cancels in
+    // their ratios.
     for _ in 0..reps {
-        s.reset_timers();
+        // The particle-free step.
         let t0 = Instant::now();
         for _ in 0..steps {
+            black_box(plain.step(DT).unwrap());
+        }
+        free.push(t0.elapsed().as_secs_f64() * 1e3 / steps as f64);
+        // With the spheres.
+        s.reset_timers();
+        let mut wall = 0.0;
+        for _ in 0..steps {
             let before = ibm.band_state();
+            let t0 = Instant::now();
             advance(&mut ibm, &mut s, &mut x);
+            wall += t0.elapsed().as_secs_f64() * 1e3 / steps as f64;
             recomputed += before
                 .iter()
                 .zip(ibm.band_state())
                 .filter(|(a, b)| a.map(f64::to_bits) != b.map(f64::to_bits))
                 .count();
         }
-        let wall = t0.elapsed().as_secs_f64() * 1e3 / steps as f64;
         let t = *s.timers();
         with.push(wall);
         forcing.push(ms(t.forcing, t.steps));
         end.push(wall - ms(t.total(), t.steps));
         stages = t;
-    }
-    // The floor: one read-modify-write pass over the same band points.
-    let f = ibm.fraction();
-    let points: usize = (0..COUNT).map(|p| f.points(p).len()).sum();
-    let mut fields = [s.u().to_vec(), s.v().to_vec(), s.w().to_vec()];
-    let velocity = [s.u().to_vec(), s.v().to_vec(), s.w().to_vec()];
-    let mut floor = Vec::new();
-    for _ in 0..reps {
+        // The floor: one read-modify-write pass over the same band points.
+        let f = ibm.fraction();
+        velocity = [s.u().to_vec(), s.v().to_vec(), s.w().to_vec()];
+        fields.clone_from(&velocity);
         let t0 = Instant::now();
         for _ in 0..steps {
             for (comp, (inc, vel)) in fields.iter_mut().zip(&velocity).enumerate() {
@@ -191,6 +190,11 @@ fn run(reps: usize, steps: usize) {
         }
         floor.push(t0.elapsed().as_secs_f64() * 1e3 / steps as f64);
     }
+    let f = ibm.fraction();
+    let points: usize = (0..COUNT).map(|p| f.points(p).len()).sum();
+    // Each block's ratio to the particle-free block beside it.
+    let ratio = |v: &[f64]| median(v.iter().zip(&free).map(|(a, b)| a / b).collect());
+    let (with_ratio, forcing_ratio) = (ratio(&with), ratio(&forcing));
     let (free, with, forcing, end, floor) = (
         median(free),
         median(with),
@@ -212,9 +216,7 @@ fn run(reps: usize, steps: usize) {
     );
     println!("  particle-free step: {free:.3} ms");
     println!(
-        "  with the spheres: {with:.3} ms = {:.2}x the particle-free step; forcing stage {forcing:.3} ms = {:.2}x it; momentum sums at the end {end:.3} ms",
-        with / free,
-        forcing / free
+        "  with the spheres: {with:.3} ms = {with_ratio:.2}x the particle-free step; forcing stage {forcing:.3} ms = {forcing_ratio:.2}x it; momentum sums at the end {end:.3} ms (ratios: medians of each block's to the particle-free block beside it)"
     );
     println!(
         "  its other stages (ms/step, last block): viscous {:.3}, poisson {:.3}, correct {:.3}, diagnostics {:.3}",
