@@ -358,15 +358,7 @@ impl SolidFraction {
         }
         let s = &prefetch.shared;
         let generation = s.generation();
-        // A launch for other positions is kept: it is the next step's when the particles
-        // were done before this step got here.
-        let launched = !prefetch.used.load(Ordering::Relaxed)
-            && s.spheres.len() == self.spheres.len()
-            && self.spheres.iter().enumerate().all(|(p, &(c, a))| {
-                let (lc, la) = s.sphere(p);
-                c.map(f64::to_bits) == lc.map(f64::to_bits) && a.to_bits() == la.to_bits()
-            });
-        if launched {
+        if self.launched(prefetch) {
             prefetch.used.store(true, Ordering::Relaxed);
         } else {
             prefetch.count(MISSED, 1);
@@ -424,6 +416,19 @@ impl SolidFraction {
         }
     }
 
+    /// Whether the last launch of `prefetch`, not yet used, holds exactly the spheres of the
+    /// last [`Self::set_spheres`] (bitwise). A launch for other positions is kept: it is the
+    /// next step's when the particles were done before this step got here.
+    fn launched(&self, prefetch: &BandPrefetch) -> bool {
+        let s = &prefetch.shared;
+        !prefetch.used.load(Ordering::Relaxed)
+            && s.spheres.len() == self.spheres.len()
+            && self.spheres.iter().enumerate().all(|(p, &(c, a))| {
+                let (lc, la) = s.sphere(p);
+                c.map(f64::to_bits) == lc.map(f64::to_bits) && a.to_bits() == la.to_bits()
+            })
+    }
+
     /// [`Self::compute_with`] with kept bands: of the bands the step computes again, those
     /// the prefetch thread has done for the launched spheres are taken, the others computed
     /// here ([`Self::compute_kept`]); then the bands' centres are handed to the thread for
@@ -431,13 +436,7 @@ impl SolidFraction {
     fn compute_kept_with(&mut self, prefetch: &BandPrefetch, between: &mut dyn FnMut()) {
         let s = &prefetch.shared;
         let generation = s.generation();
-        let launched = !prefetch.used.load(Ordering::Relaxed)
-            && s.spheres.len() == self.spheres.len()
-            && self.spheres.iter().enumerate().all(|(p, &(c, a))| {
-                let (lc, la) = s.sphere(p);
-                c.map(f64::to_bits) == lc.map(f64::to_bits) && a.to_bits() == la.to_bits()
-            });
-        if launched {
+        if self.launched(prefetch) {
             prefetch.used.store(true, Ordering::Relaxed);
             // The spheres the thread has not claimed are this thread's.
             let mut mine = lock(&prefetch.mine);

@@ -58,6 +58,26 @@ fn a_band_is_kept_within_the_refresh_distance_and_computed_beyond_it() {
     assert_eq!(kept.computed_for()[0], [c2[0], c2[1], c2[2], RADIUS]);
 }
 
+/// Each band's shared points ([`SolidFraction::shared_points`]) are its points that the
+/// coverage counts in more than one band.
+fn assert_shared_points_are_the_coverage(f: &SolidFraction, what: &str) {
+    for c in 0..3 {
+        let cover = f.coverage(c).unwrap();
+        for p in 0..f.count() {
+            let want: Vec<u32> = (0u32..)
+                .zip(f.component_points(p, c))
+                .filter(|(_, q)| cover[q.index] > 1)
+                .map(|(k, _)| k)
+                .collect();
+            assert_eq!(
+                f.shared_points(p, c).unwrap(),
+                &want[..],
+                "{what}: shared points of sphere {p}, component {c}"
+            );
+        }
+    }
+}
+
 /// The shared points of each band (those another band holds too), kept as bands change,
 /// are those the coverage gives: also for a band that is kept while a neighbour comes
 /// within a cell of it and goes away again (its points turn shared and back to alone
@@ -78,21 +98,7 @@ fn shared_points_follow_the_neighbours_of_a_kept_band() {
         let mover = [0.5 + 2.0 * RADIUS + gap, 0.5 + 0.1 * H, 0.5];
         f.update([(fixed, RADIUS), (mover, RADIUS), (far, RADIUS)].into_iter())
             .unwrap();
-        for c in 0..3 {
-            let cover = f.coverage(c).unwrap();
-            for p in 0..3 {
-                let want: Vec<u32> = (0u32..)
-                    .zip(f.component_points(p, c))
-                    .filter(|(_, q)| cover[q.index] > 1)
-                    .map(|(k, _)| k)
-                    .collect();
-                assert_eq!(
-                    f.shared_points(p, c).unwrap(),
-                    &want[..],
-                    "step {k}: sphere {p}, component {c}"
-                );
-            }
-        }
+        assert_shared_points_are_the_coverage(&f, &format!("step {k}"));
         assert_eq!(f.computed_for()[0][..3], fixed, "sphere 0's band is kept");
         let now = f.shared_points(0, 0).unwrap().len();
         turned_shared |= now > before;
@@ -231,22 +237,7 @@ fn points_in_one_band_alone_are_forced_as_when_gathered() {
             }
             // Each band's shared points, kept as the bands change, are those other bands
             // hold too now.
-            let f = ibm.fraction();
-            for c in 0..3 {
-                let cover = f.coverage(c).unwrap();
-                for p in 0..8 {
-                    let want: Vec<u32> = (0u32..)
-                        .zip(f.component_points(p, c))
-                        .filter(|(_, q)| cover[q.index] > 1)
-                        .map(|(k, _)| k)
-                        .collect();
-                    assert_eq!(
-                        f.shared_points(p, c).unwrap(),
-                        &want[..],
-                        "step {k}: shared points of sphere {p}, component {c}"
-                    );
-                }
-            }
+            assert_shared_points_are_the_coverage(ibm.fraction(), &format!("step {k}"));
         }
         // The counts kept as bands changed are those of the bands now.
         let f = ibm.fraction();

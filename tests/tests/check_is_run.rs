@@ -531,6 +531,32 @@ fn check_warns_of_the_held_load_where_particles_aggregate() {
     }
 }
 
+/// The cost line of `slurry check CONFIG --set SETS...`, which must succeed.
+fn cost_line(config: &std::path::Path, sets: &[&str]) -> String {
+    let mut args = vec!["check", config.to_str().unwrap()];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let o = slurry(&args);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{sets:?}: {out}");
+    out.lines()
+        .find(|l| l.starts_with("cost"))
+        .expect("a cost line")
+        .to_owned()
+}
+
+/// The number that follows `after` in `line`.
+fn number_after(line: &str, after: &str) -> f64 {
+    let at = line.find(after).expect(after) + after.len();
+    line[at..]
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse::<f64>()
+        .unwrap_or_else(|e| panic!("{after}: {e} in {line}"))
+}
+
 /// `slurry check`'s cost estimate counts the particle stages the config switches on: the
 /// rolling springs per particle (22 ns a sub-step) and per touching pair of a pre-formed
 /// start (33 ns for the contact, 37 ns more with the springs; a 2 x 2 x 2 block has 1.5
@@ -539,26 +565,7 @@ fn check_warns_of_the_held_load_where_particles_aggregate() {
 fn the_cost_estimate_counts_rolling_springs_and_the_bonds_of_the_start() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
     let config = dir.join("sec44_aggregates.toml");
-    let particles_s = |sets: &[&str]| {
-        let mut args = vec!["check", config.to_str().unwrap()];
-        for s in sets {
-            args.extend(["--set", s]);
-        }
-        let o = slurry(&args);
-        let out = String::from_utf8_lossy(&o.stdout).into_owned();
-        assert!(o.status.success(), "{sets:?}: {out}");
-        let line = out
-            .lines()
-            .find(|l| l.starts_with("cost"))
-            .expect("a cost line");
-        let at = line.find("particles ").expect("particles' seconds") + "particles ".len();
-        line[at..]
-            .split(' ')
-            .next()
-            .unwrap()
-            .parse::<f64>()
-            .unwrap()
-    };
+    let particles_s = |sets: &[&str]| number_after(&cost_line(&config, sets), "particles ");
     let off = [
         "contact.rolling_stiffness=0.0",
         "contact.rolling_friction=0.0",
@@ -635,27 +642,8 @@ fn the_parallel_scheme_estimate_overlaps_the_solvers() {
     let config = dir.join("fig6_agglomerated.toml");
     // (fluid s, particles s, total min) of the cost line.
     let estimate = |sets: &[&str]| {
-        let mut args = vec!["check", config.to_str().unwrap()];
-        for s in sets {
-            args.extend(["--set", s]);
-        }
-        let o = slurry(&args);
-        let out = String::from_utf8_lossy(&o.stdout).into_owned();
-        assert!(o.status.success(), "{sets:?}: {out}");
-        let line = out
-            .lines()
-            .find(|l| l.starts_with("cost"))
-            .expect("a cost line")
-            .to_owned();
-        let number = |after: &str| {
-            let at = line.find(after).expect(after) + after.len();
-            line[at..]
-                .split(' ')
-                .next()
-                .unwrap()
-                .parse::<f64>()
-                .unwrap()
-        };
+        let line = cost_line(&config, sets);
+        let number = |after: &str| number_after(&line, after);
         (
             number("fluid "),
             number("particles "),
