@@ -52,6 +52,26 @@ mod cost {
     pub const FIXED: f64 = 0.5;
 }
 
+/// The DLVO interval the cost estimate takes: the particle solver's (its `stability`
+/// report); without it (another `coupling.dem_program`) a fixed interval as given and
+/// "auto" as every step.
+fn estimate_dlvo_every(c: &Config, stability: Option<&dem::StabilityReport>) -> u32 {
+    match stability {
+        Some(r) => dlvo_interval(c, r).unwrap_or(1),
+        None => match c.dlvo.evaluate_every {
+            dem::DlvoInterval::Steps(k) => k,
+            dem::DlvoInterval::Auto => 1,
+        },
+    }
+}
+
+/// The estimated wall time of a whole run of a checked config, s: the total of `slurry
+/// check`'s cost line.
+pub(crate) fn estimated_seconds(v: &validate::Valid) -> f64 {
+    let every = estimate_dlvo_every(&v.sim, v.dem.as_ref());
+    cost_estimate(&v.sim, &v.plan, every).2
+}
+
 /// The estimated wall time of a run, s: (fluid, particles, total), with the DLVO pairs
 /// evaluated every `dlvo_every` particle steps ([`dlvo_interval`]). The serial scheme adds
 /// the two; the parallel one overlaps them.
@@ -522,15 +542,7 @@ pub fn describe(
         },
         size.checkpoint / 1e6
     );
-    // Without the particle solver's report (another `coupling.dem_program`), a fixed
-    // interval as given and "auto" as every step.
-    let dlvo_every = match stability {
-        Some(r) => dlvo_interval(c, r).unwrap_or(1),
-        None => match c.dlvo.evaluate_every {
-            dem::DlvoInterval::Steps(k) => k,
-            dem::DlvoInterval::Auto => 1,
-        },
-    };
+    let dlvo_every = estimate_dlvo_every(c, stability);
     let (fluid, dem, total) = cost_estimate(c, plan, dlvo_every);
     let _ = writeln!(
         s,
@@ -580,7 +592,7 @@ fn short(x: f64) -> String {
 }
 
 /// Seconds as "12 s", "3.4 min" or "2.1 h".
-fn human_seconds(t: f64) -> String {
+pub(crate) fn human_seconds(t: f64) -> String {
     if t < 10.0 {
         format!("{t:.1} s")
     } else if t < 120.0 {

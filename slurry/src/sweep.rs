@@ -433,7 +433,10 @@ pub(crate) fn sweep(
             by_hand: &[],
         };
         match validate(config, &overrides.unsets, &s, &start) {
-            Ok(valid) => cases.push((i, case, s, valid.plan, valid.config)),
+            Ok(valid) => {
+                let estimate = crate::check::estimated_seconds(&valid);
+                cases.push((i, case, s, valid.plan, valid.config, estimate));
+            }
             Err(e) => {
                 let what: Vec<String> = keys
                     .iter()
@@ -457,7 +460,7 @@ pub(crate) fn sweep(
     // Each run's folder, sets and resolved config; seeds base, base + 1, ...: the
     // config's own seed first.
     let mut points = Vec::new();
-    for (i, case, s, plan, valid) in cases {
+    for (i, case, s, plan, valid, estimate) in cases {
         let label: Vec<&str> = firsts.iter().map(|&k| case.values[k].as_str()).collect();
         let dir = out.join(folder(i, &label.join("_")));
         let label = label.join(", ");
@@ -475,7 +478,7 @@ pub(crate) fn sweep(
                 }
             })
             .collect();
-        points.push((case, label, dir, plan, runs));
+        points.push((case, label, dir, (plan, estimate), runs));
     }
     // With --resume, what each run's folder holds decides how it goes on, and all of it is
     // checked before anything runs.
@@ -506,12 +509,22 @@ pub(crate) fn sweep(
         }
         starts.resize(points.len() * seeds as usize, Resumed::Run(RunStart::New));
     }
+    // What is left to run, by `slurry check`'s estimate (the runs kept by --resume aside).
+    let mut left: f64 = points
+        .iter()
+        .flat_map(|(_, _, _, (_, estimate), runs)| runs.iter().map(move |_| *estimate))
+        .zip(&starts)
+        .filter(|(_, start)| **start != Resumed::Kept)
+        .fold(0.0, |sum, (t, _)| sum + t);
     let mut starts = starts.into_iter();
     eprintln!(
-        "slurry: sweep of {} over {} runs into {}",
+        "slurry: sweep of {} over {} runs into {}: about {} here by slurry check's estimate \
+         (each run to its last strain; a run to a steady state can stop sooner, and bonds \
+         that form are not counted)",
         keys.join(", "),
         points.len() as u64 * seeds,
-        out.display()
+        out.display(),
+        crate::check::human_seconds(left)
     );
     let started = std::time::Instant::now();
     let mut rows = Vec::new();
@@ -519,7 +532,7 @@ pub(crate) fn sweep(
     let mut interrupted = false;
     let total = points.len() as u64 * seeds;
     let mut n = 0;
-    'points: for (case, label, dir, plan, point_runs) in points {
+    'points: for (case, label, dir, (plan, estimate), point_runs) in points {
         let what: Vec<String> = firsts
             .iter()
             .map(|&k| format!("{} = {}", keys[k], case.values[k]))
@@ -528,8 +541,19 @@ pub(crate) fn sweep(
         for (seed, run_dir, sets, _) in point_runs {
             n += 1;
             let start = starts.next().unwrap_or(Resumed::Run(RunStart::New));
+            // The estimate of this run and of those after it.
+            let cost = if start == Resumed::Kept {
+                String::new()
+            } else {
+                left = (left - estimate).max(0.0);
+                format!(
+                    ", about {}; then about {} left",
+                    crate::check::human_seconds(estimate),
+                    crate::check::human_seconds(left)
+                )
+            };
             eprintln!(
-                "slurry: sweep {n}/{total}: {}{} ({} particles, {} fluid steps) -> {}{}",
+                "slurry: sweep {n}/{total}: {}{} ({} particles, {} fluid steps{cost}) -> {}{}",
                 what.join(", "),
                 if seeds > 1 {
                     format!(", particles.seed = {seed}")

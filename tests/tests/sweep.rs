@@ -48,6 +48,34 @@ fn sweep_runs_each_value_and_writes_csv_and_plots() {
     }
     // The table marks the points with caveats.
     assert!(stderr.contains("* the run carries caveats"), "{stderr}");
+    // Each run's line gives the estimate `slurry check` prints for its config, and what is
+    // left of the sweep after it.
+    for (n, rate) in [(1, "5e4"), (2, "1e5")] {
+        let o = slurry(&[
+            "check",
+            config.to_str().unwrap(),
+            "--set",
+            &format!("shear.rate={rate}"),
+        ]);
+        let check = String::from_utf8_lossy(&o.stdout).into_owned();
+        let cost = check.lines().find(|l| l.starts_with("cost")).unwrap();
+        let about = cost
+            .split("about ")
+            .nth(1)
+            .unwrap()
+            .split(" here")
+            .next()
+            .unwrap();
+        let line = stderr
+            .lines()
+            .find(|l| l.starts_with(&format!("slurry: sweep {n}/2:")))
+            .unwrap();
+        assert!(
+            line.contains(&format!("fluid steps, about {about}; then about ")),
+            "{line} against {cost}"
+        );
+    }
+    assert!(stderr.contains("by slurry check's estimate"), "{stderr}");
     for plot in ["sweep", "coordination"] {
         assert!(is_png(&out.join(format!("{plot}.png"))), "{plot}.png");
         let svg = std::fs::read_to_string(out.join(format!("{plot}.svg"))).unwrap();
