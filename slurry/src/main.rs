@@ -141,8 +141,9 @@ enum Cmd {
         #[arg(long, conflicts_with = "resume")]
         overwrite: bool,
         /// Continue the interrupted sweep in the output folder, given with the arguments it
-        /// was started with: its finished runs are kept, an interrupted run continues from
-        /// its latest checkpoint, the others run. A run folder of another config is refused.
+        /// was started with: its finished runs are kept, an interrupted (or failed) run
+        /// continues from its latest checkpoint, the others run. A run folder of another
+        /// config, or another number of seeds, is refused.
         #[arg(long)]
         resume: bool,
     },

@@ -343,6 +343,16 @@ enum Resumed {
     Run(RunStart),
 }
 
+/// The share of a run of `steps` fluid steps in `dir` still to run after its latest
+/// checkpoint (1 without one).
+fn left_of(dir: &Path, steps: u64) -> f64 {
+    let done = slurry_kit::checkpoint::latest(dir)
+        .ok()
+        .flatten()
+        .map_or(0.0, |(step, _)| step as f64 / steps.max(1) as f64);
+    (1.0 - done).clamp(0.0, 1.0)
+}
+
 /// What `--resume` does with the run folder `dir` of a case whose resolved config is
 /// `expected`. A folder holding a run of another config is refused (the sweep's arguments
 /// changed), so the sweep never mixes runs of two sweeps.
@@ -491,7 +501,26 @@ pub(crate) fn sweep(
             );
             return EXIT_CONFIG;
         }
-        for (_, _, _, _, runs) in &points {
+        for (_, _, dir, _, runs) in &points {
+            // A point run with another number of seeds holds its runs elsewhere.
+            let single = dir.join("config.toml").is_file();
+            let ensemble = std::fs::read_dir(dir).is_ok_and(|d| {
+                d.filter_map(Result::ok)
+                    .any(|e| e.file_name().to_string_lossy().starts_with("seed_"))
+            });
+            if (seeds > 1 && single) || (seeds == 1 && ensemble) {
+                eprintln!(
+                    "slurry: cannot resume the sweep: {} holds {} and this sweep asks for {seeds}: \
+                     resume with the sweep's own --seeds, or give --overwrite to run it anew",
+                    dir.display(),
+                    if single {
+                        "the run of one seed"
+                    } else {
+                        "runs of several seeds"
+                    }
+                );
+                return EXIT_CONFIG;
+            }
             for (_, run_dir, _, expected) in runs {
                 match resume_state(run_dir, expected) {
                     Ok(r) => starts.push(r),
@@ -509,13 +538,21 @@ pub(crate) fn sweep(
         }
         starts.resize(points.len() * seeds as usize, Resumed::Run(RunStart::New));
     }
-    // What is left to run, by `slurry check`'s estimate (the runs kept by --resume aside).
+    // What is left to run, by `slurry check`'s estimate (the runs kept by --resume aside,
+    // a resumed one from its checkpoint on).
     let mut left: f64 = points
         .iter()
-        .flat_map(|(_, _, _, (_, estimate), runs)| runs.iter().map(move |_| *estimate))
+        .flat_map(|(_, _, _, (plan, estimate), runs)| {
+            runs.iter()
+                .map(move |(_, run_dir, _, _)| (run_dir, plan.macro_steps, *estimate))
+        })
         .zip(&starts)
-        .filter(|(_, start)| **start != Resumed::Kept)
-        .fold(0.0, |sum, (t, _)| sum + t);
+        .map(|((run_dir, steps, t), start)| match start {
+            Resumed::Kept => 0.0,
+            Resumed::Run(RunStart::Resume) => t * left_of(run_dir, steps),
+            Resumed::Run(_) => t,
+        })
+        .fold(0.0, |sum, t| sum + t);
     let mut starts = starts.into_iter();
     eprintln!(
         "slurry: sweep of {} over {} runs into {}: about {} here by slurry check's estimate \
@@ -541,7 +578,12 @@ pub(crate) fn sweep(
         for (seed, run_dir, sets, _) in point_runs {
             n += 1;
             let start = starts.next().unwrap_or(Resumed::Run(RunStart::New));
-            // The estimate of this run and of those after it.
+            // The estimate of this run (a resumed one from its checkpoint on) and of those
+            // after it.
+            let estimate = match start {
+                Resumed::Run(RunStart::Resume) => estimate * left_of(&run_dir, plan.macro_steps),
+                _ => estimate,
+            };
             let cost = if start == Resumed::Kept {
                 String::new()
             } else {

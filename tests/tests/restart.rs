@@ -660,6 +660,17 @@ fn an_interrupted_sweep_resumes_keeping_its_finished_runs() {
     }
     let csv = |d: &Path| std::fs::read_to_string(d.join("sweep.csv")).unwrap();
     assert_eq!(csv(&out).lines().count(), 3, "{}", csv(&out));
+    // Another number of seeds: refused (the runs of one seed are where an ensemble's
+    // point folder would be).
+    let mut ensemble = args(&out);
+    ensemble.extend(["--seeds", "2", "--resume"].map(String::from));
+    let o = Command::new(bin("slurry"))
+        .args(&ensemble)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("the run of one seed"), "{stderr}");
     // A folder that holds no sweep is not resumed.
     let mut none = args(&dir.join("nothing"));
     none.push("--resume".into());

@@ -482,6 +482,7 @@ impl SolidFraction {
                 .enumerate()
                 .filter(|(p, _)| todo[*p])
                 .for_each(compute);
+            between();
         } else {
             let mut done = 0;
             for (p, band) in self.bands.iter_mut().enumerate() {
