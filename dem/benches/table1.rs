@@ -16,6 +16,8 @@
 //! cargo bench -p dem --bench table1 -- --snapshot FILE SCALE [...]   # from a coupled run's state
 //! cargo bench -p dem --bench table1 -- --threads 2 [...]   # the parallel stages on 2 threads
 //! cargo bench -p dem --bench table1 -- --dlvo-every K [...]   # the DLVO forces every K steps
+//! cargo bench -p dem --bench table1 -- --plain-contacts [...]   # the one-pair-at-a-time contact pass
+//! cargo bench -p dem --bench table1 -- --avx2-contacts [...]   # the batched one, 4 pairs at a time
 //! ```
 //!
 //! `--snapshot FILE SCALE` starts instead from a snapshot of a coupled run of that scene
@@ -309,6 +311,17 @@ fn main() {
             args.drain(k..k + 2);
             n
         });
+    // `--plain-contacts`: the one-pair-at-a-time contact pass instead of the batched one;
+    // `--avx2-contacts`: the batched one four pairs at a time.
+    let contact_level = ["--plain-contacts", "--avx2-contacts"]
+        .into_iter()
+        .zip([dem::ContactLevel::Baseline, dem::ContactLevel::Avx2])
+        .find_map(|(flag, level)| {
+            let k = args.iter().position(|a| a == flag)?;
+            args.remove(k);
+            Some(level)
+        })
+        .unwrap_or(dem::ContactLevel::Avx512);
     if let Some(k) = args.iter().position(|a| a == "--lammps") {
         let dir = std::path::PathBuf::from(args.get(k + 1).expect("--lammps DIR"));
         std::fs::create_dir_all(&dir).expect("create the folder");
@@ -340,6 +353,7 @@ fn main() {
     };
     let mut s = scene(extra, start, dlvo_every);
     s.set_threads(threads).expect("a thread count");
+    let contact_level = s.set_contact_level(contact_level);
     let (mut wall, mut cpu) = (Vec::new(), Vec::new());
     for _ in 0..reps {
         let (t0, c0) = (Instant::now(), cpu_seconds());
@@ -359,7 +373,7 @@ fn main() {
     };
     let d = s.diagnostics();
     println!(
-        "table1 scene{}, {} particles, {} listed pairs, {} touching, {} list builds, {} thread(s), DLVO every {} step(s)",
+        "table1 scene{}, {} particles, {} listed pairs, {} touching, {} list builds, {} thread(s), DLVO every {} step(s), {} contact pass",
         match extra {
             Extra::None => "",
             Extra::Rolling => " with rolling resistance",
@@ -371,7 +385,12 @@ fn main() {
         d.overlap_count,
         d.neighbour_builds,
         s.threads(),
-        s.dlvo_every()
+        s.dlvo_every(),
+        match contact_level {
+            dem::ContactLevel::Baseline => "plain",
+            dem::ContactLevel::Avx2 => "AVX2",
+            dem::ContactLevel::Avx512 => "AVX-512",
+        }
     );
     println!("us per step, {reps} x {steps} steps: wall {}", fmt(&wall));
     println!("us per step, {reps} x {steps} steps: cpu  {}", fmt(&cpu));

@@ -189,6 +189,17 @@ pub(crate) struct State<'a> {
     pub equal: bool,
 }
 
+impl State<'_> {
+    /// Where every particle is equal (the usual monodisperse scene), the dashpots
+    /// `(eta_n, eta_t)` (kg/s) of every pair: one pair's, the same bits as each pair's own.
+    pub(crate) fn uniform_dashpots(&self, law: &ContactLaw) -> Option<(f64, f64)> {
+        (!self.x.is_empty() && self.equal).then(|| {
+            let (m, r, i) = (self.inv_m[0], self.r[0], self.inv_i[0]);
+            law.dashpots(effective_mass(m, m), tangential_mass(m, m, r, i, r, i))
+        })
+    }
+}
+
 /// Whether every entry of each array equals its first, bit for bit ([`State::equal`]).
 pub(crate) fn all_equal(arrays: &[&[f64]]) -> bool {
     arrays
@@ -214,15 +225,7 @@ pub(crate) fn pair_contacts(
 ) {
     use crate::vec3::{add_assign, clear, cross, sub_assign};
     let n = s.x.len();
-    // Equal particles (the usual monodisperse scene): one pair's masses and dashpots for
-    // all, the same bits as each pair's own.
-    let uniform = (n > 0 && s.equal).then(|| {
-        let m_eff = effective_mass(s.inv_m[0], s.inv_m[0]);
-        let m_tan = tangential_mass(
-            s.inv_m[0], s.inv_m[0], s.r[0], s.inv_i[0], s.r[0], s.inv_i[0],
-        );
-        law.dashpots(m_eff, m_tan)
-    });
+    let uniform = s.uniform_dashpots(law);
     for i in 0..n {
         let (xi, ri) = (s.x[i], s.r[i]);
         // Only near pairs can touch; the others' histories stay zero.

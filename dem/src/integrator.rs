@@ -13,7 +13,8 @@
 //! One step: half kick with the old forces; drift (and periodic wrap); neighbour-list update;
 //! new forces (external load + contacts + DLVO + optional drag); half kick.
 
-use crate::contact::{ContactLaw, State, pair_contacts};
+use crate::contact::{ContactLaw, State};
+use crate::contact_lanes::{ContactScratch, Level as ContactLevel, pair_contacts_lanes};
 use crate::crew::Crew;
 use crate::dlvo::{Dlvo, PairScratch, pair_dlvo};
 use crate::drag::stokes_drag;
@@ -78,6 +79,8 @@ pub struct DemSolver {
     pub(crate) lub_pairs: Option<LubricationPairs>,
     /// Threads of the parallel stages in [`DemSolver::advance`] ([`DemSolver::set_threads`]).
     threads: usize,
+    /// The touching pairs of the batched contact pass ([`DemSolver::set_contact_level`]).
+    contact_scratch: ContactScratch,
     /// Scratch of the parallel DLVO pass.
     dlvo_scratch: PairScratch,
     /// Particle steps between DLVO evaluations ([`crate::DlvoInterval`], resolved), >= 1.
@@ -205,6 +208,7 @@ impl DemSolver {
             lag: None,
             lub_pairs: None,
             threads: 1,
+            contact_scratch: ContactScratch::default(),
             dlvo_scratch: PairScratch::default(),
             dlvo_every: 1,
             slow_force: Vec::new(),
@@ -369,6 +373,15 @@ impl DemSolver {
         }
         self.threads = threads;
         Ok(())
+    }
+
+    /// Evaluates the pair contacts with the instruction set `level` (capped at the CPU's
+    /// widest, the default), [`ContactLevel::Baseline`] one pair at a time: the plain
+    /// pass, which the batched ones reproduce bit for bit (`dem/src/contact_lanes.rs`); for
+    /// comparing them. Returns the level in use.
+    pub fn set_contact_level(&mut self, level: ContactLevel) -> ContactLevel {
+        self.contact_scratch = ContactScratch::at(level);
+        self.contact_scratch.level()
     }
 
     /// Particle steps between DLVO evaluations in use (`DemParams::dlvo_every`, resolved):
@@ -764,7 +777,7 @@ impl DemSolver {
         self.timers.integration += clock.lap();
         let search = self.params.contact_search;
         if search {
-            pair_contacts(
+            pair_contacts_lanes(
                 &self.law,
                 &self.domain,
                 &mut self.list,
@@ -773,6 +786,7 @@ impl DemSolver {
                 &mut self.torque,
                 dt,
                 &mut self.pair_virial_xy,
+                &mut self.contact_scratch,
             );
             if let Some(law) = &self.rolling {
                 pair_rolling(law, &self.domain, &mut self.list, s, &mut self.torque, dt);

@@ -2,7 +2,8 @@
 //!
 //! Stages, one per file, in the order of a step ([`DemSolver::step`]):
 //! [`integrator`] (velocity Verlet half kick, drift), [`neighbour`] (cell list + Verlet skin),
-//! [`contact`] (linear spring-dashpot, tangential history, Coulomb), [`rolling`] (optional
+//! [`contact`] (linear spring-dashpot, tangential history, Coulomb; evaluated in the vector
+//! units by `contact_lanes.rs`, the same bits), [`rolling`] (optional
 //! rolling and twisting resistance of bonded pairs), [`walls`] (moving plane
 //! walls), [`dlvo`] (van der Waals + double layer), [`drag`] (optional Stokes closure),
 //! [`integrator`] (half kick), [`lubrication`] (optional correction of the unresolved gaps,
@@ -16,6 +17,7 @@
 pub mod arrangement;
 mod checkpoint;
 pub mod contact;
+mod contact_lanes;
 mod crew;
 pub mod diagnostics;
 pub mod dlvo;
@@ -36,6 +38,7 @@ pub mod timers;
 pub mod vec3;
 pub mod walls;
 
+pub use contact_lanes::Level as ContactLevel;
 pub use diagnostics::DemDiagnostics;
 pub use dlvo::Dlvo;
 pub use error::DemError;

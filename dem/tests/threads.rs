@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{collision_params, random_slurry};
+use common::{collision_params, random_slurry, state_bits};
 use dem::{ContactParams, DemSolver, DlvoParams};
 
 /// Everything the steps leave, as bits: positions, velocities, spins, forces, torques, the
@@ -33,19 +33,7 @@ fn run(threads: usize, zeta: f64, ionic_strength: f64, every: u32) -> (Vec<u64>,
         s.advance(600);
         virial.push(s.take_mean_pair_virial_xy());
     }
-    let p = s.particles();
-    let bits: Vec<u64> = p
-        .position
-        .iter()
-        .chain(&p.velocity)
-        .chain(&p.angular_velocity)
-        .chain(s.forces())
-        .chain(s.torques())
-        .chain(&s.wall_impulse())
-        .flatten()
-        .chain(&virial)
-        .map(|x| x.to_bits())
-        .collect();
+    let bits = state_bits(&s, &virial);
     (bits, s.neighbour_list().builds())
 }
 

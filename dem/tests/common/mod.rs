@@ -87,3 +87,20 @@ pub fn random_slurry(
     }
     p
 }
+
+/// Everything a solver's steps leave, as bits: positions, velocities, spins, forces,
+/// torques, the wall impulses, and `extra` (say, the interparticle stress sums taken).
+pub fn state_bits(s: &DemSolver, extra: &[f64]) -> Vec<u64> {
+    let p = s.particles();
+    p.position
+        .iter()
+        .chain(&p.velocity)
+        .chain(&p.angular_velocity)
+        .chain(s.forces())
+        .chain(s.torques())
+        .chain(&s.wall_impulse())
+        .flatten()
+        .chain(extra)
+        .map(|x| x.to_bits())
+        .collect()
+}
