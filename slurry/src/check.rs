@@ -126,16 +126,8 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan, dlvo_every: u32) -> (f64, f
     } else {
         0.0
     };
-    // The touching pairs per particle of the start: a pre-formed aggregate's bonds (a 2 x 2
-    // x 2 block has 12 for 8 particles, a chain of k has k - 1, other blocks at least
-    // k - 1). Bonds that form during a run are not foreseen: an aggregating run from a
-    // random start costs more as it aggregates.
-    let k = c.particles.aggregate_size.max(1) as f64;
-    let bonds = match c.particles.arrangement {
-        Arrangement::Block if c.particles.aggregate_size == 8 => 1.5,
-        Arrangement::Block | Arrangement::Chain => (k - 1.0) / k,
-        _ => 0.0,
-    };
+    let strain = plan.duration * c.shear.rate.abs();
+    let bonds = mean_bonds(c, strain);
     let per_bond = cost::CONTACT_PER_PAIR
         + if rolling_on {
             cost::ROLLING_PER_PAIR
@@ -159,6 +151,72 @@ pub(crate) fn cost_estimate(c: &Config, plan: &Plan, dlvo_every: u32) -> (f64, f
     (fluid, dem, cost::FIXED + total)
 }
 
+/// The touching pairs per particle of the start: a pre-formed aggregate's bonds (a 2 x 2 x
+/// 2 block has 12 for 8 particles, a chain of k has k - 1, other blocks at least k - 1).
+fn start_bonds(c: &Config) -> f64 {
+    let k = c.particles.aggregate_size.max(1) as f64;
+    match c.particles.arrangement {
+        Arrangement::Block if c.particles.aggregate_size == 8 => 1.5,
+        Arrangement::Block | Arrangement::Chain => (k - 1.0) / k,
+        _ => 0.0,
+    }
+}
+
+/// The coordination number the network of an aggregating scene reaches, against its Mason
+/// number: Table 1's agglomerated scene from a random start, to strain 20 (φ = 0.25;
+/// docs/reproducing-the-paper.md § Figs. 6 and 7 and § Fig. 8; the blocks of section 4.4 at
+/// φ = 0.1 and Ma = 0.1 reach 5.25, so it is taken as independent of φ). Interpolated in
+/// log Ma, held beyond the ends.
+const NETWORK_COORDINATION: [(f64, f64); 6] = [
+    (0.0103, 5.6),
+    (0.103, 5.1),
+    (0.517, 3.8),
+    (1.03, 2.0),
+    (2.07, 1.4),
+    (10.3, 1.27),
+];
+
+/// The strain over which an aggregating scene's coordination number approaches the
+/// network's, `Z(γ) = Z_n - (Z_n - Z_0) exp(-γ / γ_n)`: from the random starts at Ma = 0.01
+/// and 0.1, 1.3 and 2.9.
+const NETWORK_STRAIN: f64 = 2.0;
+
+/// The network's coordination number at Mason number `ma` ([`NETWORK_COORDINATION`]).
+fn network_coordination(ma: f64) -> f64 {
+    let t = &NETWORK_COORDINATION;
+    let x = ma.max(t[0].0).min(t[t.len() - 1].0).ln();
+    let k = t
+        .windows(2)
+        .position(|w| x <= w[1].0.ln())
+        .unwrap_or(t.len() - 2);
+    let ((m0, z0), (m1, z1)) = (t[k], t[k + 1]);
+    z0 + (z1 - z0) * (x - m0.ln()) / (m1.ln() - m0.ln())
+}
+
+/// The touching pairs per particle over a run to `strain`, on average: the start's bonds,
+/// and in an aggregating scene (attractive, Ma at most `AGGREGATING_MASON`) those the
+/// network forms or breaks on its way to [`network_coordination`] (one pair per two
+/// coordinations), `Z̄ = Z_n - (Z_n - Z_0) g`, `g = (γ_n / γ) (1 - exp(-γ / γ_n))`.
+fn mean_bonds(c: &Config, strain: f64) -> f64 {
+    let start = start_bonds(c);
+    let Some(ma) = network_mason(c) else {
+        return start;
+    };
+    if c.particle_count() == 0 || strain <= 0.0 {
+        return start;
+    }
+    let (z_n, z_0) = (network_coordination(ma), 2.0 * start);
+    let g = -NETWORK_STRAIN / strain * (-strain / NETWORK_STRAIN).exp_m1();
+    0.5 * (z_n - (z_n - z_0) * g)
+}
+
+/// The Mason number of a scene whose bonds form a network ([`mean_bonds`]).
+fn network_mason(c: &Config) -> Option<f64> {
+    slurry_scene::analysis::groups(c)
+        .mason
+        .filter(|&m| m <= crate::caveats::AGGREGATING_MASON)
+}
+
 /// What the cost estimate of a whole run does not foresee, one line each: where a run to a
 /// steady state can stop (`time.until_steady`: from `time.steady_min_strain` on, the cost
 /// in proportion to the strain), and that bonds forming from a random start add their
@@ -175,14 +233,16 @@ fn cost_caveats(c: &Config, plan: &Plan, requested: &Config, total: f64) -> Vec<
             human_seconds(cost::FIXED + (total - cost::FIXED) * share)
         ));
     }
-    let aggregating = slurry_scene::analysis::groups(requested)
-        .mason
-        .is_some_and(|m| m <= crate::caveats::AGGREGATING_MASON);
-    if aggregating && plan.particle_count > 0 && c.particles.arrangement == Arrangement::Random {
-        lines.push(
-            "not counted: the bonds that form during the run (an aggregating scene): their contacts can cost more than the rest of the particles' step (Table 1's water scene at Ma = 0.1, Z -> 5: particles 3.2e3 s against an estimated 7.8e2 s; docs/performance.md § The cost estimate)"
-                .to_string(),
-        );
+    let strain = plan.duration * c.shear.rate.abs();
+    if let Some(ma) = network_mason(requested).filter(|_| plan.particle_count > 0) {
+        lines.push(format!(
+            "counted: the bonds of a network (an aggregating scene, Ma = {}): Z from {} towards about {} over a strain of about {}, {} touching pairs a particle on average (docs/performance.md § The cost estimate)",
+            short(ma),
+            short(2.0 * start_bonds(c)),
+            short(network_coordination(ma)),
+            short(NETWORK_STRAIN),
+            short(mean_bonds(c, strain)),
+        ));
     }
     lines
 }
@@ -696,5 +756,76 @@ pub fn scheme_line(c: &Config) -> String {
              corrected by -{f} x 6 pi mu a (v - v_ref) (coupling.lag_drag_factor = {f})",
             f = c.coupling.lag_drag_factor
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config(text: &str, sets: &[&str]) -> Config {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Config::parse(text, &sets).unwrap()
+    }
+
+    const AGGLOMERATED: &str = include_str!("../../configs/fig6_agglomerated.toml");
+    const DISPERSED: &str = include_str!("../../configs/fig6_dispersed.toml");
+
+    /// The network's coordination number passes through its measured points, falls with
+    /// the Mason number between them and is held beyond the ends.
+    #[test]
+    fn the_network_coordination_follows_the_measured_runs() {
+        for (ma, z) in NETWORK_COORDINATION {
+            assert!((network_coordination(ma) - z).abs() < 1e-12, "{ma}");
+        }
+        let mut last = f64::INFINITY;
+        for k in 0..200 {
+            let z = network_coordination(1e-3 * 1.05f64.powi(k));
+            assert!(z <= last, "{k}");
+            last = z;
+        }
+        assert_eq!(network_coordination(1e-4), 5.6);
+        assert_eq!(network_coordination(50.0), 1.27);
+    }
+
+    /// The mean touching pairs a particle: none from a random start in a short run, half the
+    /// network's coordination in a long one, pre-formed blocks' 1.5 pairs moving towards it;
+    /// a dispersed scene and one past break-up keep the start's.
+    #[test]
+    fn bonds_form_towards_the_network_in_an_aggregating_scene() {
+        let c = config(
+            AGGLOMERATED,
+            &["shear.rate=12", "shear.similarity_factor=1000"],
+        );
+        let ma = network_mason(&c).expect("aggregating");
+        assert!((ma - 0.0103).abs() < 1e-3, "{ma}");
+        let z = network_coordination(ma);
+        assert!(mean_bonds(&c, 1e-9) < 1e-8);
+        assert!((mean_bonds(&c, 1e6) - 0.5 * z).abs() < 1e-5);
+        // Strain 20: Z̄ = Z_n (1 - (2/20)(1 - e^-10)).
+        let want = 0.5 * z * (1.0 - 0.1 * (1.0 - (-10.0f64).exp()));
+        assert!((mean_bonds(&c, 20.0) - want).abs() < 1e-12 * want);
+        let blocks = config(
+            AGGLOMERATED,
+            &[
+                "shear.rate=12",
+                "shear.similarity_factor=1000",
+                "particles.arrangement=\"block\"",
+                "particles.aggregate_size=8",
+            ],
+        );
+        assert!(mean_bonds(&blocks, 1e-9) > 1.5 - 1e-8);
+        assert!(mean_bonds(&blocks, 20.0) > mean_bonds(&c, 20.0));
+        assert!((mean_bonds(&blocks, 1e6) - 0.5 * z).abs() < 1e-5);
+        // Past break-up (Ma = 86) and without attraction: the start's bonds only.
+        let fast = config(
+            AGGLOMERATED,
+            &["shear.rate=1e5", "shear.similarity_factor=1"],
+        );
+        assert!(network_mason(&fast).is_none());
+        assert_eq!(mean_bonds(&fast, 20.0), 0.0);
+        let dispersed = config(DISPERSED, &[]);
+        assert!(network_mason(&dispersed).is_none());
+        assert_eq!(mean_bonds(&dispersed, 20.0), 0.0);
     }
 }

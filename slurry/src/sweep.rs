@@ -556,8 +556,7 @@ pub(crate) fn sweep(
     let mut starts = starts.into_iter();
     eprintln!(
         "slurry: sweep of {} over {} runs into {}: about {} here by slurry check's estimate \
-         (each run to its last strain; a run to a steady state can stop sooner, and bonds \
-         that form are not counted)",
+         (each run to its last strain; a run to a steady state can stop sooner)",
         keys.join(", "),
         points.len() as u64 * seeds,
         out.display(),

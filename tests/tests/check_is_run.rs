@@ -558,11 +558,14 @@ fn number_after(line: &str, after: &str) -> f64 {
 }
 
 /// `slurry check`'s cost estimate counts the particle stages the config switches on: the
-/// rolling springs per particle (22 ns a sub-step) and per touching pair of a pre-formed
-/// start (33 ns for the contact, 37 ns more with the springs; a 2 x 2 x 2 block has 1.5
-/// pairs a particle), as docs/performance.md § The cost estimate states.
+/// rolling springs per particle (22 ns a sub-step) and per touching pair (33 ns for the
+/// contact, 37 ns more with the springs), the touching pairs those of the start (a 2 x 2 x 2
+/// block has 1.5 a particle) moving towards the network's, Z̄ = Z_n - (Z_n - Z_0) g with
+/// g = (2 / strain) (1 - exp(-strain / 2)), as docs/performance.md § The cost estimate
+/// states: section 4.4's blocks and the same particles from a random start, at Ma = 0.1 to
+/// strain 35.
 #[test]
-fn the_cost_estimate_counts_rolling_springs_and_the_bonds_of_the_start() {
+fn the_cost_estimate_counts_rolling_springs_and_the_bonds_of_the_network() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
     let config = dir.join("sec44_aggregates.toml");
     let particles_s = |sets: &[&str]| number_after(&cost_line(&config, sets), "particles ");
@@ -574,23 +577,31 @@ fn the_cost_estimate_counts_rolling_springs_and_the_bonds_of_the_start() {
     ];
     let random = ["particles.arrangement=\"random\""];
     let both: Vec<&str> = off.iter().chain(&random).copied().collect();
-    // 214 146 fluid steps of 227 sub-steps, 256 particles.
+    // The network's coordination number, as printed (to three decimals).
+    let o = slurry(&["check", config.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let line = out
+        .lines()
+        .find(|l| l.contains("counted: the bonds of a network"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(line.contains("Z from 3 towards about "), "{line}");
+    let z_n = number_after(line, "towards about ");
+    assert!((5.0..5.2).contains(&z_n), "{line}");
+    // 214 146 fluid steps of 227 sub-steps, 256 particles, strain 35.
     let particle_steps = 214_146.0 * 227.0 * 256.0;
+    let g = 2.0 / 35.0 * (1.0 - (-17.5f64).exp());
+    let (random_bonds, block_bonds) = (0.5 * z_n * (1.0 - g), 0.5 * (z_n - (z_n - 3.0) * g));
     let springs = particles_s(&random) - particles_s(&both);
-    assert!(
-        (springs / (particle_steps * 22e-9) - 1.0).abs() < 1e-3,
-        "{springs}"
-    );
+    let want = particle_steps * (22e-9 + random_bonds * 37e-9);
+    assert!((springs / want - 1.0).abs() < 1e-3, "{springs} {want}");
     let bonds = particles_s(&[]) - particles_s(&random);
-    assert!(
-        (bonds / (particle_steps * 1.5 * 70e-9) - 1.0).abs() < 1e-3,
-        "{bonds}"
-    );
+    let want = particle_steps * (block_bonds - random_bonds) * 70e-9;
+    assert!((bonds / want - 1.0).abs() < 3e-3, "{bonds} {want}");
 }
 
-/// `slurry check` says what its cost estimate leaves out: where a run to a steady state can
-/// stop at the earliest (its cost in proportion to the strain), and, on an aggregating scene
-/// from a random start, the bonds that form during the run; neither on a scene without them.
+/// `slurry check` says what its cost estimate assumes beyond the config: where a run to a
+/// steady state can stop at the earliest (its cost in proportion to the strain), and, on an
+/// aggregating scene, the network its bonds form; neither on a scene without them.
 #[test]
 fn the_cost_estimate_names_the_earliest_steady_stop_and_the_bonds_to_come() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
@@ -624,13 +635,13 @@ fn the_cost_estimate_names_the_earliest_steady_stop_and_the_bonds_to_come() {
     // In proportion to the strain (the fixed half second aside), to the printed rounding.
     assert!((earliest / whole - 0.25).abs() < 0.01, "{whole} {earliest}");
     assert!(
-        out.contains("not counted: the bonds that form during the run"),
+        out.contains("counted: the bonds of a network (an aggregating scene, Ma = 1.03"),
         "{out}"
     );
     // A dispersed scene to a fixed strain: neither line.
     let out = lines("quickstart.toml");
     assert!(!out.contains("a run steady at its first test"), "{out}");
-    assert!(!out.contains("not counted: the bonds"), "{out}");
+    assert!(!out.contains("the bonds of a network"), "{out}");
 }
 
 /// The parallel scheme's estimate overlaps the two solvers: the particles' seconds as in
