@@ -141,6 +141,19 @@ pub(crate) fn pair_contacts_lanes(
     if level == Level::Baseline || 3 * list.history.len().max(n) > i32::MAX as usize {
         return crate::contact::pair_contacts(law, domain, list, s, f, t, dt, virial_xy);
     }
+    // What the kernel's gathers rely on: every particle array has an entry for each
+    // particle, and every pair of `partner` a history.
+    assert!(
+        [s.v.len(), s.w.len(), s.vp.len(), s.wp.len(), s.r.len()]
+            .iter()
+            .all(|&l| l == n),
+        "a particle array of another length"
+    );
+    assert_eq!(
+        list.partner.len(),
+        list.history.len(),
+        "a pair without a history"
+    );
     let uniform = s.uniform_dashpots(law);
     scratch.reserve(list.near.len() + LANES);
     // The touching pairs, in list order; the others' contacts have ended.
@@ -200,8 +213,9 @@ pub(crate) fn pair_contacts_lanes(
     };
     match level {
         // SAFETY: the CPU has the level (`ContactScratch::level` is at most the widest);
-        // every offset in `scratch` is that of an entry of the arrays it indexes (i, j < n
-        // and p < the history's length, as indexed above).
+        // every offset in `scratch` is that of an entry of the arrays it indexes: i < n by
+        // the loop, j < n as `s.x[j]` was indexed, p < the history's length as
+        // `list.partner[p]` was, and the arrays' lengths are asserted above.
         #[cfg(target_arch = "x86_64")]
         Level::Avx512 => unsafe { avx512::batches(&k, s, &list.history, scratch) },
         // SAFETY: as above.
