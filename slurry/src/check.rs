@@ -45,8 +45,9 @@ mod cost {
     pub const LUBRICATION_PER_PAIR: f64 = 95e-9;
     /// The fluid's time in the parallel scheme against the serial one's: its threads share
     /// the cores with the particle solver's instead of having both while the particles
-    /// wait (Table 1's agglomerated scene to strain 0.2, the DLVO forces every 4 steps: fluid
-    /// compute 12.5-13.0 s parallel against 9.9-10.7 s serial).
+    /// wait (Table 1's agglomerated scene to strain 0.2, the DLVO forces every 4 steps:
+    /// fluid compute 12.5-13.0 s parallel against 9.9-10.7 s serial; its dispersed scene
+    /// at 1.2e4 1/s to strain 1: 45.3 s against 35.0 s).
     pub const PARALLEL_FLUID: f64 = 1.25;
     /// Start-up and shut-down of a run (programs, handshake, output), s.
     pub const FIXED: f64 = 0.5;
@@ -162,26 +163,32 @@ fn start_bonds(c: &Config) -> f64 {
     }
 }
 
-/// The coordination number the network of an aggregating scene reaches, against its Mason
-/// number: Table 1's agglomerated scene from a random start, to strain 20 (φ = 0.25;
-/// docs/reproducing-the-paper.md § Figs. 6 and 7 and § Fig. 8; the blocks of section 4.4 at
-/// φ = 0.1 and Ma = 0.1 reach 5.25, so it is taken as independent of φ). Interpolated in
-/// log Ma, held beyond the ends.
-const NETWORK_COORDINATION: [(f64, f64); 6] = [
+/// The coordination number an attractive scene's particles reach, against its Mason number:
+/// Table 1's agglomerated scene from a random start, to its steady state or strain 20
+/// (φ = 0.25; docs/reproducing-the-paper.md § Figs. 6 and 7 and § Fig. 8; the blocks of
+/// section 4.4 at φ = 0.1 and Ma = 0.1 reach 5.25, so it is taken as independent of φ): a
+/// network below Ma ~ 1, the pairs the shear presses together above. Interpolated in log
+/// Ma, held below the first point; none counted beyond [`NETWORK_MASON`].
+const NETWORK_COORDINATION: [(f64, f64); 7] = [
     (0.0103, 5.6),
     (0.103, 5.1),
     (0.517, 3.8),
     (1.03, 2.0),
     (2.07, 1.4),
     (10.3, 1.27),
+    (86.1, 1.22),
 ];
+
+/// The largest Mason number of [`NETWORK_COORDINATION`]'s runs: beyond it (a dispersed
+/// slurry's weak secondary minimum) no bonds are counted.
+const NETWORK_MASON: f64 = 100.0;
 
 /// The strain over which an aggregating scene's coordination number approaches the
 /// network's, `Z(γ) = Z_n - (Z_n - Z_0) exp(-γ / γ_n)`: from the random starts at Ma = 0.01
 /// and 0.1, 1.3 and 2.9.
 const NETWORK_STRAIN: f64 = 2.0;
 
-/// The network's coordination number at Mason number `ma` ([`NETWORK_COORDINATION`]).
+/// The coordination number reached at Mason number `ma` ([`NETWORK_COORDINATION`]).
 fn network_coordination(ma: f64) -> f64 {
     let t = &NETWORK_COORDINATION;
     let x = ma.max(t[0].0).min(t[t.len() - 1].0).ln();
@@ -194,9 +201,9 @@ fn network_coordination(ma: f64) -> f64 {
 }
 
 /// The touching pairs per particle over a run to `strain`, on average: the start's bonds,
-/// and in an aggregating scene (attractive, Ma at most `AGGREGATING_MASON`) those the
-/// network forms or breaks on its way to [`network_coordination`] (one pair per two
-/// coordinations), `Z̄ = Z_n - (Z_n - Z_0) g`, `g = (γ_n / γ) (1 - exp(-γ / γ_n))`.
+/// and in an attractive scene (Ma at most [`NETWORK_MASON`]) those that form or break on
+/// the way to [`network_coordination`] (one pair per two coordinations),
+/// `Z̄ = Z_n - (Z_n - Z_0) g`, `g = (γ_n / γ) (1 - exp(-γ / γ_n))`.
 fn mean_bonds(c: &Config, strain: f64) -> f64 {
     let start = start_bonds(c);
     let Some(ma) = network_mason(c) else {
@@ -210,11 +217,11 @@ fn mean_bonds(c: &Config, strain: f64) -> f64 {
     0.5 * (z_n - (z_n - z_0) * g)
 }
 
-/// The Mason number of a scene whose bonds form a network ([`mean_bonds`]).
+/// The Mason number of an attractive scene whose bonds [`mean_bonds`] counts.
 fn network_mason(c: &Config) -> Option<f64> {
     slurry_scene::analysis::groups(c)
         .mason
-        .filter(|&m| m <= crate::caveats::AGGREGATING_MASON)
+        .filter(|&m| m <= NETWORK_MASON)
 }
 
 /// What the cost estimate of a whole run does not foresee, one line each: where a run to a
@@ -236,7 +243,7 @@ fn cost_caveats(c: &Config, plan: &Plan, requested: &Config, total: f64) -> Vec<
     let strain = plan.duration * c.shear.rate.abs();
     if let Some(ma) = network_mason(requested).filter(|_| plan.particle_count > 0) {
         lines.push(format!(
-            "counted: the bonds of a network (an aggregating scene, Ma = {}): Z from {} towards about {} over a strain of about {}, {} touching pairs a particle on average (docs/performance.md § The cost estimate)",
+            "counted: the touching pairs of an attractive scene (Ma = {}): Z from {} towards about {} over a strain of about {}, {} a particle on average (docs/performance.md § The cost estimate)",
             short(ma),
             short(2.0 * start_bonds(c)),
             short(network_coordination(ma)),
@@ -785,12 +792,12 @@ mod tests {
             last = z;
         }
         assert_eq!(network_coordination(1e-4), 5.6);
-        assert_eq!(network_coordination(50.0), 1.27);
+        assert_eq!(network_coordination(1e3), 1.22);
     }
 
     /// The mean touching pairs a particle: none from a random start in a short run, half the
     /// network's coordination in a long one, pre-formed blocks' 1.5 pairs moving towards it;
-    /// a dispersed scene and one past break-up keep the start's.
+    /// a dispersed scene and one beyond the runs' Mason numbers keep the start's.
     #[test]
     fn bonds_form_towards_the_network_in_an_aggregating_scene() {
         let c = config(
@@ -817,13 +824,20 @@ mod tests {
         assert!(mean_bonds(&blocks, 1e-9) > 1.5 - 1e-8);
         assert!(mean_bonds(&blocks, 20.0) > mean_bonds(&c, 20.0));
         assert!((mean_bonds(&blocks, 1e6) - 0.5 * z).abs() < 1e-5);
-        // Past break-up (Ma = 86) and without attraction: the start's bonds only.
+        // Past break-up (Ma = 86) the pairs the shear presses together; beyond the runs'
+        // Mason numbers and without attraction, the start's bonds only.
         let fast = config(
             AGGLOMERATED,
             &["shear.rate=1e5", "shear.similarity_factor=1"],
         );
-        assert!(network_mason(&fast).is_none());
-        assert_eq!(mean_bonds(&fast, 20.0), 0.0);
+        let z = network_coordination(network_mason(&fast).expect("Ma = 86"));
+        assert!((z - 1.22).abs() < 1e-3, "{z}");
+        let faster = config(
+            AGGLOMERATED,
+            &["shear.rate=2e6", "shear.similarity_factor=1"],
+        );
+        assert!(network_mason(&faster).is_none());
+        assert_eq!(mean_bonds(&faster, 20.0), 0.0);
         let dispersed = config(DISPERSED, &[]);
         assert!(network_mason(&dispersed).is_none());
         assert_eq!(mean_bonds(&dispersed, 20.0), 0.0);

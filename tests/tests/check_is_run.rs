@@ -582,7 +582,7 @@ fn the_cost_estimate_counts_rolling_springs_and_the_bonds_of_the_network() {
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     let line = out
         .lines()
-        .find(|l| l.contains("counted: the bonds of a network"))
+        .find(|l| l.contains("counted: the touching pairs of an attractive scene"))
         .unwrap_or_else(|| panic!("{out}"));
     assert!(line.contains("Z from 3 towards about "), "{line}");
     let z_n = number_after(line, "towards about ");
@@ -635,13 +635,16 @@ fn the_cost_estimate_names_the_earliest_steady_stop_and_the_bonds_to_come() {
     // In proportion to the strain (the fixed half second aside), to the printed rounding.
     assert!((earliest / whole - 0.25).abs() < 0.01, "{whole} {earliest}");
     assert!(
-        out.contains("counted: the bonds of a network (an aggregating scene, Ma = 1.03"),
+        out.contains("counted: the touching pairs of an attractive scene (Ma = 1.03"),
         "{out}"
     );
     // A dispersed scene to a fixed strain: neither line.
     let out = lines("quickstart.toml");
     assert!(!out.contains("a run steady at its first test"), "{out}");
-    assert!(!out.contains("the bonds of a network"), "{out}");
+    assert!(
+        !out.contains("the touching pairs of an attractive scene"),
+        "{out}"
+    );
 }
 
 /// The parallel scheme's estimate overlaps the two solvers: the particles' seconds as in
