@@ -15,7 +15,13 @@
 //!
 //! ```sh
 //! cargo bench -p fluid --bench forcing -- [REPS=5] [STEPS=40] [--threads N]
+//! cargo bench -p fluid --bench forcing -- --snapshot FILE [...]   # a coupled run's spheres
 //! ```
+//!
+//! `--snapshot FILE` takes the spheres from a snapshot of a coupled run of that scene
+//! (`slurry export`'s `particles_<step>.csv`: positions, velocities and spins) instead:
+//! flocs or a network, whose bands overlap more than a random placement's. They keep their
+//! velocities and spins over the timed steps.
 
 #![allow(missing_docs)] // a bench binary
 
@@ -99,16 +105,49 @@ fn solver() -> FluidSolver {
     s
 }
 
-/// The spheres at `x`, moving with the undisturbed Couette flow.
-fn spheres(x: &[[f64; 3]]) -> Vec<Sphere> {
+/// The spheres of the scene: at `x` with `motion`'s velocities and spins, or moving with
+/// the undisturbed Couette flow.
+fn spheres(x: &[[f64; 3]], motion: Option<&[[[f64; 3]; 2]]>) -> Vec<Sphere> {
     x.iter()
-        .map(|&position| Sphere {
-            position,
-            velocity: [RATE * (position[1] - 0.5 * SIZE[1]), 0.0, 0.0],
-            angular_velocity: [0.0, 0.0, -0.5 * RATE],
-            radius: RADIUS,
+        .enumerate()
+        .map(|(i, &position)| {
+            let [velocity, angular_velocity] = motion.map_or(
+                [
+                    [RATE * (position[1] - 0.5 * SIZE[1]), 0.0, 0.0],
+                    [0.0, 0.0, -0.5 * RATE],
+                ],
+                |m| m[i],
+            );
+            Sphere {
+                position,
+                velocity,
+                angular_velocity,
+                radius: RADIUS,
+            }
         })
         .collect()
+}
+
+/// The positions, and the velocities and spins, of a `slurry export` snapshot (`id, time,
+/// radius, x, y, z, vx, vy, vz, wx, wy, wz, ...`, one header line), m, m/s, rad/s.
+fn snapshot(path: &str) -> (Vec<[f64; 3]>, Vec<[[f64; 3]; 2]>) {
+    let text = std::fs::read_to_string(path).expect("read the snapshot");
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|c| c.parse().expect("a number")).collect())
+        .collect();
+    assert_eq!(rows.len(), COUNT, "a snapshot of Table 1's {COUNT} spheres");
+    assert!(
+        rows.iter().all(|v| v[2] == RADIUS),
+        "spheres of radius {RADIUS} m"
+    );
+    let x = rows.iter().map(|v| [v[3], v[4], v[5]]).collect();
+    let m = rows
+        .iter()
+        .map(|v| [[v[6], v[7], v[8]], [v[9], v[10], v[11]]])
+        .collect();
+    (x, m)
 }
 
 /// Median of `v`.
@@ -121,17 +160,26 @@ fn ms(d: std::time::Duration, steps: u64) -> f64 {
     d.as_secs_f64() * 1e3 / steps as f64
 }
 
-fn run(reps: usize, steps: usize) {
+fn run(reps: usize, steps: usize, start: Option<&str>) {
     let threads = rayon::current_num_threads();
-    let mut x = place();
+    let (mut x, motion) = match start {
+        Some(path) => {
+            let (x, m) = snapshot(path);
+            (x, Some(m))
+        }
+        None => (place(), None),
+    };
     let mut plain = solver();
     let mut s = solver();
     let mut ibm = Kajishima2001Ibm::new(&fluid(), COUNT, RADIUS, IbmParams::default()).unwrap();
     let advance = |ibm: &mut Kajishima2001Ibm, s: &mut FluidSolver, x: &mut Vec<[f64; 3]>| {
-        ibm.spheres_mut().copy_from_slice(&spheres(x));
+        let now = spheres(x, motion.as_deref());
+        ibm.spheres_mut().copy_from_slice(&now);
         black_box(ibm.step(s, DT).unwrap());
-        for c in x.iter_mut() {
-            c[0] = (c[0] + RATE * (c[1] - 0.5 * SIZE[1]) * DT).rem_euclid(SIZE[0]);
+        for (c, sphere) in x.iter_mut().zip(&now) {
+            for k in [0, 2] {
+                c[k] = (c[k] + sphere.velocity[k] * DT).rem_euclid(SIZE[k]);
+            }
         }
     };
     // Warm-up: every band computed once.
@@ -192,6 +240,10 @@ fn run(reps: usize, steps: usize) {
     }
     let f = ibm.fraction();
     let points: usize = (0..COUNT).map(|p| f.points(p).len()).sum();
+    let shared: usize = (0..COUNT)
+        .flat_map(|p| (0..3).map(move |c| (p, c)))
+        .map(|(p, c)| f.shared_points(p, c).map_or(0, <[u32]>::len))
+        .sum();
     // Each block's ratio to the particle-free block beside it.
     let ratio = |v: &[f64]| median(v.iter().zip(&free).map(|(a, b)| a / b).collect());
     let (with_ratio, forcing_ratio) = (ratio(&with), ratio(&forcing));
@@ -210,8 +262,10 @@ fn run(reps: usize, steps: usize) {
         CELLS[2]
     );
     println!(
-        "  band points: {points} ({:.0} per sphere over its three components); bands computed again: {:.0} a step",
+        "  {}; band points: {points} ({:.0} per sphere over its three components), {:.1} % of them in two bands or more; bands computed again: {:.0} a step",
+        start.map_or("random placement".to_owned(), |p| format!("snapshot {p}")),
         points as f64 / COUNT as f64,
+        100.0 * shared as f64 / points as f64,
         recomputed as f64 / (reps * steps) as f64
     );
     println!("  particle-free step: {free:.3} ms");
@@ -238,6 +292,11 @@ fn main() {
         .filter(|a| a != "--bench")
         .collect();
     let mut threads = 1;
+    let mut start = None;
+    if let Some(i) = args.iter().position(|a| a == "--snapshot") {
+        start = Some(args.get(i + 1).expect("--snapshot FILE").clone());
+        args.drain(i..i + 2);
+    }
     if let Some(i) = args.iter().position(|a| a == "--threads") {
         threads = args
             .get(i + 1)
@@ -251,5 +310,5 @@ fn main() {
         .num_threads(threads)
         .build()
         .unwrap()
-        .install(|| run(reps, steps));
+        .install(|| run(reps, steps, start.as_deref()));
 }

@@ -171,6 +171,21 @@ impl Coverage {
     fn recount(&mut self, p: usize, band: &Band) {
         let mask = (1u32 << COMPONENT_SHIFT) - 1;
         let me = p as u32;
+        // A band computed again after a small move mostly holds the same points in the same
+        // order (only its weights changed): then no count, owner or shared list changes.
+        let entries = band
+            .by_component()
+            .into_iter()
+            .enumerate()
+            .flat_map(|(c, points)| {
+                points
+                    .iter()
+                    .map(move |q| ((c as u32) << COMPONENT_SHIFT) | q.index as u32)
+            });
+        if self.counted[p].len() == band.points.len() && self.counted[p].iter().copied().eq(entries)
+        {
+            return;
+        }
         for &e in &self.counted[p] {
             let (c, i) = ((e >> COMPONENT_SHIFT) as usize, (e & mask) as usize);
             let n = &mut self.count[c][i];
