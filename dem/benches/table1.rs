@@ -17,6 +17,7 @@
 //! cargo bench -p dem --bench table1 -- --threads 2 [...]   # the parallel stages on 2 threads
 //! cargo bench -p dem --bench table1 -- --dlvo-every K [...]   # the DLVO forces every K steps
 //! cargo bench -p dem --bench table1 -- --plain-contacts [...]   # the one-pair-at-a-time contact pass
+//! cargo bench -p dem --bench table1 -- --lagged [...]   # the coupled run's lag correction
 //! cargo bench -p dem --bench table1 -- --avx2-contacts [...]   # the batched one, 4 pairs at a time
 //! ```
 //!
@@ -313,6 +314,13 @@ fn main() {
         });
     // `--plain-contacts`: the one-pair-at-a-time contact pass instead of the batched one;
     // `--avx2-contacts`: the batched one four pairs at a time.
+    // `--lagged`: the parallel coupling scheme's lag correction (coupling.lag_drag_factor = 5
+    // in water), its load set every 227 steps as a coupled run's fluid step does.
+    let lagged = args
+        .iter()
+        .position(|a| a == "--lagged")
+        .map(|k| args.remove(k))
+        .is_some();
     let contact_level = ["--plain-contacts", "--avx2-contacts"]
         .into_iter()
         .zip([dem::ContactLevel::Baseline, dem::ContactLevel::Avx2])
@@ -354,16 +362,32 @@ fn main() {
     let mut s = scene(extra, start, dlvo_every);
     s.set_threads(threads).expect("a thread count");
     let contact_level = s.set_contact_level(contact_level);
+    let zero = vec![[0.0; 3]; s.particles().len()];
+    if lagged {
+        s.enable_lag_correction(5.0, 0.89e-3);
+    }
+    // `steps` steps, in fluid steps of 227 when lagged.
+    let advance = |s: &mut DemSolver, steps: usize| {
+        if !lagged {
+            return s.advance(steps);
+        }
+        let mut left = steps;
+        while left > 0 {
+            s.set_lagged_load(&zero, &zero);
+            s.advance(left.min(227));
+            left -= left.min(227);
+        }
+    };
     let (mut wall, mut cpu) = (Vec::new(), Vec::new());
     for _ in 0..reps {
         let (t0, c0) = (Instant::now(), cpu_seconds());
-        s.advance(steps);
+        advance(&mut s, steps);
         wall.push(t0.elapsed().as_secs_f64() * 1e6 / steps as f64);
         cpu.push((cpu_seconds() - c0) * 1e6 / steps as f64);
     }
     s.set_timing(true);
     s.reset_timers();
-    s.advance(steps);
+    advance(&mut s, steps);
     let t = s.timers();
     let per = |d: std::time::Duration| d.as_secs_f64() * 1e6 / t.steps as f64;
     let fmt = |v: &[f64]| {
@@ -373,13 +397,14 @@ fn main() {
     };
     let d = s.diagnostics();
     println!(
-        "table1 scene{}, {} particles, {} listed pairs, {} touching, {} list builds, {} thread(s), DLVO every {} step(s), {} contact pass",
+        "table1 scene{}{}, {} particles, {} listed pairs, {} touching, {} list builds, {} thread(s), DLVO every {} step(s), {} contact pass",
         match extra {
             Extra::None => "",
             Extra::Rolling => " with rolling resistance",
             Extra::Lubrication { plain: false } => " with lubrication",
             Extra::Lubrication { plain: true } => " with lubrication evaluated every step",
         },
+        if lagged { ", lag correction" } else { "" },
         s.particles().len(),
         s.neighbour_list().pair_count(),
         d.overlap_count,

@@ -730,21 +730,26 @@ impl DemSolver {
         let rotation = self.params.rotation;
         let mid = 0.5 * self.params.domain[1];
         let mut moment = 0.0;
+        // Each component's update as a whole array, so that the compiler packs the three
+        // divisions by one denominator (the same operations, the same bits).
+        #[inline(always)]
+        fn implicit(x: &mut [f64; 3], load: &mut [f64; 3], c: f64, beta: f64, x_ref: [f64; 3]) {
+            let den = 1.0 + c * beta;
+            let num: [f64; 3] = std::array::from_fn(|k| x[k] + c * (load[k] + beta * x_ref[k]));
+            *x = num.map(|n| n / den);
+            for k in 0..3 {
+                load[k] -= beta * (x[k] - x_ref[k]);
+            }
+        }
         for i in 0..p.len() {
             let (a, bf) = (h * self.inv_mass[i], l.beta_f[i]);
             let (f, v, v_ref) = (&mut self.force[i], &mut p.velocity[i], l.v_ref[i]);
-            for k in 0..3 {
-                v[k] = (v[k] + a * (f[k] + bf * v_ref[k])) / (1.0 + a * bf);
-                f[k] -= bf * (v[k] - v_ref[k]);
-            }
+            implicit(v, f, a, bf, v_ref);
             moment -= (p.position[i][1] - mid) * bf * (v[0] - v_ref[0]);
             if rotation {
                 let (b, bt) = (h * self.inv_inertia[i], l.beta_t[i]);
                 let (t, w, w_ref) = (&mut self.torque[i], &mut p.angular_velocity[i], l.w_ref[i]);
-                for k in 0..3 {
-                    w[k] = (w[k] + b * (t[k] + bt * w_ref[k])) / (1.0 + b * bt);
-                    t[k] -= bt * (w[k] - w_ref[k]);
-                }
+                implicit(w, t, b, bt, w_ref);
                 moment += 0.5 * bt * (w[2] - w_ref[2]);
             }
         }
