@@ -13,7 +13,9 @@
 //! taken as selects (Rust contracts no `a * b + c` into a fused multiply-add, and every
 //! vector operation used is the correctly rounded IEEE one), and the additions to the
 //! totals are the plain pass's in its order: the results are bit for bit the plain pass's
-//! (`dem/tests/contact_lanes.rs`). A CPU without AVX2 runs the plain pass.
+//! (`dem/tests/contact_lanes.rs`). The contacts of particles with the walls
+//! ([`crate::walls::wall_contacts`]) go the same way, the wall's speed and normal in place of
+//! the partner's motion. A CPU without AVX2 runs the plain passes.
 
 use crate::contact::{ContactLaw, State, effective_mass, tangential_mass};
 use crate::vec3::{add_assign, clear, dot, sub_assign};
@@ -237,6 +239,183 @@ pub(crate) fn pair_contacts_lanes(
     }
 }
 
+/// The wall contacts of a step and what the batches compute for them (structure of
+/// arrays, one entry per particle touching a wall), kept between steps.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct WallScratch {
+    /// The touching particle, and three times it (its offset in the arrays of 3-vectors).
+    i: Vec<i32>,
+    i3: Vec<i32>,
+    /// Which wall (0: y = 0, 1: y = Ly), and its history's offset, `3 (2 i + wall)`.
+    wall: Vec<u8>,
+    h3: Vec<i32>,
+    /// The overlap (m), the normal's y component (−1 or 1), the wall's speed (m/s) and the
+    /// particle's height above the wall, `d_y` (m).
+    overlap: Vec<f64>,
+    normal: Vec<f64>,
+    wall_speed: Vec<f64>,
+    d_y: Vec<f64>,
+    /// The dashpots `(eta_n, eta_t)` (kg/s) of each contact, where the particles differ.
+    eta: [Vec<f64>; 2],
+    /// Per contact: the history after the step (m), the force on the wall (N), the torque
+    /// to take from the particle (N m), per component, and the contact's virial (N m).
+    xi: [Vec<f64>; 3],
+    fw: [Vec<f64>; 3],
+    t: [Vec<f64>; 3],
+    virial: Vec<f64>,
+}
+
+impl WallScratch {
+    /// Room for `n` contacts in every array.
+    fn reserve(&mut self, n: usize) {
+        if self.i.len() >= n {
+            return;
+        }
+        for v in [&mut self.i, &mut self.i3, &mut self.h3] {
+            v.resize(n, 0);
+        }
+        self.wall.resize(n, 0);
+        let scalars = [
+            &mut self.overlap,
+            &mut self.normal,
+            &mut self.wall_speed,
+            &mut self.d_y,
+            &mut self.virial,
+        ];
+        let arrays = self.eta.iter_mut().chain(&mut self.xi).chain(&mut self.fw);
+        for v in arrays.chain(&mut self.t).chain(scalars) {
+            v.resize(n, 0.0);
+        }
+    }
+}
+
+/// [`crate::walls::wall_contacts`], the same arguments and bits, with `scratch` for the
+/// touching particles, at the instruction set of `level` (the plain pass at the baseline).
+#[allow(clippy::too_many_arguments)] // the solver's arrays, passed apart to borrow them apart
+pub(crate) fn wall_contacts_lanes(
+    level: Level,
+    law: &ContactLaw,
+    ly: f64,
+    wall_velocity: [f64; 2],
+    s: State<'_>,
+    history: &mut [[[f64; 3]; 2]],
+    f: &mut [[f64; 3]],
+    t: &mut [[f64; 3]],
+    wall_force: &mut [[f64; 3]; 2],
+    dt: f64,
+    virial_xy: &mut f64,
+    scratch: &mut WallScratch,
+) {
+    use crate::walls::{wall_contacts, wall_overlap};
+    let n = s.x.len();
+    if level == Level::Baseline || 6 * n > i32::MAX as usize {
+        return wall_contacts(
+            law,
+            ly,
+            wall_velocity,
+            s,
+            history,
+            f,
+            t,
+            wall_force,
+            dt,
+            virial_xy,
+        );
+    }
+    // What the kernel's gathers rely on (as for the pairs).
+    assert!(
+        [
+            s.v.len(),
+            s.w.len(),
+            s.vp.len(),
+            s.wp.len(),
+            s.r.len(),
+            history.len()
+        ]
+        .iter()
+        .all(|&l| l == n),
+        "a particle array of another length"
+    );
+    let dashpots = |i: usize| {
+        let m_eff = 1.0 / s.inv_m[i];
+        let m_tan = tangential_mass(s.inv_m[i], 0.0, s.r[i], s.inv_i[i], 0.0, 0.0);
+        law.dashpots(m_eff, m_tan)
+    };
+    let uniform = (n > 0 && s.equal).then(|| dashpots(0));
+    scratch.reserve(2 * n + LANES);
+    let sc = &mut *scratch;
+    // The touching particles, wall by wall for each, in the plain pass's order.
+    let mut m = 0;
+    for i in 0..n {
+        for w in 0..2 {
+            let (nrm, overlap) = wall_overlap(w, s.x[i][1], s.r[i], ly);
+            if overlap <= 0.0 {
+                clear(&mut history[i][w]);
+                continue;
+            }
+            (sc.i[m], sc.i3[m]) = (i as i32, 3 * i as i32);
+            (sc.wall[m], sc.h3[m]) = (w as u8, 3 * (2 * i + w) as i32);
+            sc.overlap[m] = overlap;
+            sc.normal[m] = nrm[1];
+            sc.wall_speed[m] = wall_velocity[w];
+            sc.d_y[m] = s.x[i][1] - if w == 0 { 0.0 } else { ly };
+            if uniform.is_none() {
+                (sc.eta[0][m], sc.eta[1][m]) = dashpots(i);
+            }
+            m += 1;
+        }
+    }
+    if m == 0 {
+        return;
+    }
+    // The last batch's unused lanes repeat its last contact (computed, not kept).
+    for l in m..m.next_multiple_of(LANES) {
+        (sc.i[l], sc.i3[l], sc.h3[l]) = (sc.i[m - 1], sc.i3[m - 1], sc.h3[m - 1]);
+        for v in [
+            &mut sc.overlap,
+            &mut sc.normal,
+            &mut sc.wall_speed,
+            &mut sc.d_y,
+        ] {
+            v[l] = v[m - 1];
+        }
+        for e in &mut sc.eta {
+            e[l] = e[m - 1];
+        }
+    }
+    let k = Kernel {
+        kn: law.kn,
+        kt: law.kt,
+        mu: law.mu,
+        dt,
+        uniform,
+        equal: s.equal,
+        batches: m.div_ceil(LANES),
+    };
+    let flat = history.as_flattened();
+    match level {
+        // SAFETY: the CPU has the level (the caller's `ContactScratch::level`); every
+        // offset in `sc` is that of an entry of the arrays it indexes: i < n by the loop,
+        // 2 i + w < 2 n = the flat history's length, the arrays' lengths asserted above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx512 => unsafe { avx512::wall_batches(&k, s, flat, sc) },
+        // SAFETY: as above.
+        #[cfg(target_arch = "x86_64")]
+        Level::Avx2 => unsafe { avx2::wall_batches(&k, s, flat, sc) },
+        _ => unreachable!("the baseline takes the plain pass"),
+    }
+    // The histories, and the totals in the plain pass's order.
+    for l in 0..m {
+        let (i, w) = (sc.i[l] as usize, sc.wall[l] as usize);
+        history[i][w] = [sc.xi[0][l], sc.xi[1][l], sc.xi[2][l]];
+        let fw = [sc.fw[0][l], sc.fw[1][l], sc.fw[2][l]];
+        add_assign(&mut wall_force[w], fw);
+        sub_assign(&mut f[i], fw);
+        sub_assign(&mut t[i], [sc.t[0][l], sc.t[1][l], sc.t[2][l]]);
+        *virial_xy -= sc.virial[l];
+    }
+}
+
 /// What every batch of a pass shares: the contact law's stiffnesses (N/m) and friction
 /// coefficient, the step (s), the dashpots (kg/s) where every pair has the same, whether
 /// the particles are equal, and the number of batches.
@@ -263,7 +442,7 @@ macro_rules! kernel {
      gather = $gather:expr,
      add = $add:ident, sub = $sub:ident, mul = $mul:ident, div = $div:ident,
      sqrt = $sqrt:ident, abs = $abs:expr, gt = $gt:expr, select = $select:expr) => {
-        use super::{ContactScratch, Kernel, LANES};
+        use super::{ContactScratch, Kernel, LANES, WallScratch};
         use crate::contact::State;
         use std::arch::x86_64::*;
 
@@ -413,6 +592,95 @@ macro_rules! kernel {
             }
         }
 
+        /// The contact law of [`crate::contact::ContactLaw::evaluate_damped`] on every
+        /// lane: the normal force, the tangential force and the history after the step.
+        #[inline]
+        #[target_feature(enable = $feature)]
+        fn law(
+            k: &Kernel,
+            nrm: V3,
+            overlap: V,
+            vch: V3,
+            vc: V3,
+            (eta_n, eta_t): (V, V),
+            xi: V3,
+        ) -> (V, V3, V3) {
+            let vcn = dot(vc, nrm);
+            let fn_ = sub(mul(splat(k.kn), overlap), mul(eta_n, vcn));
+            let vt = sub3(vc, scale(nrm, vcn));
+            let vt_half = sub3(vch, scale(nrm, dot(vch, nrm)));
+            let old = sqrt(dot(xi, xi));
+            let proj = sub3(xi, scale(nrm, dot(xi, nrm)));
+            let pn = sqrt(dot(proj, proj));
+            let zero = [splat(0.0); 3];
+            let rotated = select3(gt(pn, splat(0.0)), scale(proj, div(old, pn)), zero);
+            let xi = select3(gt(old, splat(0.0)), rotated, xi);
+            let xi = add3(xi, scale(vt_half, splat(k.dt)));
+            let ft = sub3(scale(xi, splat(-k.kt)), scale(vt, eta_t));
+            let limit = mul(splat(k.mu), abs(fn_));
+            let ftm = sqrt(dot(ft, ft));
+            let capped = select3(gt(ftm, splat(0.0)), scale(ft, div(limit, ftm)), zero);
+            let reset = if k.kt > 0.0 {
+                let back = scale(add3(capped, scale(vt, eta_t)), splat(-1.0 / k.kt));
+                select3(gt(limit, splat(0.0)), back, zero)
+            } else {
+                zero
+            };
+            let slides = gt(ftm, limit);
+            (fn_, select3(slides, capped, ft), select3(slides, reset, xi))
+        }
+
+        /// Every batch of the collected wall contacts: their histories after the step, the
+        /// forces on the walls, the torques to take from the particles and the virials into
+        /// `sc` (`history` as before the step, flat).
+        ///
+        /// # Safety
+        /// The CPU has `$feature`; every offset in `sc` is that of an entry of the particle
+        /// arrays of `s` (`i`, `i3`) and of `history` (`h3`).
+        #[target_feature(enable = $feature)]
+        pub(super) unsafe fn wall_batches(
+            k: &Kernel,
+            s: State<'_>,
+            history: &[[f64; 3]],
+            sc: &mut WallScratch,
+        ) {
+            for at in (0..k.batches * LANES).step_by(W) {
+                let r = if k.equal {
+                    splat(s.r[0])
+                } else {
+                    // SAFETY: the indices are those of particles (the caller's promise).
+                    unsafe { ($gather)(s.r.as_ptr(), ld_idx(&sc.i, at)) }
+                };
+                let eta = match k.uniform {
+                    Some((n, t)) => (splat(n), splat(t)),
+                    None => (ld(&sc.eta[0], at), ld(&sc.eta[1], at)),
+                };
+                let overlap = ld(&sc.overlap, at);
+                // The geometry, as in `wall_contacts`: the normal (0, -1, 0) or (0, 1, 0).
+                let nrm = [splat(0.0), ld(&sc.normal, at), splat(0.0)];
+                let l = sub(r, mul(splat(0.5), overlap));
+                let uw = [ld(&sc.wall_speed, at), splat(0.0), splat(0.0)];
+                let arm = scale(nrm, l);
+                // SAFETY: as above.
+                let rel = |v: &[[f64; 3]], w: &[[f64; 3]]| unsafe {
+                    let i = ld_idx(&sc.i3, at);
+                    sub3(uw, add3(gather3(v, i), cross(gather3(w, i), arm)))
+                };
+                let vch = rel(s.v, s.w);
+                let vc = rel(s.vp, s.wp);
+                // SAFETY: the offsets index `history` (the caller's promise).
+                let xi = unsafe { gather3(history, ld_idx(&sc.h3, at)) };
+                let (fn_, ft, xi) = law(k, nrm, overlap, vch, vc, eta, xi);
+                // What `wall_contacts` adds to the totals.
+                let fw = add3(scale(nrm, fn_), ft);
+                let virial = mul(mul(splat(0.5), ld(&sc.d_y, at)), fw[0]);
+                st3(xi, &mut sc.xi, at);
+                st3(fw, &mut sc.fw, at);
+                st3(scale(cross(nrm, ft), l), &mut sc.t, at);
+                st(virial, &mut sc.virial, at);
+            }
+        }
+
         /// Every batch of the collected pairs: their histories after the step, forces,
         /// torques and virials into `sc` (`history` as before the step).
         ///
@@ -462,33 +730,9 @@ macro_rules! kernel {
                 };
                 let vch = rel(s.v, s.w);
                 let vc = rel(s.vp, s.wp);
-                // The contact law, as `ContactLaw::evaluate_damped`.
-                let vcn = dot(vc, nrm);
-                let fn_ = sub(mul(splat(k.kn), overlap), mul(eta_n, vcn));
-                let vt = sub3(vc, scale(nrm, vcn));
-                let vt_half = sub3(vch, scale(nrm, dot(vch, nrm)));
                 // SAFETY: the offsets index `history` (the caller's promise).
                 let xi = unsafe { gather3(history, ld_idx(&sc.p3, at)) };
-                let old = sqrt(dot(xi, xi));
-                let proj = sub3(xi, scale(nrm, dot(xi, nrm)));
-                let pn = sqrt(dot(proj, proj));
-                let zero = [splat(0.0); 3];
-                let rotated = select3(gt(pn, splat(0.0)), scale(proj, div(old, pn)), zero);
-                let xi = select3(gt(old, splat(0.0)), rotated, xi);
-                let xi = add3(xi, scale(vt_half, splat(k.dt)));
-                let ft = sub3(scale(xi, splat(-k.kt)), scale(vt, eta_t));
-                let limit = mul(splat(k.mu), abs(fn_));
-                let ftm = sqrt(dot(ft, ft));
-                let capped = select3(gt(ftm, splat(0.0)), scale(ft, div(limit, ftm)), zero);
-                let reset = if k.kt > 0.0 {
-                    let back = scale(add3(capped, scale(vt, eta_t)), splat(-1.0 / k.kt));
-                    select3(gt(limit, splat(0.0)), back, zero)
-                } else {
-                    zero
-                };
-                let slides = gt(ftm, limit);
-                let ft = select3(slides, capped, ft);
-                let xi = select3(slides, reset, xi);
+                let (fn_, ft, xi) = law(k, nrm, overlap, vch, vc, (eta_n, eta_t), xi);
                 // What `pair_contacts` adds to the totals.
                 let fj = add3(scale(nrm, fn_), ft);
                 let virial = mul(splat(0.5), add(mul(d[0], fj[1]), mul(d[1], fj[0])));

@@ -14,7 +14,9 @@
 //! new forces (external load + contacts + DLVO + optional drag); half kick.
 
 use crate::contact::{ContactLaw, State};
-use crate::contact_lanes::{ContactScratch, Level as ContactLevel, pair_contacts_lanes};
+use crate::contact_lanes::{
+    ContactScratch, Level as ContactLevel, WallScratch, pair_contacts_lanes, wall_contacts_lanes,
+};
 use crate::crew::Crew;
 use crate::dlvo::{Dlvo, PairScratch, pair_dlvo};
 use crate::drag::stokes_drag;
@@ -28,7 +30,7 @@ use crate::particles::Particles;
 use crate::rolling::{RollingLaw, pair_rolling};
 use crate::stability::StabilityReport;
 use crate::timers::StageTimers;
-use crate::walls::{wall_contacts, wall_dlvo};
+use crate::walls::wall_dlvo;
 use std::time::{Duration, Instant};
 
 /// The particle solver: parameters, particle state and the scratch of the step.
@@ -81,6 +83,8 @@ pub struct DemSolver {
     threads: usize,
     /// The touching pairs of the batched contact pass ([`DemSolver::set_contact_level`]).
     contact_scratch: ContactScratch,
+    /// The touching particles of the batched wall contact pass.
+    wall_scratch: WallScratch,
     /// Scratch of the parallel DLVO pass.
     dlvo_scratch: PairScratch,
     /// Particle steps between DLVO evaluations ([`crate::DlvoInterval`], resolved), >= 1.
@@ -209,6 +213,7 @@ impl DemSolver {
             lub_pairs: None,
             threads: 1,
             contact_scratch: ContactScratch::default(),
+            wall_scratch: WallScratch::default(),
             dlvo_scratch: PairScratch::default(),
             dlvo_every: 1,
             slow_force: Vec::new(),
@@ -375,10 +380,10 @@ impl DemSolver {
         Ok(())
     }
 
-    /// Evaluates the pair contacts with the instruction set `level` (capped at the CPU's
-    /// widest, the default), [`ContactLevel::Baseline`] one pair at a time: the plain
-    /// pass, which the batched ones reproduce bit for bit (`dem/src/contact_lanes.rs`); for
-    /// comparing them. Returns the level in use.
+    /// Evaluates the pair and wall contacts with the instruction set `level` (capped at the
+    /// CPU's widest, the default), [`ContactLevel::Baseline`] one contact at a time: the
+    /// plain passes, which the batched ones reproduce bit for bit
+    /// (`dem/src/contact_lanes.rs`); for comparing them. Returns the level in use.
     pub fn set_contact_level(&mut self, level: ContactLevel) -> ContactLevel {
         self.contact_scratch = ContactScratch::at(level);
         self.contact_scratch.level()
@@ -798,7 +803,8 @@ impl DemSolver {
             }
         }
         if self.params.y_walls {
-            wall_contacts(
+            wall_contacts_lanes(
+                self.contact_scratch.level(),
                 &self.law,
                 self.params.domain[1],
                 self.params.wall_velocity,
@@ -809,6 +815,7 @@ impl DemSolver {
                 &mut self.wall_force,
                 dt,
                 &mut self.pair_virial_xy,
+                &mut self.wall_scratch,
             );
         }
         self.timers.contacts += clock.lap();

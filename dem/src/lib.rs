@@ -2,8 +2,8 @@
 //!
 //! Stages, one per file, in the order of a step ([`DemSolver::step`]):
 //! [`integrator`] (velocity Verlet half kick, drift), [`neighbour`] (cell list + Verlet skin),
-//! [`contact`] (linear spring-dashpot, tangential history, Coulomb; evaluated in the vector
-//! units by `contact_lanes.rs`, the same bits), [`rolling`] (optional
+//! [`contact`] (linear spring-dashpot, tangential history, Coulomb; pairs and walls evaluated
+//! in the vector units by `contact_lanes.rs`, the same bits), [`rolling`] (optional
 //! rolling and twisting resistance of bonded pairs), [`walls`] (moving plane
 //! walls), [`dlvo`] (van der Waals + double layer), [`drag`] (optional Stokes closure),
 //! [`integrator`] (half kick), [`lubrication`] (optional correction of the unresolved gaps,

@@ -1,5 +1,5 @@
-//! The batched contact pass (AVX2 and AVX-512, `dem/src/contact_lanes.rs`) gives the bits of
-//! the plain one-pair-at-a-time pass: blocks of 8 in water, pulled into contact by a strong
+//! The batched contact passes (AVX2 and AVX-512, `dem/src/contact_lanes.rs`) give the bits of
+//! the plain one-contact-at-a-time passes, pairs and walls: blocks of 8 in water, pulled into contact by a strong
 //! van der Waals attraction and stirred by random velocities between sheared walls, so that
 //! contacts form, slide, stick and end and the pair list is rebuilt; with equal particles
 //! (one pair's dashpots for all) and with unequal radii (each pair's own), with friction,
@@ -12,21 +12,28 @@ use dem::arrangement::{AggregateShape, Amount, Region, aggregates};
 use dem::{ContactLevel, ContactParams, DemSolver, DlvoParams};
 
 /// Everything the steps leave, as bits, the level the contact pass ran with, the list
-/// builds and the overlapping pairs summed over the steps.
-fn run(level: ContactLevel, case: &Case) -> (Vec<u64>, ContactLevel, u64, usize) {
+/// builds, and the overlapping pairs and the particles touching a wall summed over the
+/// steps.
+fn run(level: ContactLevel, case: &Case) -> (Vec<u64>, ContactLevel, u64, [usize; 2]) {
     let domain = [3e-6, 3e-6, 3e-6];
     let region = Region::new(domain, true);
     let amount = Amount::VolumeFraction(0.15);
     let mut p = aggregates(&region, R, RHO, amount, AggregateShape::Block, 8, 11).unwrap();
     // Each block drifts at its own velocity (so that blocks meet, and the list is rebuilt),
-    // each member a little apart from it (so that contacts slide).
+    // towards its nearer wall (so that some land on it), each member a little apart from
+    // it (so that contacts slide).
     let mut rng = dem::rng::Rng::new(12);
     let mut drift = [0.0; 3];
-    for (k, v) in p.velocity.iter_mut().enumerate() {
+    for k in 0..p.len() {
         if k % 8 == 0 {
             drift = [(); 3].map(|_| rng.uniform(-0.2, 0.2));
+            drift[1] = if p.position[k][1] < 0.5 * domain[1] {
+                -0.5
+            } else {
+                0.5
+            };
         }
-        *v = drift.map(|d| d + rng.uniform(-0.01, 0.01));
+        p.velocity[k] = drift.map(|d| d + rng.uniform(-0.01, 0.01));
     }
     if case.unequal {
         // Radii 85-100 % of the placed ones: no new overlaps.
@@ -55,11 +62,13 @@ fn run(level: ContactLevel, case: &Case) -> (Vec<u64>, ContactLevel, u64, usize)
     });
     let mut s = DemSolver::new(params, p).unwrap();
     let used = s.set_contact_level(level);
-    let (mut virial, mut touching) = (Vec::new(), 0);
+    let (mut virial, mut touching) = (Vec::new(), [0; 2]);
     for _ in 0..6 {
         for _ in 0..1000 {
             s.advance(1);
-            touching += s.diagnostics().overlap_count;
+            let d = s.diagnostics();
+            touching[0] += d.overlap_count;
+            touching[1] += d.wall_contact_count;
         }
         virial.push(s.take_mean_pair_virial_xy());
     }
@@ -74,7 +83,7 @@ struct Case {
 }
 
 #[test]
-fn the_batched_contact_pass_gives_the_bits_of_the_plain_one() {
+fn the_batched_contact_passes_give_the_bits_of_the_plain_ones() {
     let kt = ContactParams::default().tangential_stiffness;
     let cases = [
         Case {
@@ -103,8 +112,15 @@ fn the_batched_contact_pass_gives_the_bits_of_the_plain_one() {
         let (plain, used, builds, touching) = run(ContactLevel::Baseline, case);
         assert_eq!(used, ContactLevel::Baseline);
         assert!(builds >= 2, "the list was built {builds} times");
-        assert!(touching >= 2000, "{touching} pair-steps of contact");
-        eprintln!("{builds} list builds, {touching} pair-steps of contact");
+        assert!(
+            touching[0] >= 2000,
+            "{touching:?} pair- and wall-steps of contact"
+        );
+        assert!(
+            touching[1] >= 500,
+            "{touching:?} pair- and wall-steps of contact"
+        );
+        eprintln!("{builds} list builds, {touching:?} pair- and wall-steps of contact");
         for level in [ContactLevel::Avx2, ContactLevel::Avx512] {
             let (batched, used, _, _) = run(level, case);
             if used != level {
