@@ -15,11 +15,12 @@ use std::time::{Duration, Instant};
 
 use slurry_tests::*;
 
-/// The scene of the restart tests: the tiny scene over strain 1.5 (16 667 fluid steps),
+/// The scene of the restart tests: the tiny scene over strain 2.5 (27 778 fluid steps),
 /// checkpoints every 40 steps; long enough that 20 kills at 50-950 ms after each start land
-/// before the end (at strain 0.6 the run finished after 13, once the solvers got faster).
+/// before the end, with a margin for faster solvers and machines (at strain 1.5 the run
+/// could finish after 18).
 fn long_config(dir: &Path) -> PathBuf {
-    tiny_config(dir, 1.5, "checkpoint_every = 40\n")
+    tiny_config(dir, 2.5, "checkpoint_every = 40\n")
 }
 
 /// The uninterrupted run all others are compared with (run once per test binary).
