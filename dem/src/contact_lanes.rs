@@ -290,7 +290,8 @@ impl WallScratch {
 }
 
 /// [`crate::walls::wall_contacts`], the same arguments and bits, with `scratch` for the
-/// touching particles, at the instruction set of `level` (the plain pass at the baseline).
+/// touching particles, at the instruction set of `level` or the widest below it that the CPU
+/// has (the plain pass at the baseline).
 #[allow(clippy::too_many_arguments)] // the solver's arrays, passed apart to borrow them apart
 pub(crate) fn wall_contacts_lanes(
     level: Level,
@@ -307,6 +308,8 @@ pub(crate) fn wall_contacts_lanes(
     scratch: &mut WallScratch,
 ) {
     use crate::walls::{wall_contacts, wall_overlap};
+    // At most what the CPU has, whatever the caller asks (the kernels need it).
+    let level = level.min(Level::widest());
     let n = s.x.len();
     if level == Level::Baseline || 6 * n > i32::MAX as usize {
         return wall_contacts(
@@ -394,8 +397,8 @@ pub(crate) fn wall_contacts_lanes(
     };
     let flat = history.as_flattened();
     match level {
-        // SAFETY: the CPU has the level (the caller's `ContactScratch::level`); every
-        // offset in `sc` is that of an entry of the arrays it indexes: i < n by the loop,
+        // SAFETY: the CPU has the level (capped above); every offset in `sc` is that of an
+        // entry of the arrays it indexes: i < n by the loop,
         // 2 i + w < 2 n = the flat history's length, the arrays' lengths asserted above.
         #[cfg(target_arch = "x86_64")]
         Level::Avx512 => unsafe { avx512::wall_batches(&k, s, flat, sc) },
