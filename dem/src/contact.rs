@@ -193,10 +193,36 @@ impl State<'_> {
     /// Where every particle is equal (the usual monodisperse scene), the dashpots
     /// `(eta_n, eta_t)` (kg/s) of every pair: one pair's, the same bits as each pair's own.
     pub(crate) fn uniform_dashpots(&self, law: &ContactLaw) -> Option<(f64, f64)> {
-        (!self.x.is_empty() && self.equal).then(|| {
-            let (m, r, i) = (self.inv_m[0], self.r[0], self.inv_i[0]);
-            law.dashpots(effective_mass(m, m), tangential_mass(m, m, r, i, r, i))
-        })
+        (!self.x.is_empty() && self.equal).then(|| self.pair_dashpots(law, 0, 0))
+    }
+
+    /// The dashpots `(eta_n, eta_t)` (kg/s) of the pair of particles `i` and `j`.
+    #[inline]
+    pub(crate) fn pair_dashpots(&self, law: &ContactLaw, i: usize, j: usize) -> (f64, f64) {
+        let m_eff = effective_mass(self.inv_m[i], self.inv_m[j]);
+        let (ri, rj) = (self.r[i], self.r[j]);
+        let m_tan = tangential_mass(
+            self.inv_m[i],
+            self.inv_m[j],
+            ri,
+            self.inv_i[i],
+            rj,
+            self.inv_i[j],
+        );
+        law.dashpots(m_eff, m_tan)
+    }
+
+    /// The dashpots `(eta_n, eta_t)` (kg/s) of particle `i` against a wall (infinite mass).
+    #[inline]
+    pub(crate) fn wall_dashpots(&self, law: &ContactLaw, i: usize) -> (f64, f64) {
+        let m_eff = 1.0 / self.inv_m[i];
+        let m_tan = tangential_mass(self.inv_m[i], 0.0, self.r[i], self.inv_i[i], 0.0, 0.0);
+        law.dashpots(m_eff, m_tan)
+    }
+
+    /// Where every particle is equal, the dashpots of every particle against a wall.
+    pub(crate) fn uniform_wall_dashpots(&self, law: &ContactLaw) -> Option<(f64, f64)> {
+        (!self.x.is_empty() && self.equal).then(|| self.wall_dashpots(law, 0))
     }
 }
 
@@ -254,12 +280,7 @@ pub(crate) fn pair_contacts(
                 add(s.vp[j], cross(s.wp[j], aj)),
                 add(s.vp[i], cross(s.wp[i], ai)),
             );
-            let dashpots = uniform.unwrap_or_else(|| {
-                let m_eff = effective_mass(s.inv_m[i], s.inv_m[j]);
-                let m_tan =
-                    tangential_mass(s.inv_m[i], s.inv_m[j], ri, s.inv_i[i], s.r[j], s.inv_i[j]);
-                law.dashpots(m_eff, m_tan)
-            });
+            let dashpots = uniform.unwrap_or_else(|| s.pair_dashpots(law, i, j));
             let c = law.evaluate_damped(overlap, nrm, vch, vc, dashpots, &mut list.history[p], dt);
             let fj = add(scale(nrm, c.normal), c.tangential);
             *virial_xy += 0.5 * (d[0] * fj[1] + d[1] * fj[0]);

@@ -17,7 +17,7 @@
 //! ([`crate::walls::wall_contacts`]) go the same way, the wall's speed and normal in place of
 //! the partner's motion. A CPU without AVX2 runs the plain passes.
 
-use crate::contact::{ContactLaw, State, effective_mass, tangential_mass};
+use crate::contact::{ContactLaw, State};
 use crate::vec3::{add_assign, clear, dot, sub_assign};
 
 /// Pairs a batch holds; the collected pairs are padded to a whole number of batches.
@@ -180,10 +180,7 @@ pub(crate) fn pair_contacts_lanes(
                 scratch.d[c][m] = dij[c];
             }
             if uniform.is_none() {
-                let m_eff = effective_mass(s.inv_m[i], s.inv_m[j]);
-                let m_tan =
-                    tangential_mass(s.inv_m[i], s.inv_m[j], ri, s.inv_i[i], s.r[j], s.inv_i[j]);
-                (scratch.eta[0][m], scratch.eta[1][m]) = law.dashpots(m_eff, m_tan);
+                (scratch.eta[0][m], scratch.eta[1][m]) = s.pair_dashpots(law, i, j);
             }
             m += 1;
         }
@@ -339,12 +336,7 @@ pub(crate) fn wall_contacts_lanes(
         .all(|&l| l == n),
         "a particle array of another length"
     );
-    let dashpots = |i: usize| {
-        let m_eff = 1.0 / s.inv_m[i];
-        let m_tan = tangential_mass(s.inv_m[i], 0.0, s.r[i], s.inv_i[i], 0.0, 0.0);
-        law.dashpots(m_eff, m_tan)
-    };
-    let uniform = (n > 0 && s.equal).then(|| dashpots(0));
+    let uniform = s.uniform_wall_dashpots(law);
     scratch.reserve(2 * n + LANES);
     let sc = &mut *scratch;
     // The touching particles, wall by wall for each, in the plain pass's order.
@@ -363,7 +355,7 @@ pub(crate) fn wall_contacts_lanes(
             sc.wall_speed[m] = wall_velocity[w];
             sc.d_y[m] = s.x[i][1] - if w == 0 { 0.0 } else { ly };
             if uniform.is_none() {
-                (sc.eta[0][m], sc.eta[1][m]) = dashpots(i);
+                (sc.eta[0][m], sc.eta[1][m]) = s.wall_dashpots(law, i);
             }
             m += 1;
         }

@@ -4,7 +4,7 @@
 //! with +y. Each particle keeps one tangential history per wall. The force the particles exert
 //! on each wall is accumulated for the wall stress (minus the force on the particles).
 
-use crate::contact::{ContactLaw, State, tangential_mass};
+use crate::contact::{ContactLaw, State};
 use crate::dlvo::Dlvo;
 use crate::vec3::{add, add_assign, clear, cross, scale, sub, sub_assign};
 
@@ -35,14 +35,8 @@ pub(crate) fn wall_contacts(
     dt: f64,
     virial_xy: &mut f64,
 ) {
-    // A particle's dashpots against a wall (infinite mass), computed once where all
-    // particles are equal: the same bits as each particle's own.
-    let dashpots = |i: usize| {
-        let m_eff = 1.0 / s.inv_m[i];
-        let m_tan = tangential_mass(s.inv_m[i], 0.0, s.r[i], s.inv_i[i], 0.0, 0.0);
-        law.dashpots(m_eff, m_tan)
-    };
-    let uniform = (!s.x.is_empty() && s.equal).then(|| dashpots(0));
+    // Computed once where all particles are equal: the same bits as each particle's own.
+    let uniform = s.uniform_wall_dashpots(law);
     for i in 0..s.x.len() {
         for w in 0..2 {
             let (nrm, overlap) = wall_overlap(w, s.x[i][1], s.r[i], ly);
@@ -55,7 +49,7 @@ pub(crate) fn wall_contacts(
             let arm = scale(nrm, l);
             let vch = sub(uw, add(s.v[i], cross(s.w[i], arm)));
             let vc = sub(uw, add(s.vp[i], cross(s.wp[i], arm)));
-            let d = uniform.unwrap_or_else(|| dashpots(i));
+            let d = uniform.unwrap_or_else(|| s.wall_dashpots(law, i));
             let c = law.evaluate_damped(overlap, nrm, vch, vc, d, &mut history[i][w], dt);
             let fw = add(scale(nrm, c.normal), c.tangential);
             add_assign(&mut wall_force[w], fw);
