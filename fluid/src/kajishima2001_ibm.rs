@@ -509,6 +509,7 @@ impl Kajishima2001Ibm {
             let counted = !*gather_all && fraction.coverage(comp).is_some();
             let shared_of = |p: usize| fraction.shared_points(p, comp).filter(|_| counted);
             // Pass 1: every shared point's sums over the spheres that cover it.
+            let scratch = shared.as_ptr();
             for (p, s) in spheres.iter().enumerate() {
                 let points = fraction.component_points(p, comp);
                 let mut gather = |q: &BandPoint| {
@@ -523,7 +524,14 @@ impl Kajishima2001Ibm {
                     at.gather(q.alpha, ratio, target);
                 };
                 match shared_of(p) {
-                    Some(list) => list.iter().for_each(|&k| gather(&points[k as usize])),
+                    Some(list) => {
+                        for (m, &k) in list.iter().enumerate() {
+                            if let Some(&ahead) = list.get(m + PREFETCH_AHEAD) {
+                                prefetch(scratch, points[ahead as usize].index);
+                            }
+                            gather(&points[k as usize]);
+                        }
+                    }
                     None => points.iter().for_each(gather),
                 }
             }
@@ -553,12 +561,25 @@ impl Kajishima2001Ibm {
                 let mut before = ComponentSums::default();
                 // The shared points, in the band's order; without the coverage, all.
                 let list = shared_of(p);
-                let mut next = list.map(|l| l.iter().peekable());
-                for (k, q) in fraction.component_points(p, comp).iter().enumerate() {
+                // The next shared point's place in `list`.
+                let mut next = 0;
+                let points = fraction.component_points(p, comp);
+                for (k, q) in points.iter().enumerate() {
+                    if let Some(ahead) = points.get(k + PREFETCH_AHEAD) {
+                        prefetch(vel.as_ptr(), ahead.index);
+                        prefetch(field.0, ahead.index);
+                    }
                     before.add(q.r, q.alpha * vel[q.index]);
                     let target = rigid_velocity(s, comp, q.r);
-                    let lone = match &mut next {
-                        Some(it) => it.next_if(|&&j| j as usize == k).is_none(),
+                    let lone = match list {
+                        Some(l) if l.get(next).is_some_and(|&j| j as usize == k) => {
+                            if let Some(&ahead) = l.get(next + PREFETCH_AHEAD) {
+                                prefetch(shared.as_ptr(), points[ahead as usize].index);
+                            }
+                            next += 1;
+                            false
+                        }
+                        Some(_) => true,
                         None => false,
                     };
                     assert!(q.index < len);
@@ -636,7 +657,12 @@ impl Kajishima2001Ibm {
             for comp in 0..3 {
                 let (inc, vel) = (&mut *incs[comp], velocity[comp]);
                 let mut sums = ComponentSums::default();
-                for q in self.fraction.component_points(p, comp) {
+                let points = self.fraction.component_points(p, comp);
+                for (k, q) in points.iter().enumerate() {
+                    if let Some(ahead) = points.get(k + PREFETCH_AHEAD) {
+                        prefetch(vel.as_ptr(), ahead.index);
+                        prefetch(inc.as_ptr(), ahead.index);
+                    }
                     let r = q.r;
                     let target = rigid_velocity(s, comp, r);
                     let d = &mut inc[q.index];
@@ -876,6 +902,26 @@ fn moments(fr: &SolidFraction, p: usize, fields: [&[f64]; 3]) -> Moments {
         sums.fold(c, &mut m.m, &mut m.l, &mut m.s);
     }
     m
+}
+
+/// How many band points ahead the passes over a band ask for the field's cache line. A
+/// band's points lie on short rows scattered over several planes of the field, which the
+/// hardware's stride prefetchers do not foresee.
+const PREFETCH_AHEAD: usize = 32;
+
+/// Asks for the cache line of element `i` of the field at `field` (a hint: the results do
+/// not change).
+#[inline(always)]
+fn prefetch<T>(field: *const T, i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch never faults and makes nothing visible to the program, whatever
+    // the address; `wrapping_add` computes it without dereferencing.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        _mm_prefetch::<_MM_HINT_T0>(field.wrapping_add(i).cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (field, i);
 }
 
 /// The position wrapped into the box in the periodic directions, m.
