@@ -222,18 +222,27 @@ pub(crate) fn pair_contacts_lanes(
         Level::Avx2 => unsafe { avx2::batches(&k, s, &list.history, scratch) },
         _ => unreachable!("the baseline takes the plain pass"),
     }
-    // The histories, and the totals in list order.
+    // The histories, and the totals in list order. The pairs of one particle i follow one
+    // another, and no other pair of its run touches i's totals (j != i): they are held in
+    // registers over the run, the same subtractions in the same order, instead of each
+    // waiting for the store of the one before.
     let sc = &*scratch;
+    let mut held = (sc.i[0] as usize, f[sc.i[0] as usize], t[sc.i[0] as usize]);
     for l in 0..m {
         list.history[sc.pair[l] as usize] = [sc.xi[0][l], sc.xi[1][l], sc.xi[2][l]];
         let (i, j) = (sc.i[l] as usize, sc.j[l] as usize);
+        if i != held.0 {
+            (f[held.0], t[held.0]) = (held.1, held.2);
+            held = (i, f[i], t[i]);
+        }
         let fj = [sc.fj[0][l], sc.fj[1][l], sc.fj[2][l]];
         *virial_xy += sc.virial[l];
         add_assign(&mut f[j], fj);
-        sub_assign(&mut f[i], fj);
-        sub_assign(&mut t[i], [sc.ti[0][l], sc.ti[1][l], sc.ti[2][l]]);
+        sub_assign(&mut held.1, fj);
+        sub_assign(&mut held.2, [sc.ti[0][l], sc.ti[1][l], sc.ti[2][l]]);
         sub_assign(&mut t[j], [sc.tj[0][l], sc.tj[1][l], sc.tj[2][l]]);
     }
+    (f[held.0], t[held.0]) = (held.1, held.2);
 }
 
 /// The wall contacts of a step and what the batches compute for them (structure of
