@@ -529,6 +529,10 @@ impl Kajishima2001Ibm {
                             if let Some(&ahead) = list.get(m + PREFETCH_AHEAD) {
                                 prefetch(scratch, points[ahead as usize].index);
                             }
+                            if let Some(&ahead) = list.get(m + 2 * PREFETCH_AHEAD) {
+                                // The point itself, for the scratch's prefetch above.
+                                prefetch(points.as_ptr(), ahead as usize);
+                            }
                             gather(&points[k as usize]);
                         }
                     }

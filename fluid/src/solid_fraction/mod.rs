@@ -127,6 +127,12 @@ struct Coverage {
     /// Per sphere: whether a count of its points went from one to two or back since its
     /// shared points were last found.
     stale: Vec<bool>,
+    /// Per component and point: scratch marks of a recount (`mark`: in the band as it is
+    /// now; `mark + 1`: in it before too), so that only the points a band gained or lost
+    /// change the counts.
+    seen: [Vec<u32>; 3],
+    /// The mark of the last recount (even; 0 before the first).
+    mark: u32,
 }
 
 /// The bits of a counted point's index that hold its component.
@@ -186,8 +192,30 @@ impl Coverage {
         {
             return;
         }
+        // Only the points the band lost or gained change a count or an owner: the same
+        // counts and owners as taking every old point out and counting every new one, and
+        // the same bands made stale but those sharing a point the band kept (whose shared
+        // points do not change).
+        self.mark = match self.mark.checked_add(2) {
+            Some(m) => m,
+            None => {
+                // Every mark stale, once in 2^31 recounts.
+                self.seen.iter_mut().for_each(|s| s.fill(0));
+                2
+            }
+        };
+        let (now, kept) = (self.mark, self.mark + 1);
+        for (c, points) in band.by_component().into_iter().enumerate() {
+            for q in points {
+                self.seen[c][q.index] = now;
+            }
+        }
         for &e in &self.counted[p] {
             let (c, i) = ((e >> COMPONENT_SHIFT) as usize, (e & mask) as usize);
+            if self.seen[c][i] == now {
+                self.seen[c][i] = kept;
+                continue;
+            }
             let n = &mut self.count[c][i];
             *n -= 1;
             self.owners[c][i] ^= me;
@@ -199,13 +227,16 @@ impl Coverage {
         counted.clear();
         for (c, points) in band.by_component().into_iter().enumerate() {
             for q in points {
+                counted.push(((c as u32) << COMPONENT_SHIFT) | q.index as u32);
+                if self.seen[c][q.index] == kept {
+                    continue;
+                }
                 let n = &mut self.count[c][q.index];
                 if *n == 1 {
                     self.stale[self.owners[c][q.index] as usize] = true;
                 }
                 *n += 1;
                 self.owners[c][q.index] ^= me;
-                counted.push(((c as u32) << COMPONENT_SHIFT) | q.index as u32);
             }
         }
         self.stale[p] = true;
@@ -574,6 +605,8 @@ impl SolidFraction {
                     .collect(),
                 shared_ends: vec![[0; 3]; count],
                 stale: vec![false; count],
+                seen: std::array::from_fn(|_| vec![0; n]),
+                mark: 0,
             });
         // Bands computed before count from the next computation of each.
         self.computed.fill(([f64::NAN; 3], f64::NAN));
