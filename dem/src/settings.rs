@@ -24,6 +24,53 @@ pub enum Arrangement {
     Chain,
 }
 
+/// `particles.clearance`: the smallest gap a random arrangement leaves between particle
+/// surfaces and from the walls.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Clearance {
+    /// This gap, m.
+    Gap(f64),
+    /// [`DEFAULT_CLEARANCE`], or wider where a repulsive double layer at that gap would
+    /// push the closest pairs apart fast enough to decide the fluid step (the run plan's
+    /// start-up bound): the gap beyond which it no longer does.
+    #[default]
+    Auto,
+}
+
+/// The clearance of a random arrangement unless a repulsion needs more, m: a clearly
+/// positive gap (no contact at t = 0), negligible next to the radius.
+pub const DEFAULT_CLEARANCE: f64 = 1e-9;
+
+/// In a config: a gap in m or "auto".
+impl Serialize for Clearance {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Auto => s.serialize_str("auto"),
+            Self::Gap(g) => s.serialize_f64(*g),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Clearance {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Int(i64),
+            Float(f64),
+            Str(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Str(s) if s == "auto" => Ok(Self::Auto),
+            Raw::Float(g) => Ok(Self::Gap(g)),
+            Raw::Int(g) => Ok(Self::Gap(g as f64)),
+            Raw::Str(_) => Err(serde::de::Error::custom(
+                "clearance is \"auto\" or a gap in m (the smallest gap a random arrangement leaves)",
+            )),
+        }
+    }
+}
+
 /// Whether particles move.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -63,6 +110,9 @@ pub struct Particles {
     pub angular_velocities: Vec<[f64; 3]>,
     /// Particles per aggregate with `arrangement = "block"` or `"chain"`. Default 8.
     pub aggregate_size: usize,
+    /// Smallest gap the random arrangement leaves between surfaces and from the walls.
+    /// Default "auto" ([`Clearance::Auto`]: 1 nm unless a repulsion needs more).
+    pub clearance: Clearance,
     /// Seed of the random arrangement. Default 1.
     pub seed: u64,
     /// Free, fixed or prescribed. Default free.
@@ -96,6 +146,7 @@ impl Default for Particles {
             velocities: Vec::new(),
             angular_velocities: Vec::new(),
             aggregate_size: 8,
+            clearance: Clearance::Auto,
             seed: 1,
             motion: Motion::Free,
             drag_closure: DragClosure::None,
@@ -240,6 +291,22 @@ impl Particles {
                     }
                 }
             }
+        }
+        if let Clearance::Gap(g) = p.clearance {
+            if p.arrangement != Arrangement::Random {
+                return Err(ConfigError::new(
+                    "particles.clearance",
+                    "a gap is only read with particles.arrangement = \"random\" (aggregates \
+                     keep their members 1 nm apart); remove it or use \"auto\"",
+                ));
+            }
+            in_range(
+                "particles.clearance",
+                g,
+                0.0,
+                0.5 * p.diameter,
+                "m (at most a radius; \"auto\" picks it)",
+            )?;
         }
         if !(1..=1000).contains(&p.aggregate_size) {
             return Err(ConfigError::new(

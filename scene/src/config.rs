@@ -7,7 +7,10 @@
 
 use serde::{Deserialize, Serialize};
 
-pub use dem::settings::{Arrangement, Contact, Dlvo, DragClosure, Lubrication, Motion, Particles};
+pub use dem::settings::{
+    Arrangement, Clearance, Contact, DEFAULT_CLEARANCE, Dlvo, DragClosure, Lubrication, Motion,
+    Particles,
+};
 pub use fluid::settings::{Advection, Ibm, Overlap, Viscous};
 pub use slurry_kit::settings::ConfigError;
 use slurry_kit::settings::{finite, in_range, positive};

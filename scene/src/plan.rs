@@ -50,6 +50,9 @@ pub struct Plan {
     pub snapshot_every_steps: u64,
     /// Number of particles.
     pub particle_count: usize,
+    /// The smallest gap a random arrangement leaves between particles and from the walls,
+    /// m (`particles.clearance` resolved).
+    pub clearance: f64,
     /// Fluid-step bounds; the smallest decides `subcycles = "auto"`.
     pub bounds: Vec<Bound>,
     /// Contact period 2π√(m*/kn) of two equal particles, s (informational: the
@@ -135,13 +138,15 @@ fn auto_dt_particle(config: &Config, particle_count: usize) -> f64 {
     AUTO_DT_FRACTION * dem::StabilityReport::of(&params, &pair).recommended_max_dt
 }
 
-/// The drift speed (m/s) at which the DLVO force at the clamp gap drives a pair of a
-/// random start, `|F(h_min)| / (6 pi mu a)` (Stokes drag; the particles reach it within
-/// their response time): random sequential addition leaves pairs at any gap, so the
-/// closest ones start at the clamp. Under dynamic similarity the force is the scaled one
-/// (`dlvo.force_scale`), and a repulsive double layer drives them at metres per second.
-/// `None` without DLVO, without two particles, or for other arrangements.
-fn start_up_speed(config: &Config, particle_count: usize) -> Option<f64> {
+/// The drift speed (m/s) at which the DLVO force drives the closest pairs of a random start
+/// placed at least `clearance` (m) apart, `max |F(h)| / (6 pi mu a)` over the gaps they can
+/// reach (Stokes drag; the particles reach it within their response time). At the default
+/// 1 nm they sit at the clamp, `|F(h_min)|`. Where the force is repulsive from the clamp to
+/// a wider clearance, no pair starts or is pulled closer than the clearance, and the
+/// largest force is the one beyond it. Under dynamic similarity the force is the scaled one
+/// (`dlvo.force_scale`), and a repulsive double layer at the clamp drives them at metres per
+/// second. `None` without DLVO, without two particles, or for other arrangements.
+fn start_up_speed(config: &Config, particle_count: usize, clearance: f64) -> Option<f64> {
     if !config.dlvo.enabled
         || particle_count < 2
         || config.particles.arrangement != crate::config::Arrangement::Random
@@ -150,8 +155,118 @@ fn start_up_speed(config: &Config, particle_count: usize) -> Option<f64> {
     }
     let a = 0.5 * config.particles.diameter;
     let dlvo = dem::Dlvo::new(&config.dlvo_params());
-    let force = dlvo.force(dlvo.min_gap, 0.5 * a).abs();
-    Some(force / (6.0 * std::f64::consts::PI * config.fluid.viscosity * a))
+    let drag = 6.0 * std::f64::consts::PI * config.fluid.viscosity * a;
+    let at_clamp = dlvo.force(dlvo.min_gap, 0.5 * a).abs() / drag;
+    if clearance <= dlvo.min_gap {
+        return Some(at_clamp);
+    }
+    let gaps = sampled_gaps(dlvo.min_gap, dlvo.cutoff_gap.max(dlvo.min_gap));
+    let repulsive_to_clearance = gaps
+        .iter()
+        .take_while(|&&h| h <= clearance)
+        .chain([&clearance])
+        .all(|&h| dlvo.force(h, 0.5 * a) > 0.0);
+    if !repulsive_to_clearance {
+        return Some(at_clamp);
+    }
+    let beyond = gaps
+        .iter()
+        .filter(|&&h| h > clearance)
+        .chain([&clearance])
+        .map(|&h| dlvo.force(h, 0.5 * a).abs())
+        .fold(0.0, f64::max);
+    Some(beyond / drag)
+}
+
+/// Gaps from `from` to `to` (m), geometrically spaced, for the largest DLVO force over a
+/// range (the force varies on the Debye length, which the 512 points resolve over any
+/// range the laws allow).
+fn sampled_gaps(from: f64, to: f64) -> Vec<f64> {
+    const N: usize = 512;
+    let ratio = (to / from).max(1.0);
+    (0..=N)
+        .map(|k| from * ratio.powf(k as f64 / N as f64))
+        .collect()
+}
+
+/// Margin on the start-up drift that `particles.clearance = "auto"` keeps below what the
+/// fluid step allows: the drift is that of a lone sphere (a neighbour and the fluid it
+/// drags slow it), and past the clearance a repulsive double layer falls by this factor
+/// within ln 2 Debye lengths, so the margin costs little gap.
+const CLEARANCE_DRIFT_MARGIN: f64 = 2.0;
+
+/// The placement clearance (m) of `particles.clearance`: the gap given, or with `"auto"`
+/// [`DEFAULT_CLEARANCE`](crate::config::DEFAULT_CLEARANCE) unless at that gap the start-up
+/// drift would bound the fluid step below `dt_target` (s, what the other bounds allow): then
+/// the smallest gap, to 0.1 nm, at which the drift is a factor [`CLEARANCE_DRIFT_MARGIN`]
+/// below what `dt_target` allows (bisection: the drift beyond a gap never grows with it),
+/// within the range over which the force stays repulsive.
+fn resolve_clearance(
+    config: &Config,
+    particle_count: usize,
+    dt_target: f64,
+    umax: f64,
+    dx: f64,
+) -> f64 {
+    use crate::config::{Clearance, DEFAULT_CLEARANCE};
+    let auto = match config.particles.clearance {
+        Clearance::Gap(g) => return g,
+        Clearance::Auto => DEFAULT_CLEARANCE,
+    };
+    let Some(v0) = start_up_speed(config, particle_count, auto) else {
+        return auto;
+    };
+    if !dt_target.is_finite()
+        || v0 <= umax
+        || CFL_MAX * dx / (umax + v0) >= dt_target * (1.0 - 1e-9)
+    {
+        return auto;
+    }
+    let allowed = (CFL_MAX * dx / dt_target - umax).max(0.0) / CLEARANCE_DRIFT_MARGIN;
+    let dlvo = dem::Dlvo::new(&config.dlvo_params());
+    let a = 0.5 * config.particles.diameter;
+    if dlvo.force(dlvo.min_gap, 0.5 * a) <= 0.0 {
+        // An attraction at the clamp pulls the closest pairs in from any gap.
+        return auto;
+    }
+    // The widest gap to which the force stays repulsive from the clamp.
+    let gaps = sampled_gaps(dlvo.min_gap, dlvo.cutoff_gap.max(dlvo.min_gap));
+    let far = gaps
+        .iter()
+        .take_while(|&&h| dlvo.force(h, 0.5 * a) > 0.0)
+        .last()
+        .copied()
+        .unwrap_or(dlvo.min_gap);
+    let drift = |c: f64| start_up_speed(config, particle_count, c).unwrap_or(0.0);
+    let (mut lo, mut hi) = (dlvo.min_gap, far);
+    if drift(hi) > allowed {
+        return hi;
+    }
+    while hi - lo > 1e-11 {
+        let mid = 0.5 * (lo + hi);
+        if drift(mid) > allowed {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    // Up to the next 0.1 nm, a gap that reads plainly and still satisfies the bound.
+    let rounded = (hi * 1e10).ceil() / 1e10;
+    if rounded <= far { rounded } else { hi }
+}
+
+/// The clearance of a random arrangement for `config` (m): [`Plan::clearance`], or where the
+/// config has no plan (refused before any solver starts) `particles.clearance` as given,
+/// 1 nm for `"auto"`.
+pub fn placement_clearance(config: &Config) -> f64 {
+    use crate::config::{Clearance, DEFAULT_CLEARANCE};
+    Plan::new(config).map_or(
+        match config.particles.clearance {
+            Clearance::Gap(g) => g,
+            Clearance::Auto => DEFAULT_CLEARANCE,
+        },
+        |p| p.clearance,
+    )
 }
 
 impl Plan {
@@ -197,27 +312,37 @@ impl Plan {
                 formula,
             });
         }
-        if let Some(v) = start_up_speed(config, particle_count)
+        let viscous_bound = (f.viscous == Viscous::AdamsBashforth2).then(|| Bound {
+            name: "explicit viscous limit",
+            dt_max: VISCOUS_FRACTION * dx * dx / (6.0 * nu),
+            formula: "0.8 * dx^2 / (6 nu)",
+        });
+        let dt_particle = match config.time.dt_particle {
+            ParticleStep::Fixed(dt) => dt,
+            ParticleStep::Auto => auto_dt_particle(config, particle_count),
+        };
+        // The fluid step the other bounds give (or the fixed sub-cycles'), which the
+        // clearance of a random start keeps its start-up drift from lowering.
+        let dt_target = match config.time.subcycles {
+            Subcycles::Fixed(n) => n as f64 * dt_particle,
+            Subcycles::Auto => bounds
+                .iter()
+                .chain(&viscous_bound)
+                .map(|b| b.dt_max)
+                .fold(f64::INFINITY, f64::min),
+        };
+        let clearance = resolve_clearance(config, particle_count, dt_target, umax, dx);
+        if let Some(v) = start_up_speed(config, particle_count, clearance)
             && v > umax
         {
             bounds.push(Bound {
                 name: "advective CFL at start-up",
                 dt_max: CFL_MAX * dx / (umax + v),
-                formula: "0.5 * dx / (max|u_wall| + F_dlvo(h_min) / (6 pi mu a)): a random \
-                          start's closest pairs, at the DLVO clamp gap, pushed at their drift speed",
+                formula: "0.5 * dx / (max|u_wall| + F_dlvo / (6 pi mu a)): a random start's \
+                          closest pairs, at the clamp gap or the clearance, pushed at their drift speed",
             });
         }
-        if f.viscous == Viscous::AdamsBashforth2 {
-            bounds.push(Bound {
-                name: "explicit viscous limit",
-                dt_max: VISCOUS_FRACTION * dx * dx / (6.0 * nu),
-                formula: "0.8 * dx^2 / (6 nu)",
-            });
-        }
-        let dt_particle = match config.time.dt_particle {
-            ParticleStep::Fixed(dt) => dt,
-            ParticleStep::Auto => auto_dt_particle(config, particle_count),
-        };
+        bounds.extend(viscous_bound);
         let tightest = bounds
             .iter()
             .min_by(|a, b| a.dt_max.total_cmp(&b.dt_max))
@@ -406,6 +531,7 @@ impl Plan {
             average_from,
             snapshot_every_steps,
             particle_count,
+            clearance,
             bounds,
             contact_period,
             steady,
@@ -520,35 +646,92 @@ mod tests {
         );
     }
 
-    /// The dispersed water slurry (1 mM, ζ = −100 mV) at 120 1/s with similarity × 100:
-    /// the double layer at the 15 nm clamp, scaled × 100, drives a random start's closest
-    /// pairs at 3.3 m/s, and the fluid step is held to 0.5 dx / (u_wall + v) = 1.85e-8 s,
-    /// 16 % below the largest stable step the fluid named (2.2e-8 s) when such a run
-    /// stopped on its CFL check at the former automatic n = 227 (the drift is that of a
-    /// sphere alone; its neighbour and the fluid it drags along slow it). Without
+    /// The dispersed water slurry (1 mM, ζ = −100 mV) at 120 1/s with similarity × 100,
+    /// placed 1 nm apart: the double layer at the 15 nm clamp, scaled × 100, drives a
+    /// random start's closest pairs at 3.3 m/s, and the fluid step is held to
+    /// 0.5 dx / (u_wall + v) = 1.85e-8 s, 16 % below the largest stable step the fluid named
+    /// (2.2e-8 s) when such a run stopped on its CFL check at n = 227 (the drift is that of
+    /// a sphere alone; its neighbour and the fluid it drags along slow it). Without
     /// similarity (33 mm/s, about the walls' speed) the particle response time decides.
     #[test]
     fn a_random_start_s_repulsion_at_the_clamp_bounds_the_fluid_step() {
-        let text = "[fluid]\ndensity = 997.0\nviscosity = 0.89e-3\n\
-                    [dlvo]\nhamaker = 1.42e-20\nzeta_potential = -0.1\nionic_strength = 1e-3\n\
-                    relative_permittivity = 78.4\n[domain]\nsize = [5e-6, 5e-6, 10e-6]\n\
-                    cells = [40, 40, 80]\n[particles]\nvolume_fraction = 0.25\n";
-        let sets = ["shear.rate=120", "shear.similarity_factor=100"].map(String::from);
-        let c = Config::parse(text, &sets).unwrap().simulated();
+        let sets = [
+            "shear.rate=120",
+            "shear.similarity_factor=100",
+            "particles.clearance=1e-9",
+        ]
+        .map(String::from);
+        let c = Config::parse(DISPERSED_WATER, &sets).unwrap().simulated();
         let p = Plan::new(&c).unwrap();
+        assert_eq!(p.clearance, 1e-9);
         let b = p.deciding_bound().unwrap();
         assert_eq!(b.name, "advective CFL at start-up", "{:?}", p.bounds);
-        let v = start_up_speed(&c, p.particle_count).unwrap();
+        let v = start_up_speed(&c, p.particle_count, p.clearance).unwrap();
         assert!((3.0..3.6).contains(&v), "drift {v} m/s");
         assert!(
             p.dt_fluid <= 2.2e-8 && p.dt_fluid >= 0.8 * 2.2e-8,
             "fluid step {} s",
             p.dt_fluid
         );
-        let plain = Config::parse(text, &["shear.rate=1.2e4".to_string()]).unwrap();
+        let plain = Config::parse(DISPERSED_WATER, &["shear.rate=1.2e4".to_string()]).unwrap();
         let p = Plan::new(&plain).unwrap();
         assert_eq!(p.deciding_bound().unwrap().name, "particle response time");
         assert_eq!(p.subcycles, 227);
+        assert_eq!(p.clearance, 1e-9);
+    }
+
+    /// The dispersed water slurry of Table 1's box at φ = 0.25.
+    const DISPERSED_WATER: &str = "[fluid]\ndensity = 997.0\nviscosity = 0.89e-3\n\
+        [dlvo]\nhamaker = 1.42e-20\nzeta_potential = -0.1\nionic_strength = 1e-3\n\
+        relative_permittivity = 78.4\n[domain]\nsize = [5e-6, 5e-6, 10e-6]\n\
+        cells = [40, 40, 80]\n[particles]\nvolume_fraction = 0.25\n";
+
+    /// With `particles.clearance = "auto"` (the default) the same scene at × 100 and × 1000
+    /// is placed at the gap where the scaled double layer drives the closest pairs at half
+    /// the speed the response-time step allows, so that step decides again (n = 227); the
+    /// gap follows the force's exponential decay, one Debye length (9.6 nm) wider per
+    /// factor e of scaling (× 10: 2.3 Debye lengths). Scenes whose start-up drift does not
+    /// decide keep 1 nm (their placements, and results, as before).
+    #[test]
+    fn an_auto_clearance_lifts_the_start_up_bound_where_it_would_decide() {
+        let plan = |factor: &str| {
+            let sets = [
+                "shear.rate=12".to_string(),
+                format!("shear.similarity_factor={factor}"),
+            ];
+            let c = Config::parse(DISPERSED_WATER, &sets).unwrap().simulated();
+            let p = Plan::new(&c).unwrap();
+            (c, p)
+        };
+        let mut gaps = Vec::new();
+        for factor in ["100", "1000"] {
+            let (c, p) = plan(factor);
+            assert_eq!(p.deciding_bound().unwrap().name, "particle response time");
+            assert_eq!(p.subcycles, 227, "x{factor}: {:?}", p.bounds);
+            let allowed = CFL_MAX * p.dx / p.dt_fluid - p.wall_velocity[1];
+            let v = start_up_speed(&c, p.particle_count, p.clearance).unwrap();
+            assert!(
+                v <= allowed / CLEARANCE_DRIFT_MARGIN && v > 0.4 * allowed / CLEARANCE_DRIFT_MARGIN,
+                "x{factor}: drift {v} m/s at {:e} m, allowed {allowed}",
+                p.clearance
+            );
+            // To 0.1 nm.
+            assert!(((p.clearance * 1e10).round() - p.clearance * 1e10).abs() < 1e-6);
+            gaps.push(p.clearance);
+        }
+        let debye = 9.61e-9;
+        let widening = (gaps[1] - gaps[0]) / debye;
+        assert!(
+            (2.2..2.45).contains(&widening),
+            "gaps {gaps:?}: {widening} Debye lengths"
+        );
+        // At x 10 the clamp's drift leaves the response-time step: 1 nm.
+        let (_, p) = plan("10");
+        assert_eq!(p.clearance, 1e-9);
+        // An attractive scene keeps 1 nm whatever its drift.
+        let c = Config::parse("", &[]).unwrap();
+        assert_eq!(Plan::new(&c).unwrap().clearance, 1e-9);
+        assert_eq!(placement_clearance(&plan("1000").0), gaps[1]);
     }
 
     #[test]

@@ -419,6 +419,29 @@ pub fn describe(
         c.particles.arrangement,
         c.particles.motion
     );
+    if c.particles.arrangement == slurry_scene::config::Arrangement::Random
+        && plan.particle_count > 1
+    {
+        let why = match c.particles.clearance {
+            slurry_scene::config::Clearance::Gap(_) => "particles.clearance",
+            slurry_scene::config::Clearance::Auto
+                if plan.clearance == slurry_scene::config::DEFAULT_CLEARANCE =>
+            {
+                "particles.clearance = \"auto\""
+            }
+            slurry_scene::config::Clearance::Auto => {
+                "particles.clearance = \"auto\": at 1 nm the double layer would push the \
+                 closest pairs apart fast enough to bound the fluid step (advective CFL at \
+                 start-up); from this gap on they drift at most half as fast as the other \
+                 bounds' step allows"
+            }
+        };
+        let _ = writeln!(
+            s,
+            "            placed at least {:e} m apart and from the walls ({why})",
+            plan.clearance
+        );
+    }
     let decisions = slurry_scene::analysis::decisions(c, true);
     let dlvo_on = c.dlvo.enabled && !decisions.iter().any(|d| d.stage == "DLVO" && d.skipped);
     let dx = c.domain.size[0] / c.domain.cells[0] as f64;

@@ -275,6 +275,11 @@ impl Summary {
             "dt_particle_s": num(plan.dt_particle),
             "dt_fluid_s": num(plan.dt_fluid),
             "subcycles": plan.subcycles,
+            "placement_clearance_m": num(if config.particles.arrangement == slurry_scene::config::Arrangement::Random {
+                plan.clearance
+            } else {
+                f64::NAN
+            }),
             "timings_s": {
                 "fluid_compute": num(record.compute_s[0]),
                 "fluid_wait_data": num(record.wait_data_s[0]),

@@ -210,8 +210,10 @@ fn check_prints_the_rolling_springs_bound() {
 }
 
 /// `slurry check` names the bound that decides the fluid step, here the start-up drift of a
-/// random start's closest pairs (the dispersed water slurry at 120 1/s with similarity x 100:
-/// the double layer, scaled x 100, pushes them at 3.3 m/s; n = 185), and how often the DLVO
+/// random start's closest pairs placed 1 nm apart (the dispersed water slurry at 120 1/s with
+/// similarity x 100: the double layer, scaled x 100, pushes them at 3.3 m/s; n = 185), and
+/// with the default clearance ("auto") the wider gap that lets the response time decide
+/// again (n = 227); and how often the DLVO
 /// forces are evaluated: every step by default, every 4 with `dlvo.evaluate_every = "auto"`
 /// on Table 1's water scene (a third of its 14.3-step contact period).
 #[test]
@@ -227,16 +229,33 @@ fn check_prints_the_start_up_bound_and_the_dlvo_interval() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
+    let start_up = |out: &str| {
+        out.lines()
+            .find(|l| l.trim_start().starts_with("advective CFL at start-up"))
+            .unwrap_or_else(|| panic!("no start-up bound: {out}"))
+            .to_owned()
+    };
+    let out = check(
+        "fig6_dispersed.toml",
+        &[
+            "shear.rate=120",
+            "shear.similarity_factor=100",
+            "particles.clearance=1e-9",
+        ],
+    );
+    assert!(start_up(&out).ends_with("<- decides"), "{out}");
+    assert!(out.contains("subcycles n = 185 (auto)"), "{out}");
+    assert!(out.contains("placed at least 1e-9 m apart and from the walls (particles.clearance)"));
     let out = check(
         "fig6_dispersed.toml",
         &["shear.rate=120", "shear.similarity_factor=100"],
     );
-    let line = out
-        .lines()
-        .find(|l| l.trim_start().starts_with("advective CFL at start-up"))
-        .unwrap_or_else(|| panic!("no start-up bound: {out}"));
-    assert!(line.ends_with("<- decides"), "{line}");
-    assert!(out.contains("subcycles n = 185 (auto)"), "{out}");
+    assert!(!start_up(&out).ends_with("<- decides"), "{out}");
+    assert!(out.contains("subcycles n = 227 (auto)"), "{out}");
+    assert!(
+        out.contains("placed at least 2.37e-8 m apart and from the walls (particles.clearance = \"auto\": at 1 nm"),
+        "{out}"
+    );
     let out = check("fig6_agglomerated.toml", &[]);
     assert!(
         out.contains("DLVO evaluated every 1 particle step (dlvo.evaluate_every; at most 4 here"),

@@ -502,6 +502,26 @@ const CASES: &[(&str, &str, &str)] = &[
         "dlvo.min_gap",
     ),
     (
+        "particles.clearance negative",
+        "[particles]\nclearance = -1e-9\n",
+        "particles.clearance",
+    ),
+    (
+        "particles.clearance above a radius",
+        "[particles]\nclearance = 1e-6\n",
+        "particles.clearance",
+    ),
+    (
+        "particles.clearance a word",
+        "[particles]\nclearance = \"wide\"\n",
+        "particles.clearance",
+    ),
+    (
+        "particles.clearance with aggregates",
+        "[particles]\narrangement = \"chain\"\nclearance = 2e-8\n",
+        "particles.clearance",
+    ),
+    (
         "dlvo.evaluate_every zero",
         "[dlvo]\nevaluate_every = 0\n",
         "dlvo.evaluate_every",

@@ -90,7 +90,10 @@ pub fn build(
     };
     let p = &config.particles;
     let radius = p.diameter / 2.0;
-    let region = Region::new(config.domain.size, y_walls);
+    let mut region = Region::new(config.domain.size, y_walls);
+    if p.arrangement == ArrangementKind::Random {
+        region.clearance = slurry_scene::plan::placement_clearance(config);
+    }
     let amount = Amount::Count(config.particle_count());
     let particles = match p.arrangement {
         ArrangementKind::Random => random(&region, radius, p.density, amount, p.seed),
