@@ -16,12 +16,14 @@
 //! ```sh
 //! cargo bench -p fluid --bench forcing -- [REPS=5] [STEPS=40] [--threads N]
 //! cargo bench -p fluid --bench forcing -- --snapshot FILE [...]   # a coupled run's spheres
+//! cargo bench -p fluid --bench forcing -- --refresh CELLS [--trailing] [...]   # other kept bands
 //! ```
 //!
 //! `--snapshot FILE` takes the spheres from a snapshot of a coupled run of that scene
 //! (`slurry export`'s `particles_<step>.csv`: positions, velocities and spins) instead:
 //! flocs or a network, whose bands overlap more than a random placement's. They keep their
-//! velocities and spins over the timed steps.
+//! velocities and spins over the timed steps. `--refresh CELLS` sets
+//! `band_refresh_cells` (default the IBM's), `--trailing` turns `band_lead` off.
 
 #![allow(missing_docs)] // a bench binary
 
@@ -160,7 +162,7 @@ fn ms(d: std::time::Duration, steps: u64) -> f64 {
     d.as_secs_f64() * 1e3 / steps as f64
 }
 
-fn run(reps: usize, steps: usize, start: Option<&str>) {
+fn run(reps: usize, steps: usize, start: Option<&str>, refresh: Option<f64>, trailing: bool) {
     let threads = rayon::current_num_threads();
     let (mut x, motion) = match start {
         Some(path) => {
@@ -171,7 +173,12 @@ fn run(reps: usize, steps: usize, start: Option<&str>) {
     };
     let mut plain = solver();
     let mut s = solver();
-    let mut ibm = Kajishima2001Ibm::new(&fluid(), COUNT, RADIUS, IbmParams::default()).unwrap();
+    let mut params = IbmParams::default();
+    if let Some(b) = refresh {
+        params.band_refresh_cells = b;
+    }
+    params.band_lead &= !trailing;
+    let mut ibm = Kajishima2001Ibm::new(&fluid(), COUNT, RADIUS, params).unwrap();
     let advance = |ibm: &mut Kajishima2001Ibm, s: &mut FluidSolver, x: &mut Vec<[f64; 3]>| {
         let now = spheres(x, motion.as_deref());
         ibm.spheres_mut().copy_from_slice(&now);
@@ -304,11 +311,22 @@ fn main() {
             .expect("--threads N");
         args.drain(i..i + 2);
     }
+    let mut refresh = None;
+    if let Some(i) = args.iter().position(|a| a == "--refresh") {
+        refresh = Some(
+            args.get(i + 1)
+                .and_then(|b| b.parse().ok())
+                .expect("--refresh CELLS"),
+        );
+        args.drain(i..i + 2);
+    }
+    let trailing = args.iter().any(|a| a == "--trailing");
+    args.retain(|a| a != "--trailing");
     let reps = args.first().and_then(|a| a.parse().ok()).unwrap_or(5);
     let steps = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(40);
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap()
-        .install(|| run(reps, steps, start.as_deref()));
+        .install(|| run(reps, steps, start.as_deref(), refresh, trailing));
 }

@@ -49,6 +49,19 @@
 //! computed at every step. (The rigid-body velocity about the present centre instead
 //! would add a spurious translation, `omega` times the lag, to the body the fluid sees.)
 //!
+//! Kept that way, at its sphere's centre, the body trails the sphere by 0 ... `b h`, `b h / 2`
+//! on average, and the loads carry an error linear in `b`. With [`IbmParams::band_lead`]
+//! (the default) a band is computed for
+//! the point `b h / 2` ahead of the sphere along its velocity ([`BandLead`]) and kept while
+//! that point stays within `b h` of it: a sphere moving steadily passes through the body
+//! the fluid sees, which lags by `-b h / 2 ... b h / 2`, zero on average, so the error of
+//! the mean lag cancels and what remains is of second order in `b` (η_r of a φ = 0.3
+//! slurry: −0.14 % at `b` = 0.1 trailing, +0.005 % led; docs/performance.md). The band is
+//! computed as often as a trailing one of the same `b`, and a sphere at rest is seen where
+//! it is. What the lead leaves is the body's jump by `b h` at each refresh, which fast
+//! spheres make often: in water at 1e5 1/s (0.03 cells a step) η_r reads the same with and
+//! without it (−0.016 % at `b` = 0.05, −0.05 % at 0.1).
+//!
 //! # Time-step dependence
 //! In a steady state both schemes reduce, point by point, to
 //! `(1 - alpha) R + alpha (u_p - u) / dt = 0` with `R` the explicit tendency: the fluid
@@ -151,12 +164,45 @@ pub struct IbmParams {
     /// How the spheres whose bands cover one point share its forcing (module docs,
     /// "Overlapping bands"). Default [`OverlappingBands::Summed`].
     pub overlapping_bands: OverlappingBands,
-    /// A sphere's band is computed again once the sphere has moved this many cells (of the
-    /// smallest spacing) from where it was last computed; until then the forcing sees the
-    /// sphere where its band was computed, up to that far behind (module docs, "Kept
-    /// bands"). 0: every band at every step. Default 0.01 (η_r of a φ = 0.3 slurry 0.014 %
-    /// below that of 0, its forcing stage 1.9-2.5 times faster: docs/performance.md).
+    /// A sphere's band is computed again once the sphere (with [`Self::band_lead`] the point
+    /// it leads) has moved this many cells (of the smallest spacing) from where it was last
+    /// computed; until then the forcing sees the sphere where its band was computed (module
+    /// docs, "Kept bands"). 0: every band at every step. Default 0.05 (with the lead, η_r
+    /// of a φ = 0.3 slurry in ethylene glycol as with 0 to 1e-5, of a water slurry at
+    /// 1e5 1/s 0.016 % below it; a fifth of the bands of 0.01: docs/performance.md).
     pub band_refresh_cells: f64,
+    /// With kept bands: compute each band half the refresh distance ahead of its sphere,
+    /// along the sphere's velocity, so that the sphere passes through the body the fluid
+    /// sees instead of trailing behind it (module docs, "Kept bands"). Default true.
+    pub band_lead: bool,
+}
+
+/// Where the band of a moving sphere is computed ([`IbmParams::band_lead`]): the sphere's
+/// centre, or with the lead half the refresh distance ahead along its velocity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BandLead {
+    /// How far ahead, m (0: at the centre).
+    ahead: f64,
+}
+
+impl BandLead {
+    /// The point (m, not wrapped) a band is computed for, of a sphere at `position` (m)
+    /// moving at `velocity` (m/s): `position + ahead v / |v|` (the centre when at rest).
+    #[inline]
+    pub fn centre(&self, position: [f64; 3], velocity: [f64; 3]) -> [f64; 3] {
+        let speed =
+            (velocity[0] * velocity[0] + velocity[1] * velocity[1] + velocity[2] * velocity[2])
+                .sqrt();
+        if self.ahead == 0.0 || speed == 0.0 {
+            return position;
+        }
+        let k = self.ahead / speed;
+        [
+            position[0] + k * velocity[0],
+            position[1] + k * velocity[1],
+            position[2] + k * velocity[2],
+        ]
+    }
 }
 
 /// How the forcing treats a grid point in the bands of several spheres.
@@ -177,7 +223,8 @@ impl Default for IbmParams {
             samples: 8,
             reference_diffusion_number: Some(0.04),
             overlapping_bands: OverlappingBands::Summed,
-            band_refresh_cells: 0.01,
+            band_refresh_cells: 0.05,
+            band_lead: true,
         }
     }
 }
@@ -347,13 +394,24 @@ impl Kajishima2001Ibm {
         Ok(())
     }
 
+    /// Where the bands are computed ([`IbmParams::band_lead`]).
+    pub fn band_lead(&self) -> BandLead {
+        BandLead {
+            ahead: if self.params.band_lead {
+                0.5 * self.fraction.refresh_distance()
+            } else {
+                0.0
+            },
+        }
+    }
+
     /// Checks the current positions and radii and gives them to the solid fraction.
     fn set_fraction_spheres(&mut self) -> Result<(), FluidError> {
-        self.fraction.set_spheres(
-            self.spheres
-                .iter()
-                .map(|s| (wrap(s.position, &self.grid, self.periodic_y), s.radius)),
-        )
+        let lead = self.band_lead();
+        self.fraction.set_spheres(self.spheres.iter().map(|s| {
+            let centre = lead.centre(s.position, s.velocity);
+            (wrap(centre, &self.grid, self.periodic_y), s.radius)
+        }))
     }
 
     /// One fluid step of `dt` (s) with the spheres at their current kinematics: explicit

@@ -57,7 +57,9 @@ pub use error::FluidError;
 pub use forcing::{ForcingStage, VelocityMut};
 pub use grid::{Component, Grid};
 pub use hooks::{NoHooks, StepHooks};
-pub use kajishima2001_ibm::{HydroLoad, IbmParams, Kajishima2001Ibm, OverlappingBands, Sphere};
+pub use kajishima2001_ibm::{
+    BandLead, HydroLoad, IbmParams, Kajishima2001Ibm, OverlappingBands, Sphere,
+};
 pub use non_finite::NonFinite;
 pub use params::{FluidParams, ViscousScheme, YBoundary};
 pub use solid_fraction::{BandPoint, SolidFraction};

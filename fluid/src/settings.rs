@@ -45,11 +45,17 @@ pub struct Ibm {
     /// up, independent of order and step; the default) or `in_turn` (one sphere after the
     /// other). Docs: `fluid/src/kajishima2001_ibm.rs`, "Overlapping bands".
     pub overlapping_bands: Overlap,
-    /// A sphere's band (its solid fractions) is computed again once the sphere has moved
-    /// this many cells from where it was last computed; until then the forcing sees its
-    /// surface up to that far behind (`fluid/src/kajishima2001_ibm.rs`, "Kept bands").
-    /// 0: every band at every step. Default 0.01.
+    /// A sphere's band (its solid fractions) is computed again once the sphere (with
+    /// `band_lead` the point it leads) has moved this many cells from where it was last
+    /// computed; until then the forcing sees its surface where the band was computed
+    /// (`fluid/src/kajishima2001_ibm.rs`, "Kept bands"). 0: every band at every step.
+    /// Default 0.05.
     pub band_refresh_cells: f64,
+    /// With kept bands: each band computed half the refresh distance ahead of its sphere
+    /// along its velocity, so that the sphere passes through the body the fluid sees
+    /// instead of trailing it (`fluid/src/kajishima2001_ibm.rs`, "Kept bands"). Default
+    /// true.
+    pub band_lead: bool,
     /// Refused: the lubrication correction is the particle solver's, `[lubrication]`
     /// (evaluated at every particle step with that step's velocities, with tangential and
     /// rotational terms), no longer a load the fluid holds over the sub-steps.
@@ -69,6 +75,7 @@ impl Default for Ibm {
             reference_diffusion_number: p.reference_diffusion_number.unwrap_or(0.0),
             overlapping_bands: p.overlapping_bands.into(),
             band_refresh_cells: p.band_refresh_cells,
+            band_lead: p.band_lead,
             lubrication: None,
             lubrication_cutoff_cells: None,
         }
@@ -131,6 +138,7 @@ impl Ibm {
                 .then_some(self.reference_diffusion_number),
             overlapping_bands: self.overlapping_bands.into(),
             band_refresh_cells: self.band_refresh_cells,
+            band_lead: self.band_lead,
         }
     }
 }

@@ -122,8 +122,14 @@ fn stokes_box() -> FluidParams {
 /// A sphere spinning at 40 rad/s about z while it drifts along x at 0.003 h per step
 /// (d/h = 5.1), over [`STEPS`] steps of ν dt/h² = 0.25; its loads at each step.
 fn spinning_drifter(refresh_cells: f64) -> Vec<HydroLoad> {
+    spinning_drifter_led(refresh_cells, false)
+}
+
+/// [`spinning_drifter`], with the bands computed ahead of the sphere (`lead`) or not.
+fn spinning_drifter_led(refresh_cells: f64, lead: bool) -> Vec<HydroLoad> {
     let params = IbmParams {
         band_refresh_cells: refresh_cells,
+        band_lead: lead,
         ..IbmParams::default()
     };
     let fluid = stokes_box();
@@ -197,6 +203,49 @@ fn kept_bands_give_the_loads_of_bands_computed_at_every_step() {
     assert!(
         mean_f <= lag_f && mean_t <= lag_t,
         "force {mean_f:e}, torque {mean_t:e}"
+    );
+}
+
+/// The mean load over the steps after the start, and the largest of the components'
+/// differences of two such means against `scale` (force, torque).
+fn mean_difference(a: &[HydroLoad], b: &[HydroLoad]) -> (f64, f64) {
+    let mean = |l: &[HydroLoad], f: fn(&HydroLoad) -> [f64; 3]| {
+        let n = (l.len() - SKIP) as f64;
+        l[SKIP..].iter().fold([0.0; 3], |s, x| {
+            let v = f(x);
+            [s[0] + v[0] / n, s[1] + v[1] / n, s[2] + v[2] / n]
+        })
+    };
+    let f_scale = a.last().unwrap().force[0].abs();
+    let t_scale = a.last().unwrap().torque[2].abs();
+    let (fa, fb) = (mean(a, |l| l.force), mean(b, |l| l.force));
+    let (ta, tb) = (mean(a, |l| l.torque), mean(b, |l| l.torque));
+    (0..3).fold((0.0f64, 0.0f64), |(f, t), k| {
+        (
+            f.max((fa[k] - fb[k]).abs() / f_scale),
+            t.max((ta[k] - tb[k]).abs() / t_scale),
+        )
+    })
+}
+
+/// Computed half the refresh distance ahead of the sphere along its velocity
+/// (`IbmParams::band_lead`), a kept band is passed through by its sphere instead of trailed:
+/// the body the fluid sees lags by -b/2 ... b/2 around it rather than 0 ... b behind it, so
+/// the mean load loses the error of the mean lag. At b = 0.02 cells (a band every 7 steps,
+/// 15 of them over the window) the mean drag and torque differ from those of the bands
+/// computed at every step by a quarter or less of the kept bands' difference without the
+/// lead (0.06 % against 0.35 % of the drag; 1.6e-5 against 1.5e-4 of the torque). Over
+/// fewer band lifetimes (b = 0.1: three) the jumps of the body at each refresh, the same
+/// with or without the lead, dominate a single sphere's mean.
+#[test]
+fn bands_computed_ahead_of_the_sphere_lose_the_mean_lag() {
+    let every = spinning_drifter(0.0);
+    let behind = mean_difference(&every, &spinning_drifter_led(0.02, false));
+    let ahead = mean_difference(&every, &spinning_drifter_led(0.02, true));
+    println!("mean differences (force, torque): behind {behind:?}, ahead {ahead:?}");
+    assert!(
+        ahead.0 <= 0.25 * behind.0 && ahead.1 <= 0.25 * behind.1,
+        "behind {behind:?}, ahead {ahead:?}"
     );
 }
 

@@ -100,6 +100,8 @@ pub struct FluidSide {
     ids: Vec<u64>,
     fields: bool,
     out: Option<H5Writer>,
+    /// Bands computed since the last progress line, and the steps they were computed in.
+    bands_computed: (u64, u64),
     /// The time series of a solo run (`fluid run`); `None` in a coupled run, whose series
     /// the coupler records.
     series: Option<Series>,
@@ -172,6 +174,7 @@ impl FluidSide {
             ids: Vec::new(),
             fields: true,
             out: None,
+            bands_computed: (0, 0),
             series: None,
             immobile_rate: 0.0,
             sample_every: 1,
@@ -302,9 +305,10 @@ impl FluidSide {
         let d = if rayon::current_thread_index().is_some() {
             match (ibm.as_mut(), prefetch) {
                 (Some(ibm), Some(prefetch)) => {
+                    let lead = ibm.band_lead();
                     let poll = || {
                         if let Some(early) = early.as_mut() {
-                            early(&mut |_, next| launch(prefetch, next));
+                            early(&mut |_, next| launch(prefetch, lead, next));
                         }
                     };
                     ibm.step_hooked(solver, dt, &mut PrefetchHooks { prefetch, poll })
@@ -338,12 +342,20 @@ impl FluidSide {
         ];
         let tau = 0.5 * (d.wall_shear_stress[0] + d.wall_shear_stress[1]);
         let rate = solver.params().mean_shear_rate();
+        if let Some(ibm) = &self.ibm {
+            self.bands_computed.0 += ibm.fraction().bands_computed() as u64;
+            self.bands_computed.1 += 1;
+        }
         if let Some(log) = &mut self.log
             && log.step(started.elapsed(), step == self.macro_steps)
         {
             let per_step = log.take_mean_step_s();
+            let bands = match std::mem::take(&mut self.bands_computed) {
+                (_, 0) => String::new(),
+                (n, steps) => format!(", {:.0} bands computed a step", n as f64 / steps as f64),
+            };
             log.line(&format!(
-                "step {step}/{}, t = {time:.5e} s: wall shear stress {tau:.5e} Pa, KE {:.4e} J, max divergence {:.3e} 1/s, CFL {:.3}; {:.2} ms per step",
+                "step {step}/{}, t = {time:.5e} s: wall shear stress {tau:.5e} Pa, KE {:.4e} J, max divergence {:.3e} 1/s, CFL {:.3}; {:.2} ms per step{bands}",
                 self.macro_steps,
                 d.kinetic_energy,
                 d.max_divergence,
@@ -510,8 +522,8 @@ impl SolverSide for FluidSide {
     }
 
     fn early_input(&mut self, _header: &MessageHeader, input: &[ParticleKinematics]) {
-        if let Some(prefetch) = &self.prefetch {
-            launch(prefetch, input);
+        if let (Some(prefetch), Some(ibm)) = (&self.prefetch, &self.ibm) {
+            launch(prefetch, ibm.band_lead(), input);
         }
     }
 

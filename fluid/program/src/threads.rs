@@ -8,7 +8,7 @@
 use std::sync::OnceLock;
 use std::thread::ThreadId;
 
-use fluid::BandPrefetch;
+use fluid::{BandLead, BandPrefetch};
 use slurry_protocol::messages::ParticleKinematics;
 use slurry_scene::config::{Config, Scheme};
 use slurry_scene::plan::Plan;
@@ -32,9 +32,13 @@ pub(crate) fn prefetch_pays(config: &Config, particles: usize) -> bool {
         && particles as f64 * plan.subcycles as f64 >= 0.1 * cells as f64
 }
 
-/// Starts the bands of the particles' kinematics `next` on the prefetch thread.
-pub(crate) fn launch(prefetch: &BandPrefetch, next: &[ParticleKinematics]) {
-    prefetch.launch(next.iter().map(|k| (k.position, k.radius)));
+/// Starts the bands of the particles' kinematics `next` on the prefetch thread, where the
+/// immersed boundary computes them (`lead`).
+pub(crate) fn launch(prefetch: &BandPrefetch, lead: BandLead, next: &[ParticleKinematics]) {
+    prefetch.launch(
+        next.iter()
+            .map(|k| (lead.centre(k.position, k.velocity), k.radius)),
+    );
 }
 
 /// The thread [`use_main_thread_in_pool`] marked.

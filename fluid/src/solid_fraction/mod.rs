@@ -551,6 +551,16 @@ impl SolidFraction {
         }
     }
 
+    /// How many bands the last [`Self::compute`] computed (with kept bands those of the
+    /// spheres that moved past the refresh distance; without, all).
+    pub fn bands_computed(&self) -> usize {
+        if self.refresh == 0.0 {
+            self.bands.len()
+        } else {
+            self.changed.iter().filter(|&&c| c).count()
+        }
+    }
+
     /// The centre (m) and radius (m) each band was computed for (NaN before the first).
     pub(crate) fn computed(&self) -> &[([f64; 3], f64)] {
         &self.computed
