@@ -251,6 +251,7 @@ fn run(reps: usize, steps: usize, start: Option<&str>, refresh: Option<f64>, tra
         .flat_map(|p| (0..3).map(move |c| (p, c)))
         .map(|(p, c)| f.shared_points(p, c).map_or(0, <[u32]>::len))
         .sum();
+    let slots: Vec<usize> = (0..3).map(|c| f.slot_count(c)).collect();
     // Each block's ratio to the particle-free block beside it.
     let ratio = |v: &[f64]| median(v.iter().zip(&free).map(|(a, b)| a / b).collect());
     let (with_ratio, forcing_ratio) = (ratio(&with), ratio(&forcing));
@@ -269,7 +270,7 @@ fn run(reps: usize, steps: usize, start: Option<&str>, refresh: Option<f64>, tra
         CELLS[2]
     );
     println!(
-        "  {}; band points: {points} ({:.0} per sphere over its three components), {:.1} % of them in two bands or more; bands computed again: {:.0} a step",
+        "  {}; band points: {points} ({:.0} per sphere over its three components), {:.1} % of them in two bands or more (slots of the shared points: {slots:?}); bands computed again: {:.0} a step",
         start.map_or("random placement".to_owned(), |p| format!("snapshot {p}")),
         points as f64 / COUNT as f64,
         100.0 * shared as f64 / points as f64,

@@ -255,8 +255,9 @@ pub struct Kajishima2001Ibm {
     spheres: Vec<Sphere>,
     loads: Vec<HydroLoad>,
     start: Vec<Moments>,
-    /// Per grid point, what the summed forcing gathers over the spheres covering it (zero
-    /// between its passes; [`OverlappingBands::Summed`]).
+    /// What the summed forcing gathers at a point over the spheres covering it, per shared
+    /// point's slot with the coverage counted ([`SolidFraction::shared_slots`]), per grid
+    /// point without it ([`OverlappingBands::Summed`]; as long as the grid, for both).
     shared: Vec<Shared>,
     /// The stamp of the current component's sums in `shared` (one per component and step;
     /// an entry with another stamp is stale, i.e. zero).
@@ -565,14 +566,23 @@ impl Kajishima2001Ibm {
             // in pass 2 from the same sums taken there, bitwise as through `shared`: only
             // the points other bands hold too (each band's `shared_points`) are gathered.
             let counted = !*gather_all && fraction.coverage(comp).is_some();
-            let shared_of = |p: usize| fraction.shared_points(p, comp).filter(|_| counted);
+            // The shared points' positions in the band and their slots, where the scratch
+            // keeps their sums (compact: as many entries as shared points, so that the
+            // scattered visits stay in cache); without the coverage every point, at its
+            // grid index.
+            let shared_of = |p: usize| {
+                fraction
+                    .shared_points(p, comp)
+                    .zip(fraction.shared_slots(p, comp))
+                    .filter(|_| counted)
+            };
             // Pass 1: every shared point's sums over the spheres that cover it.
             let scratch = shared.as_ptr();
             for (p, s) in spheres.iter().enumerate() {
                 let points = fraction.component_points(p, comp);
-                let mut gather = |q: &BandPoint| {
+                let mut gather = |q: &BandPoint, at: usize| {
                     let target = rigid_velocity(s, comp, q.r);
-                    let at = &mut shared[q.index];
+                    let at = &mut shared[at];
                     if at.stamp != now {
                         *at = Shared {
                             stamp: now,
@@ -582,19 +592,18 @@ impl Kajishima2001Ibm {
                     at.gather(q.alpha, ratio, target);
                 };
                 match shared_of(p) {
-                    Some(list) => {
-                        for (m, &k) in list.iter().enumerate() {
-                            if let Some(&ahead) = list.get(m + PREFETCH_AHEAD) {
-                                prefetch(scratch, points[ahead as usize].index);
+                    Some((list, slots)) => {
+                        for (m, (&k, &slot)) in list.iter().zip(slots).enumerate() {
+                            if let Some(&ahead) = slots.get(m + PREFETCH_AHEAD) {
+                                prefetch(scratch, ahead as usize);
                             }
-                            if let Some(&ahead) = list.get(m + 2 * PREFETCH_AHEAD) {
-                                // The point itself, for the scratch's prefetch above.
+                            if let Some(&ahead) = list.get(m + PREFETCH_AHEAD) {
                                 prefetch(points.as_ptr(), ahead as usize);
                             }
-                            gather(&points[k as usize]);
+                            gather(&points[k as usize], slot as usize);
                         }
                     }
-                    None => points.iter().for_each(gather),
+                    None => points.iter().for_each(|q| gather(q, q.index)),
                 }
             }
             // Pass 2, in parallel over the spheres: each sphere's share dt f_k = K_k (u_k -
@@ -621,7 +630,8 @@ impl Kajishima2001Ibm {
                 // The momentum sums at the start of the step ([`moments`], the same
                 // additions in the same order).
                 let mut before = ComponentSums::default();
-                // The shared points, in the band's order; without the coverage, all.
+                // The shared points, in the band's order, with their slots; without the
+                // coverage, all.
                 let list = shared_of(p);
                 // The next shared point's place in `list`.
                 let mut next = 0;
@@ -633,16 +643,18 @@ impl Kajishima2001Ibm {
                     }
                     before.add(q.r, q.alpha * vel[q.index]);
                     let target = rigid_velocity(s, comp, q.r);
-                    let lone = match list {
-                        Some(l) if l.get(next).is_some_and(|&j| j as usize == k) => {
-                            if let Some(&ahead) = l.get(next + PREFETCH_AHEAD) {
-                                prefetch(shared.as_ptr(), points[ahead as usize].index);
+                    // The point's scratch entry if it is shared (without the coverage,
+                    // every point's, at its grid index); `None` for one in this band alone.
+                    let entry = match list {
+                        Some((l, slots)) if l.get(next).is_some_and(|&j| j as usize == k) => {
+                            if let Some(&ahead) = slots.get(next + PREFETCH_AHEAD) {
+                                prefetch(shared.as_ptr(), ahead as usize);
                             }
                             next += 1;
-                            false
+                            Some(slots[next - 1] as usize)
                         }
-                        Some(_) => true,
-                        None => false,
+                        Some(_) => None,
+                        None => Some(q.index),
                     };
                     assert!(q.index < len);
                     // SAFETY: in bounds (above). A point in one band alone is read and
@@ -651,25 +663,8 @@ impl Kajishima2001Ibm {
                     // and added after); no other reference to the field is used meanwhile.
                     // The explicit predictor u~, before any forcing.
                     let predictor = vel[q.index] + unsafe { field.at(q.index).read() };
-                    let du = if lone {
-                        // The shared form below with the sums of this sphere alone: a
-                        // fully covering sphere sets u* to its velocity, a partly covering
-                        // one moves u~ by K / (1 + K) of the way (the same bits).
-                        let weight = if q.alpha < FULLY_COVERED {
-                            let k = penalty(q.alpha, ratio);
-                            k / (1.0 + k)
-                        } else {
-                            1.0
-                        };
-                        let du = weight * (target - predictor);
-                        // SAFETY: as for the read above.
-                        unsafe {
-                            let d = field.at(q.index);
-                            d.write(d.read() + du);
-                        }
-                        du
-                    } else {
-                        let at = &shared[q.index];
+                    let du = if let Some(entry) = entry {
+                        let at = &shared[entry];
                         let du = if at.full > 0 {
                             let full = f64::from(at.full);
                             let end = at.full_pull / full;
@@ -688,6 +683,23 @@ impl Kajishima2001Ibm {
                             k / (1.0 + at.rate) * ((target - predictor) + others)
                         };
                         pend.push((q.index, du));
+                        du
+                    } else {
+                        // The shared form above with the sums of this sphere alone: a
+                        // fully covering sphere sets u* to its velocity, a partly covering
+                        // one moves u~ by K / (1 + K) of the way (the same bits).
+                        let weight = if q.alpha < FULLY_COVERED {
+                            let k = penalty(q.alpha, ratio);
+                            k / (1.0 + k)
+                        } else {
+                            1.0
+                        };
+                        let du = weight * (target - predictor);
+                        // SAFETY: as for the read above.
+                        unsafe {
+                            let d = field.at(q.index);
+                            d.write(d.read() + du);
+                        }
                         du
                     };
                     // Load on the particle at this point, along e_comp.

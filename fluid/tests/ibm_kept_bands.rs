@@ -4,6 +4,7 @@
 
 use fluid::{FluidParams, FluidSolver, Grid, IbmParams, Kajishima2001Ibm, SolidFraction};
 use fluid::{HydroLoad, ViscousScheme};
+use std::collections::HashMap;
 
 mod common;
 
@@ -59,7 +60,8 @@ fn a_band_is_kept_within_the_refresh_distance_and_computed_beyond_it() {
 }
 
 /// Each band's shared points ([`SolidFraction::shared_points`]) are its points that the
-/// coverage counts in more than one band.
+/// coverage counts in more than one band, and their slots ([`SolidFraction::shared_slots`])
+/// number the shared points one to one.
 fn assert_shared_points_are_the_coverage(f: &SolidFraction, what: &str) {
     for c in 0..3 {
         let cover = f.coverage(c).unwrap();
@@ -74,6 +76,31 @@ fn assert_shared_points_are_the_coverage(f: &SolidFraction, what: &str) {
                 &want[..],
                 "{what}: shared points of sphere {p}, component {c}"
             );
+        }
+        // Each shared point has one slot, the same in every band that holds it, and no two
+        // points the same one.
+        let (mut slot_of, mut point_of) = (HashMap::new(), HashMap::new());
+        for p in 0..f.count() {
+            let points = f.component_points(p, c);
+            let (list, slots) = (
+                f.shared_points(p, c).unwrap(),
+                f.shared_slots(p, c).unwrap(),
+            );
+            assert_eq!(list.len(), slots.len(), "{what}: sphere {p}, component {c}");
+            for (&k, &slot) in list.iter().zip(slots) {
+                let index = points[k as usize].index;
+                assert!((slot as usize) < f.slot_count(c), "{what}: slot {slot}");
+                assert_eq!(
+                    *slot_of.entry(index).or_insert(slot),
+                    slot,
+                    "{what}: point {index}"
+                );
+                assert_eq!(
+                    *point_of.entry(slot).or_insert(index),
+                    index,
+                    "{what}: slot {slot}"
+                );
+            }
         }
     }
 }

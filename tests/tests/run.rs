@@ -944,7 +944,8 @@ fn parallel_scheme_agrees_with_serial_where_the_uncorrected_lag_blows_up() {
         &["coupling.scheme=\"parallel\""],
     );
     assert!(fluid_log("parallel_kept").contains("bands computed ahead"));
-    assert_eq!(kept["config"]["fluid"]["ibm"]["band_refresh_cells"], 0.01);
+    assert_eq!(kept["config"]["fluid"]["ibm"]["band_refresh_cells"], 0.05);
+    assert_eq!(kept["config"]["fluid"]["ibm"]["band_lead"], true);
     same_run(
         "parallel_kept_no_prefetch",
         &["coupling.scheme=\"parallel\""],

@@ -124,6 +124,17 @@ struct Coverage {
     /// component's end.
     shared: Vec<Vec<u32>>,
     shared_ends: Vec<[usize; 3]>,
+    /// Per sphere: the slots ([`Self::slot`]) of its shared points, in the order of `shared`.
+    shared_slots: Vec<Vec<u32>>,
+    /// Per component and point that two bands or more hold: its slot, a place in a compact
+    /// numbering of those points (stale elsewhere), given when the point's count reaches 2
+    /// and returned when it falls to 1. The summed forcing keeps its per-point sums there,
+    /// in an array as long as the shared points rather than the grid.
+    slot: [Vec<u32>; 3],
+    /// Per component: the slots returned, given out again first.
+    free: [Vec<u32>; 3],
+    /// Per component: the slots given out so far (the largest plus one).
+    slots: [u32; 3],
     /// Per sphere: whether a count of its points went from one to two or back since its
     /// shared points were last found.
     stale: Vec<bool>,
@@ -221,6 +232,7 @@ impl Coverage {
             self.owners[c][i] ^= me;
             if *n == 1 {
                 self.stale[self.owners[c][i] as usize] = true;
+                self.free[c].push(self.slot[c][i]);
             }
         }
         let counted = &mut self.counted[p];
@@ -234,6 +246,10 @@ impl Coverage {
                 let n = &mut self.count[c][q.index];
                 if *n == 1 {
                     self.stale[self.owners[c][q.index] as usize] = true;
+                    self.slot[c][q.index] = self.free[c].pop().unwrap_or_else(|| {
+                        self.slots[c] += 1;
+                        self.slots[c] - 1
+                    });
                 }
                 *n += 1;
                 self.owners[c][q.index] ^= me;
@@ -244,22 +260,25 @@ impl Coverage {
 
     /// Finds the shared points of every stale band again (in parallel over the spheres).
     fn find_shared(&mut self, bands: &[Band]) {
-        let count = &self.count;
+        let (count, slot) = (&self.count, &self.slot);
         self.shared
             .par_iter_mut()
+            .zip(&mut self.shared_slots)
             .zip(&mut self.shared_ends)
             .zip(&mut self.stale)
             .zip(bands)
-            .for_each(|(((list, ends), stale), band)| {
+            .for_each(|((((list, slots), ends), stale), band)| {
                 if !*stale {
                     return;
                 }
                 *stale = false;
                 list.clear();
+                slots.clear();
                 for (c, points) in band.by_component().into_iter().enumerate() {
                     for (k, q) in points.iter().enumerate() {
                         if count[c][q.index] > 1 {
                             list.push(k as u32);
+                            slots.push(slot[c][q.index]);
                         }
                     }
                     ends[c] = list.len();
@@ -593,6 +612,31 @@ impl SolidFraction {
         })
     }
 
+    /// The slots of [`Self::shared_points`], one per shared point in its order: a numbering
+    /// of the points of `component` that two bands or more hold, each point's the same in
+    /// every band that holds it and below [`Self::slot_count`], kept while the point stays
+    /// shared. `None` without the coverage.
+    #[inline]
+    pub fn shared_slots(&self, p: usize, component: usize) -> Option<&[u32]> {
+        self.cover.as_ref().map(|c| {
+            let ends = c.shared_ends[p];
+            let start = if component == 0 {
+                0
+            } else {
+                ends[component - 1]
+            };
+            &c.shared_slots[p][start..ends[component]]
+        })
+    }
+
+    /// How many slots of `component` have been given out ([`Self::shared_slots`] are below
+    /// it): at most the points two bands have held at once. 0 without the coverage.
+    pub fn slot_count(&self, component: usize) -> usize {
+        self.cover
+            .as_ref()
+            .map_or(0, |c| c.slots[component] as usize)
+    }
+
     /// Keeps each sphere's band until the sphere has moved `metres` (m, >= 0) from where
     /// it was computed: the band is then that of the sphere where it was, its points' `r`
     /// from that centre. 0 (the default): every band computed at every [`Self::compute`].
@@ -614,6 +658,12 @@ impl SolidFraction {
                     .map(|_| Vec::with_capacity(self.per_sphere))
                     .collect(),
                 shared_ends: vec![[0; 3]; count],
+                shared_slots: (0..count)
+                    .map(|_| Vec::with_capacity(self.per_sphere))
+                    .collect(),
+                slot: std::array::from_fn(|_| vec![u32::MAX; n]),
+                free: std::array::from_fn(|_| Vec::with_capacity(n)),
+                slots: [0; 3],
                 stale: vec![false; count],
                 seen: std::array::from_fn(|_| vec![0; n]),
                 mark: 0,
