@@ -87,3 +87,32 @@ fn an_accelerated_run_agrees_with_the_direct_one_within_the_seed_spread() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A repulsive scene under strong similarity: the dispersed water slurry of
+/// `configs/fig6_dispersed_3um.toml` (1 mM, ζ = −100 mV) at 12 1/s × 1000. Its double
+/// layer, scaled × 1000, would push a random start's closest pairs (1 nm apart) apart at
+/// metres per second; the default clearance places them tens of nanometres apart, the
+/// response time decides the fluid step (n = 227, not 18), `summary.json` records the
+/// gap, and the run goes without a CFL refusal. `fluid.log` counts the bands computed.
+#[test]
+fn a_repulsive_start_under_similarity_keeps_its_clearance() {
+    let dir = scratch("similarity_clearance");
+    let config =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/fig6_dispersed_3um.toml");
+    let s = run_ok(
+        &config,
+        &dir.join("x1000"),
+        "shm",
+        &[
+            "shear.rate=12",
+            "shear.similarity_factor=1000",
+            "time.duration_strain=0.01",
+            "time.average_from_strain=0.005",
+        ],
+    );
+    let gap = s["placement_clearance_m"].as_f64().unwrap();
+    assert!((3e-8..6e-8).contains(&gap), "{gap:e} m");
+    assert_eq!(s["subcycles"].as_u64(), Some(227), "{s}");
+    let log = std::fs::read_to_string(dir.join("x1000").join("fluid.log")).unwrap();
+    assert!(log.contains("bands computed a step"), "{log}");
+}

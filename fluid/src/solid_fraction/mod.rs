@@ -181,6 +181,18 @@ pub(crate) fn wrap(x: [f64; 3], g: &Grid, periodic: [bool; 3]) -> [f64; 3] {
 }
 
 impl Coverage {
+    /// Where `component`'s entries of band `p`'s shared list (and of its slots) lie.
+    #[inline]
+    fn shared_range(&self, p: usize, component: usize) -> std::ops::Range<usize> {
+        let ends = self.shared_ends[p];
+        let start = if component == 0 {
+            0
+        } else {
+            ends[component - 1]
+        };
+        start..ends[component]
+    }
+
     /// Takes band `p`'s counted points out of the counts and counts its present ones.
     /// A point held by two bands and then by one (or by one and then two) changes the
     /// shared points of the band that holds it alone: that band's sphere is marked stale,
@@ -601,15 +613,9 @@ impl SolidFraction {
     /// over the spheres.
     #[inline]
     pub fn shared_points(&self, p: usize, component: usize) -> Option<&[u32]> {
-        self.cover.as_ref().map(|c| {
-            let ends = c.shared_ends[p];
-            let start = if component == 0 {
-                0
-            } else {
-                ends[component - 1]
-            };
-            &c.shared[p][start..ends[component]]
-        })
+        self.cover
+            .as_ref()
+            .map(|c| &c.shared[p][c.shared_range(p, component)])
     }
 
     /// The slots of [`Self::shared_points`], one per shared point in its order: a numbering
@@ -618,15 +624,9 @@ impl SolidFraction {
     /// shared. `None` without the coverage.
     #[inline]
     pub fn shared_slots(&self, p: usize, component: usize) -> Option<&[u32]> {
-        self.cover.as_ref().map(|c| {
-            let ends = c.shared_ends[p];
-            let start = if component == 0 {
-                0
-            } else {
-                ends[component - 1]
-            };
-            &c.shared_slots[p][start..ends[component]]
-        })
+        self.cover
+            .as_ref()
+            .map(|c| &c.shared_slots[p][c.shared_range(p, component)])
     }
 
     /// How many slots of `component` have been given out ([`Self::shared_slots`] are below
